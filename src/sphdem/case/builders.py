@@ -1,0 +1,128 @@
+"""Geometry builders: from a validated case to particles, domain and boundary motions."""
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..motion import LinearLift
+from ..sph.eos import default_sound_speed, tait_density, tait_stiffness
+from ..state import FLUID, MOVING_WALL, WALL, SphParticles
+from .lattice import fill_box, shell
+from .schema import Case, ChannelGeometry, DamBreakGeometry, TankGeometry
+
+#: room left above the tank before a particle counts as escaped, as a share of the tank height
+DOMAIN_HEADROOM = 1.0
+
+
+@dataclass
+class Scene:
+    particles: SphParticles
+    domain_lo: np.ndarray
+    domain_hi: np.ndarray
+    periodic: np.ndarray  # (3,) bool
+    outflow_faces: list  # e.g. ["x+"]: leaving there is outflow, elsewhere it is an escape
+    water_height: float
+    sound_speed: float
+    motions: dict = field(default_factory=dict)  # body index -> prescribed motion
+    probes: dict = field(default_factory=dict)  # gauge name -> probe point
+    body_force: np.ndarray = field(default_factory=lambda: np.zeros(3))  # added to gravity
+
+
+def _hydrostatic_fluid(pts, surface_z, case, sound_speed):
+    rho0 = case.fluid.rest_density
+    b = tait_stiffness(sound_speed, rho0, case.fluid.eos_exponent)
+    g = abs(case.gravity.z)
+    p = rho0 * g * np.clip(surface_z - pts[:, 2], 0.0, None)
+    return np.array([tait_density(pi, rho0, b, case.fluid.eos_exponent) for pi in p])
+
+
+def _assemble(case, fluid_pts, fluid_rho, walls, moving=None):
+    """walls: array of fixed boundary points; moving: array of gate points (or None)."""
+    dim = case.case.dim
+    dx = case.sph.dx
+    rho0 = case.fluid.rest_density
+    moving = np.zeros((0, 3)) if moving is None else moving
+    pos = np.vstack([fluid_pts, walls, moving])
+    n_f, n_w, n_m = len(fluid_pts), len(walls), len(moving)
+    kind = np.concatenate([np.full(n_f, FLUID), np.full(n_w, WALL), np.full(n_m, MOVING_WALL)])
+    rho = np.concatenate([fluid_rho, np.full(n_w + n_m, rho0)])
+    mass = np.full(len(pos), rho0 * dx**dim)
+    body = np.where(kind == MOVING_WALL, 0, -1)
+    return SphParticles.from_arrays(pos, np.zeros_like(pos), rho, mass, kind, body)
+
+
+def _c0(case, height, velocity_scale=0.0):
+    if case.fluid.sound_speed is not None:
+        return case.fluid.sound_speed
+    return default_sound_speed(case.gravity.z if case.gravity.z else 9.81, height, velocity_scale)
+
+
+def build_tank(case: Case) -> Scene:
+    g: TankGeometry = case.geometry
+    dim, dx = case.case.dim, case.sph.dx
+    thick = case.sph.wall_layers * dx
+    depth = g.tank_depth if dim == 3 else 0.0
+    tank_h = g.tank_height or 1.2 * g.water_height
+    c0 = _c0(case, g.water_height)
+    fluid = fill_box((0, 0, 0), (g.tank_width, depth, g.water_height), dx, dim)
+    walls = shell((0, 0, 0), (g.tank_width, depth, tank_h), thick, dx, dim)
+    parts = _assemble(case, fluid, _hydrostatic_fluid(fluid, g.water_height, case, c0), walls)
+    lo = np.array([-thick, -thick if dim == 3 else 0.0, -thick])
+    hi = np.array([g.tank_width + thick, depth + thick if dim == 3 else 0.0,
+                   tank_h * (1 + DOMAIN_HEADROOM)])
+    probe = np.array([0.5 * g.tank_width, 0.5 * depth, 0.0])
+    return Scene(parts, lo, hi, np.zeros(3, bool), [], g.water_height, c0,
+                 probes={"p_bottom": probe})
+
+
+def build_dam_break(case: Case) -> Scene:
+    g: DamBreakGeometry = case.geometry
+    dim, dx = case.case.dim, case.sph.dx
+    thick = case.sph.wall_layers * dx
+    depth = g.tank_depth if dim == 3 else 0.0
+    tank_h = g.tank_height or 1.2 * g.column_height
+    c0 = _c0(case, g.column_height)
+    fluid = fill_box((0, 0, 0), (g.column_width, depth, g.column_height), dx, dim)
+    walls = shell((0, 0, 0), (g.tank_length, depth, tank_h), thick, dx, dim)
+    outflow = []
+    if g.open_end:
+        walls = walls[walls[:, 0] < g.tank_length]  # drop the far wall, keep the floor under it
+        outflow = ["x+"]
+    gate = None
+    motions = {}
+    if g.gate:
+        gate = fill_box((g.column_width, 0, 0), (g.column_width + thick, depth, tank_h), dx, dim)
+        motions[0] = LinearLift(g.gate_lift_height, g.gate_lift_duration)
+    parts = _assemble(case, fluid, _hydrostatic_fluid(fluid, g.column_height, case, c0), walls, gate)
+    lo = np.array([-thick, -thick if dim == 3 else 0.0, -thick])
+    hi = np.array([g.tank_length + (0 if g.open_end else thick),
+                   depth + thick if dim == 3 else 0.0, tank_h * (1 + DOMAIN_HEADROOM)])
+    return Scene(parts, lo, hi, np.zeros(3, bool), outflow, g.column_height, c0, motions)
+
+
+def build_channel(case: Case) -> Scene:
+    g: ChannelGeometry = case.geometry
+    dim, dx = case.case.dim, case.sph.dx
+    thick = case.sph.wall_layers * dx
+    length = g.length or 16 * dx
+    depth = (g.depth or 16 * dx) if dim == 3 else 0.0
+    d = g.half_width
+    nu = case.fluid.viscosity / case.fluid.rest_density
+    u_max = g.body_force * d**2 / (2 * nu) if nu > 0 else 0.0
+    c0 = case.fluid.sound_speed or 10.0 * max(u_max, np.sqrt(g.body_force * d))
+    fluid = fill_box((0, 0, -d), (length, depth, d), dx, dim)
+    walls = np.vstack([fill_box((0, 0, -d - thick), (length, depth, -d), dx, dim),
+                       fill_box((0, 0, d), (length, depth, d + thick), dx, dim)])
+    rho = np.full(len(fluid), case.fluid.rest_density)
+    parts = _assemble(case, fluid, rho, walls)
+    periodic = np.array([True, dim == 3, False])
+    lo = np.array([0.0, 0.0, -d - thick - dx])
+    hi = np.array([length, depth, d + thick + dx])
+    return Scene(parts, lo, hi, periodic, [], 2 * d, c0,
+                 body_force=np.array([g.body_force, 0.0, 0.0]))
+
+
+BUILDERS = {"hydrostatic": build_tank, "dam-break": build_dam_break, "channel": build_channel}
+
+
+def build_scene(case: Case) -> Scene:
+    return BUILDERS[case.geometry.kind](case)

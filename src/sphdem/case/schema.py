@@ -1,0 +1,307 @@
+"""The case schema: every parameter with its unit, default and allowed range, in one place.
+
+A case is a TOML file. It is validated here before anything runs; a bad key, type or value is a
+`CaseError` whose message names the key and says what is allowed.
+"""
+from __future__ import annotations
+
+import math
+import tomllib
+import warnings
+from importlib import resources
+from pathlib import Path
+from typing import Annotated, Literal, Union
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+Finite = Annotated[float, Field(allow_inf_nan=False)]
+
+#: a case may not ask for more SPH particles than this (a typo in dx is the usual cause)
+MAX_PARTICLES = 20_000_000
+
+
+class CaseError(ValueError):
+    """A case that cannot run, with a message that names the key and the fix."""
+
+
+class Section(BaseModel):
+    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+
+
+class CaseInfo(Section):
+    name: str = Field("case", min_length=1, description="name of the case")
+    dim: Literal[2, 3] = Field(2, description="spatial dimension (2D runs in the x-z plane)")
+    description: str = ""
+
+
+class FluidSection(Section):
+    rest_density: Positive = Field(1000.0, description="rho0 [kg/m^3]")
+    viscosity: NonNegative = Field(1.0e-3, description="mu0, dynamic (plastic) viscosity [Pa s]")
+    sound_speed: Positive | None = Field(
+        None, description="c0 [m/s]; default 10 sqrt(2 g H) with H the highest water column")
+    eos_exponent: Positive = Field(7.0, description="lambda of the Tait law (Eq. 18)")
+
+
+class SphSection(Section):
+    dx: Positive = Field(0.01, description="initial particle spacing L0 [m]")
+    h_factor: Positive = Field(1.3, description="h = h_factor * dx, in (1, 1.5]")
+    kernel: Literal["cubic", "wendland"] = "cubic"
+    density_diffusion: Literal["fourtakas", "molteni", "none"] = "fourtakas"
+    delta: NonNegative = Field(0.1, description="density-diffusion coefficient")
+    artificial_viscosity: NonNegative = Field(0.0, description="Monaghan alpha")
+    viscous_operator: Literal["morris", "stress", "none"] = Field(
+        "morris", description="laminar viscosity: Morris (1997) or the stress tensor of Eqs. 5-8")
+    wall_layers: Annotated[int, Field(ge=1, le=10)] = Field(
+        3, description="layers of boundary particles")
+    skin: NonNegative = Field(0.1, description="Verlet-list skin as a fraction of the support 2h")
+
+    @field_validator("h_factor")
+    @classmethod
+    def _h_factor_range(cls, v):
+        if not (1.0 < v <= 1.5):
+            raise ValueError(f"must lie in (1, 1.5] (paper Eq. 6 text), got {v}; 1.3 is the default")
+        if v < 1.2:
+            warnings.warn(f"sph.h_factor = {v} gives few neighbours; 1.3 is recommended",
+                          stacklevel=2)
+        return v
+
+
+class RheologySection(Section):
+    model: Literal["newtonian", "bingham"] = "newtonian"
+    yield_stress_model: Literal["constant", "mohr-coulomb"] = Field(
+        "mohr-coulomb", description="how tau_y is set when model = bingham")
+    yield_stress: NonNegative = Field(0.0, description="tau_y for the constant model [Pa]")
+    regularisation: Annotated[float, Field(gt=0, le=1e6, allow_inf_nan=False)] = Field(
+        500.0, description="Papanastasiou m [s], Eq. 15")
+    cohesion: NonNegative = Field(0.0, description="c of the Mohr-Coulomb yield stress [Pa]")
+    friction_coefficient: NonNegative = Field(0.6, description="tan(phi) of the grains")
+
+
+class TimeSection(Section):
+    end: Positive = Field(1.0, description="simulated time to reach [s]")
+    cfl: Annotated[float, Field(gt=0, le=1.0, allow_inf_nan=False)] = Field(
+        0.1, description="CFL number of Eq. 36-37")
+    output_interval: Positive = Field(0.05, description="time between series rows and VTK [s]")
+    checkpoint_interval: Positive = Field(0.25, description="time between checkpoints [s]")
+    dt_floor: Positive = Field(1e-9, description="a step below this stops the run [s]")
+    max_steps: Annotated[int, Field(ge=1)] | None = Field(None, description="stop after this many steps")
+
+
+class OutputSection(Section):
+    vtk: bool = True
+    progress: bool = True
+
+
+class Gravity(Section):
+    x: Finite = 0.0
+    y: Finite = 0.0
+    z: Finite = -9.81
+
+
+class TankGeometry(Section):
+    """A rectangular tank open at the top, filled with still water."""
+
+    kind: Literal["hydrostatic"] = "hydrostatic"
+    tank_width: Positive = 0.3
+    tank_depth: Positive = Field(0.1, description="extent along y (3D only) [m]")
+    water_height: Positive = 0.3
+    tank_height: Positive | None = Field(None, description="default: 1.2 x water_height")
+
+
+class DamBreakGeometry(Section):
+    """A water column at the back (x = 0) of a closed tank, released at t = 0."""
+
+    kind: Literal["dam-break"] = "dam-break"
+    column_width: Positive = 1.0
+    column_height: Positive = 2.0
+    tank_length: Positive = 4.0
+    tank_height: Positive | None = Field(None, description="default: 1.2 x column_height")
+    tank_depth: Positive = Field(0.1, description="extent along y (3D only) [m]")
+    gate: bool = Field(False, description="hold the column behind a gate at x = column_width")
+    gate_lift_height: Positive = Field(0.05, description="the gate rises by this much [m]")
+    gate_lift_duration: Positive = Field(0.05, description="... over this time [s]")
+    open_end: bool = Field(False, description="no wall at x = tank_length: water leaving there "
+                                              "is removed and counted as outflow")
+
+
+class ChannelGeometry(Section):
+    """Plane channel between walls at z = -d and z = +d, periodic along x (and y in 3D),
+    driven by a body force along x."""
+
+    kind: Literal["channel"] = "channel"
+    half_width: Positive = 0.5
+    length: Positive | None = Field(None, description="periodic length; default 16 dx")
+    depth: Positive | None = Field(None, description="periodic extent along y in 3D; default 16 dx")
+    body_force: Positive = Field(1.0, description="driving acceleration F along x [m/s^2]")
+
+
+Geometry = Annotated[Union[TankGeometry, DamBreakGeometry, ChannelGeometry],
+                     Field(discriminator="kind")]
+
+
+class Case(Section):
+    case: CaseInfo = CaseInfo()
+    geometry: Geometry = TankGeometry()
+    fluid: FluidSection = FluidSection()
+    sph: SphSection = SphSection()
+    rheology: RheologySection = RheologySection()
+    time: TimeSection = TimeSection()
+    output: OutputSection = OutputSection()
+    gravity: Gravity = Gravity()
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        g = self.geometry
+        dx = self.sph.dx
+        if isinstance(g, TankGeometry):
+            if g.tank_height is not None and g.tank_height < g.water_height:
+                raise ValueError(f"geometry.tank_height ({g.tank_height}) is below "
+                                 f"geometry.water_height ({g.water_height}): the tank does not "
+                                 "contain its water; raise tank_height")
+            _resolved(g.water_height, dx, "geometry.water_height")
+            _resolved(g.tank_width, dx, "geometry.tank_width")
+        elif isinstance(g, DamBreakGeometry):
+            if g.column_width >= g.tank_length:
+                raise ValueError(f"geometry.column_width ({g.column_width}) must be smaller than "
+                                 f"geometry.tank_length ({g.tank_length})")
+            if g.tank_height is not None and g.tank_height < g.column_height:
+                raise ValueError(f"geometry.tank_height ({g.tank_height}) is below "
+                                 f"geometry.column_height ({g.column_height}): the tank does not "
+                                 "contain its water; raise tank_height")
+            _resolved(g.column_width, dx, "geometry.column_width")
+            _resolved(g.column_height, dx, "geometry.column_height")
+        elif isinstance(g, ChannelGeometry):
+            _resolved(2 * g.half_width, dx, "geometry.half_width (x2)")
+        if self.case.dim == 3 and hasattr(g, "tank_depth"):
+            _resolved(g.tank_depth, dx, "geometry.tank_depth")
+        n = estimated_particle_count(self)
+        if n > MAX_PARTICLES:
+            raise ValueError(f"sph.dx = {dx} gives about {n:.3g} particles, above the limit of "
+                             f"{MAX_PARTICLES:.0e}: use a larger sph.dx")
+        return self
+
+    # ---- derived quantities -------------------------------------------------------------
+    @property
+    def smoothing_length(self) -> float:
+        return self.sph.h_factor * self.sph.dx
+
+    def gravity_vector(self):
+        return (self.gravity.x, self.gravity.y, self.gravity.z)
+
+
+def _resolved(length: float, dx: float, key: str, minimum: int = 4) -> None:
+    if length / dx < minimum:
+        raise ValueError(f"{key} = {length} spans only {length / dx:.2g} particles of "
+                         f"sph.dx = {dx}; it needs at least {minimum}: reduce sph.dx")
+
+
+def estimated_particle_count(case: Case) -> float:
+    g = case.geometry
+    dx = case.sph.dx
+    depth = 1.0
+    if isinstance(g, TankGeometry):
+        area = (g.tank_width + 6 * dx) * ((g.tank_height or 1.2 * g.water_height) + 3 * dx)
+        if case.case.dim == 3:
+            depth = g.tank_depth + 6 * dx
+    elif isinstance(g, DamBreakGeometry):
+        area = (g.tank_length + 6 * dx) * ((g.tank_height or 1.2 * g.column_height) + 3 * dx)
+        if case.case.dim == 3:
+            depth = g.tank_depth + 6 * dx
+    else:
+        area = (g.length or 16 * dx) * (2 * g.half_width + 6 * dx)
+        if case.case.dim == 3:
+            depth = g.depth or 16 * dx
+    count = area / dx**2
+    if case.case.dim == 3:
+        count *= depth / dx
+    return count if math.isfinite(count) else float("inf")
+
+
+# ---- loading ------------------------------------------------------------------------------
+def format_validation_error(err: ValidationError) -> str:
+    lines = []
+    for e in err.errors():
+        key = ".".join(str(p) for p in e["loc"] if not isinstance(p, int) or True)
+        msg = e["msg"]
+        if e["type"] == "extra_forbidden":
+            msg = "unknown key (check the spelling; `sphdem cases --schema` lists the keys)"
+        elif e["type"] == "missing":
+            msg = "required key is missing"
+        value = e.get("input")
+        shown = "" if isinstance(value, dict) or value is None else f" (got {value!r})"
+        lines.append(f"  {key or '<case>'}: {msg}{shown}")
+    return "invalid case:\n" + "\n".join(lines)
+
+
+def case_from_dict(data: dict) -> Case:
+    if not isinstance(data, dict):
+        raise CaseError("invalid case: the top level must be a table of sections")
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("default")
+            return Case.model_validate(data)
+    except ValidationError as err:
+        raise CaseError(format_validation_error(err)) from None
+
+
+BUILTIN = resources.files("sphdem.case") / "builtin"
+
+
+def builtin_case_names() -> list[str]:
+    return sorted(p.name[:-5] for p in BUILTIN.iterdir() if p.name.endswith(".toml"))
+
+
+def builtin_case_path(name: str):
+    return BUILTIN / f"{name}.toml"
+
+
+def read_toml(source) -> dict:
+    try:
+        if isinstance(source, (str, Path)) and not str(source).endswith(".toml"):
+            if str(source) in builtin_case_names():
+                return tomllib.loads(builtin_case_path(str(source)).read_text())
+            raise CaseError(f"unknown case '{source}': give a built-in name "
+                            f"({', '.join(builtin_case_names())}) or a .toml file")
+        path = Path(source)
+        if not path.exists():
+            raise CaseError(f"case file '{path}' does not exist")
+        return tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as err:
+        raise CaseError(f"case file '{source}' is not valid TOML: {err}") from None
+
+
+def parse_value(text: str):
+    """A --set value: TOML scalar syntax (numbers, true/false, "strings", [arrays]); a bare word is
+    taken as a string."""
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def apply_overrides(data: dict, overrides: list[str]) -> dict:
+    for item in overrides or []:
+        if "=" not in item:
+            raise CaseError(f"--set '{item}': expected key=value, e.g. sph.dx=0.01")
+        key, text = item.split("=", 1)
+        parts = key.strip().split(".")
+        if not all(parts):
+            raise CaseError(f"--set '{item}': the key '{key}' is malformed")
+        node = data
+        for p in parts[:-1]:
+            node = node.setdefault(p, {})
+            if not isinstance(node, dict):
+                raise CaseError(f"--set '{item}': '{p}' is a value, not a section")
+        node[parts[-1]] = parse_value(text.strip())
+    return data
+
+
+def load_case(source, overrides: list[str] | None = None) -> Case:
+    """Read a built-in name or a TOML file, apply `key=value` overrides, and validate."""
+    if isinstance(source, dict):
+        data = source
+    else:
+        data = read_toml(source)
+    return case_from_dict(apply_overrides(data, overrides or []))

@@ -1,0 +1,100 @@
+"""Command line: sphdem run | cases | report | sweep | bench."""
+import argparse
+import sys
+from pathlib import Path
+
+from .case.schema import CaseError, builtin_case_names, load_case, read_toml
+
+
+def _cmd_run(args) -> int:
+    from .runner import RunDirectoryError, run_case
+    from .step import InstabilityError
+
+    try:
+        case = load_case(args.case, args.set) if args.case else None
+        out = Path(args.out or f"runs/{case.case.name if case else 'run'}")
+        summary = run_case(case, out, overwrite=args.overwrite, restart=args.restart,
+                           progress=not args.quiet)
+    except (CaseError, RunDirectoryError) as err:
+        print(f"sphdem: {err}", file=sys.stderr)
+        return 2
+    except InstabilityError as err:
+        print(f"sphdem: the run became unstable and stopped:\n{err}", file=sys.stderr)
+        return 3
+    print(f"{summary['case']}: {summary['status']} at t = {summary['time']:.4g} s after "
+          f"{summary['steps']} steps in {summary['wall_seconds']:.1f} s "
+          f"({summary['particle_steps_per_second'] / 1e6:.2f} M particle-steps/s); "
+          f"results in {out}")
+    return 0 if summary["status"] in ("completed", "stopped at time.max_steps") else 130
+
+
+def _cmd_cases(args) -> int:
+    for name in builtin_case_names():
+        data = read_toml(name)
+        print(f"{name:24s} {data.get('case', {}).get('description', '')}")
+    return 0
+
+
+def _cmd_report(args) -> int:
+    from .report import make_report
+
+    try:
+        figures = make_report(Path(args.dir), reference=args.reference)
+    except FileNotFoundError as err:
+        print(f"sphdem: {err}", file=sys.stderr)
+        return 2
+    for f in figures:
+        print(f)
+    return 0
+
+
+def _cmd_bench(args) -> int:
+    from .bench import run_benchmarks
+
+    return run_benchmarks(args.suite, quick=args.quick)
+
+
+def _cmd_sweep(args) -> int:
+    print("sphdem sweep: parameter sweeps arrive with the paper's cases (issue 5)", file=sys.stderr)
+    return 2
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="sphdem", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+    run = sub.add_parser("run", help="run a built-in case or a TOML case file")
+    run.add_argument("case", nargs="?", help="built-in case name or .toml file "
+                     "(may be left out with --restart)")
+    run.add_argument("--out", help="run directory (default runs/<case name>)")
+    run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                     help="override a case key, e.g. --set sph.dx=0.01 (repeatable)")
+    run.add_argument("--restart", action="store_true", help="continue from the last checkpoint")
+    run.add_argument("--overwrite", action="store_true", help="replace a non-empty run directory")
+    run.add_argument("--quiet", action="store_true", help="no progress display")
+    run.set_defaults(func=_cmd_run)
+    cases = sub.add_parser("cases", help="list the built-in cases")
+    cases.set_defaults(func=_cmd_cases)
+    report = sub.add_parser("report", help="plot the results of a run directory")
+    report.add_argument("dir")
+    report.add_argument("--reference", help="measured profile CSV (x,z) to compare against")
+    report.set_defaults(func=_cmd_report)
+    bench = sub.add_parser("bench", help="throughput benchmarks")
+    bench.add_argument("suite", nargs="?", default="sph", choices=["sph"])
+    bench.add_argument("--quick", action="store_true", help="small sizes, for a smoke check")
+    bench.set_defaults(func=_cmd_bench)
+    sweep = sub.add_parser("sweep", help="run a parameter sweep")
+    sweep.add_argument("sweep")
+    sweep.set_defaults(func=_cmd_sweep)
+    return parser
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    if args.command == "run" and not args.case and not args.restart:
+        print("sphdem run: give a CASE (see `sphdem cases`), or --restart with --out", file=sys.stderr)
+        return 2
+    return args.func(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

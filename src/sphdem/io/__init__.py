@@ -1,0 +1,1 @@
+"""Run-directory outputs: time series, ParaView files, checkpoints, summary."""

@@ -1,0 +1,214 @@
+"""Neighbour search: a cell list built by counting sort, and Verlet lists with a skin.
+
+Positions are always (N, 3) float64; in 2D the y column is zero and the grid has one cell along y,
+so the same compiled code serves 2D and 3D. A periodic axis is marked by a positive entry of
+`box_length`; distances along it follow the minimum-image convention.
+
+The neighbour list is a fixed-width table (N, capacity). When a particle has more neighbours than
+the capacity, the build reports the largest count and the caller grows the table and builds again:
+nothing is ever dropped silently.
+"""
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit, prange
+
+
+@dataclass
+class CellGrid:
+    """A regular grid of cubic cells covering the particles at build time."""
+
+    origin: np.ndarray  # (3,) lower corner
+    cell_size: float
+    shape: np.ndarray  # (3,) int64 cells per axis
+    box_length: np.ndarray  # (3,) periodic length, 0 on open axes
+
+    @property
+    def count(self) -> int:
+        return int(np.prod(self.shape))
+
+
+def make_grid(pos: np.ndarray, cell_size: float, domain_lo: np.ndarray, domain_hi: np.ndarray,
+              periodic: np.ndarray, dim: int) -> CellGrid:
+    """Grid with cells no smaller than `cell_size`: periodic axes span the domain exactly,
+    open axes span the particles' bounding box."""
+    origin = np.zeros(3)
+    shape = np.ones(3, dtype=np.int64)
+    box_length = np.zeros(3)
+    active_axes = (0, 2) if dim == 2 else (0, 1, 2)
+    for axis in active_axes:
+        if periodic[axis]:
+            length = domain_hi[axis] - domain_lo[axis]
+            n = int(np.floor(length / cell_size))
+            if n < 3:
+                raise ValueError(
+                    f"periodic axis {axis} is {length:g} m long, shorter than 3 interaction "
+                    f"radii ({3 * cell_size:g} m): lengthen the domain along it")
+            origin[axis] = domain_lo[axis]
+            shape[axis] = n
+            box_length[axis] = length
+        else:
+            lo = pos[:, axis].min() if len(pos) else 0.0
+            hi = pos[:, axis].max() if len(pos) else 0.0
+            origin[axis] = lo - 1e-9 * max(1.0, abs(lo))
+            shape[axis] = max(1, int(np.floor((hi - origin[axis]) / cell_size)) + 1)
+    if dim == 2:
+        origin[1] = pos[:, 1].min() if len(pos) else 0.0
+    cells = int(np.prod(shape))
+    if cells > 200_000_000:
+        raise ValueError(f"the cell grid would have {cells} cells: particles are spread far apart "
+                         "(one has probably escaped the domain)")
+    return CellGrid(origin, float(cell_size), shape, box_length)
+
+
+@njit(cache=True)
+def _cell_coordinate(x, origin, cell_size, n, periodic_length):
+    c = int(np.floor((x - origin) / cell_size))
+    if periodic_length > 0.0:
+        c = c % n
+    elif c < 0:
+        c = 0
+    elif c >= n:
+        c = n - 1
+    return c
+
+
+@njit(cache=True)
+def cell_ids(pos, origin, cell_size, shape, box_length):
+    """Linear cell index of each particle (x fastest)."""
+    n = pos.shape[0]
+    ids = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        cx = _cell_coordinate(pos[i, 0], origin[0], cell_size, shape[0], box_length[0])
+        cy = _cell_coordinate(pos[i, 1], origin[1], cell_size, shape[1], box_length[1])
+        cz = _cell_coordinate(pos[i, 2], origin[2], cell_size, shape[2], box_length[2])
+        ids[i] = cx + shape[0] * (cy + shape[1] * cz)
+    return ids
+
+
+@njit(cache=True)
+def counting_sort(ids, n_cells):
+    """Counting sort by cell: returns (order, cell_start) with the particles of cell c at
+    order[cell_start[c]:cell_start[c+1]], in their original relative order (stable)."""
+    counts = np.zeros(n_cells + 1, dtype=np.int64)
+    for i in range(ids.shape[0]):
+        counts[ids[i] + 1] += 1
+    for c in range(n_cells):
+        counts[c + 1] += counts[c]
+    cell_start = counts.copy()
+    fill = counts[:-1].copy()
+    order = np.empty(ids.shape[0], dtype=np.int64)
+    for i in range(ids.shape[0]):
+        c = ids[i]
+        order[fill[c]] = i
+        fill[c] += 1
+    return order, cell_start
+
+
+@njit(cache=True, inline="always")
+def minimum_image(d, length):
+    """Shortest signed separation along a periodic axis of the given length (0: open axis)."""
+    if length > 0.0:
+        half = 0.5 * length
+        if d > half:
+            d -= length
+        elif d < -half:
+            d += length
+    return d
+
+
+@njit(cache=True, parallel=True)
+def fill_neighbor_table(query_pos, target_pos, order, cell_start, origin, cell_size, shape,
+                        box_length, cutoff, exclude_self, table, counts):
+    """For each query point, the target indices closer than `cutoff` (strictly), via the cell list.
+
+    Writes at most table.shape[1] entries per query and the true count into `counts`;
+    returns the largest count so that the caller can detect an overflow.
+    """
+    n_query = query_pos.shape[0]
+    capacity = table.shape[1]
+    cutoff2 = cutoff * cutoff
+    largest = 0
+    for i in prange(n_query):
+        xi = query_pos[i, 0]
+        yi = query_pos[i, 1]
+        zi = query_pos[i, 2]
+        cx = _cell_coordinate(xi, origin[0], cell_size, shape[0], box_length[0])
+        cy = _cell_coordinate(yi, origin[1], cell_size, shape[1], box_length[1])
+        cz = _cell_coordinate(zi, origin[2], cell_size, shape[2], box_length[2])
+        found = 0
+        for dz in range(-1, 2):
+            kz = cz + dz
+            if box_length[2] > 0.0:
+                kz = kz % shape[2]
+            elif kz < 0 or kz >= shape[2]:
+                continue
+            for dy in range(-1, 2):
+                ky = cy + dy
+                if box_length[1] > 0.0:
+                    ky = ky % shape[1]
+                elif ky < 0 or ky >= shape[1]:
+                    continue
+                for dx in range(-1, 2):
+                    kx = cx + dx
+                    if box_length[0] > 0.0:
+                        kx = kx % shape[0]
+                    elif kx < 0 or kx >= shape[0]:
+                        continue
+                    cell = kx + shape[0] * (ky + shape[1] * kz)
+                    for s in range(cell_start[cell], cell_start[cell + 1]):
+                        j = order[s]
+                        if exclude_self and j == i:
+                            continue
+                        rx = minimum_image(xi - target_pos[j, 0], box_length[0])
+                        ry = minimum_image(yi - target_pos[j, 1], box_length[1])
+                        rz = minimum_image(zi - target_pos[j, 2], box_length[2])
+                        if rx * rx + ry * ry + rz * rz < cutoff2:
+                            if found < capacity:
+                                table[i, found] = j
+                            found += 1
+        counts[i] = found
+    for i in range(n_query):
+        if counts[i] > largest:
+            largest = counts[i]
+    return largest
+
+
+class NeighborTable:
+    """Neighbours of every query point among a target set, within cutoff = support + skin."""
+
+    def __init__(self, capacity: int = 48):
+        self.table = np.zeros((0, capacity), dtype=np.int32)
+        self.counts = np.zeros(0, dtype=np.int32)
+
+    def build(self, query_pos, target_pos, grid: CellGrid, order, cell_start, cutoff: float,
+              exclude_self: bool) -> None:
+        n = query_pos.shape[0]
+        capacity = self.table.shape[1]
+        while True:
+            if self.table.shape[0] < n or self.table.shape[1] != capacity:
+                self.table = np.zeros((n, capacity), dtype=np.int32)
+                self.counts = np.zeros(n, dtype=np.int32)
+            largest = fill_neighbor_table(query_pos, target_pos, order, cell_start, grid.origin,
+                                          grid.cell_size, grid.shape, grid.box_length, cutoff,
+                                          exclude_self, self.table, self.counts)
+            if largest <= capacity:
+                break
+            capacity = int(largest * 1.25) + 4  # grow and rebuild: never truncate
+        self.table = self.table[:n] if self.table.shape[0] != n else self.table
+
+    @property
+    def capacity(self) -> int:
+        return self.table.shape[1]
+
+
+def brute_force_pairs(pos: np.ndarray, cutoff: float, box_length: np.ndarray) -> set:
+    """The oracle: every (i, j), i != j, with minimum-image distance < cutoff, by O(N^2) search."""
+    d = pos[:, None, :] - pos[None, :, :]
+    for axis in range(3):
+        if box_length[axis] > 0:
+            d[..., axis] -= box_length[axis] * np.round(d[..., axis] / box_length[axis])
+    r2 = np.einsum("ijk,ijk->ij", d, d)
+    np.fill_diagonal(r2, np.inf)
+    i, j = np.nonzero(r2 < cutoff * cutoff)
+    return set(zip(i.tolist(), j.tolist()))

@@ -1,0 +1,245 @@
+"""The run loop: a run directory, outputs as the run goes, checkpoints, restart and progress."""
+import json
+import shutil
+import signal
+import sys
+import time
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import tomli_w
+
+from .analysis.gauges import CASE_GAUGE_NAMES, DIAGNOSTIC_NAMES, case_gauges, channel_profile, diagnostics
+from .case.schema import Case, case_from_dict
+from .io.checkpoint import checkpoint_files, latest_valid_checkpoint, read_checkpoint, write_checkpoint
+from .io.series import SeriesWriter
+from .io.vtk import PvdSeries, write_points
+from .progress import Progress
+from .simulation import Simulation
+from .state import FLUID
+from .step import InstabilityError
+
+#: checkpoints kept in a run directory (older ones are removed)
+CHECKPOINTS_KEPT = 2
+
+
+class RunDirectoryError(RuntimeError):
+    pass
+
+
+def resolved_case_dict(case: Case, sim: Simulation) -> dict:
+    data = case.model_dump(mode="json", exclude_none=True)
+    data["fluid"]["sound_speed"] = float(sim.sound_speed)
+    return data
+
+
+#: sections that a restart may change (how long to run and what to write), not the physics
+RESTART_MUTABLE = ("time", "output")
+
+
+def restart_case(requested: Case | None, saved: Case) -> Case:
+    """The case a restart continues with: the requested one, whose physics must equal the
+    checkpoint's; only the sections in RESTART_MUTABLE may differ."""
+    if requested is None:
+        return saved
+    a = requested.model_dump(mode="json", exclude=set(RESTART_MUTABLE))
+    b = saved.model_dump(mode="json", exclude=set(RESTART_MUTABLE))
+    a["fluid"]["sound_speed"] = b["fluid"]["sound_speed"] if a["fluid"].get("sound_speed") is None \
+        else a["fluid"]["sound_speed"]
+    diffs = [f"{sec}.{k}" for sec in b for k in b[sec]
+             if isinstance(b[sec], dict) and a.get(sec, {}).get(k) != b[sec][k]]
+    if diffs:
+        raise RunDirectoryError("--restart: the case differs from the checkpoint's in "
+                                f"{', '.join(diffs)}; only {', '.join(RESTART_MUTABLE)} may change")
+    return requested
+
+
+def prepare_directory(out: Path, overwrite: bool, restart: bool) -> None:
+    out = Path(out)
+    if out.exists() and not restart:
+        if any(out.iterdir()):
+            if not overwrite:
+                raise RunDirectoryError(f"run directory '{out}' is not empty: choose another --out, "
+                                        "pass --overwrite to replace it, or --restart to continue it")
+            shutil.rmtree(out)
+    try:
+        (out / "vtk").mkdir(parents=True, exist_ok=True)
+        (out / "checkpoints").mkdir(exist_ok=True)
+        probe = out / ".write-test"
+        probe.write_bytes(b"\0" * 65536)
+        probe.unlink()
+    except OSError as err:
+        raise RunDirectoryError(f"cannot write to run directory '{out}': {err.strerror or err}. "
+                                "Choose a writable --out with free space") from None
+
+
+class Runner:
+    """Runs a Simulation into a run directory."""
+
+    def __init__(self, case: Case, out: Path, overwrite: bool = False, restart: bool = False,
+                 progress: bool | None = None):
+        self.out = Path(out)
+        if restart:
+            ckpt = latest_valid_checkpoint(self.out / "checkpoints")
+            if ckpt is None:
+                raise RunDirectoryError(f"--restart: no complete checkpoint in '{self.out}/checkpoints'")
+            arrays, scalars, case_text = read_checkpoint(ckpt)
+            case = restart_case(case, case_from_dict(tomllib.loads(case_text)))
+        prepare_directory(self.out, overwrite, restart)
+        self.case = case
+        self.sim = Simulation(case)
+        self.sim.on_failure = self._save_failure_state
+        self.case_text = tomli_w.dumps(resolved_case_dict(case, self.sim))
+        (self.out / "case.toml").write_text(self.case_text)
+        self.columns = DIAGNOSTIC_NAMES + ["wall_time", "steps_per_second"] + \
+            CASE_GAUGE_NAMES.get(case.geometry.kind, [])
+        self.output_index = 0
+        self.next_output = 0.0
+        self.next_checkpoint = case.time.checkpoint_interval
+        self.wall_before = 0.0
+        self.pvd = {s: PvdSeries(self.out / f"{s}.pvd") for s in ("fluid", "boundary")}
+        resume_step = None
+        if restart:
+            self.sim.restore(arrays, scalars)
+            self.output_index = int(scalars["output_index"])
+            self.next_output = float(scalars["next_output"])
+            self.next_checkpoint = float(scalars["next_checkpoint"])
+            self.wall_before = float(scalars["wall_seconds"])
+            resume_step = self.sim.step
+            for s in self.pvd:
+                self.pvd[s] = PvdSeries.read(self.out / f"{s}.pvd")
+                self.pvd[s].truncate(self.sim.time)
+        self.series = SeriesWriter(self.out / "series.csv", self.columns, resume_step)
+        self.show_progress = case.output.progress if progress is None else progress
+        self.start_wall = time.perf_counter()
+        self.start_step = self.sim.step
+        self.status = "running"
+        self.message = ""
+
+    # ---- outputs ------------------------------------------------------------------------
+    def wall_seconds(self) -> float:
+        return self.wall_before + time.perf_counter() - self.start_wall
+
+    def write_output(self) -> None:
+        sim = self.sim
+        row = diagnostics(sim)
+        row.update(case_gauges(sim))
+        wall = self.wall_seconds()
+        row["wall_time"] = wall
+        steps = sim.step - self.start_step
+        row["steps_per_second"] = steps / max(time.perf_counter() - self.start_wall, 1e-9)
+        self.series.append(row)
+        if self.case.output.vtk:
+            self.write_vtk(f"{self.output_index:06d}")
+        self.output_index += 1
+        self.next_output += self.case.time.output_interval
+
+    def write_vtk(self, tag: str) -> None:
+        p = self.sim.particles
+        for set_name, mask in (("fluid", p.kind == FLUID), ("boundary", p.kind != FLUID)):
+            name = f"vtk/{set_name}_{tag}.vtu"
+            write_points(self.out / name, p.pos[mask], {
+                "velocity": p.vel[mask], "density": p.rho[mask], "pressure": p.pressure[mask],
+                "id": p.pid[mask], "kind": p.kind[mask].astype(np.int32)})
+            if tag[0].isdigit():
+                self.pvd[set_name].add(self.sim.time, name)
+
+    def write_checkpoint(self) -> Path:
+        sim = self.sim
+        scalars = dict(sim.state_scalars(), output_index=self.output_index,
+                       next_output=self.next_output, next_checkpoint=self.next_checkpoint,
+                       wall_seconds=self.wall_seconds())
+        path = self.out / "checkpoints" / f"checkpoint_{sim.step:09d}.h5"
+        write_checkpoint(path, {"sph": sim.particles.persistent_arrays()}, scalars, self.case_text)
+        for old in checkpoint_files(self.out / "checkpoints")[:-CHECKPOINTS_KEPT]:
+            old.unlink(missing_ok=True)
+        return path
+
+    def _save_failure_state(self, message: str) -> str:
+        try:
+            path = self.write_checkpoint()
+            self.write_vtk("failure")
+            return (f"\nThe last state was saved to {path} and "
+                    f"{self.out}/vtk/fluid_failure.vtu for inspection.")
+        except Exception as err:  # noqa: BLE001 - never mask the original failure
+            return f"\n(saving the last state failed too: {err})"
+
+    def write_summary(self) -> dict:
+        sim = self.sim
+        wall = self.wall_seconds()
+        steps = sim.step
+        n = len(sim.particles)
+        summary = {
+            "case": self.case.case.name, "status": self.status, "message": self.message,
+            "dim": sim.dim, "time": sim.time, "steps": steps,
+            "n_fluid": sim.n_fluid, "n_boundary": n - sim.n_fluid,
+            "outflow_count": sim.outflow_count, "outflow_mass": sim.outflow_mass,
+            "wall_seconds": wall, "phase_seconds": sim.timers.as_dict(),
+            "particle_steps_per_second": n * (steps - self.start_step)
+            / max(time.perf_counter() - self.start_wall, 1e-9),
+            "neighbour_rebuilds": sim.rebuilds, "sound_speed": sim.sound_speed,
+            "smoothing_length": sim.h,
+            "final": {k: v for k, v in {**diagnostics(sim), **case_gauges(sim)}.items()},
+        }
+        if self.case.geometry.kind == "channel":
+            z, u = channel_profile(sim)
+            np.savetxt(self.out / "profile.csv", np.column_stack([z, u]), delimiter=",",
+                       header="y,u", comments="", fmt="%.10g")
+        (self.out / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
+        return summary
+
+    # ---- the loop -----------------------------------------------------------------------
+    def _stop_requested(self, *_):
+        self._interrupted = True
+
+    def run(self) -> dict:
+        sim = self.sim
+        case = self.case
+        self._interrupted = False
+        previous = signal.signal(signal.SIGINT, self._stop_requested) \
+            if _main_thread() else None
+        progress = Progress(case.time.end, enabled=self.show_progress, start_time=sim.time)
+        try:
+            if sim.step == 0:
+                sim.move_boundaries(0.0)
+                self.write_output()
+            while sim.time < case.time.end:
+                if case.time.max_steps is not None and sim.step >= case.time.max_steps:
+                    self.status = "stopped at time.max_steps"
+                    break
+                sim.advance()
+                if sim.time >= self.next_output - 1e-12:
+                    self.write_output()
+                if sim.time >= self.next_checkpoint:
+                    self.next_checkpoint += case.time.checkpoint_interval
+                    self.write_checkpoint()
+                progress.update(sim.time, sim.step, sim.last_dt)
+                if self._interrupted:
+                    self.status = "interrupted"
+                    self.message = "stopped by Ctrl-C; continue with --restart"
+                    break
+            else:
+                self.status = "completed"
+            self.write_checkpoint()
+        except InstabilityError as err:
+            self.status = "failed"
+            self.message = str(err)
+            raise
+        finally:
+            progress.close()
+            if previous is not None:
+                signal.signal(signal.SIGINT, previous)
+            self.write_summary()
+        return json.loads((self.out / "summary.json").read_text())
+
+
+def _main_thread() -> bool:
+    import threading
+
+    return threading.current_thread() is threading.main_thread()
+
+
+def run_case(case: Case, out, overwrite=False, restart=False, progress=None) -> dict:
+    """Run a case into directory `out`; returns the summary."""
+    return Runner(case, Path(out), overwrite=overwrite, restart=restart, progress=progress).run()

@@ -1,0 +1,178 @@
+"""The simulation state and its physics set-up: particles, parameters, neighbours, boundaries.
+The order of a step is in step.py; outputs and the run loop in runner.py."""
+import numpy as np
+
+from .case.builders import build_scene
+from .case.schema import Case
+from .neighbors import NeighborTable, cell_ids, counting_sort, make_grid
+from .sph.eos import tait_stiffness
+from .sph.kernels import KERNEL_IDS, SUPPORT, kernel_normalisation
+from .sph.params import (DIFFUSION_FORMS, STRESS, VISCOUS_OPERATORS, YIELD_MODELS, RheologyParams,
+                         SphParams)
+from .state import FLUID
+from .step import InstabilityError, advance
+from .timers import PhaseTimers
+
+FACES = {(0, -1): "x-", (0, 1): "x+", (1, -1): "y-", (1, 1): "y+", (2, -1): "z-", (2, 1): "z+"}
+
+
+class Simulation:
+    """A fluid simulation built from a validated case."""
+
+    def __init__(self, case: Case):
+        self.case = case
+        self.scene = build_scene(case)
+        self.particles = self.scene.particles
+        self.dim = case.case.dim
+        self.h = case.smoothing_length
+        self.sound_speed = self.scene.sound_speed
+        self.gravity = np.array(case.gravity_vector(), dtype=float) + self.scene.body_force
+        self.domain_lo = self.scene.domain_lo.astype(float)
+        self.domain_hi = self.scene.domain_hi.astype(float)
+        self.periodic = self.scene.periodic
+        self.box = np.where(self.periodic, self.domain_hi - self.domain_lo, 0.0)
+        self.sph_params = self._sph_params()
+        self.rheology_params = self._rheology_params()
+        self.needs_viscosity_pass = (self.sph_params.viscous_operator == STRESS
+                                     or case.rheology.model == "bingham")
+        self.particles.viscosity[:] = case.fluid.viscosity
+        self.cutoff = SUPPORT * self.h * (1.0 + case.sph.skin)
+        self.skin_length = SUPPORT * self.h * case.sph.skin
+        self.nbr = NeighborTable()
+        self.wall_acc = np.zeros((len(self.particles), 3))
+        self.time = 0.0
+        self.step = 0
+        self.last_dt = 0.0
+        self.last_limits = None
+        self.max_speed = 0.0
+        self.drift = np.inf  # forces the first build
+        self.outflow_mass = 0.0
+        self.outflow_count = 0
+        self.rebuilds = 0
+        self.timers = PhaseTimers()
+        self.on_failure = None  # set by the runner: saves the last good state
+        self.fault = None  # test hook: (step, callable) injected after the rates
+
+    # ---- parameters ---------------------------------------------------------------------
+    def _sph_params(self) -> SphParams:
+        c = self.case
+        kernel_id = KERNEL_IDS[c.sph.kernel]
+        g = self.gravity
+        return SphParams(
+            kernel_id=kernel_id, h=self.h, alpha_d=kernel_normalisation(kernel_id, self.h, self.dim),
+            rest_density=c.fluid.rest_density,
+            stiffness_b=tait_stiffness(self.sound_speed, c.fluid.rest_density, c.fluid.eos_exponent),
+            eos_exponent=c.fluid.eos_exponent, sound_speed=self.sound_speed,
+            diffusion_form=DIFFUSION_FORMS[c.sph.density_diffusion], delta=c.sph.delta,
+            artificial_alpha=c.sph.artificial_viscosity,
+            viscous_operator=VISCOUS_OPERATORS[c.sph.viscous_operator],
+            gx=float(g[0]), gy=float(g[1]), gz=float(g[2]))
+
+    def _rheology_params(self) -> RheologyParams:
+        r = self.case.rheology
+        model = "none" if r.model == "newtonian" else r.yield_stress_model
+        return RheologyParams(plastic_viscosity=self.case.fluid.viscosity,
+                              yield_model=YIELD_MODELS[model], yield_stress=r.yield_stress,
+                              regularisation=r.regularisation, cohesion=r.cohesion,
+                              friction_coefficient=r.friction_coefficient)
+
+    # ---- neighbours ---------------------------------------------------------------------
+    def neighbours_stale(self) -> bool:
+        """The Verlet list holds every pair within 2h while no two particles can have closed
+        the skin: 2 * (accumulated max displacement) < skin."""
+        return 2.0 * self.drift >= self.skin_length
+
+    def rebuild_neighbours(self) -> None:
+        p = self.particles
+        grid = make_grid(p.pos, self.cutoff, self.domain_lo, self.domain_hi, self.periodic,
+                         self.dim)
+        ids = cell_ids(p.pos, grid.origin, grid.cell_size, grid.shape, grid.box_length)
+        order, cell_start = counting_sort(ids, grid.count)
+        p.reorder(order)  # locality: neighbours in memory are neighbours in space
+        identity = np.arange(len(p), dtype=np.int64)
+        self.nbr.build(p.pos, p.pos, grid, identity, cell_start, self.cutoff, exclude_self=True)
+        self.drift = 0.0
+        self.rebuilds += 1
+
+    # ---- boundaries ---------------------------------------------------------------------
+    def move_boundaries(self, t: float) -> None:
+        p = self.particles
+        for body, motion in self.scene.motions.items():
+            mask = p.body == body
+            p.pos[mask] = p.pos_ref[mask] + motion.offset(t)
+            p.vel[mask] = motion.velocity(t)
+
+    def boundary_speed(self) -> float:
+        speeds = [np.linalg.norm(m.velocity(self.time)) for m in self.scene.motions.values()]
+        return max(speeds, default=0.0)
+
+    def remove_outflow(self) -> None:
+        """Fluid beyond an outflow face is removed and counted; fluid beyond any other face of
+        the domain has escaped, which stops the run."""
+        p = self.particles
+        fluid = p.kind == FLUID
+        leaving = np.zeros(len(p), dtype=bool)
+        axes = (0, 2) if self.dim == 2 else (0, 1, 2)
+        for axis in axes:
+            if self.periodic[axis]:
+                continue
+            for side, beyond in ((-1, p.pos[:, axis] < self.domain_lo[axis]),
+                                 (1, p.pos[:, axis] > self.domain_hi[axis])):
+                out = beyond & fluid
+                if not out.any():
+                    continue
+                if FACES[(axis, side)] not in self.scene.outflow_faces:
+                    i = int(np.flatnonzero(out)[0])
+                    self.fail(f"fluid particle {int(p.pid[i])} escaped the domain through face "
+                              f"{FACES[(axis, side)]} at x = {p.pos[i].round(6).tolist()} "
+                              f"(t = {self.time:.6g} s, step {self.step})")
+                leaving |= out
+        if leaving.any():
+            self.outflow_mass += float(p.mass[leaving].sum())
+            self.outflow_count += int(leaving.sum())
+            p.remove(~leaving)
+            self.wall_acc = np.zeros((len(p), 3))
+            self.drift = np.inf  # indices changed: rebuild before the next step
+
+    # ---- stepping and failures ----------------------------------------------------------
+    def advance(self) -> float:
+        return advance(self)
+
+    def fault_hook(self) -> None:
+        if self.fault is not None and self.step == self.fault[0]:
+            self.fault[1](self)
+
+    def fail(self, message: str) -> None:
+        if self.on_failure is not None:
+            message += self.on_failure(message)
+        raise InstabilityError(message)
+
+    def fail_non_finite(self) -> None:
+        p = self.particles
+        bad = ~(np.isfinite(p.acc).all(axis=1) & np.isfinite(p.drho) & np.isfinite(p.vel).all(axis=1))
+        i = int(np.flatnonzero(bad & (p.kind == FLUID))[0]) if (bad & (p.kind == FLUID)).any() else 0
+        self.fail(f"non-finite value (NaN or inf) at fluid particle {int(p.pid[i])}, "
+                  f"x = {p.pos[i].round(6).tolist()}, t = {self.time:.6g} s, step {self.step}")
+
+    # ---- state for checkpoints ----------------------------------------------------------
+    def state_scalars(self) -> dict:
+        return {"time": self.time, "step": self.step, "last_dt": self.last_dt,
+                "outflow_mass": self.outflow_mass, "outflow_count": self.outflow_count}
+
+    def restore(self, arrays: dict, scalars: dict) -> None:
+        from .state import SphParticles
+
+        self.particles = SphParticles.from_persistent(arrays["sph"])
+        self.particles.viscosity[:] = self.case.fluid.viscosity
+        self.scene.particles = self.particles
+        self.wall_acc = np.zeros((len(self.particles), 3))
+        self.time = float(scalars["time"])
+        self.step = int(scalars["step"])
+        self.last_dt = float(scalars["last_dt"])
+        self.outflow_mass = float(scalars["outflow_mass"])
+        self.outflow_count = int(scalars["outflow_count"])
+        self.drift = np.inf
+
+    @property
+    def n_fluid(self) -> int:
+        return int((self.particles.kind == FLUID).sum())

@@ -1,0 +1,1 @@
+"""Weakly compressible SPH: kernels, equation of state, rheology and the pair-loop drivers."""

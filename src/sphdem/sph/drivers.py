@@ -1,0 +1,282 @@
+"""Pair-loop drivers of the fluid step. Each loops over particles in parallel (gather form:
+particle i sums over its neighbour list, so no two threads write the same entry) and calls the
+laws of laws.py, kernels.py, eos.py and rheology.py. No physical constant is written here.
+"""
+import numpy as np
+from numba import njit, prange
+
+from ..neighbors import minimum_image
+from ..state import FLUID
+from .eos import tait_density, tait_pressure
+from .kernels import kernel_gradient_factor, kernel_value
+from .laws import (artificial_viscosity_term, continuity_term, density_diffusion_term,
+                   hydrostatic_density_jump, hydrostatic_extrapolation, laminar_viscosity_morris,
+                   pressure_term)
+from .params import (DIFFUSION_FOURTAKAS, DIFFUSION_NONE, MORRIS, STRESS, YIELD_CONSTANT,
+                     YIELD_MOHR_COULOMB)
+from .rheology import (mixed_viscosity, mohr_coulomb_yield_stress, papanastasiou_viscosity,
+                       shear_rate_from_strain_rate)
+
+
+@njit(cache=True, parallel=True)
+def fluid_pressure(rho, kind, pressure, prm):
+    """P_i from the Tait law (Eq. 18) for every fluid particle."""
+    for i in prange(rho.shape[0]):
+        if kind[i] == FLUID:
+            pressure[i] = tait_pressure(rho[i], prm.rest_density, prm.stiffness_b, prm.eos_exponent)
+
+
+@njit(cache=True, parallel=True)
+def wall_state(pos, vel, rho, pressure, kind, table, counts, box, wall_acc, prm, ghost_vel):
+    """Boundary particles (Adami et al. 2012): pressure extrapolated from the fluid with the
+    hydrostatic correction (Eq. 27 there), density from the inverse Tait law, and the no-slip
+    ghost velocity 2 v_w - <v_fluid> used by the viscous terms. A boundary particle with no fluid
+    in reach keeps P = 0, rho = rho0 and its own velocity."""
+    h = prm.h
+    for w in prange(pos.shape[0]):
+        if kind[w] == FLUID:
+            continue
+        sum_w = 0.0
+        sum_p = 0.0
+        svx = 0.0
+        svy = 0.0
+        svz = 0.0
+        gax = prm.gx - wall_acc[w, 0]
+        gay = prm.gy - wall_acc[w, 1]
+        gaz = prm.gz - wall_acc[w, 2]
+        for k in range(counts[w]):
+            j = table[w, k]
+            if kind[j] != FLUID:
+                continue
+            rx = minimum_image(pos[w, 0] - pos[j, 0], box[0])
+            ry = minimum_image(pos[w, 1] - pos[j, 1], box[1])
+            rz = minimum_image(pos[w, 2] - pos[j, 2], box[2])
+            q = np.sqrt(rx * rx + ry * ry + rz * rz) / h
+            wk = kernel_value(prm.kernel_id, q, prm.alpha_d)
+            if wk == 0.0:
+                continue
+            sum_w += wk
+            sum_p += hydrostatic_extrapolation(pressure[j], rho[j], gax * rx + gay * ry + gaz * rz) * wk
+            svx += vel[j, 0] * wk
+            svy += vel[j, 1] * wk
+            svz += vel[j, 2] * wk
+        if sum_w > 0.0:
+            pressure[w] = sum_p / sum_w
+            rho[w] = tait_density(pressure[w], prm.rest_density, prm.stiffness_b, prm.eos_exponent)
+            ghost_vel[w, 0] = 2.0 * vel[w, 0] - svx / sum_w
+            ghost_vel[w, 1] = 2.0 * vel[w, 1] - svy / sum_w
+            ghost_vel[w, 2] = 2.0 * vel[w, 2] - svz / sum_w
+        else:
+            pressure[w] = 0.0
+            rho[w] = prm.rest_density
+            ghost_vel[w, 0] = vel[w, 0]
+            ghost_vel[w, 1] = vel[w, 1]
+            ghost_vel[w, 2] = vel[w, 2]
+
+
+@njit(cache=True, parallel=True)
+def strain_rate_and_viscosity(pos, vel, ghost_vel, rho, mass, pressure, sediment_fraction, kind,
+                              table, counts, box, prm, rhe, shear_rate, viscosity, stress):
+    """Strain rate (Eq. 13), shear rate (Eq. 14), effective viscosity (Eq. 15 with the yield
+    stress of MODEL.md 2), mixed viscosity (Eq. 16) and viscous stress tau = 2 mu e (Eq. 8), for
+    fluid and boundary particles (the boundary uses its ghost velocity)."""
+    h = prm.h
+    for i in prange(pos.shape[0]):
+        vi0 = vel[i, 0] if kind[i] == FLUID else ghost_vel[i, 0]
+        vi1 = vel[i, 1] if kind[i] == FLUID else ghost_vel[i, 1]
+        vi2 = vel[i, 2] if kind[i] == FLUID else ghost_vel[i, 2]
+        g00 = 0.0
+        g01 = 0.0
+        g02 = 0.0
+        g10 = 0.0
+        g11 = 0.0
+        g12 = 0.0
+        g20 = 0.0
+        g21 = 0.0
+        g22 = 0.0
+        for k in range(counts[i]):
+            j = table[i, k]
+            rx = minimum_image(pos[i, 0] - pos[j, 0], box[0])
+            ry = minimum_image(pos[i, 1] - pos[j, 1], box[1])
+            rz = minimum_image(pos[i, 2] - pos[j, 2], box[2])
+            q = np.sqrt(rx * rx + ry * ry + rz * rz) / h
+            f = kernel_gradient_factor(prm.kernel_id, q, prm.alpha_d, h)
+            if f == 0.0:
+                continue
+            if kind[j] == FLUID:
+                dv0 = vel[j, 0] - vi0
+                dv1 = vel[j, 1] - vi1
+                dv2 = vel[j, 2] - vi2
+            else:
+                dv0 = ghost_vel[j, 0] - vi0
+                dv1 = ghost_vel[j, 1] - vi1
+                dv2 = ghost_vel[j, 2] - vi2
+            vf = mass[j] / rho[j] * f
+            g00 += vf * dv0 * rx
+            g01 += vf * dv0 * ry
+            g02 += vf * dv0 * rz
+            g10 += vf * dv1 * rx
+            g11 += vf * dv1 * ry
+            g12 += vf * dv1 * rz
+            g20 += vf * dv2 * rx
+            g21 += vf * dv2 * ry
+            g22 += vf * dv2 * rz
+        exy = 0.5 * (g01 + g10)
+        exz = 0.5 * (g02 + g20)
+        eyz = 0.5 * (g12 + g21)
+        rate = shear_rate_from_strain_rate(g00, g11, g22, exy, exz, eyz)
+        if rhe.yield_model == YIELD_CONSTANT:
+            tau_y = rhe.yield_stress
+        elif rhe.yield_model == YIELD_MOHR_COULOMB:
+            tau_y = mohr_coulomb_yield_stress(sediment_fraction[i], pressure[i], rhe.cohesion,
+                                              rhe.friction_coefficient)
+        else:
+            tau_y = 0.0
+        mu = papanastasiou_viscosity(rate, tau_y, rhe.plastic_viscosity, rhe.regularisation)
+        mu = mixed_viscosity(mu, sediment_fraction[i])
+        shear_rate[i] = rate
+        viscosity[i] = mu
+        stress[i, 0] = 2.0 * mu * g00
+        stress[i, 1] = 2.0 * mu * g11
+        stress[i, 2] = 2.0 * mu * g22
+        stress[i, 3] = 2.0 * mu * exy
+        stress[i, 4] = 2.0 * mu * exz
+        stress[i, 5] = 2.0 * mu * eyz
+
+
+@njit(cache=True, parallel=True)
+def fluid_rates(pos, vel, ghost_vel, rho, mass, pressure, viscosity, stress, kind, table, counts,
+                box, prm, acc, drho):
+    """d rho/dt (Eq. 4 plus density diffusion) and dv/dt (Eq. 5: pressure, artificial viscosity,
+    laminar viscosity in the Morris or the stress-tensor form, gravity) of every fluid particle."""
+    h = prm.h
+    c0 = prm.sound_speed
+    for i in prange(pos.shape[0]):
+        if kind[i] != FLUID:
+            continue
+        rho_i = rho[i]
+        p_i = pressure[i]
+        mu_i = viscosity[i]
+        ax = prm.gx
+        ay = prm.gy
+        az = prm.gz
+        dr = 0.0
+        for k in range(counts[i]):
+            j = table[i, k]
+            rx = minimum_image(pos[i, 0] - pos[j, 0], box[0])
+            ry = minimum_image(pos[i, 1] - pos[j, 1], box[1])
+            rz = minimum_image(pos[i, 2] - pos[j, 2], box[2])
+            r2 = rx * rx + ry * ry + rz * rz
+            q = np.sqrt(r2) / h
+            f = kernel_gradient_factor(prm.kernel_id, q, prm.alpha_d, h)
+            if f == 0.0:
+                continue
+            rho_j = rho[j]
+            m_j = mass[j]
+            vx = vel[i, 0] - vel[j, 0]
+            vy = vel[i, 1] - vel[j, 1]
+            vz = vel[i, 2] - vel[j, 2]
+            vdotr = vx * rx + vy * ry + vz * rz
+            dr += continuity_term(m_j, vdotr, f)
+            fluid_j = kind[j] == FLUID
+            if prm.diffusion_form != DIFFUSION_NONE and fluid_j:
+                jump = 0.0
+                if prm.diffusion_form == DIFFUSION_FOURTAKAS:
+                    jump = hydrostatic_density_jump(prm.rest_density, prm.stiffness_b,
+                                                    prm.eos_exponent,
+                                                    -(prm.gx * rx + prm.gy * ry + prm.gz * rz))
+                dr += density_diffusion_term(prm.delta, h, c0, rho_i, rho_j, jump, m_j / rho_j, f)
+            s = pressure_term(m_j, p_i, rho_i, pressure[j], rho_j, f)
+            if prm.artificial_alpha > 0.0:
+                s += artificial_viscosity_term(m_j, prm.artificial_alpha, h, c0, rho_i, rho_j,
+                                               vdotr, r2, f)
+            ax += s * rx
+            ay += s * ry
+            az += s * rz
+            if prm.viscous_operator == MORRIS:
+                if fluid_j:
+                    mu_j = viscosity[j]
+                    wx = vx
+                    wy = vy
+                    wz = vz
+                else:
+                    mu_j = mu_i
+                    wx = vel[i, 0] - ghost_vel[j, 0]
+                    wy = vel[i, 1] - ghost_vel[j, 1]
+                    wz = vel[i, 2] - ghost_vel[j, 2]
+                lv = laminar_viscosity_morris(m_j, mu_i, mu_j, rho_i, rho_j, r2, h, f)
+                ax += lv * wx
+                ay += lv * wy
+                az += lv * wz
+            elif prm.viscous_operator == STRESS:
+                # Eq. 5 with sigma = -P I + tau (Eq. 7): m_j (tau_i/rho_i^2 + tau_j/rho_j^2) . grad W
+                ci = 1.0 / (rho_i * rho_i)
+                cj = 1.0 / (rho_j * rho_j)
+                sxx = stress[i, 0] * ci + stress[j, 0] * cj
+                syy = stress[i, 1] * ci + stress[j, 1] * cj
+                szz = stress[i, 2] * ci + stress[j, 2] * cj
+                sxy = stress[i, 3] * ci + stress[j, 3] * cj
+                sxz = stress[i, 4] * ci + stress[j, 4] * cj
+                syz = stress[i, 5] * ci + stress[j, 5] * cj
+                mf = m_j * f
+                ax += mf * (sxx * rx + sxy * ry + sxz * rz)
+                ay += mf * (sxy * rx + syy * ry + syz * rz)
+                az += mf * (sxz * rx + syz * ry + szz * rz)
+        acc[i, 0] = ax
+        acc[i, 1] = ay
+        acc[i, 2] = az
+        drho[i] = dr
+
+
+@njit(cache=True, parallel=True)
+def integrate_fluid(pos, vel, rho, vel_prev, rho_prev, acc, drho, kind, dt, euler, lo, box):
+    """Verlet scheme (Verlet 1967, as in DualSPHysics):
+    v^{n+1} = v^{n-1} + 2 dt a^n, rho^{n+1} = rho^{n-1} + 2 dt drho^n,
+    x^{n+1} = x^n + dt v^n + dt^2/2 a^n; on `euler` steps v and rho take a plain Euler step
+    from level n instead, which damps the odd-even mode of the two-level recurrence.
+    Periodic axes wrap into [lo, lo + L)."""
+    for i in prange(pos.shape[0]):
+        if kind[i] != FLUID:
+            continue
+        rho_old = rho[i]
+        if euler:
+            rho[i] = rho_old + dt * drho[i]
+        else:
+            rho[i] = rho_prev[i] + 2.0 * dt * drho[i]
+        rho_prev[i] = rho_old
+        for d in range(3):
+            v_old = vel[i, d]
+            x = pos[i, d] + dt * v_old + 0.5 * dt * dt * acc[i, d]
+            if euler:
+                vel[i, d] = v_old + dt * acc[i, d]
+            else:
+                vel[i, d] = vel_prev[i, d] + 2.0 * dt * acc[i, d]
+            vel_prev[i, d] = v_old
+            if box[d] > 0.0:
+                if x < lo[d]:
+                    x += box[d]
+                elif x >= lo[d] + box[d]:
+                    x -= box[d]
+            pos[i, d] = x
+
+
+@njit(cache=True)
+def shepard_probe(point, pos, rho, pressure, kind, box, prm, gx, gy, gz):
+    """Pressure at a point, extrapolated from the fluid like a wall particle (Adami Eq. 27):
+    sum_j W (P_j + rho_j g.(x - x_j)) / sum_j W. Brute force over the fluid; a gauge, not a hot loop."""
+    sum_w = 0.0
+    sum_p = 0.0
+    for j in range(pos.shape[0]):
+        if kind[j] != FLUID:
+            continue
+        rx = minimum_image(point[0] - pos[j, 0], box[0])
+        ry = minimum_image(point[1] - pos[j, 1], box[1])
+        rz = minimum_image(point[2] - pos[j, 2], box[2])
+        q = np.sqrt(rx * rx + ry * ry + rz * rz) / prm.h
+        wk = kernel_value(prm.kernel_id, q, prm.alpha_d)
+        if wk > 0.0:
+            sum_w += wk
+            sum_p += hydrostatic_extrapolation(pressure[j], rho[j], gx * rx + gy * ry + gz * rz) * wk
+    if sum_w == 0.0:
+        return np.nan
+    return sum_p / sum_w

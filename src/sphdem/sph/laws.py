@@ -1,0 +1,67 @@
+"""Pair laws of the fluid: one term of Eqs. 4-5 each, as scalar functions of one pair.
+
+Conventions: r = x_i - x_j (minimum image), F = (1/r) dW/dr (see kernels.py), so that
+grad_i W_ij = F r. V_j = m_j / rho_j is the neighbour's volume.
+"""
+from numba import njit
+
+
+@njit(cache=True, inline="always")
+def continuity_term(mass_j, vdotr, grad_factor):
+    """Eq. 4: d rho_i/dt += m_j (v_i - v_j) . grad_i W_ij."""
+    return mass_j * vdotr * grad_factor
+
+
+@njit(cache=True, inline="always")
+def density_diffusion_term(delta, h, sound_speed, rho_i, rho_j, hydrostatic_jump, volume_j,
+                           grad_factor):
+    """delta-SPH density diffusion (Molteni & Colagrossi 2009; Fourtakas et al. 2019):
+    d rho_i/dt += 2 delta h c0 V_j [(rho_j - rho_i) - rho^H_ji] (r_ji . grad_i W)/|r|^2,
+    with (r_ji . grad_i W)/|r|^2 = -F. rho^H_ji is the hydrostatic density difference (zero for the
+    plain Molteni-Colagrossi form), so that a fluid at rest under gravity is not diffused."""
+    return -2.0 * delta * h * sound_speed * ((rho_j - rho_i) - hydrostatic_jump) * volume_j \
+        * grad_factor
+
+
+@njit(cache=True, inline="always")
+def hydrostatic_density_jump(rest_density, stiffness_b, exponent, g_dot_rji):
+    """rho^H_j - rho^H_i = rho0 [(1 + rho0 g.(x_j - x_i)/B)^(1/lambda) - 1] (Fourtakas 2019),
+    from the Tait law (Eq. 18) inverted for the hydrostatic pressure difference."""
+    base = 1.0 + rest_density * g_dot_rji / stiffness_b
+    if base < 1e-6:
+        base = 1e-6
+    return rest_density * (base ** (1.0 / exponent) - 1.0)
+
+
+@njit(cache=True, inline="always")
+def pressure_term(mass_j, p_i, rho_i, p_j, rho_j, grad_factor):
+    """Eq. 5 (isotropic part of sigma, Eq. 7): dv_i/dt += -m_j (P_i/rho_i^2 + P_j/rho_j^2) grad W;
+    returns the scalar that multiplies r."""
+    return -mass_j * (p_i / (rho_i * rho_i) + p_j / (rho_j * rho_j)) * grad_factor
+
+
+@njit(cache=True, inline="always")
+def artificial_viscosity_term(mass_j, alpha, h, sound_speed, rho_i, rho_j, vdotr, r2, grad_factor):
+    """Monaghan (1992) artificial viscosity: dv_i/dt += -m_j Pi_ij grad W with
+    Pi_ij = -alpha c0 mu_ij / rho_ij, mu_ij = h v_ij.r_ij / (r^2 + 0.01 h^2), only for
+    approaching pairs (v_ij.r_ij < 0). Returns the scalar that multiplies r."""
+    if vdotr >= 0.0:
+        return 0.0
+    mu_ij = h * vdotr / (r2 + 0.01 * h * h)
+    pi_ij = -alpha * sound_speed * mu_ij / (0.5 * (rho_i + rho_j))
+    return -mass_j * pi_ij * grad_factor
+
+
+@njit(cache=True, inline="always")
+def laminar_viscosity_morris(mass_j, mu_i, mu_j, rho_i, rho_j, r2, h, grad_factor):
+    """Morris, Fox & Zhu (1997) viscous term: dv_i/dt += m_j (mu_i + mu_j) / (rho_i rho_j)
+    (r.grad W)/(r^2 + 0.01 h^2) v_ij, with r.grad W = F r^2. Returns the scalar that multiplies
+    v_ij = v_i - v_j."""
+    return mass_j * (mu_i + mu_j) / (rho_i * rho_j) * grad_factor * r2 / (r2 + 0.01 * h * h)
+
+
+@njit(cache=True, inline="always")
+def hydrostatic_extrapolation(p_j, rho_j, g_minus_a_dot_r):
+    """Adami, Hu & Adams (2012) Eq. 27, one neighbour's share: P_j + rho_j (g - a_w).(x_w - x_j).
+    Summed with weights W_wj / sum W_wj it gives the wall pressure (or a pressure probe)."""
+    return p_j + rho_j * g_minus_a_dot_r

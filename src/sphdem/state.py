@@ -1,0 +1,98 @@
+"""Particle sets as structure-of-arrays.
+
+SPH particles (fluid and boundary) live in one set so that one cell list serves every SPH pair
+relation; `kind` tells them apart. Positions and velocities are (N, 3) float64 in 2D as in 3D
+(2D runs in the x-z plane with y = 0).
+"""
+from dataclasses import dataclass, field, fields
+
+import numpy as np
+
+FLUID = 0
+WALL = 1  # fixed boundary particle
+MOVING_WALL = 2  # boundary particle with a prescribed motion (a gate)
+
+
+@dataclass
+class SphParticles:
+    """Persistent per-particle data (saved in checkpoints) and per-step work arrays."""
+
+    pos: np.ndarray
+    vel: np.ndarray
+    rho: np.ndarray
+    mass: np.ndarray
+    kind: np.ndarray  # int8: FLUID, WALL, MOVING_WALL
+    pid: np.ndarray  # int64 stable identity across re-sorting and removal
+    pos_ref: np.ndarray  # initial position; moving walls follow pos_ref + offset(t)
+    sediment_fraction: np.ndarray  # alpha_s (Eq. 17); zero until the coupling supplies it
+    vel_prev: np.ndarray  # v and rho one step back, for the Verlet scheme
+    rho_prev: np.ndarray
+    body: np.ndarray  # int16 index of the moving body a boundary particle belongs to, -1: none
+    # work arrays, recomputed each step
+    pressure: np.ndarray = field(default=None)
+    acc: np.ndarray = field(default=None)
+    drho: np.ndarray = field(default=None)
+    ghost_vel: np.ndarray = field(default=None)
+    viscosity: np.ndarray = field(default=None)
+    shear_rate: np.ndarray = field(default=None)
+    stress: np.ndarray = field(default=None)  # xx, yy, zz, xy, xz, yz
+
+    PERSISTENT = ("pos", "vel", "rho", "mass", "kind", "pid", "pos_ref", "sediment_fraction",
+                  "vel_prev", "rho_prev", "body")
+
+    def __post_init__(self):
+        self.allocate_work()
+
+    @classmethod
+    def from_arrays(cls, pos, vel, rho, mass, kind, body=None):
+        n = len(pos)
+        body = np.full(n, -1, dtype=np.int16) if body is None else body
+        return cls(pos=np.ascontiguousarray(pos, dtype=np.float64),
+                   vel=np.ascontiguousarray(vel, dtype=np.float64),
+                   rho=np.ascontiguousarray(rho, dtype=np.float64),
+                   mass=np.ascontiguousarray(mass, dtype=np.float64),
+                   kind=np.ascontiguousarray(kind, dtype=np.int8),
+                   pid=np.arange(n, dtype=np.int64),
+                   pos_ref=np.array(pos, dtype=np.float64),
+                   sediment_fraction=np.zeros(n),
+                   vel_prev=np.array(vel, dtype=np.float64),
+                   rho_prev=np.array(rho, dtype=np.float64),
+                   body=np.ascontiguousarray(body, dtype=np.int16))
+
+    def allocate_work(self):
+        n = len(self.pos)
+        self.pressure = np.zeros(n)
+        self.acc = np.zeros((n, 3))
+        self.drho = np.zeros(n)
+        self.ghost_vel = np.zeros((n, 3))
+        self.viscosity = np.zeros(n)
+        self.shear_rate = np.zeros(n)
+        self.stress = np.zeros((n, 6))
+
+    def __len__(self):
+        return len(self.pos)
+
+    def _apply(self, index):
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, np.ndarray):
+                setattr(self, f.name, np.ascontiguousarray(value[index]))
+
+    def reorder(self, order: np.ndarray) -> None:
+        """Permute every array (persistent and work) by `order`."""
+        self._apply(order)
+
+    def remove(self, keep: np.ndarray) -> None:
+        """Keep only the particles where the boolean mask `keep` is true."""
+        self._apply(keep)
+
+    @property
+    def fluid(self) -> np.ndarray:
+        return self.kind == FLUID
+
+    def persistent_arrays(self) -> dict:
+        return {name: getattr(self, name) for name in self.PERSISTENT}
+
+    @classmethod
+    def from_persistent(cls, arrays: dict):
+        return cls(**{name: np.ascontiguousarray(arrays[name]) for name in cls.PERSISTENT})

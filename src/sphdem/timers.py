@@ -1,0 +1,20 @@
+"""Wall-clock time per phase, for the log, summary.json and the benchmarks."""
+import time
+from collections import defaultdict
+from contextlib import contextmanager
+
+
+class PhaseTimers:
+    def __init__(self):
+        self.seconds = defaultdict(float)
+
+    @contextmanager
+    def __call__(self, phase: str):
+        start = time.perf_counter()
+        try:
+            yield
+        finally:
+            self.seconds[phase] += time.perf_counter() - start
+
+    def as_dict(self) -> dict:
+        return {k: round(v, 4) for k, v in self.seconds.items()}

@@ -1,0 +1,57 @@
+"""Step limits of the fluid (paper Sec. 2.5, Eqs. 36-37, plus the viscous limit of MODEL.md 2)."""
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit, prange
+
+from .state import FLUID
+
+#: Morris et al. (1997) viscous stability coefficient: dt_v = 0.125 h^2 rho / mu
+VISCOUS_COEFFICIENT = 0.125
+#: the paper's velocity rule: the step's speed scale is max(c0, 10 |u|max)
+SPEED_RULE_FACTOR = 10.0
+
+
+@dataclass
+class StepLimits:
+    force: float
+    acoustic: float
+    viscous: float
+
+    @property
+    def dt(self) -> float:
+        return min(self.force, self.acoustic, self.viscous)
+
+    @property
+    def limiting(self) -> str:
+        return min(("force", self.force), ("acoustic", self.acoustic),
+                   ("viscous", self.viscous), key=lambda p: p[1])[0]
+
+
+@njit(cache=True, parallel=True)
+def fluid_extrema(acc, vel, viscosity, rho, kind):
+    """Largest |a|, |v| and mu/rho over the fluid particles."""
+    n = acc.shape[0]
+    a_max = np.zeros(n)
+    v_max = np.zeros(n)
+    nu_max = np.zeros(n)
+    for i in prange(n):
+        if kind[i] == FLUID:
+            a_max[i] = math.sqrt(acc[i, 0] ** 2 + acc[i, 1] ** 2 + acc[i, 2] ** 2)
+            v_max[i] = math.sqrt(vel[i, 0] ** 2 + vel[i, 1] ** 2 + vel[i, 2] ** 2)
+            nu_max[i] = viscosity[i] / rho[i]
+    return a_max.max() if n else 0.0, v_max.max() if n else 0.0, nu_max.max() if n else 0.0
+
+
+def fluid_step_limits(h: float, cfl: float, max_acc: float, max_speed: float,
+                      sound_speed: float, max_kinematic_viscosity: float) -> StepLimits:
+    """dt_f = min(CFL sqrt(h/|a|max), CFL h / max(c0, 10|u|max), 0.125 h^2/nu_max).
+
+    The viscous limit carries its own safety coefficient (Morris 1997), so CFL does not
+    multiply it again (a choice against MODEL.md 5, written up in docs/model.md)."""
+    force = cfl * math.sqrt(h / max_acc) if max_acc > 0 else math.inf
+    acoustic = cfl * h / max(sound_speed, SPEED_RULE_FACTOR * max_speed)
+    viscous = (VISCOUS_COEFFICIENT * h * h / max_kinematic_viscosity
+               if max_kinematic_viscosity > 0 else math.inf)
+    return StepLimits(force, acoustic, viscous)
