@@ -63,6 +63,7 @@ class Simulation:
             rest_density=c.fluid.rest_density,
             stiffness_b=tait_stiffness(self.sound_speed, c.fluid.rest_density, c.fluid.eos_exponent),
             eos_exponent=c.fluid.eos_exponent, sound_speed=self.sound_speed,
+            background_pressure=c.fluid.background_pressure,
             diffusion_form=DIFFUSION_FORMS[c.sph.density_diffusion], delta=c.sph.delta,
             artificial_alpha=c.sph.artificial_viscosity,
             viscous_operator=VISCOUS_OPERATORS[c.sph.viscous_operator],

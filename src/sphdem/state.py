@@ -36,6 +36,7 @@ class SphParticles:
     viscosity: np.ndarray = field(default=None)
     shear_rate: np.ndarray = field(default=None)
     stress: np.ndarray = field(default=None)  # xx, yy, zz, xy, xz, yz
+    pos_start: np.ndarray = field(default=None)  # level n inside a two-stage step
 
     PERSISTENT = ("pos", "vel", "rho", "mass", "kind", "pid", "pos_ref", "sediment_fraction",
                   "vel_prev", "rho_prev", "body")
@@ -68,6 +69,7 @@ class SphParticles:
         self.viscosity = np.zeros(n)
         self.shear_rate = np.zeros(n)
         self.stress = np.zeros((n, 6))
+        self.pos_start = np.zeros((n, 3))
 
     def __len__(self):
         return len(self.pos)

@@ -1,22 +1,39 @@
 """One fluid step: the ONLY place where the order of the phases is written.
 
-    neighbours (when the Verlet skin is used up) -> boundary motion -> equation of state
-    -> boundary extrapolation -> strain rate and viscosity -> fluid rates -> time step
-    -> integration -> outflow and escape checks
+    neighbours (when the Verlet skin is used up) -> rates at t_n -> time step -> integration
+    (symplectic: predictor -> rates at t_n + dt/2 -> corrector) -> outflow and escape checks
+
+where "rates" is: boundary motion -> equation of state -> boundary extrapolation
+-> strain rate and viscosity -> continuity and momentum.
 """
 import numpy as np
 
-from .sph.drivers import (fluid_pressure, fluid_rates, integrate_fluid, strain_rate_and_viscosity,
-                          wall_state)
+from .sph.drivers import fluid_pressure, fluid_rates, strain_rate_and_viscosity, wall_state
+from .sph.integrators import integrate_fluid, symplectic_correct, symplectic_predict
 from .timestep import fluid_extrema, fluid_step_limits
-
 
 #: every this many steps the Verlet scheme takes an Euler step (DualSPHysics' default, 40)
 VERLET_EULER_PERIOD = 40
 
 
 class InstabilityError(RuntimeError):
-    """The run cannot go on; `detail` says which particle, where and when."""
+    """The run cannot go on; the message says which particle, where and when."""
+
+
+def evaluate_rates(sim, t: float) -> None:
+    """d rho/dt and dv/dt of the fluid at time t, for the current positions."""
+    p = sim.particles
+    sim.move_boundaries(t)
+    fluid_pressure(p.rho, p.kind, p.pressure, sim.sph_params)
+    wall_state(p.pos, p.vel, p.rho, p.pressure, p.kind, sim.nbr.table, sim.nbr.counts,
+               sim.box, sim.wall_acc, sim.sph_params, p.ghost_vel)
+    if sim.needs_viscosity_pass:
+        strain_rate_and_viscosity(p.pos, p.vel, p.ghost_vel, p.rho, p.mass, p.pressure,
+                                  p.sediment_fraction, p.kind, sim.nbr.table, sim.nbr.counts,
+                                  sim.box, sim.sph_params, sim.rheology_params,
+                                  p.shear_rate, p.viscosity, p.stress)
+    fluid_rates(p.pos, p.vel, p.ghost_vel, p.rho, p.mass, p.pressure, p.viscosity, p.stress,
+                p.kind, sim.nbr.table, sim.nbr.counts, sim.box, sim.sph_params, p.acc, p.drho)
 
 
 def advance(sim) -> float:
@@ -27,17 +44,7 @@ def advance(sim) -> float:
         if sim.neighbours_stale():
             sim.rebuild_neighbours()
     with timers("fluid"):
-        sim.move_boundaries(sim.time)
-        fluid_pressure(p.rho, p.kind, p.pressure, sim.sph_params)
-        wall_state(p.pos, p.vel, p.rho, p.pressure, p.kind, sim.nbr.table, sim.nbr.counts,
-                   sim.box, sim.wall_acc, sim.sph_params, p.ghost_vel)
-        if sim.needs_viscosity_pass:
-            strain_rate_and_viscosity(p.pos, p.vel, p.ghost_vel, p.rho, p.mass, p.pressure,
-                                      p.sediment_fraction, p.kind, sim.nbr.table, sim.nbr.counts,
-                                      sim.box, sim.sph_params, sim.rheology_params,
-                                      p.shear_rate, p.viscosity, p.stress)
-        fluid_rates(p.pos, p.vel, p.ghost_vel, p.rho, p.mass, p.pressure, p.viscosity, p.stress,
-                    p.kind, sim.nbr.table, sim.nbr.counts, sim.box, sim.sph_params, p.acc, p.drho)
+        evaluate_rates(sim, sim.time)
         sim.fault_hook()
         a_max, v_max, nu_max = fluid_extrema(p.acc, p.vel, p.viscosity, p.rho, p.kind)
         if not (np.isfinite(a_max) and np.isfinite(v_max)):
@@ -47,10 +54,19 @@ def advance(sim) -> float:
         if dt < sim.case.time.dt_floor:
             sim.fail(f"the time step collapsed to {dt:.3g} s (below time.dt_floor = "
                      f"{sim.case.time.dt_floor:g} s), limited by the {limits.limiting} limit "
-                     f"(max |a| = {a_max:.3g} m/s^2, max |u| = {v_max:.3g} m/s)")
-        euler = sim.step % VERLET_EULER_PERIOD == 0
-        integrate_fluid(p.pos, p.vel, p.rho, p.vel_prev, p.rho_prev, p.acc, p.drho, p.kind, dt,
-                        euler, sim.domain_lo, sim.box)
+                     f"(max |a| = {a_max:.3g} m/s^2, max |u| = {v_max:.3g} m/s), "
+                     f"at t = {sim.time:.6g} s, step {sim.step}")
+        if sim.case.time.scheme == "verlet":
+            euler = sim.step % VERLET_EULER_PERIOD == 0
+            integrate_fluid(p.pos, p.vel, p.rho, p.vel_prev, p.rho_prev, p.acc, p.drho, p.kind,
+                            dt, euler, sim.domain_lo, sim.box)
+        else:
+            args = (p.pos, p.vel, p.rho, p.pos_start, p.vel_prev, p.rho_prev)
+            symplectic_predict(*args, p.acc, p.drho, p.kind, dt, sim.domain_lo, sim.box)
+            evaluate_rates(sim, sim.time + 0.5 * dt)
+            if not np.isfinite(p.acc).all():
+                sim.fail_non_finite()
+            symplectic_correct(*args, p.acc, p.drho, p.kind, dt, sim.domain_lo, sim.box)
     sim.time += dt
     sim.step += 1
     sim.last_dt = dt

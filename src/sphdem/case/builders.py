@@ -32,7 +32,7 @@ def _hydrostatic_fluid(pts, surface_z, case, sound_speed):
     b = tait_stiffness(sound_speed, rho0, case.fluid.eos_exponent)
     g = abs(case.gravity.z)
     p = rho0 * g * np.clip(surface_z - pts[:, 2], 0.0, None)
-    return np.array([tait_density(pi, rho0, b, case.fluid.eos_exponent) for pi in p])
+    return np.array([tait_density(pi, rho0, b, case.fluid.eos_exponent, 0.0) for pi in p])
 
 
 def _assemble(case, fluid_pts, fluid_rho, walls, moving=None):

@@ -42,6 +42,9 @@ class FluidSection(Section):
     sound_speed: Positive | None = Field(
         None, description="c0 [m/s]; default 10 sqrt(2 g H) with H the highest water column")
     eos_exponent: Positive = Field(7.0, description="lambda of the Tait law (Eq. 18)")
+    background_pressure: NonNegative = Field(
+        0.0, description="P_b added to the Tait pressure [Pa]; for confined flows without a "
+                         "free surface")
 
 
 class SphSection(Section):
@@ -85,6 +88,9 @@ class TimeSection(Section):
         0.1, description="CFL number of Eq. 36-37")
     output_interval: Positive = Field(0.05, description="time between series rows and VTK [s]")
     checkpoint_interval: Positive = Field(0.25, description="time between checkpoints [s]")
+    scheme: Literal["verlet", "symplectic"] = Field(
+        "verlet", description="Verlet: one rate evaluation per step (DualSPHysics' default); "
+                              "symplectic: two, and stable for viscosity-dominated flows")
     dt_floor: Positive = Field(1e-9, description="a step below this stops the run [s]")
     max_steps: Annotated[int, Field(ge=1)] | None = Field(None, description="stop after this many steps")
 

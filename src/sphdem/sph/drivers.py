@@ -23,7 +23,8 @@ def fluid_pressure(rho, kind, pressure, prm):
     """P_i from the Tait law (Eq. 18) for every fluid particle."""
     for i in prange(rho.shape[0]):
         if kind[i] == FLUID:
-            pressure[i] = tait_pressure(rho[i], prm.rest_density, prm.stiffness_b, prm.eos_exponent)
+            pressure[i] = tait_pressure(rho[i], prm.rest_density, prm.stiffness_b, prm.eos_exponent,
+                                        prm.background_pressure)
 
 
 @njit(cache=True, parallel=True)
@@ -62,12 +63,13 @@ def wall_state(pos, vel, rho, pressure, kind, table, counts, box, wall_acc, prm,
             svz += vel[j, 2] * wk
         if sum_w > 0.0:
             pressure[w] = sum_p / sum_w
-            rho[w] = tait_density(pressure[w], prm.rest_density, prm.stiffness_b, prm.eos_exponent)
+            rho[w] = tait_density(pressure[w], prm.rest_density, prm.stiffness_b, prm.eos_exponent,
+                                  prm.background_pressure)
             ghost_vel[w, 0] = 2.0 * vel[w, 0] - svx / sum_w
             ghost_vel[w, 1] = 2.0 * vel[w, 1] - svy / sum_w
             ghost_vel[w, 2] = 2.0 * vel[w, 2] - svz / sum_w
         else:
-            pressure[w] = 0.0
+            pressure[w] = prm.background_pressure
             rho[w] = prm.rest_density
             ghost_vel[w, 0] = vel[w, 0]
             ghost_vel[w, 1] = vel[w, 1]
@@ -226,38 +228,6 @@ def fluid_rates(pos, vel, ghost_vel, rho, mass, pressure, viscosity, stress, kin
         acc[i, 1] = ay
         acc[i, 2] = az
         drho[i] = dr
-
-
-@njit(cache=True, parallel=True)
-def integrate_fluid(pos, vel, rho, vel_prev, rho_prev, acc, drho, kind, dt, euler, lo, box):
-    """Verlet scheme (Verlet 1967, as in DualSPHysics):
-    v^{n+1} = v^{n-1} + 2 dt a^n, rho^{n+1} = rho^{n-1} + 2 dt drho^n,
-    x^{n+1} = x^n + dt v^n + dt^2/2 a^n; on `euler` steps v and rho take a plain Euler step
-    from level n instead, which damps the odd-even mode of the two-level recurrence.
-    Periodic axes wrap into [lo, lo + L)."""
-    for i in prange(pos.shape[0]):
-        if kind[i] != FLUID:
-            continue
-        rho_old = rho[i]
-        if euler:
-            rho[i] = rho_old + dt * drho[i]
-        else:
-            rho[i] = rho_prev[i] + 2.0 * dt * drho[i]
-        rho_prev[i] = rho_old
-        for d in range(3):
-            v_old = vel[i, d]
-            x = pos[i, d] + dt * v_old + 0.5 * dt * dt * acc[i, d]
-            if euler:
-                vel[i, d] = v_old + dt * acc[i, d]
-            else:
-                vel[i, d] = vel_prev[i, d] + 2.0 * dt * acc[i, d]
-            vel_prev[i, d] = v_old
-            if box[d] > 0.0:
-                if x < lo[d]:
-                    x += box[d]
-                elif x >= lo[d] + box[d]:
-                    x -= box[d]
-            pos[i, d] = x
 
 
 @njit(cache=True)

@@ -5,16 +5,18 @@ from numba import njit
 
 
 @njit(cache=True)
-def tait_pressure(density, rest_density, stiffness_b, exponent):
-    """Tait equation, Eq. 18: P = B [(rho/rho0)^lambda - 1], B = c0^2 rho0 / lambda."""
-    return stiffness_b * ((density / rest_density) ** exponent - 1.0)
+def tait_pressure(density, rest_density, stiffness_b, exponent, background):
+    """Tait equation, Eq. 18: P = B [(rho/rho0)^lambda - 1] + P_b, B = c0^2 rho0 / lambda.
+    P_b is an optional background pressure (0 in free-surface flows) that keeps confined flows
+    free of the tensile instability."""
+    return stiffness_b * ((density / rest_density) ** exponent - 1.0) + background
 
 
 @njit(cache=True)
-def tait_density(pressure, rest_density, stiffness_b, exponent):
-    """Inverse of Eq. 18: rho = rho0 (1 + P/B)^(1/lambda); the base is floored at a tiny
+def tait_density(pressure, rest_density, stiffness_b, exponent, background):
+    """Inverse of Eq. 18: rho = rho0 (1 + (P - P_b)/B)^(1/lambda); the base is floored at a tiny
     positive value so that a strong tension cannot give a NaN."""
-    base = 1.0 + pressure / stiffness_b
+    base = 1.0 + (pressure - background) / stiffness_b
     if base < 1e-6:
         base = 1e-6
     return rest_density * base ** (1.0 / exponent)

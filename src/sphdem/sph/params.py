@@ -19,7 +19,7 @@ YIELD_MODELS = {"none": YIELD_NONE, "constant": YIELD_CONSTANT, "mohr-coulomb": 
 
 SphParams = namedtuple("SphParams", [
     "kernel_id", "h", "alpha_d",
-    "rest_density", "stiffness_b", "eos_exponent", "sound_speed",
+    "rest_density", "stiffness_b", "eos_exponent", "sound_speed", "background_pressure",
     "diffusion_form", "delta", "artificial_alpha", "viscous_operator",
     "gx", "gy", "gz",
 ])
