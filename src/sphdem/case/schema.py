@@ -89,7 +89,7 @@ class TimeSection(Section):
     output_interval: Positive = Field(0.05, description="time between series rows and VTK [s]")
     checkpoint_interval: Positive = Field(0.25, description="time between checkpoints [s]")
     scheme: Literal["verlet", "symplectic"] = Field(
-        "verlet", description="Verlet: one rate evaluation per step (DualSPHysics' default); "
+        "symplectic", description="Verlet: one rate evaluation per step (DualSPHysics' default); "
                               "symplectic: two, and stable for viscosity-dominated flows")
     dt_floor: Positive = Field(1e-9, description="a step below this stops the run [s]")
     max_steps: Annotated[int, Field(ge=1)] | None = Field(None, description="stop after this many steps")

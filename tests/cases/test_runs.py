@@ -1,0 +1,104 @@
+"""Short runs of the built-in cases: outputs, conservation, restart, CLI."""
+import json
+import subprocess
+import sys
+
+import meshio
+import numpy as np
+import pytest
+
+import sphdem
+from sphdem.io.checkpoint import latest_valid_checkpoint, read_checkpoint
+from sphdem.io.series import read_series_columns
+from sphdem.io.vtk import PvdSeries
+
+
+@pytest.mark.parametrize("name", sphdem.builtin_case_names())
+def test_every_builtin_case_runs_a_few_steps(run_case, name):
+    summary, out = run_case(name, "time.max_steps=5")
+    assert summary["steps"] == 5
+    for f in ("case.toml", "series.csv", "summary.json", "fluid.pvd", "boundary.pvd"):
+        assert (out / f).exists(), f
+    assert latest_valid_checkpoint(out / "checkpoints") is not None
+    # the resolved case re-loads and gives the same case
+    again = sphdem.load_case(str(out / "case.toml"))
+    assert again.sph.dx == sphdem.load_case(name).sph.dx
+    assert again.fluid.sound_speed == pytest.approx(summary["sound_speed"])
+    # ParaView files: the .pvd names .vtu files meshio can read with the particle count
+    pvd = PvdSeries.read(out / "fluid.pvd")
+    mesh = meshio.read(out / pvd.entries[-1][1])
+    assert len(mesh.points) == summary["n_fluid"]
+    assert "velocity" in mesh.point_data and "pressure" in mesh.point_data
+
+
+def test_mass_conserved_with_gate_and_outflow(run_case):
+    """A gated column in an open-ended tank: the gate lifts, water runs out at x+ and is
+    removed; fluid mass + outflow mass stays the initial mass exactly."""
+    summary, out = run_case("dam-break", "geometry.column_width=0.2", "geometry.column_height=0.2",
+                            "geometry.tank_length=0.4", "geometry.gate=true",
+                            "geometry.open_end=true", "geometry.gate_lift_height=0.1",
+                            "geometry.gate_lift_duration=0.05", "sph.dx=0.01", "time.end=0.6",
+                            "output.vtk=false")
+    s = read_series_columns(out / "series.csv")
+    total = np.array(s["fluid_mass"]) + np.array(s["outflow_mass"])
+    assert s["outflow_count"][-1] > 50  # water did leave
+    assert np.all(np.abs(total - total[0]) <= 1e-12 * total[0])
+    assert summary["final"]["n_fluid"] + summary["outflow_count"] == 400
+
+
+def test_gate_follows_prescribed_lift():
+    case = sphdem.load_case("dam-break", ["geometry.gate=true", "geometry.gate_lift_height=0.05",
+                                          "geometry.gate_lift_duration=0.05"])
+    sim = sphdem.Simulation(case)
+    gate = sim.particles.kind == 2
+    z0 = sim.particles.pos[gate, 2].copy()
+    sim.move_boundaries(0.025)
+    np.testing.assert_allclose(sim.particles.pos[gate, 2] - z0, 0.025, atol=1e-15)
+    np.testing.assert_allclose(sim.particles.vel[gate, 2], 1.0)
+    sim.move_boundaries(0.2)
+    np.testing.assert_allclose(sim.particles.pos[gate, 2] - z0, 0.05, atol=1e-15)
+    assert np.all(sim.particles.vel[gate] == 0.0)
+
+
+def _final_state(out):
+    arrays, scalars, _ = read_checkpoint(latest_valid_checkpoint(out / "checkpoints"))
+    sph = arrays["sph"]
+    order = np.argsort(sph["pid"])
+    return {k: sph[k][order] for k in ("pos", "vel", "rho")}, scalars
+
+
+@pytest.mark.parametrize("scheme", ["symplectic", "verlet"])
+def test_restart_matches_uninterrupted_run(tmp_path, scheme):
+    base = ["sph.dx=0.05", f"time.scheme={scheme}", "output.progress=false", "output.vtk=false"]
+    n = 60
+    full = sphdem.load_case("dam-break", base + [f"time.max_steps={2 * n}"])
+    sphdem.run_case(full, tmp_path / "full")
+    half = sphdem.load_case("dam-break", base + [f"time.max_steps={n}"])
+    sphdem.run_case(half, tmp_path / "split")
+    sphdem.run_case(full, tmp_path / "split", restart=True)
+    a, sa = _final_state(tmp_path / "full")
+    b, sb = _final_state(tmp_path / "split")
+    assert sa["step"] == sb["step"] == 2 * n
+    assert sb["time"] == pytest.approx(sa["time"], rel=1e-12)
+    for k in a:
+        np.testing.assert_allclose(b[k], a[k], rtol=1e-9, atol=1e-11)
+    rows = read_series_columns(tmp_path / "split" / "series.csv")
+    assert rows["step"] == sorted(rows["step"])  # no duplicated rows after the restart
+
+
+def test_cli_run_cases_and_errors(tmp_path):
+    exe = [sys.executable, "-m", "sphdem.cli"]
+    listing = subprocess.run(exe + ["cases"], capture_output=True, text=True, check=True).stdout
+    for name in sphdem.builtin_case_names():
+        assert name in listing
+    out = tmp_path / "cli"
+    r = subprocess.run(exe + ["run", "hydrostatic", "--out", str(out), "--quiet",
+                              "--set", "time.max_steps=3"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert json.loads((out / "summary.json").read_text())["steps"] == 3
+    again = subprocess.run(exe + ["run", "hydrostatic", "--out", str(out), "--quiet"],
+                           capture_output=True, text=True)
+    assert again.returncode == 2 and "--overwrite" in again.stderr
+    bad = subprocess.run(exe + ["run", "hydrostatic", "--out", str(tmp_path / "x"),
+                                "--set", "sph.dx=-1"], capture_output=True, text=True)
+    assert bad.returncode == 2 and "sph.dx" in bad.stderr and "Traceback" not in bad.stderr

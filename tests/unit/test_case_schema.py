@@ -1,0 +1,34 @@
+"""Bad case input gives an error that names the key and what would fix it."""
+import pytest
+
+import sphdem
+from sphdem.case.schema import CaseError, load_case
+
+
+@pytest.mark.parametrize("override,key,hint", [
+    (["sph.dxx=0.01"], "sph.dxx", "unknown key"),
+    (["sph.dx=-0.01"], "sph.dx", "greater than 0"),
+    (["sph.dx=0"], "sph.dx", "greater than 0"),
+    (["sph.dx=\"big\""], "sph.dx", "number"),
+    (["sph.h_factor=1.7"], "sph.h_factor", "(1, 1.5]"),
+    (["sph.kernel=\"gauss\""], "sph.kernel", "cubic"),
+    (["geometry.tank_height=0.1"], "geometry.tank_height", "does not contain its water"),
+    (["sph.dx=1e-6"], "sph.dx", "larger sph.dx"),
+    (["fluid.rest_density=nan"], "fluid.rest_density", "finite"),
+    (["case.dim=4"], "case.dim", "2 or 3"),
+])
+def test_errors_name_the_key(override, key, hint):
+    with pytest.raises(CaseError) as err:
+        load_case("hydrostatic", override)
+    text = str(err.value)
+    assert key.split(".")[-1] in text and hint in text, text
+
+
+def test_unknown_case_name_lists_builtins():
+    with pytest.raises(CaseError, match="dam-break"):
+        load_case("no-such-case")
+
+
+def test_builtin_cases_validate():
+    for name in sphdem.builtin_case_names():
+        assert load_case(name).case.name == name

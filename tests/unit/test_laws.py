@@ -1,0 +1,50 @@
+"""The scalar laws against their formulas."""
+import math
+
+import pytest
+
+from sphdem.sph.eos import default_sound_speed, tait_density, tait_pressure, tait_stiffness
+from sphdem.sph.rheology import (mixed_viscosity, mohr_coulomb_yield_stress, papanastasiou_viscosity,
+                                 shear_rate_from_strain_rate)
+
+
+def test_tait_round_trip_and_value():
+    b = tait_stiffness(20.0, 1000.0, 7.0)
+    assert b == pytest.approx(20.0**2 * 1000 / 7)
+    assert tait_pressure(1010.0, 1000.0, b, 7.0, 0.0) == pytest.approx(b * (1.01**7 - 1))
+    for p in (-500.0, 0.0, 1234.5, 1e5):
+        rho = tait_density(p, 1000.0, b, 7.0, 25.0)
+        assert tait_pressure(rho, 1000.0, b, 7.0, 25.0) == pytest.approx(p, rel=1e-12, abs=1e-9)
+
+
+def test_sound_speed_rule():
+    assert default_sound_speed(-9.81, 0.15) == pytest.approx(10 * math.sqrt(2 * 9.81 * 0.15))
+
+
+def test_papanastasiou_limits():
+    tau, mu0, m = 2.0, 1e-3, 500.0
+    assert papanastasiou_viscosity(0.0, tau, mu0, m) == pytest.approx(m * tau + mu0)
+    assert papanastasiou_viscosity(1e-12, tau, mu0, m) == pytest.approx(m * tau + mu0, rel=1e-8)
+    g = 3.0
+    assert papanastasiou_viscosity(g, tau, mu0, m) == pytest.approx(tau * (1 - math.exp(-m * g)) / g + mu0)
+    assert papanastasiou_viscosity(5.0, 0.0, mu0, m) == mu0  # no yield stress: Newtonian
+
+
+def test_mohr_coulomb_yield_stress():
+    assert mohr_coulomb_yield_stress(0.0, 1000.0, 0.0, 0.6) == 0.0  # clear water
+    assert mohr_coulomb_yield_stress(0.15, 1000.0, 10.0, 0.6) == pytest.approx(0.5 * (10 + 600))
+    assert mohr_coulomb_yield_stress(0.5, -50.0, 10.0, 0.6) == pytest.approx(10.0)  # P < 0 -> 0
+
+
+def test_mixed_viscosity_switch_at_0_3():
+    mu = 2e-3
+    a = 0.3
+    assert mixed_viscosity(mu, a) == pytest.approx(mu * math.exp(2.5 * a / (1 - 39 * a / 64)))
+    assert mixed_viscosity(mu, 0.3000001) == mu
+    assert mixed_viscosity(mu, 0.0) == mu
+    assert mixed_viscosity(mu, 0.1) == pytest.approx(mu * math.exp(0.25 / (1 - 3.9 / 64)))
+
+
+def test_shear_rate_of_simple_shear():
+    gdot = 4.0  # u = gdot * z: e_xz = gdot / 2
+    assert shear_rate_from_strain_rate(0, 0, 0, 0, gdot / 2, 0) == pytest.approx(gdot)
