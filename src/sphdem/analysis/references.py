@@ -7,7 +7,7 @@ import numpy as np
 def martin_moyce_1952() -> np.ndarray:
     """Martin & Moyce (1952) Fig. 3, n^2 = 2: columns T = t sqrt(2g/a), Z = z/a."""
     text = (resources.files("sphdem") / "data" / "dam_break_martin_moyce_1952.csv").read_text()
-    return np.loadtxt(text.splitlines(), delimiter=",", comments="#", skiprows=1)
+    return np.loadtxt(text.splitlines(), delimiter=",", comments="#", skiprows=4)
 
 
 def front_error_vs_martin_moyce(time, front, column_width, gravity=9.81, t_max=3.0):

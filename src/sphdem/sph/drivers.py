@@ -31,7 +31,8 @@ def fluid_pressure(rho, kind, pressure, prm):
 def wall_state(pos, vel, rho, pressure, kind, table, counts, box, wall_acc, prm, ghost_vel):
     """Boundary particles (Adami et al. 2012): pressure extrapolated from the fluid with the
     hydrostatic correction (Eq. 27 there), density from the inverse Tait law, and the no-slip
-    ghost velocity 2 v_w - <v_fluid> used by the viscous terms. A boundary particle with no fluid
+    ghost velocity 2 v_w - <v_fluid> used by the viscous terms. The wall pressure is floored at
+    the background pressure (no tension at walls). A boundary particle with no fluid
     in reach keeps P = 0, rho = rho0 and its own velocity."""
     h = prm.h
     for w in prange(pos.shape[0]):
@@ -62,7 +63,8 @@ def wall_state(pos, vel, rho, pressure, kind, table, counts, box, wall_acc, prm,
             svy += vel[j, 1] * wk
             svz += vel[j, 2] * wk
         if sum_w > 0.0:
-            pressure[w] = sum_p / sum_w
+            # no tension at a wall: a free surface near the wall would otherwise suck fluid in
+            pressure[w] = max(sum_p / sum_w, prm.background_pressure)
             rho[w] = tait_density(pressure[w], prm.rest_density, prm.stiffness_b, prm.eos_exponent,
                                   prm.background_pressure)
             ghost_vel[w, 0] = 2.0 * vel[w, 0] - svx / sum_w

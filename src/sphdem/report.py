@@ -1,0 +1,112 @@
+"""`sphdem report DIR`: PNG figures from a run directory (series, gauges, profiles, snapshot)."""
+import tomllib
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import meshio  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .analysis.references import (bingham_channel_velocity, front_error_vs_martin_moyce,  # noqa: E402
+                                  martin_moyce_1952, poiseuille_velocity)
+from .io.series import read_series_columns  # noqa: E402
+from .io.vtk import PvdSeries  # noqa: E402
+
+
+def _save(fig, path):
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def plot_series(s, out):
+    fig, axes = plt.subplots(3, 1, figsize=(7, 8), sharex=True)
+    axes[0].plot(s["time"], s["kinetic_energy"], label="kinetic")
+    axes[0].plot(s["time"], np.array(s["potential_energy"]) - s["potential_energy"][0],
+                 label="potential - initial")
+    axes[0].set_ylabel("energy [J (per m in 2D)]")
+    axes[0].legend()
+    axes[1].plot(s["time"], s["max_speed"])
+    axes[1].set_ylabel("max speed [m/s]")
+    axes[2].semilogy(s["time"], np.maximum(s["dt"], 1e-300))
+    axes[2].set_ylabel("dt [s]")
+    axes[2].set_xlabel("time [s]")
+    return _save(fig, out / "series.png")
+
+
+def plot_dam_break(s, case, out):
+    a = case["geometry"]["column_width"]
+    g = abs(case["gravity"]["z"])
+    error, _ = front_error_vs_martin_moyce(s["time"], s["front_x"], a, g)
+    ref = martin_moyce_1952()
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.plot(np.array(s["time"]) * np.sqrt(2 * g / a), np.array(s["front_x"]) / a, label="sphdem")
+    ax.plot(ref[:, 0], ref[:, 1], "ko", label="Martin & Moyce 1952")
+    ax.set_xlabel("T = t sqrt(2g/a)")
+    ax.set_ylabel("Z = front / a")
+    ax.set_title(f"surge front; mean relative error (T <= 3) = {100 * error:.1f}%")
+    ax.set_xlim(0, max(3.5, ref[ref[:, 0] <= np.max(s["time"]) * np.sqrt(2 * g / a), 0].max(initial=0)))
+    ax.set_ylim(1, None)
+    ax.legend()
+    return _save(fig, out / "front.png")
+
+
+def plot_profile(run, case, out):
+    z, u = np.loadtxt(run / "profile.csv", delimiter=",", skiprows=1).T
+    g = case["geometry"]
+    d = g["half_width"]
+    zz = np.linspace(-d, d, 201)
+    rho, mu = case["fluid"]["rest_density"], case["fluid"]["viscosity"]
+    if case["rheology"]["model"] == "bingham":
+        exact = bingham_channel_velocity(zz, d, rho * g["body_force"], mu, case["rheology"]["yield_stress"])
+    else:
+        exact = poiseuille_velocity(zz, d, g["body_force"], mu / rho)
+    fig, ax = plt.subplots(figsize=(5, 4))
+    ax.plot(exact, zz, "k-", label="analytic")
+    ax.plot(u, z, "o", ms=4, label="sphdem")
+    ax.set_xlabel("u [m/s]")
+    ax.set_ylabel("z [m]")
+    ax.legend()
+    return _save(fig, out / "profile.png")
+
+
+def plot_snapshot(run, out):
+    pvd = PvdSeries.read(run / "fluid.pvd")
+    if not pvd.entries:
+        return None
+    t, name = pvd.entries[-1]
+    mesh = meshio.read(run / name)
+    speed = np.linalg.norm(mesh.point_data["velocity"], axis=1)
+    fig, ax = plt.subplots(figsize=(8, 4))
+    sc = ax.scatter(mesh.points[:, 0], mesh.points[:, 2], c=speed, s=2, cmap="viridis")
+    bpvd = PvdSeries.read(run / "boundary.pvd")
+    if bpvd.entries:
+        b = meshio.read(run / bpvd.entries[-1][1])
+        ax.scatter(b.points[:, 0], b.points[:, 2], c="0.6", s=1)
+    fig.colorbar(sc, ax=ax, label="speed [m/s]")
+    ax.set_aspect("equal")
+    ax.set_title(f"t = {t:.3f} s")
+    return _save(fig, out / "snapshot.png")
+
+
+def make_report(run: Path, reference=None) -> list[Path]:
+    run = Path(run)
+    if not (run / "series.csv").exists():
+        raise FileNotFoundError(f"'{run}' is not a run directory (no series.csv)")
+    out = run / "report"
+    out.mkdir(exist_ok=True)
+    case = tomllib.loads((run / "case.toml").read_text())
+    s = read_series_columns(run / "series.csv")
+    figures = [plot_series(s, out)]
+    kind = case["geometry"]["kind"]
+    if kind == "dam-break" and "front_x" in s:
+        figures.append(plot_dam_break(s, case, out))
+    if kind == "channel" and (run / "profile.csv").exists():
+        figures.append(plot_profile(run, case, out))
+    snap = plot_snapshot(run, out)
+    if snap:
+        figures.append(snap)
+    return figures
