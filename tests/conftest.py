@@ -1,10 +1,6 @@
-import pathlib
-
 import pytest
 
 import sphdem
-
-REFERENCE = pathlib.Path(__file__).resolve().parents[1] / "src" / "sphdem" / "data"
 
 
 def run(name, tmp_path, *overrides, progress=False):

@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# Re-runs the fluid verification cases at the settings of the tests and copies the report
+# figures into docs/img. Usage: bash benchmarks/validation_runs.sh [OUTDIR]
+set -euo pipefail
+out=${1:-runs/validation}
+mkdir -p "$out" docs/img
+sphdem run hydrostatic --out "$out/hydrostatic" --overwrite --quiet
+sphdem run dam-break --out "$out/dam-break" --overwrite --quiet --set time.end=0.7 --set time.output_interval=0.01
+sphdem run poiseuille --out "$out/poiseuille" --overwrite --quiet
+sphdem run bingham-poiseuille --out "$out/bingham" --overwrite --quiet
+for c in hydrostatic dam-break poiseuille bingham; do
+  sphdem report "$out/$c" > /dev/null
+  for f in "$out/$c"/report/*.png; do cp "$f" "docs/img/${c}_$(basename "$f")"; done
+done
