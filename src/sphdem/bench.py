@@ -66,9 +66,9 @@ def bench_case(label, name, overrides, steps):
     sim = Simulation(case)
     for _ in range(3):  # JIT compile and first neighbour build
         sim.advance()
+    pairs_per_eval = count_pairs(sim)  # before the memory window: its temporaries are not the solver's
     tracemalloc.reset_peak()
     base = tracemalloc.get_traced_memory()[0]
-    pairs_per_eval = count_pairs(sim)
     evals = 2 if case.time.scheme == "symplectic" else 1
     start = time.perf_counter()
     for _ in range(steps):
