@@ -229,7 +229,7 @@ def estimated_particle_count(case: Case) -> float:
 def format_validation_error(err: ValidationError) -> str:
     lines = []
     for e in err.errors():
-        key = ".".join(str(p) for p in e["loc"] if not isinstance(p, int) or True)
+        key = ".".join(str(p) for p in e["loc"])
         msg = e["msg"]
         if e["type"] == "extra_forbidden":
             msg = "unknown key (check the spelling; `sphdem cases --schema` lists the keys)"
