@@ -186,7 +186,7 @@ class NeighborTable:
         n = query_pos.shape[0]
         capacity = self.table.shape[1]
         while True:
-            if self.table.shape[0] < n or self.table.shape[1] != capacity:
+            if self.table.shape != (n, capacity):
                 self.table = np.zeros((n, capacity), dtype=np.int32)
                 self.counts = np.zeros(n, dtype=np.int32)
             largest = fill_neighbor_table(query_pos, target_pos, order, cell_start, grid.origin,
@@ -195,7 +195,6 @@ class NeighborTable:
             if largest <= capacity:
                 break
             capacity = int(largest * 1.25) + 4  # grow and rebuild: never truncate
-        self.table = self.table[:n] if self.table.shape[0] != n else self.table
 
     @property
     def capacity(self) -> int:

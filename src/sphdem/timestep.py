@@ -2,7 +2,6 @@
 import math
 from dataclasses import dataclass
 
-import numpy as np
 from numba import njit, prange
 
 from .state import FLUID
@@ -31,17 +30,16 @@ class StepLimits:
 
 @njit(cache=True, parallel=True)
 def fluid_extrema(acc, vel, viscosity, rho, kind):
-    """Largest |a|, |v| and mu/rho over the fluid particles."""
-    n = acc.shape[0]
-    a_max = np.zeros(n)
-    v_max = np.zeros(n)
-    nu_max = np.zeros(n)
-    for i in prange(n):
+    """Largest |a|, |v| and mu/rho over the fluid particles (parallel max reductions)."""
+    a_max = 0.0
+    v_max = 0.0
+    nu_max = 0.0
+    for i in prange(acc.shape[0]):
         if kind[i] == FLUID:
-            a_max[i] = math.sqrt(acc[i, 0] ** 2 + acc[i, 1] ** 2 + acc[i, 2] ** 2)
-            v_max[i] = math.sqrt(vel[i, 0] ** 2 + vel[i, 1] ** 2 + vel[i, 2] ** 2)
-            nu_max[i] = viscosity[i] / rho[i]
-    return a_max.max() if n else 0.0, v_max.max() if n else 0.0, nu_max.max() if n else 0.0
+            a_max = max(a_max, math.sqrt(acc[i, 0] ** 2 + acc[i, 1] ** 2 + acc[i, 2] ** 2))
+            v_max = max(v_max, math.sqrt(vel[i, 0] ** 2 + vel[i, 1] ** 2 + vel[i, 2] ** 2))
+            nu_max = max(nu_max, viscosity[i] / rho[i])
+    return a_max, v_max, nu_max
 
 
 def fluid_step_limits(h: float, cfl: float, max_acc: float, max_speed: float,

@@ -26,9 +26,8 @@ def diagnostics(sim) -> dict:
 
 def probe_pressure(sim, point) -> float:
     p = sim.particles
-    g = sim.gravity
     return float(shepard_probe(np.asarray(point, float), p.pos, p.rho, p.pressure, p.kind,
-                               sim.box, sim.sph_params, g[0], g[1], g[2]))
+                               sim.box, sim.sph_params))
 
 
 def front_position(sim) -> float:

@@ -233,7 +233,7 @@ def fluid_rates(pos, vel, ghost_vel, rho, mass, pressure, viscosity, stress, kin
 
 
 @njit(cache=True)
-def shepard_probe(point, pos, rho, pressure, kind, box, prm, gx, gy, gz):
+def shepard_probe(point, pos, rho, pressure, kind, box, prm):
     """Pressure at a point, extrapolated from the fluid like a wall particle (Adami Eq. 27):
     sum_j W (P_j + rho_j g.(x - x_j)) / sum_j W. Brute force over the fluid; a gauge, not a hot loop."""
     sum_w = 0.0
@@ -248,7 +248,8 @@ def shepard_probe(point, pos, rho, pressure, kind, box, prm, gx, gy, gz):
         wk = kernel_value(prm.kernel_id, q, prm.alpha_d)
         if wk > 0.0:
             sum_w += wk
-            sum_p += hydrostatic_extrapolation(pressure[j], rho[j], gx * rx + gy * ry + gz * rz) * wk
+            sum_p += hydrostatic_extrapolation(pressure[j], rho[j],
+                                               prm.gx * rx + prm.gy * ry + prm.gz * rz) * wk
     if sum_w == 0.0:
         return np.nan
     return sum_p / sum_w
