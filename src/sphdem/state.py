@@ -98,3 +98,66 @@ class SphParticles:
     @classmethod
     def from_persistent(cls, arrays: dict):
         return cls(**{name: np.ascontiguousarray(arrays[name]) for name in cls.PERSISTENT})
+
+
+FREE_GRAIN = 0  # integrated
+FIXED_GRAIN = 1  # infinite mass: a boundary sphere (still, or moving with a prescribed motion)
+
+
+@dataclass
+class Grains:
+    """DEM spheres. In 2D the centres move in the x-z plane and rotate about y only, but masses
+    and inertias stay those of spheres (MODEL.md 3)."""
+
+    pos: np.ndarray
+    vel: np.ndarray
+    omega: np.ndarray  # angular velocity [rad/s]
+    radius: np.ndarray
+    mass: np.ndarray
+    inertia: np.ndarray  # I = m d^2 / 10 (Eq. 20)
+    kind: np.ndarray  # int8: FREE_GRAIN, FIXED_GRAIN
+    pid: np.ndarray  # int64 stable identity
+    # work arrays
+    force: np.ndarray = field(default=None)
+    torque: np.ndarray = field(default=None)
+    external_force: np.ndarray = field(default=None)  # added by the caller (the coupling)
+    elastic_energy: np.ndarray = field(default=None)  # stored in this grain's contacts
+
+    PERSISTENT = ("pos", "vel", "omega", "radius", "mass", "inertia", "kind", "pid")
+
+    def __post_init__(self):
+        n = len(self.pos)
+        self.force = np.zeros((n, 3))
+        self.torque = np.zeros((n, 3))
+        self.external_force = np.zeros((n, 3))
+        self.elastic_energy = np.zeros(n)
+
+    @classmethod
+    def spheres(cls, pos, radius, density, kind=None, vel=None, omega=None):
+        from .dem.laws import sphere_inertia, sphere_mass
+
+        n = len(pos)
+        radius = np.ascontiguousarray(radius, dtype=np.float64)
+        mass = sphere_mass(radius, density)
+        return cls(pos=np.array(pos, dtype=np.float64).reshape(n, 3),
+                   vel=np.zeros((n, 3)) if vel is None else np.array(vel, dtype=np.float64),
+                   omega=np.zeros((n, 3)) if omega is None else np.array(omega, dtype=np.float64),
+                   radius=radius, mass=mass, inertia=sphere_inertia(mass, radius),
+                   kind=np.zeros(n, np.int8) if kind is None else np.asarray(kind, np.int8),
+                   pid=np.arange(n, dtype=np.int64))
+
+    def __len__(self):
+        return len(self.pos)
+
+    def reorder(self, order: np.ndarray) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, np.ndarray):
+                setattr(self, f.name, np.ascontiguousarray(value[order]))
+
+    def persistent_arrays(self) -> dict:
+        return {name: getattr(self, name) for name in self.PERSISTENT}
+
+    @classmethod
+    def from_persistent(cls, arrays: dict):
+        return cls(**{name: np.ascontiguousarray(arrays[name]) for name in cls.PERSISTENT})

@@ -12,22 +12,21 @@ from importlib import resources
 from pathlib import Path
 from typing import Annotated, Literal, Union
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import Field, ValidationError, field_validator, model_validator
 
-Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
-NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
-Finite = Annotated[float, Field(allow_inf_nan=False)]
+from .dem_schema import (DEM_GEOMETRIES, DEM_KINDS, BedSection, BondsSection, DemSection,
+                         GrainsSection, check_dem, grain_count_estimate)
+from .schema_base import Finite, NonNegative, Positive, Section
+
 
 #: a case may not ask for more SPH particles than this (a typo in dx is the usual cause)
 MAX_PARTICLES = 20_000_000
+#: ... and no more grains than this
+MAX_GRAINS = 20_000_000
 
 
 class CaseError(ValueError):
     """A case that cannot run, with a message that names the key and the fix."""
-
-
-class Section(BaseModel):
-    model_config = ConfigDict(extra="forbid", validate_assignment=True)
 
 
 class CaseInfo(Section):
@@ -143,7 +142,7 @@ class ChannelGeometry(Section):
     body_force: Positive = Field(1.0, description="driving acceleration F along x [m/s^2]")
 
 
-Geometry = Annotated[Union[TankGeometry, DamBreakGeometry, ChannelGeometry],
+Geometry = Annotated[Union[TankGeometry, DamBreakGeometry, ChannelGeometry, *DEM_GEOMETRIES],
                      Field(discriminator="kind")]
 
 
@@ -156,11 +155,24 @@ class Case(Section):
     time: TimeSection = TimeSection()
     output: OutputSection = OutputSection()
     gravity: Gravity = Gravity()
+    grains: GrainsSection = GrainsSection()
+    dem: DemSection = DemSection()
+    bonds: BondsSection = BondsSection()
+    bed: BedSection = BedSection()
 
     @model_validator(mode="after")
     def _consistent(self):
         g = self.geometry
         dx = self.sph.dx
+        if self.has_grains:
+            check_dem(self)
+            n = grain_count_estimate(g, self.grains, self.case.dim)
+            if n > MAX_GRAINS:
+                raise ValueError(f"grains.diameter = {self.grains.diameter} gives about {n:.3g} "
+                                 f"grains, above the limit of {MAX_GRAINS:.0e}: use larger grains "
+                                 "or a smaller region")
+        if not self.has_fluid:
+            return self
         if isinstance(g, TankGeometry):
             if g.tank_height is not None and g.tank_height < g.water_height:
                 raise ValueError(f"geometry.tank_height ({g.tank_height}) is below "
@@ -189,6 +201,14 @@ class Case(Section):
         return self
 
     # ---- derived quantities -------------------------------------------------------------
+    @property
+    def has_fluid(self) -> bool:
+        return self.geometry.kind not in DEM_KINDS
+
+    @property
+    def has_grains(self) -> bool:
+        return self.geometry.kind in DEM_KINDS
+
     @property
     def smoothing_length(self) -> float:
         return self.sph.h_factor * self.sph.dx

@@ -1,0 +1,162 @@
+"""The case sections of the grains: material, contact law, bonds, bed building, and the
+geometries of the DEM-only cases. Units are SI; every default is the paper's Table 1 or MODEL.md 3
+unless its description says otherwise."""
+from __future__ import annotations
+
+import math
+from typing import Annotated, Literal
+
+from pydantic import Field
+
+from .schema_base import NonNegative, Positive, Section
+
+Fraction = Annotated[float, Field(gt=0, le=1, allow_inf_nan=False)]
+
+
+class GrainsSection(Section):
+    diameter: Positive = Field(0.85e-3, description="d50, the median diameter [m]")
+    diameter_spread: Annotated[float, Field(ge=0, lt=0.5)] = Field(
+        0.0, description="diameters are uniform in d50 (1 +/- spread); 0: monodisperse")
+    density: Positive = Field(2650.0, description="grain density rho_s [kg/m^3]")
+    seed: int = Field(1, description="seed of every random draw (sizes, positions)")
+
+    @property
+    def smallest_diameter(self) -> float:
+        return self.diameter * (1.0 - self.diameter_spread)
+
+    @property
+    def largest_diameter(self) -> float:
+        return self.diameter * (1.0 + self.diameter_spread)
+
+
+class BondsSection(Section):
+    enabled: bool = Field(False, description="bond the grains that touch when the case starts")
+    normal_stiffness: Positive = Field(1.0e3, description="bond normal stiffness [N/m]")
+    shear_stiffness: Positive = Field(1.0e3, description="bond shear stiffness [N/m]")
+    normal_strength: Positive = Field(1.0e-3, description="tension that breaks a bond [N]")
+    shear_strength: Positive = Field(1.0e-3, description="shear force that breaks a bond [N]")
+    tolerance: NonNegative = Field(0.01, description="largest gap still bonded, in d50")
+
+
+class DemSection(Section):
+    normal_stiffness: Positive = Field(1.0e3, description="K^n of Eq. 22 [N/m] (Table 1)")
+    tangential_stiffness: Positive | None = Field(
+        None, description="K^s of Eq. 23 [N/m]; default: K^n (Table 1)")
+    restitution: Fraction = Field(0.5, description="e, sets the normal dashpot (MODEL.md 3)")
+    normal_damping: NonNegative | None = Field(
+        None, description="eta^n [N s/m] given directly; overrides restitution (Table 1: 0)")
+    tangential_damping_ratio: NonNegative = Field(
+        1.0, description="eta^s / eta^n (Table 1 gives both the same value)")
+    friction: NonNegative = Field(0.6, description="mu, the Coulomb limit of Eq. 23 (Table 1)")
+    rolling_friction: NonNegative = Field(0.0, description="mu_r of the rolling resistance; 0: off")
+    limit_damping: bool = Field(False, description="never let the normal force pull (clamp at 0)")
+    rotation: bool = Field(True, description="integrate the spin (Eq. 20); false locks it")
+    dt_factor: Annotated[float, Field(gt=0, le=1)] = Field(
+        0.05, description="dt = dt_factor x the critical step of Eq. 35 (0.05 gives t_c/50)")
+    dt: Positive | None = Field(None, description="a fixed grain step [s]; refused above Eq. 35")
+    skin: Positive = Field(0.3, description="Verlet-list skin, in d50")
+    substeps_per_call: Annotated[int, Field(ge=1, le=10000)] = Field(
+        20, description="grain sub-steps per step of a grains-only run (output granularity)")
+
+    def resolved_tangential_stiffness(self) -> float:
+        return self.tangential_stiffness or self.normal_stiffness
+
+
+class BedSection(Section):
+    """How a settled bed is built: deposition under gravity, then a rest check."""
+
+    initial_gap: NonNegative = Field(0.1, description="gap between grains before they fall, in d50")
+    jitter: NonNegative = Field(0.05, description="random offset of the start lattice, in d50")
+    settling_damping: NonNegative = Field(
+        20.0, description="a force -c m v with this c [1/s] speeds up deposition only")
+    rest_speed: Positive = Field(1.0e-3, description="the bed is settled below this speed [m/s]")
+    max_time: Positive = Field(2.0, description="give up if the bed has not settled by then [s]")
+    cache: bool = Field(True, description="reuse a bed settled before with the same inputs")
+
+
+# ---- geometries of the grains-only cases -------------------------------------------------
+class GrainImpactGeometry(Section):
+    """One grain above a floor, dropped (or thrown) at it."""
+
+    kind: Literal["grain-impact"] = "grain-impact"
+    drop_height: Positive = Field(0.005, description="gap between the grain and the floor [m]")
+    impact_speed: NonNegative = Field(0.0, description="initial downward speed [m/s]")
+
+
+class InclineGeometry(Section):
+    """One grain at rest on a plane tilted by `angle` about y; the slope descends along +x."""
+
+    kind: Literal["incline"] = "incline"
+    angle: Annotated[float, Field(ge=0, lt=90)] = Field(20.0, description="tilt [degrees]")
+
+    @property
+    def downslope(self):
+        a = math.radians(self.angle)
+        return (math.cos(a), 0.0, -math.sin(a))
+
+    @property
+    def normal(self):
+        a = math.radians(self.angle)
+        return (math.sin(a), 0.0, math.cos(a))
+
+
+class ColumnCollapseGeometry(Section):
+    """A settled granular column against the back wall (x = 0), released at t = 0 into a flat
+    channel (Lube et al. 2005)."""
+
+    kind: Literal["column-collapse"] = "column-collapse"
+    column_width: Positive = Field(0.03, description="L0 [m]")
+    column_height: Positive = Field(0.03, description="H0 [m]")
+    channel_length: Positive = Field(0.15, description="floor length from the back wall [m]")
+    channel_depth: Positive = Field(0.01, description="extent along y (3D only) [m]")
+
+
+class BedGeometry(Section):
+    """A settled sand bed on a flat floor between two end walls (the scour cases' bed)."""
+
+    kind: Literal["bed"] = "bed"
+    bed_length: Positive = Field(0.45, description="[m] (Khanpour et al. 2016)")
+    bed_height: Positive = Field(0.085, description="[m]")
+    bed_depth: Positive = Field(0.01, description="extent along y (3D only) [m]")
+
+
+DEM_GEOMETRIES = (GrainImpactGeometry, InclineGeometry, ColumnCollapseGeometry, BedGeometry)
+DEM_KINDS = tuple(g.model_fields["kind"].default for g in DEM_GEOMETRIES)
+
+
+def grain_count_estimate(geometry, grains: GrainsSection, dim: int) -> float:
+    d = grains.diameter
+    if isinstance(geometry, ColumnCollapseGeometry):
+        extent = [geometry.column_width, geometry.column_height, geometry.channel_depth]
+    elif isinstance(geometry, BedGeometry):
+        extent = [geometry.bed_length, geometry.bed_height, geometry.bed_depth]
+    else:
+        return 1.0
+    count = extent[0] * extent[1] / d**2
+    if dim == 3:
+        count *= extent[2] / d
+    return count
+
+
+def check_dem(case) -> None:
+    """Choices that cannot run, with the key to change: a grain step above the critical one."""
+    from ..dem.laws import critical_time_step, sphere_mass
+
+    g, dem = case.grains, case.dem
+    lightest = sphere_mass(0.5 * g.smallest_diameter, g.density)
+    critical = critical_time_step(lightest, dem.normal_stiffness)
+    if dem.dt is not None and dem.dt > critical:
+        raise ValueError(f"dem.dt = {dem.dt:g} s is above the critical step of Eq. 35, "
+                         f"{critical:.3g} s, for the lightest grain: lower dem.dt (or leave it "
+                         "out to use dem.dt_factor)")
+    if isinstance(case.geometry, (ColumnCollapseGeometry, BedGeometry)):
+        geo = case.geometry
+        size = (geo.column_width, geo.column_height) if isinstance(geo, ColumnCollapseGeometry) \
+            else (geo.bed_length, geo.bed_height)
+        if min(size) < 3 * g.largest_diameter:
+            raise ValueError(f"geometry: the grain region {size[0]} x {size[1]} m holds fewer "
+                             f"than 3 grains of grains.diameter = {g.diameter} across: enlarge it "
+                             "or use smaller grains")
+        if isinstance(geo, ColumnCollapseGeometry) and geo.channel_length <= geo.column_width:
+            raise ValueError(f"geometry.channel_length ({geo.channel_length}) must exceed "
+                             f"geometry.column_width ({geo.column_width})")

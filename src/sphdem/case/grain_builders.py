@@ -1,0 +1,183 @@
+"""From a validated case to a GrainSystem: grains, walls, contact parameters, the grain step."""
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..dem.laws import critical_time_step, restitution_damping_factor
+from ..dem.packing import (POROSITY_RANGE, SettledBed, cache_key, draw_radii, fill_height,
+                           load_cached, porosity, settle, start_lattice, store_cached)
+from ..dem.params import DemParams
+from ..dem.system import GrainSystem
+from ..dem.walls import PlaneWalls
+from ..state import Grains
+from .dem_schema import BedGeometry, ColumnCollapseGeometry, GrainImpactGeometry, InclineGeometry
+
+#: grains-only domains: how far past the walls a grain may go before it counts as escaped,
+#: in units of the region's largest size
+ESCAPE_MARGIN = 1.0
+
+
+@dataclass
+class GrainScene:
+    system: GrainSystem
+    info: dict = field(default_factory=dict)  # porosity, cache use, ...
+
+
+def dem_params(case, global_damping: float = 0.0) -> DemParams:
+    dem = case.dem
+    g = case.gravity
+    b = case.bonds
+    return DemParams(
+        normal_stiffness=dem.normal_stiffness,
+        tangential_stiffness=dem.resolved_tangential_stiffness(),
+        damping_factor=restitution_damping_factor(dem.restitution),
+        fixed_dashpot=-1.0 if dem.normal_damping is None else dem.normal_damping,
+        tangential_damping_ratio=dem.tangential_damping_ratio, friction=dem.friction,
+        rolling_friction=dem.rolling_friction, limit_damping=int(dem.limit_damping),
+        rotation=int(dem.rotation), dim=case.case.dim, gx=g.x, gy=g.y if case.case.dim == 3 else 0.0,
+        gz=g.z, global_damping=global_damping,
+        bond_normal_stiffness=b.normal_stiffness, bond_shear_stiffness=b.shear_stiffness,
+        bond_normal_strength=b.normal_strength, bond_shear_strength=b.shear_strength)
+
+
+def grain_time_step(case, grains: Grains) -> float:
+    """dem.dt if given (the schema refused it above Eq. 35), else dt_factor x Eq. 35 for the
+    lightest free grain."""
+    if case.dem.dt is not None:
+        return case.dem.dt
+    lightest = float(grains.mass.min()) if len(grains) else 1.0
+    return case.dem.dt_factor * critical_time_step(lightest, case.dem.normal_stiffness)
+
+
+def box_walls(lo, hi, dim: int, names=("floor", "x-", "x+", "y-", "y+")) -> PlaneWalls:
+    """Floor at lo_z and side walls at the x (and in 3D y) bounds, normals pointing inwards."""
+    walls = PlaneWalls()
+    planes = {"floor": (lo, (0, 0, 1)), "x-": (lo, (1, 0, 0)), "x+": (hi, (-1, 0, 0)),
+              "y-": (lo, (0, 1, 0)), "y+": (hi, (0, -1, 0))}
+    for name in names:
+        if name[0] == "y" and dim == 2:
+            continue
+        point, normal = planes[name]
+        walls.add(name, point, normal)
+    return walls
+
+
+def _system(case, grains, walls, lo, hi, global_damping=0.0) -> GrainSystem:
+    span = float(np.max(np.asarray(hi) - np.asarray(lo)))
+    margin = ESCAPE_MARGIN * span
+    lo = np.asarray(lo, float) - margin
+    hi = np.asarray(hi, float) + margin
+    if case.case.dim == 2:
+        lo[1] = hi[1] = 0.0
+    return GrainSystem(grains, dem_params(case, global_damping), walls,
+                       grain_time_step(case, grains), case.dem.skin * case.grains.diameter, lo, hi)
+
+
+def deposit_bed(case, lo, hi, walls: PlaneWalls) -> SettledBed:
+    """Grains rained from a lattice into the walled box [lo, hi] under gravity, settled with an
+    extra damping force, trimmed flat at hi_z, then settled with the case's own laws until at
+    rest. Cached by every input that shapes the bed."""
+    dim = case.case.dim
+    gr, bed = case.grains, case.bed
+    key = cache_key({"dim": dim, "lo": list(lo), "hi": list(hi), "walls": walls.names,
+                     "grains": gr.model_dump(), "dem": case.dem.model_dump(),
+                     "bed": bed.model_dump(exclude={"cache"}), "gravity": case.gravity.model_dump()})
+    if bed.cache:
+        cached = load_cached(key)
+        if cached is not None:
+            return cached
+    rng = np.random.default_rng(gr.seed)
+    d50 = gr.diameter
+    spacing = gr.largest_diameter * (1.0 + bed.initial_gap)
+    top = lo[2] + fill_height(hi[2] - lo[2], spacing, d50, dim)
+    pts = start_lattice(lo, (hi[0], hi[1], top), spacing, dim, bed.jitter * d50, rng)
+    radii = draw_radii(len(pts), d50, gr.diameter_spread, rng)
+    grains = Grains.spheres(pts, radii, gr.density)
+    system = _system(case, grains, walls, lo, (hi[0], hi[1], top), bed.settling_damping)
+    settled = settle(system, bed.rest_speed, bed.max_time)
+    deposition_time = system.time
+    g = system.grains
+    keep = g.pos[:, 2] + g.radius <= hi[2]
+    grains = Grains.spheres(g.pos[keep], g.radius[keep], gr.density)
+    grains.pid[:] = np.arange(len(grains))
+    system = _system(case, grains, walls, lo, hi)
+    settled = settle(system, bed.rest_speed, bed.max_time) and settled
+    if not settled:
+        raise RuntimeError(f"the bed did not come to rest (max grain speed "
+                           f"{system.speeds().max():.3g} m/s > bed.rest_speed = "
+                           f"{bed.rest_speed:g}) within bed.max_time = {bed.max_time:g} s: "
+                           "raise bed.max_time or bed.settling_damping")
+    out = system.grains
+    out.vel[:] = 0.0
+    out.omega[:] = 0.0
+    result = SettledBed(out, porosity(out, lo, hi, dim, d50), deposition_time + system.time,
+                        False)
+    if bed.cache:
+        result.cache_path = store_cached(key, result)
+    return result
+
+
+def _region(case, length, height, depth):
+    dim = case.case.dim
+    return np.array([0.0, 0.0, 0.0]), np.array([length, depth if dim == 3 else 0.0, height])
+
+
+def build_grain_impact(case) -> GrainScene:
+    geo: GrainImpactGeometry = case.geometry
+    r = 0.5 * case.grains.diameter
+    grains = Grains.spheres([[0.0, 0.0, r + geo.drop_height]], [r], case.grains.density,
+                            vel=[[0.0, 0.0, -geo.impact_speed]])
+    walls = PlaneWalls()
+    walls.add("floor", (0, 0, 0), (0, 0, 1))
+    size = max(geo.drop_height * 2, 20 * r)
+    return GrainScene(_system(case, grains, walls, (-size, -size, 0.0), (size, size, size)))
+
+
+def build_incline(case) -> GrainScene:
+    geo: InclineGeometry = case.geometry
+    r = 0.5 * case.grains.diameter
+    normal = np.array(geo.normal)
+    grains = Grains.spheres([r * normal], [r], case.grains.density)
+    walls = PlaneWalls()
+    walls.add("slope", (0, 0, 0), normal)
+    size = 2.0  # the grain slides at most a few metres in a test run
+    return GrainScene(_system(case, grains, walls, (-size, -size, -size), (size, size, size)))
+
+
+def build_column_collapse(case) -> GrainScene:
+    geo: ColumnCollapseGeometry = case.geometry
+    dim = case.case.dim
+    lo, hi = _region(case, geo.column_width, geo.column_height, geo.channel_depth)
+    walls = box_walls(lo, hi, dim)
+    bed = deposit_bed(case, lo, hi, walls)
+    channel_hi = np.array([geo.channel_length, hi[1], geo.column_height])
+    walls = box_walls(lo, channel_hi, dim)  # the far wall closes the channel, the column is free
+    system = _system(case, bed.grains, walls, lo, channel_hi)
+    return GrainScene(system, _bed_info(bed, dim))
+
+
+def build_bed(case) -> GrainScene:
+    geo: BedGeometry = case.geometry
+    dim = case.case.dim
+    lo, hi = _region(case, geo.bed_length, geo.bed_height, geo.bed_depth)
+    walls = box_walls(lo, hi, dim)
+    bed = deposit_bed(case, lo, hi, walls)
+    return GrainScene(_system(case, bed.grains, walls, lo, hi), _bed_info(bed, dim))
+
+
+def _bed_info(bed: SettledBed, dim: int) -> dict:
+    return {"porosity": bed.porosity, "porosity_range": list(POROSITY_RANGE[dim]),
+            "settle_time": bed.settle_time, "bed_from_cache": bed.from_cache,
+            "bed_cache": bed.cache_path, "n_grains": len(bed.grains)}
+
+
+GRAIN_BUILDERS = {"grain-impact": build_grain_impact, "incline": build_incline,
+                  "column-collapse": build_column_collapse, "bed": build_bed}
+
+
+def build_grain_scene(case) -> GrainScene:
+    scene = GRAIN_BUILDERS[case.geometry.kind](case)
+    if case.bonds.enabled:
+        scene.info["bonds_created"] = scene.system.create_bonds(
+            case.bonds.tolerance * case.grains.diameter)
+    return scene

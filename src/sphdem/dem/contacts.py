@@ -1,0 +1,94 @@
+"""The grains' Verlet list and the tangential history that lives on it.
+
+Each grain has a row of partners within R_i + R_j + skin (found with the shared cell list), and
+a tangential spring per partner. When the list is rebuilt (and the grains re-sorted by cell) the
+springs of contacts that persist are carried over by the partners' stable ids, so no history is
+lost; a spring is zeroed by the force loop as soon as its contact opens.
+"""
+import numpy as np
+from numba import njit, prange
+
+from ..neighbors import cell_ids, counting_sort, fill_neighbor_table, make_grid
+
+
+@njit(cache=True, parallel=True)
+def partner_ids(table, counts, pid, out):
+    for i in prange(table.shape[0]):
+        for k in range(counts[i]):
+            out[i, k] = pid[table[i, k]]
+
+
+@njit(cache=True, parallel=True)
+def transfer_history(order, new_table, new_counts, new_pid, old_partner_pid, old_counts,
+                     old_shear, new_shear):
+    """new_shear[i, k] = the old spring of the same pair, found by partner id (0 if new).
+    order[i] is the old index of the grain now at i."""
+    for i in prange(new_table.shape[0]):
+        old_row = order[i]
+        for k in range(new_counts[i]):
+            partner = new_pid[new_table[i, k]]
+            new_shear[i, k, 0] = 0.0
+            new_shear[i, k, 1] = 0.0
+            new_shear[i, k, 2] = 0.0
+            if old_row < 0:
+                continue
+            for m in range(old_counts[old_row]):
+                if old_partner_pid[old_row, m] == partner:
+                    new_shear[i, k, 0] = old_shear[old_row, m, 0]
+                    new_shear[i, k, 1] = old_shear[old_row, m, 1]
+                    new_shear[i, k, 2] = old_shear[old_row, m, 2]
+                    break
+
+
+class ContactList:
+    """Fixed-width partner table that grows (never truncates) and its tangential springs."""
+
+    def __init__(self, capacity: int = 16):
+        self.table = np.zeros((0, capacity), dtype=np.int32)
+        self.counts = np.zeros(0, dtype=np.int32)
+        self.shear = np.zeros((0, capacity, 3))
+        self.builds = 0
+
+    @property
+    def capacity(self) -> int:
+        return self.table.shape[1]
+
+    def partner_pids(self, pid: np.ndarray) -> np.ndarray:
+        out = np.full(self.table.shape, -1, dtype=np.int64)
+        partner_ids(self.table, self.counts, pid, out)
+        return out
+
+    def sort_order(self, pos, cutoff, domain_lo, domain_hi, periodic, dim):
+        """The cell grid and the permutation that sorts the grains by cell."""
+        grid = make_grid(pos, cutoff, domain_lo, domain_hi, periodic, dim)
+        ids = cell_ids(pos, grid.origin, grid.cell_size, grid.shape, grid.box_length)
+        order, cell_start = counting_sort(ids, grid.count)
+        return grid, order, cell_start
+
+    def build(self, pos, pid, grid, cell_start, cutoff, order_from_old, old_partner_pid):
+        """Rebuild for grains already in their new order; order_from_old[i] = old index of i.
+        old_partner_pid: partner_pids() taken before the reorder (rows in the old order)."""
+        n = len(pos)
+        capacity = self.capacity
+        sorted_identity = np.arange(n, dtype=np.int64)
+        old_counts = self.counts
+        old_shear = self.shear
+        while True:
+            table = np.zeros((n, capacity), dtype=np.int32)
+            counts = np.zeros(n, dtype=np.int32)
+            largest = fill_neighbor_table(pos, pos, sorted_identity, cell_start, grid.origin,
+                                          grid.cell_size, grid.shape, grid.box_length, cutoff,
+                                          True, table, counts)
+            if largest <= capacity:
+                break
+            capacity = int(largest * 1.25) + 2  # grow and rebuild: never truncate
+        shear = np.zeros((n, capacity, 3))
+        if old_partner_pid is not None and len(old_counts):
+            transfer_history(order_from_old, table, counts, pid, old_partner_pid, old_counts,
+                             old_shear, shear)
+        self.table, self.counts, self.shear = table, counts, shear
+        self.builds += 1
+
+    def arrays(self, pid) -> dict:
+        """For checkpoints: partners by id and their springs."""
+        return {"partner_pid": self.partner_pids(pid), "counts": self.counts, "shear": self.shear}

@@ -1,0 +1,211 @@
+"""Loops over grains and their contacts (the laws are in laws.py and contact.py).
+
+Contacts use a full Verlet list: every grain holds its own row of partners and its own tangential
+history, so each row is written by one thread only (no atomics). The pair (i, j) and (j, i) then
+see exactly negated inputs and keep exactly negated histories.
+"""
+import math
+
+from numba import njit, prange
+
+from ..neighbors import minimum_image
+from ..state import FIXED_GRAIN
+from .contact import contact_force, contact_point_velocity, contact_torque, normal_dashpot, \
+    rolling_resistance
+from .laws import bond_breaks, effective_mass
+
+
+@njit(cache=True, inline="always")
+def inverse_mass(mass, kind):
+    return 0.0 if kind == FIXED_GRAIN else 1.0 / mass
+
+
+@njit(cache=True, parallel=True)
+def grain_contact_forces(pos, vel, omega, radius, mass, inertia, kind, external_force, table,
+                         counts, shear, box, dt, prm, force, torque, energy, contacts):
+    """Body forces (gravity, external, builder damping) plus every grain-grain contact.
+    Overwrites force, torque, energy and contacts; fixed grains get zero."""
+    for i in prange(pos.shape[0]):
+        fx = fy = fz = 0.0
+        tx = ty = tz = 0.0
+        e_i = 0.0
+        touching = 0
+        if kind[i] != FIXED_GRAIN:
+            m_i = mass[i]
+            inv_i = 1.0 / m_i
+            r_i = radius[i]
+            fx = m_i * (prm.gx - prm.global_damping * vel[i, 0]) + external_force[i, 0]
+            fy = m_i * (prm.gy - prm.global_damping * vel[i, 1]) + external_force[i, 1]
+            fz = m_i * (prm.gz - prm.global_damping * vel[i, 2]) + external_force[i, 2]
+            for k in range(counts[i]):
+                j = table[i, k]
+                dx = minimum_image(pos[i, 0] - pos[j, 0], box[0])
+                dy = minimum_image(pos[i, 1] - pos[j, 1], box[1])
+                dz = minimum_image(pos[i, 2] - pos[j, 2], box[2])
+                dist = math.sqrt(dx * dx + dy * dy + dz * dz)
+                overlap = r_i + radius[j] - dist
+                if overlap <= 0.0 or dist == 0.0:
+                    shear[i, k, 0] = 0.0  # an open contact forgets its history
+                    shear[i, k, 1] = 0.0
+                    shear[i, k, 2] = 0.0
+                    continue
+                touching += 1
+                nx = dx / dist
+                ny = dy / dist
+                nz = dz / dist
+                r_j = radius[j]
+                rvx, rvy, rvz = contact_point_velocity(
+                    nx, ny, nz, vel[i, 0] - vel[j, 0], vel[i, 1] - vel[j, 1], vel[i, 2] - vel[j, 2],
+                    r_i * omega[i, 0] + r_j * omega[j, 0], r_i * omega[i, 1] + r_j * omega[j, 1],
+                    r_i * omega[i, 2] + r_j * omega[j, 2])
+                m_eff = effective_mass(inv_i, inverse_mass(mass[j], kind[j]))
+                cfx, cfy, cfz, sx, sy, sz, fn, e_pair = contact_force(
+                    nx, ny, nz, overlap, rvx, rvy, rvz, shear[i, k, 0], shear[i, k, 1],
+                    shear[i, k, 2], dt, m_eff, prm)
+                shear[i, k, 0] = sx
+                shear[i, k, 1] = sy
+                shear[i, k, 2] = sz
+                fx += cfx
+                fy += cfy
+                fz += cfz
+                fnx = fn * nx
+                fny = fn * ny
+                fnz = fn * nz
+                ctx, cty, ctz = contact_torque(r_i, nx, ny, nz, cfx - fnx, cfy - fny, cfz - fnz)
+                rtx, rty, rtz = rolling_resistance(
+                    omega[i, 0] - omega[j, 0], omega[i, 1] - omega[j, 1],
+                    omega[i, 2] - omega[j, 2], fn, r_i * r_j / (r_i + r_j), inertia[i], dt, prm)
+                tx += ctx + rtx
+                ty += cty + rty
+                tz += ctz + rtz
+                # a fixed partner stores no energy of its own: this grain holds all of it
+                e_i += e_pair if kind[j] == FIXED_GRAIN else 0.5 * e_pair
+        force[i, 0] = fx
+        force[i, 1] = fy
+        force[i, 2] = fz
+        torque[i, 0] = tx
+        torque[i, 1] = ty
+        torque[i, 2] = tz
+        energy[i] = e_i
+        contacts[i] = touching
+
+
+@njit(cache=True, parallel=True)
+def wall_contact_forces(pos, vel, omega, radius, mass, inertia, kind, wall_point, wall_normal,
+                        wall_velocity, wall_lo, wall_hi, wall_shear, wall_contact_age,
+                        last_contact_duration, dt, prm, force, torque, energy, contacts):
+    """Adds the contacts of every grain with the plane walls. A wall is the plane through
+    wall_point with the unit normal wall_normal (pointing into the grains' side); it acts only
+    where the contact point lies inside the box [wall_lo, wall_hi] (a finite gate)."""
+    n_walls = wall_point.shape[0]
+    for i in prange(pos.shape[0]):
+        if kind[i] == FIXED_GRAIN:
+            continue
+        r_i = radius[i]
+        for w in range(n_walls):
+            nx = wall_normal[w, 0]
+            ny = wall_normal[w, 1]
+            nz = wall_normal[w, 2]
+            gap = ((pos[i, 0] - wall_point[w, 0]) * nx + (pos[i, 1] - wall_point[w, 1]) * ny
+                   + (pos[i, 2] - wall_point[w, 2]) * nz)
+            overlap = r_i - gap
+            cx = pos[i, 0] - gap * nx
+            cy = pos[i, 1] - gap * ny
+            cz = pos[i, 2] - gap * nz
+            inside = (wall_lo[w, 0] <= cx <= wall_hi[w, 0] and wall_lo[w, 1] <= cy <= wall_hi[w, 1]
+                      and wall_lo[w, 2] <= cz <= wall_hi[w, 2])
+            if overlap <= 0.0 or overlap >= 2.0 * r_i or not inside:
+                if wall_contact_age[i, w] > 0.0:
+                    last_contact_duration[i] = wall_contact_age[i, w]
+                wall_contact_age[i, w] = 0.0
+                wall_shear[i, w, 0] = 0.0
+                wall_shear[i, w, 1] = 0.0
+                wall_shear[i, w, 2] = 0.0
+                continue
+            wall_contact_age[i, w] += dt
+            contacts[i] += 1
+            rvx, rvy, rvz = contact_point_velocity(
+                nx, ny, nz, vel[i, 0] - wall_velocity[w, 0], vel[i, 1] - wall_velocity[w, 1],
+                vel[i, 2] - wall_velocity[w, 2], r_i * omega[i, 0], r_i * omega[i, 1],
+                r_i * omega[i, 2])
+            cfx, cfy, cfz, sx, sy, sz, fn, e_pair = contact_force(
+                nx, ny, nz, overlap, rvx, rvy, rvz, wall_shear[i, w, 0], wall_shear[i, w, 1],
+                wall_shear[i, w, 2], dt, mass[i], prm)
+            wall_shear[i, w, 0] = sx
+            wall_shear[i, w, 1] = sy
+            wall_shear[i, w, 2] = sz
+            force[i, 0] += cfx
+            force[i, 1] += cfy
+            force[i, 2] += cfz
+            ctx, cty, ctz = contact_torque(r_i, nx, ny, nz, cfx - fn * nx, cfy - fn * ny,
+                                           cfz - fn * nz)
+            rtx, rty, rtz = rolling_resistance(omega[i, 0], omega[i, 1], omega[i, 2], fn, r_i,
+                                               inertia[i], dt, prm)
+            torque[i, 0] += ctx + rtx
+            torque[i, 1] += cty + rty
+            torque[i, 2] += ctz + rtz
+            energy[i] += e_pair
+
+
+@njit(cache=True, parallel=True)
+def bond_forces(pos, vel, omega, radius, mass, kind, index_of_pid, bond_partner, bond_length,
+                bond_intact, bond_shear, box, dt, prm, force, torque, energy, broken_tension):
+    """Adds the bond forces (a linear normal and shear spring with the contact dashpot, in
+    parallel with the contact) and breaks every bond loaded past its strength, for good.
+
+    Every row is evaluated, fixed grains' too, so both ends of a bond take the same decision;
+    broken_tension[i] records the tension at which i's last bond broke (for the tests)."""
+    for i in prange(pos.shape[0]):
+        inv_i = inverse_mass(mass[i], kind[i])
+        r_i = radius[i]
+        for b in range(bond_partner.shape[1]):
+            if bond_partner[i, b] < 0 or not bond_intact[i, b]:
+                continue
+            j = index_of_pid[bond_partner[i, b]]
+            dx = minimum_image(pos[i, 0] - pos[j, 0], box[0])
+            dy = minimum_image(pos[i, 1] - pos[j, 1], box[1])
+            dz = minimum_image(pos[i, 2] - pos[j, 2], box[2])
+            dist = math.sqrt(dx * dx + dy * dy + dz * dz)
+            nx = dx / dist
+            ny = dy / dist
+            nz = dz / dist
+            r_j = radius[j]
+            rvx, rvy, rvz = contact_point_velocity(
+                nx, ny, nz, vel[i, 0] - vel[j, 0], vel[i, 1] - vel[j, 1], vel[i, 2] - vel[j, 2],
+                r_i * omega[i, 0] + r_j * omega[j, 0], r_i * omega[i, 1] + r_j * omega[j, 1],
+                r_i * omega[i, 2] + r_j * omega[j, 2])
+            vn = rvx * nx + rvy * ny + rvz * nz
+            tension = prm.bond_normal_stiffness * (dist - bond_length[i, b])
+            m_eff = effective_mass(inv_i, inverse_mass(mass[j], kind[j])) if inv_i > 0.0 or \
+                kind[j] != FIXED_GRAIN else mass[i]
+            fn = -tension - normal_dashpot(m_eff, prm) * vn
+            sx = bond_shear[i, b, 0]
+            sy = bond_shear[i, b, 1]
+            sz = bond_shear[i, b, 2]
+            sn = sx * nx + sy * ny + sz * nz
+            sx += (rvx - vn * nx) * dt - sn * nx
+            sy += (rvy - vn * ny) * dt - sn * ny
+            sz += (rvz - vn * nz) * dt - sn * nz
+            kb = prm.bond_shear_stiffness
+            shear_force = kb * math.sqrt(sx * sx + sy * sy + sz * sz)
+            if bond_breaks(tension, shear_force, prm.bond_normal_strength, prm.bond_shear_strength):
+                bond_intact[i, b] = False
+                broken_tension[i] = tension
+                continue
+            bond_shear[i, b, 0] = sx
+            bond_shear[i, b, 1] = sy
+            bond_shear[i, b, 2] = sz
+            if kind[i] == FIXED_GRAIN:
+                continue
+            fx = fn * nx - kb * sx
+            fy = fn * ny - kb * sy
+            fz = fn * nz - kb * sz
+            force[i, 0] += fx
+            force[i, 1] += fy
+            force[i, 2] += fz
+            ctx, cty, ctz = contact_torque(r_i, nx, ny, nz, -kb * sx, -kb * sy, -kb * sz)
+            torque[i, 0] += ctx
+            torque[i, 1] += cty
+            torque[i, 2] += ctz
+            energy[i] += 0.25 * (tension * tension / prm.bond_normal_stiffness
+                                 + shear_force * shear_force / kb)

@@ -1,0 +1,51 @@
+"""Velocity Verlet for the grains (paper Eqs. 24-27, the leapfrog form):
+
+    v(t + dt/2) = v(t) + dt/2 F(t)/m,   x(t + dt) = x(t) + dt v(t + dt/2)      (first half)
+    F(t + dt) from the contacts at x(t + dt), v(t + dt/2)
+    v(t + dt)  = v(t + dt/2) + dt/2 F(t + dt)/m                                (second half)
+
+and the same for the spin with T/I. In 2D only x, z and the spin about y are integrated.
+"""
+import math
+
+from numba import njit, prange
+
+from ..state import FIXED_GRAIN
+
+
+@njit(cache=True, inline="always")
+def _kick(i, vel, omega, mass, inertia, force, torque, half_dt, prm):
+    inv_m = half_dt / mass[i]
+    vel[i, 0] += force[i, 0] * inv_m
+    vel[i, 2] += force[i, 2] * inv_m
+    if prm.dim == 3:
+        vel[i, 1] += force[i, 1] * inv_m
+    if prm.rotation:
+        inv_i = half_dt / inertia[i]
+        omega[i, 1] += torque[i, 1] * inv_i
+        if prm.dim == 3:
+            omega[i, 0] += torque[i, 0] * inv_i
+            omega[i, 2] += torque[i, 2] * inv_i
+
+
+@njit(cache=True, parallel=True)
+def first_half(pos, vel, omega, mass, inertia, kind, force, torque, dt, prm):
+    """Kick by dt/2 and drift by dt; returns the largest speed (for the Verlet-list skin)."""
+    v_max = 0.0
+    for i in prange(pos.shape[0]):
+        if kind[i] == FIXED_GRAIN:
+            continue
+        _kick(i, vel, omega, mass, inertia, force, torque, 0.5 * dt, prm)
+        pos[i, 0] += dt * vel[i, 0]
+        pos[i, 1] += dt * vel[i, 1]
+        pos[i, 2] += dt * vel[i, 2]
+        v_max = max(v_max, math.sqrt(vel[i, 0] ** 2 + vel[i, 1] ** 2 + vel[i, 2] ** 2))
+    return v_max
+
+
+@njit(cache=True, parallel=True)
+def second_half(vel, omega, mass, inertia, kind, force, torque, dt, prm):
+    """Kick by dt/2 with the new forces."""
+    for i in prange(vel.shape[0]):
+        if kind[i] != FIXED_GRAIN:
+            _kick(i, vel, omega, mass, inertia, force, torque, 0.5 * dt, prm)

@@ -1,0 +1,19 @@
+"""The constants the DEM drivers need, in a named tuple that Numba passes by value."""
+from collections import namedtuple
+
+DemParams = namedtuple("DemParams", [
+    "normal_stiffness",  # K^n [N/m]
+    "tangential_stiffness",  # K^s [N/m]
+    "damping_factor",  # beta of the restitution law; used when fixed_dashpot < 0
+    "fixed_dashpot",  # eta^n [N s/m] given directly (>= 0), or -1: from the restitution
+    "tangential_damping_ratio",  # eta^s / eta^n
+    "friction",  # mu
+    "rolling_friction",  # mu_r (0: off)
+    "limit_damping",  # 1: the normal force never pulls (clamped at 0)
+    "rotation",  # 1: grains rotate; 0: rotation locked
+    "dim",
+    "gx", "gy", "gz",
+    "global_damping",  # c of a force -c m v [1/s]; only the bed builder uses it
+    "bond_normal_stiffness", "bond_shear_stiffness",  # [N/m]
+    "bond_normal_strength", "bond_shear_strength",  # [N]
+])

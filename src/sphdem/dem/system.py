@@ -1,0 +1,226 @@
+"""A set of grains with its contacts, walls and bonds, stepped by velocity Verlet.
+
+One sub-step (`substep`) is: first half-kick and drift -> move walls -> Verlet list if the skin
+is used up -> contact, wall and bond forces -> second half-kick. The coupled step in step.py calls
+it for every grain sub-step inside a fluid step.
+"""
+import numpy as np
+
+from ..state import FIXED_GRAIN, Grains
+from .contacts import ContactList
+from .drivers import bond_forces, grain_contact_forces, wall_contact_forces
+from .integrator import first_half, second_half
+from .params import DemParams
+from .walls import PlaneWalls
+
+
+class GrainSystem:
+    def __init__(self, grains: Grains, params: DemParams, walls: PlaneWalls, dt: float,
+                 skin: float, domain_lo=None, domain_hi=None):
+        self.grains = grains
+        self.params = params
+        self.walls = walls
+        self.dt = float(dt)
+        self.skin = float(skin)
+        self.dim = params.dim
+        n = len(grains)
+        big = np.full(3, np.inf)
+        self.domain_lo = -big if domain_lo is None else np.asarray(domain_lo, float)
+        self.domain_hi = big if domain_hi is None else np.asarray(domain_hi, float)
+        self.periodic = np.zeros(3, dtype=bool)
+        self.box = np.zeros(3)
+        self.contacts = ContactList()
+        self.contact_count = np.zeros(n, dtype=np.int32)
+        self.wall_shear = np.zeros((n, len(walls), 3))
+        self.wall_contact_age = np.zeros((n, len(walls)))
+        self.last_contact_duration = np.zeros(n)
+        self.bond_partner = np.full((n, 0), -1, dtype=np.int64)
+        self.bond_length = np.zeros((n, 0))
+        self.bond_intact = np.zeros((n, 0), dtype=np.bool_)
+        self.bond_shear = np.zeros((n, 0, 3))
+        self.broken_tension = np.zeros(n)
+        self.bonds_created = 0
+        self.time = 0.0
+        self.substeps = 0
+        self.drift = np.inf
+        self.max_speed = 0.0
+        self.forces_current = False
+
+    # ---- per-grain arrays that travel with the grains when they are re-sorted -------------
+    def _per_grain(self):
+        return ("contact_count", "wall_shear", "wall_contact_age", "last_contact_duration",
+                "bond_partner", "bond_length", "bond_intact", "bond_shear", "broken_tension")
+
+    @property
+    def cutoff(self) -> float:
+        return 2.0 * float(self.grains.radius.max()) + self.skin
+
+    def rebuild(self) -> None:
+        g = self.grains
+        old_partners = self.contacts.partner_pids(g.pid) if len(self.contacts.counts) else None
+        grid, order, cell_start = self.contacts.sort_order(
+            g.pos, self.cutoff, self.domain_lo, self.domain_hi, self.periodic, self.dim)
+        g.reorder(order)
+        for name in self._per_grain():
+            setattr(self, name, np.ascontiguousarray(getattr(self, name)[order]))
+        self.contacts.build(g.pos, g.pid, grid, cell_start, self.cutoff, order, old_partners)
+        self.drift = 0.0
+
+    @property
+    def index_of_pid(self) -> np.ndarray:
+        pid = self.grains.pid
+        index = np.full(int(pid.max()) + 1 if len(pid) else 0, -1, dtype=np.int64)
+        index[pid] = np.arange(len(pid))
+        return index
+
+    # ---- bonds --------------------------------------------------------------------------
+    def create_bonds(self, tolerance: float) -> int:
+        """Bond every pair whose gap is below `tolerance` (a length) now; returns the count."""
+        if self.drift == np.inf:
+            self.rebuild()
+        g = self.grains
+        n = len(g)
+        rows = [[] for _ in range(n)]
+        for i in range(n):
+            for k in range(self.contacts.counts[i]):
+                j = self.contacts.table[i, k]
+                dist = float(np.linalg.norm(g.pos[i] - g.pos[j]))
+                if dist - g.radius[i] - g.radius[j] < tolerance:
+                    rows[i].append((int(g.pid[j]), dist))
+        width = max((len(r) for r in rows), default=0)
+        self.bond_partner = np.full((n, width), -1, dtype=np.int64)
+        self.bond_length = np.zeros((n, width))
+        self.bond_intact = np.zeros((n, width), dtype=np.bool_)
+        self.bond_shear = np.zeros((n, width, 3))
+        for i, row in enumerate(rows):
+            for b, (partner, dist) in enumerate(row):
+                self.bond_partner[i, b] = partner
+                self.bond_length[i, b] = dist
+                self.bond_intact[i, b] = True
+        self.bonds_created = int(sum(len(r) for r in rows) // 2)
+        self.forces_current = False
+        return self.bonds_created
+
+    @property
+    def intact_bonds(self) -> int:
+        return int(self.bond_intact.sum() // 2)
+
+    @property
+    def broken_bonds(self) -> int:
+        return self.bonds_created - self.intact_bonds
+
+    # ---- forces and the sub-step --------------------------------------------------------
+    def compute_forces(self) -> None:
+        g = self.grains
+        prm = self.params
+        c = self.contacts
+        grain_contact_forces(g.pos, g.vel, g.omega, g.radius, g.mass, g.inertia, g.kind,
+                             g.external_force, c.table, c.counts, c.shear, self.box, self.dt, prm,
+                             g.force, g.torque, g.elastic_energy, self.contact_count)
+        w = self.walls
+        if len(w):
+            wall_contact_forces(g.pos, g.vel, g.omega, g.radius, g.mass, g.inertia, g.kind,
+                                w.point, w.normal, w.velocity, w.lo, w.hi, self.wall_shear,
+                                self.wall_contact_age, self.last_contact_duration, self.dt, prm,
+                                g.force, g.torque, g.elastic_energy, self.contact_count)
+        if self.bond_partner.shape[1]:
+            bond_forces(g.pos, g.vel, g.omega, g.radius, g.mass, g.kind, self.index_of_pid,
+                        self.bond_partner, self.bond_length, self.bond_intact, self.bond_shear,
+                        self.box, self.dt, prm, g.force, g.torque, g.elastic_energy,
+                        self.broken_tension)
+        self.forces_current = True
+
+    def prepare(self) -> None:
+        """Forces at the current state (needed before the first half-kick)."""
+        if self.drift == np.inf:
+            self.rebuild()
+        self.walls.move(self.time)
+        self.compute_forces()
+
+    def substep(self) -> None:
+        if not self.forces_current or self.drift == np.inf:
+            self.prepare()
+        g = self.grains
+        dt = self.dt
+        self.max_speed = first_half(g.pos, g.vel, g.omega, g.mass, g.inertia, g.kind, g.force,
+                                    g.torque, dt, self.params)
+        self.time += dt
+        self.substeps += 1
+        self.drift += dt * self.max_speed
+        if 2.0 * self.drift >= self.skin:
+            self.rebuild()
+        self.walls.move(self.time)
+        self.compute_forces()
+        second_half(g.vel, g.omega, g.mass, g.inertia, g.kind, g.force, g.torque, dt, self.params)
+
+    def run(self, substeps: int) -> None:
+        for _ in range(substeps):
+            self.substep()
+
+    # ---- diagnostics --------------------------------------------------------------------
+    def free(self) -> np.ndarray:
+        return self.grains.kind != FIXED_GRAIN
+
+    def energies(self) -> dict:
+        g = self.grains
+        free = self.free()
+        m = g.mass[free]
+        v2 = np.einsum("ij,ij->i", g.vel[free], g.vel[free])
+        w2 = np.einsum("ij,ij->i", g.omega[free], g.omega[free])
+        gravity = np.array([self.params.gx, self.params.gy, self.params.gz])
+        return {"grain_kinetic_energy": 0.5 * float(np.sum(m * v2)),
+                "grain_rotational_energy": 0.5 * float(np.sum(g.inertia[free] * w2)),
+                "grain_potential_energy": -float(np.sum(m * (g.pos[free] @ gravity))),
+                "grain_elastic_energy": float(g.elastic_energy[free].sum())}
+
+    def total_energy(self) -> float:
+        return sum(self.energies().values())
+
+    def speeds(self) -> np.ndarray:
+        v = self.grains.vel[self.free()]
+        return np.sqrt(np.einsum("ij,ij->i", v, v))
+
+    def state_arrays(self) -> dict:
+        g = self.grains
+        out = dict(g.persistent_arrays(), force=g.force, torque=g.torque,
+                   elastic_energy=g.elastic_energy)
+        out.update({f"contact_{k}": v for k, v in self.contacts.arrays(g.pid).items()})
+        for name in ("wall_shear", "wall_contact_age", "last_contact_duration", "bond_partner",
+                     "bond_length", "bond_intact", "bond_shear"):
+            out[name] = getattr(self, name)
+        return out
+
+    def restore(self, arrays: dict, scalars: dict) -> None:
+        """Continue from state_arrays(): grains, springs (by partner id) and bonds."""
+        self.grains = Grains.from_persistent(arrays)
+        n_saved = len(self.grains)
+        for name in ("wall_shear", "wall_contact_age", "last_contact_duration", "bond_partner",
+                     "bond_length", "bond_intact", "bond_shear"):
+            setattr(self, name, np.ascontiguousarray(arrays[name]))
+        n = len(self.grains)
+        self.contact_count = np.zeros(n, dtype=np.int32)
+        self.broken_tension = np.zeros(n)
+        self.bonds_created = int(scalars.get("bonds_created", 0))
+        self.time = float(scalars.get("grain_time", 0.0))
+        self.substeps = int(scalars.get("grain_substeps", 0))
+        self.contacts = ContactList(max(1, arrays["contact_shear"].shape[1]))
+        self.contacts.counts = np.ascontiguousarray(arrays["contact_counts"])
+        self.contacts.shear = np.ascontiguousarray(arrays["contact_shear"])
+        saved_partners = np.ascontiguousarray(arrays["contact_partner_pid"])
+        grid, order, cell_start = self.contacts.sort_order(
+            self.grains.pos, self.cutoff, self.domain_lo, self.domain_hi, self.periodic, self.dim)
+        self.grains.reorder(order)
+        for name in self._per_grain():
+            setattr(self, name, np.ascontiguousarray(getattr(self, name)[order]))
+        self.contacts.build(self.grains.pos, self.grains.pid, grid, cell_start, self.cutoff,
+                            order, saved_partners)
+        self.drift = 0.0
+        # the saved forces belong to the saved state: recomputing them would advance the springs
+        for name in ("force", "torque", "elastic_energy"):
+            setattr(self.grains, name, np.ascontiguousarray(arrays[name])[order])
+        self.walls.move(self.time)
+        self.forces_current = True
+
+    def scalars(self) -> dict:
+        return {"bonds_created": self.bonds_created, "grain_time": self.time,
+                "grain_substeps": self.substeps}
