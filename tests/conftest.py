@@ -13,3 +13,19 @@ def run(name, tmp_path, *overrides, progress=False):
 @pytest.fixture
 def run_case(tmp_path):
     return lambda name, *ov: run(name, tmp_path, *ov)
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _bed_cache(tmp_path_factory):
+    """Settled beds go to a cache private to this test session: tests build their own beds
+    (and may reuse them within the session), never a user's cached ones."""
+    import os
+
+    path = tmp_path_factory.mktemp("bed-cache")
+    old = os.environ.get("SPHDEM_CACHE_DIR")
+    os.environ["SPHDEM_CACHE_DIR"] = str(path)
+    yield path
+    if old is None:
+        os.environ.pop("SPHDEM_CACHE_DIR", None)
+    else:
+        os.environ["SPHDEM_CACHE_DIR"] = old

@@ -23,9 +23,14 @@ def _cmd_run(args) -> int:
         return 3
     print(f"{summary['case']}: {summary['status']} at t = {summary['time']:.4g} s after "
           f"{summary['steps']} steps in {summary['wall_seconds']:.1f} s "
-          f"({summary['particle_steps_per_second'] / 1e6:.2f} M particle-steps/s); "
-          f"results in {out}")
+          f"({_throughput(summary)}); results in {out}")
     return 0 if summary["status"] in ("completed", "stopped at time.max_steps") else 130
+
+
+def _throughput(summary: dict) -> str:
+    if summary.get("particle_steps_per_second") is not None:
+        return f"{summary['particle_steps_per_second'] / 1e6:.2f} M particle-steps/s"
+    return f"{summary.get('grain_steps_per_second', 0.0) / 1e6:.2f} M grain-steps/s"
 
 
 def _cmd_cases(args) -> int:

@@ -11,6 +11,7 @@ import numpy as np
 import tomli_w
 
 from .analysis.gauges import CASE_GAUGE_NAMES, DIAGNOSTIC_NAMES, case_gauges, channel_profile, diagnostics
+from .analysis.grain_gauges import GRAIN_DIAGNOSTIC_NAMES, GrainGauges, grain_diagnostics
 from .case.schema import Case, case_from_dict
 from .io.checkpoint import checkpoint_files, latest_valid_checkpoint, read_checkpoint, write_checkpoint
 from .io.series import SeriesWriter
@@ -29,9 +30,18 @@ class RunDirectoryError(RuntimeError):
 
 
 def resolved_case_dict(case: Case, sim: Simulation) -> dict:
+    """The case with every default, and the values derived at build time written in."""
     data = case.model_dump(mode="json", exclude_none=True)
-    data["fluid"]["sound_speed"] = float(sim.sound_speed)
+    if case.has_fluid:
+        data["fluid"]["sound_speed"] = float(sim.sound_speed)
+    if sim.grains is not None:
+        data["dem"]["dt"] = float(sim.grains.dt)
+        data["dem"]["tangential_stiffness"] = float(sim.grains.params.tangential_stiffness)
     return data
+
+
+#: keys that the resolved case.toml fills in when the user left them out
+DERIVED_KEYS = (("fluid", "sound_speed"), ("dem", "dt"), ("dem", "tangential_stiffness"))
 
 
 #: sections that a restart may change (how long to run and what to write), not the physics
@@ -45,8 +55,9 @@ def restart_case(requested: Case | None, saved: Case) -> Case:
         return saved
     a = requested.model_dump(mode="json", exclude=set(RESTART_MUTABLE))
     b = saved.model_dump(mode="json", exclude=set(RESTART_MUTABLE))
-    a["fluid"]["sound_speed"] = b["fluid"]["sound_speed"] if a["fluid"].get("sound_speed") is None \
-        else a["fluid"]["sound_speed"]
+    for section, key in DERIVED_KEYS:
+        if a[section].get(key) is None:
+            a[section][key] = b[section].get(key)
     diffs = [f"{sec}.{k}" for sec in b for k in b[sec]
              if isinstance(b[sec], dict) and a.get(sec, {}).get(k) != b[sec][k]]
     if diffs:
@@ -92,13 +103,19 @@ class Runner:
         self.sim.on_failure = self._save_failure_state
         self.case_text = tomli_w.dumps(resolved_case_dict(case, self.sim))
         (self.out / "case.toml").write_text(self.case_text)
+        self.grain_gauges = GrainGauges(case, self.sim.grain_scene.info) \
+            if self.sim.grains is not None else None
         self.columns = DIAGNOSTIC_NAMES + ["wall_time", "steps_per_second"] + \
             CASE_GAUGE_NAMES.get(case.geometry.kind, [])
+        if self.grain_gauges is not None:
+            self.columns += GRAIN_DIAGNOSTIC_NAMES + self.grain_gauges.names()
         self.output_index = 0
         self.next_output = 0.0
         self.next_checkpoint = case.time.checkpoint_interval
         self.wall_before = 0.0
-        self.pvd = {s: PvdSeries(self.out / f"{s}.pvd") for s in ("fluid", "boundary")}
+        sets = (("fluid", "boundary") if case.has_fluid else ()) + \
+            (("grains",) if self.sim.grains is not None else ())
+        self.pvd = {s: PvdSeries(self.out / f"{s}.pvd") for s in sets}
         resume_step = None
         if restart:
             self.sim.restore(arrays, scalars)
@@ -124,7 +141,7 @@ class Runner:
     def write_output(self) -> None:
         sim = self.sim
         row = diagnostics(sim)
-        row.update(case_gauges(sim))
+        row.update(self.gauges())
         wall = self.wall_seconds()
         row["wall_time"] = wall
         steps = sim.step - self.start_step
@@ -135,7 +152,25 @@ class Runner:
         self.output_index += 1
         self.next_output += self.case.time.output_interval
 
+    def gauges(self) -> dict:
+        values = case_gauges(self.sim)
+        if self.grain_gauges is not None:
+            values.update(grain_diagnostics(self.sim.grains))
+            values.update(self.grain_gauges.values(self.sim))
+        return values
+
     def write_vtk(self, tag: str) -> None:
+        if "grains" in self.pvd:
+            g = self.sim.grains.grains
+            name = f"vtk/grains_{tag}.vtu"
+            write_points(self.out / name, g.pos, {
+                "velocity": g.vel, "angular_velocity": g.omega, "radius": g.radius,
+                "diameter": 2.0 * g.radius, "id": g.pid, "kind": g.kind.astype(np.int32),
+                "contacts": self.sim.grains.contact_count})
+            if tag[0].isdigit():
+                self.pvd["grains"].add(self.sim.time, name)
+        if "fluid" not in self.pvd:
+            return
         p = self.sim.particles
         for set_name, mask in (("fluid", p.kind == FLUID), ("boundary", p.kind != FLUID)):
             name = f"vtk/{set_name}_{tag}.vtu"
@@ -151,7 +186,7 @@ class Runner:
                        next_output=self.next_output, next_checkpoint=self.next_checkpoint,
                        wall_seconds=self.wall_seconds())
         path = self.out / "checkpoints" / f"checkpoint_{sim.step:09d}.h5"
-        write_checkpoint(path, {"sph": sim.particles.persistent_arrays()}, scalars, self.case_text)
+        write_checkpoint(path, sim.state_arrays(), scalars, self.case_text)
         for old in checkpoint_files(self.out / "checkpoints")[:-CHECKPOINTS_KEPT]:
             old.unlink(missing_ok=True)
         return path
@@ -160,8 +195,9 @@ class Runner:
         try:
             path = self.write_checkpoint()
             self.write_vtk("failure")
-            return (f"\nThe last state was saved to {path} and "
-                    f"{self.out}/vtk/fluid_failure.vtu for inspection.")
+            sets = " and ".join(f"{self.out}/vtk/{s}_failure.vtu" for s in self.pvd
+                                if s != "boundary")
+            return f"\nThe last state was saved to {path} and {sets} for inspection."
         except Exception as err:  # noqa: BLE001 - never mask the original failure
             return f"\n(saving the last state failed too: {err})"
 
@@ -173,15 +209,26 @@ class Runner:
         summary = {
             "case": self.case.case.name, "status": self.status, "message": self.message,
             "dim": sim.dim, "time": sim.time, "steps": steps,
-            "n_fluid": sim.n_fluid, "n_boundary": n - sim.n_fluid,
-            "outflow_count": sim.outflow_count, "outflow_mass": sim.outflow_mass,
             "wall_seconds": wall, "phase_seconds": sim.timers.as_dict(),
-            "particle_steps_per_second": n * (steps - self.start_step)
-            / max(time.perf_counter() - self.start_wall, 1e-9),
-            "neighbour_rebuilds": sim.rebuilds, "sound_speed": sim.sound_speed,
-            "smoothing_length": sim.h,
-            "final": {k: v for k, v in {**diagnostics(sim), **case_gauges(sim)}.items()},
+            "final": {**diagnostics(sim), **self.gauges()},
         }
+        if self.case.has_fluid:
+            summary.update({
+                "n_fluid": sim.n_fluid, "n_boundary": n - sim.n_fluid,
+                "outflow_count": sim.outflow_count, "outflow_mass": sim.outflow_mass,
+                "particle_steps_per_second": n * (steps - self.start_step)
+                / max(time.perf_counter() - self.start_wall, 1e-9),
+                "neighbour_rebuilds": sim.rebuilds, "sound_speed": sim.sound_speed,
+                "smoothing_length": sim.h})
+        if sim.grains is not None:
+            grains = sim.grains
+            summary.update({
+                "n_grains": len(grains.grains), "grain_dt": grains.dt,
+                "grain_substeps": grains.substeps, "contact_list_builds": grains.contacts.builds,
+                "grain_steps_per_second": len(grains.grains) * (steps - self.start_step)
+                / max(time.perf_counter() - self.start_wall, 1e-9) if not self.case.has_fluid
+                else None,
+                "grains": {k: v for k, v in sim.grain_scene.info.items()}})
         if self.case.geometry.kind == "channel":
             z, u = channel_profile(sim)
             np.savetxt(self.out / "profile.csv", np.column_stack([z, u]), delimiter=",",

@@ -2,7 +2,8 @@
 The order of a step is in step.py; outputs and the run loop in runner.py."""
 import numpy as np
 
-from .case.builders import build_scene
+from .case.builders import build_scene, empty_scene
+from .case.grain_builders import build_grain_scene
 from .case.schema import Case
 from .neighbors import NeighborTable, cell_ids, counting_sort, make_grid
 from .sph.eos import tait_stiffness
@@ -21,7 +22,9 @@ class Simulation:
 
     def __init__(self, case: Case):
         self.case = case
-        self.scene = build_scene(case)
+        self.scene = build_scene(case) if case.has_fluid else empty_scene()
+        self.grain_scene = build_grain_scene(case) if case.has_grains else None
+        self.grains = self.grain_scene.system if self.grain_scene else None
         self.particles = self.scene.particles
         self.dim = case.case.dim
         self.h = case.smoothing_length
@@ -148,6 +151,22 @@ class Simulation:
             message += self.on_failure(message)
         raise InstabilityError(message)
 
+    def check_grains(self) -> None:
+        """Stop on a non-finite grain state or a grain outside the domain."""
+        system = self.grains
+        g = system.grains
+        bad = ~np.isfinite(g.pos).all(axis=1) | ~np.isfinite(g.vel).all(axis=1)
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            self.fail(f"non-finite value (NaN or inf) at grain {int(g.pid[i])}, t = "
+                      f"{self.time:.6g} s, step {self.step}: the grain step dem.dt may be too "
+                      "large for the contact stiffness")
+        out = ((g.pos < system.domain_lo) | (g.pos > system.domain_hi)).any(axis=1)
+        if out.any():
+            i = int(np.flatnonzero(out)[0])
+            self.fail(f"grain {int(g.pid[i])} escaped the domain at x = "
+                      f"{g.pos[i].round(6).tolist()} (t = {self.time:.6g} s, step {self.step})")
+
     def fail_non_finite(self) -> None:
         p = self.particles
         bad = ~(np.isfinite(p.acc).all(axis=1) & np.isfinite(p.drho) & np.isfinite(p.vel).all(axis=1))
@@ -157,8 +176,17 @@ class Simulation:
 
     # ---- state for checkpoints ----------------------------------------------------------
     def state_scalars(self) -> dict:
-        return {"time": self.time, "step": self.step, "last_dt": self.last_dt,
-                "outflow_mass": self.outflow_mass, "outflow_count": self.outflow_count}
+        scalars = {"time": self.time, "step": self.step, "last_dt": self.last_dt,
+                   "outflow_mass": self.outflow_mass, "outflow_count": self.outflow_count}
+        if self.grains is not None:
+            scalars.update(self.grains.scalars())
+        return scalars
+
+    def state_arrays(self) -> dict:
+        arrays = {"sph": self.particles.persistent_arrays()}
+        if self.grains is not None:
+            arrays["grains"] = self.grains.state_arrays()
+        return arrays
 
     def restore(self, arrays: dict, scalars: dict) -> None:
         from .state import SphParticles
@@ -173,6 +201,8 @@ class Simulation:
         self.outflow_mass = float(scalars["outflow_mass"])
         self.outflow_count = int(scalars["outflow_count"])
         self.drift = np.inf
+        if self.grains is not None:
+            self.grains.restore(arrays["grains"], scalars)
 
     @property
     def n_fluid(self) -> int:

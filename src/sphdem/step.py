@@ -36,8 +36,25 @@ def evaluate_rates(sim, t: float) -> None:
                 p.kind, sim.nbr.table, sim.nbr.counts, sim.box, sim.sph_params, p.acc, p.drho)
 
 
+def advance_grains_only(sim) -> float:
+    """A grains-only case: one step is dem.substeps_per_call grain sub-steps."""
+    system = sim.grains
+    count = sim.case.dem.substeps_per_call
+    with sim.timers("grains"):
+        system.run(count)
+        sim.fault_hook()
+        sim.check_grains()
+    sim.time = system.time
+    sim.step += count
+    sim.last_dt = system.dt
+    sim.max_speed = system.max_speed
+    return count * system.dt
+
+
 def advance(sim) -> float:
     """Advance `sim` by one fluid step; returns the step taken."""
+    if not sim.case.has_fluid:
+        return advance_grains_only(sim)
     p = sim.particles
     timers = sim.timers
     with timers("neighbours"):

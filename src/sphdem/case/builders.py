@@ -126,3 +126,10 @@ BUILDERS = {"hydrostatic": build_tank, "dam-break": build_dam_break, "channel": 
 
 def build_scene(case: Case) -> Scene:
     return BUILDERS[case.geometry.kind](case)
+
+
+def empty_scene() -> Scene:
+    """No fluid: a grains-only case."""
+    none = np.zeros((0, 3))
+    parts = SphParticles.from_arrays(none, none, np.zeros(0), np.zeros(0), np.zeros(0, np.int8))
+    return Scene(parts, np.zeros(3), np.zeros(3), np.zeros(3, bool), [], 0.0, 0.0)

@@ -70,6 +70,8 @@ class BedSection(Section):
     settling_damping: NonNegative = Field(
         20.0, description="a force -c m v with this c [1/s] speeds up deposition only")
     rest_speed: Positive = Field(1.0e-3, description="the bed is settled below this speed [m/s]")
+    rest_hold: NonNegative = Field(
+        0.02, description="... and must stay below it this long, without the extra damping [s]")
     max_time: Positive = Field(2.0, description="give up if the bed has not settled by then [s]")
     cache: bool = Field(True, description="reuse a bed settled before with the same inputs")
 

@@ -5,7 +5,8 @@ import numpy as np
 
 from ..dem.laws import critical_time_step, restitution_damping_factor
 from ..dem.packing import (POROSITY_RANGE, SettledBed, cache_key, draw_radii, fill_height,
-                           load_cached, porosity, settle, start_lattice, store_cached)
+                           load_cached, porosity, settle, start_lattice, store_cached,
+                           unstable_grains)
 from ..dem.params import DemParams
 from ..dem.system import GrainSystem
 from ..dem.walls import PlaneWalls
@@ -15,6 +16,8 @@ from .dem_schema import BedGeometry, ColumnCollapseGeometry, GrainImpactGeometry
 #: grains-only domains: how far past the walls a grain may go before it counts as escaped,
 #: in units of the region's largest size
 ESCAPE_MARGIN = 1.0
+#: at most this many rounds of removing perched grains and settling again
+PRUNE_ROUNDS = 3
 
 
 @dataclass
@@ -96,12 +99,15 @@ def deposit_bed(case, lo, hi, walls: PlaneWalls) -> SettledBed:
     system = _system(case, grains, walls, lo, (hi[0], hi[1], top), bed.settling_damping)
     settled = settle(system, bed.rest_speed, bed.max_time)
     deposition_time = system.time
-    g = system.grains
-    keep = g.pos[:, 2] + g.radius <= hi[2]
-    grains = Grains.spheres(g.pos[keep], g.radius[keep], gr.density)
-    grains.pid[:] = np.arange(len(grains))
-    system = _system(case, grains, walls, lo, hi)
-    settled = settle(system, bed.rest_speed, bed.max_time) and settled
+    keep = system.grains.pos[:, 2] + system.grains.radius <= hi[2]
+    for _ in range(PRUNE_ROUNDS):
+        g = system.grains
+        grains = Grains.spheres(g.pos[keep], g.radius[keep], gr.density)
+        system = _system(case, grains, walls, lo, hi)
+        settled = settle(system, bed.rest_speed, bed.max_time, bed.rest_hold) and settled
+        keep = ~unstable_grains(system)
+        if keep.all():
+            break
     if not settled:
         raise RuntimeError(f"the bed did not come to rest (max grain speed "
                            f"{system.speeds().max():.3g} m/s > bed.rest_speed = "
@@ -110,8 +116,10 @@ def deposit_bed(case, lo, hi, walls: PlaneWalls) -> SettledBed:
     out = system.grains
     out.vel[:] = 0.0
     out.omega[:] = 0.0
-    result = SettledBed(out, porosity(out, lo, hi, dim, d50), deposition_time + system.time,
-                        False)
+    system.forces_current = False
+    system.prepare()  # forces and springs of the state as it is kept (at rest)
+    result = SettledBed(system.state_arrays(), porosity(out, lo, hi, dim, d50),
+                        deposition_time + system.time, False)
     if bed.cache:
         result.cache_path = store_cached(key, result)
     return result
@@ -152,8 +160,7 @@ def build_column_collapse(case) -> GrainScene:
     bed = deposit_bed(case, lo, hi, walls)
     channel_hi = np.array([geo.channel_length, hi[1], geo.column_height])
     walls = box_walls(lo, channel_hi, dim)  # the far wall closes the channel, the column is free
-    system = _system(case, bed.grains, walls, lo, channel_hi)
-    return GrainScene(system, _bed_info(bed, dim))
+    return GrainScene(_restored(case, bed, walls, lo, channel_hi), _bed_info(bed, dim))
 
 
 def build_bed(case) -> GrainScene:
@@ -162,7 +169,14 @@ def build_bed(case) -> GrainScene:
     lo, hi = _region(case, geo.bed_length, geo.bed_height, geo.bed_depth)
     walls = box_walls(lo, hi, dim)
     bed = deposit_bed(case, lo, hi, walls)
-    return GrainScene(_system(case, bed.grains, walls, lo, hi), _bed_info(bed, dim))
+    return GrainScene(_restored(case, bed, walls, lo, hi), _bed_info(bed, dim))
+
+
+def _restored(case, bed: SettledBed, walls, lo, hi) -> GrainSystem:
+    """A system holding the settled bed with its contact springs, at time 0."""
+    system = _system(case, bed.grains, walls, lo, hi)
+    system.restore(bed.state, {})
+    return system
 
 
 def _bed_info(bed: SettledBed, dim: int) -> dict:

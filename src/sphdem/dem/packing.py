@@ -88,26 +88,46 @@ def porosity(grains: Grains, lo, hi, dim: int, d50: float) -> float:
     return 1.0 - solid / size
 
 
-def settle(system, rest_speed: float, max_time: float, check_every: int = 200) -> bool:
-    """Step until every free grain is slower than rest_speed; False if max_time passes first."""
+def settle(system, rest_speed: float, max_time: float, hold_time: float = 0.0,
+           check_every: int = 200) -> bool:
+    """Step until every free grain has stayed slower than rest_speed for hold_time;
+    False if max_time passes first."""
     deadline = system.time + max_time
+    resting_since = None
     while system.time < deadline:
         system.run(check_every)
         speeds = system.speeds()
         if not np.isfinite(speeds).all():
             raise FloatingPointError("the deposition produced non-finite grain speeds")
-        if speeds.max(initial=0.0) < rest_speed:
+        if speeds.max(initial=0.0) >= rest_speed:
+            resting_since = None
+        elif resting_since is None:
+            resting_since = system.time
+        if resting_since is not None and system.time - resting_since >= hold_time:
             return True
     return False
 
 
+def unstable_grains(system) -> np.ndarray:
+    """Free grains with fewer contacts than a resting grain needs against gravity (2 in 2D,
+    3 in 3D): perched on a single grain, they would roll off later."""
+    return system.free() & (system.contact_count < system.dim)
+
+
 @dataclass
 class SettledBed:
-    grains: Grains
+    """A settled bed: the full grain state (GrainSystem.state_arrays(), tangential springs
+    included, so that the bed stays at rest when a case restores it)."""
+
+    state: dict
     porosity: float
     settle_time: float
     from_cache: bool
     cache_path: str | None = None
+
+    @property
+    def grains(self) -> Grains:
+        return Grains.from_persistent(self.state)
 
 
 def cache_dir() -> Path:
@@ -128,8 +148,8 @@ def load_cached(key: str):
         with h5py.File(path, "r") as f:
             if not f.attrs.get("complete", False):
                 return None
-            grains = Grains.from_persistent({k: f[k][()] for k in Grains.PERSISTENT})
-            return SettledBed(grains, float(f.attrs["porosity"]), float(f.attrs["settle_time"]),
+            state = {k: f[k][()] for k in f}
+            return SettledBed(state, float(f.attrs["porosity"]), float(f.attrs["settle_time"]),
                               True, str(path))
     except OSError:
         return None
@@ -142,7 +162,7 @@ def store_cached(key: str, bed: SettledBed) -> str | None:
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_name(path.name + f".{os.getpid()}.partial")
         with h5py.File(tmp, "w") as f:
-            for k, v in bed.grains.persistent_arrays().items():
+            for k, v in bed.state.items():
                 f.create_dataset(k, data=v)
             f.attrs["porosity"] = bed.porosity
             f.attrs["settle_time"] = bed.settle_time

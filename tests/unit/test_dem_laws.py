@@ -1,0 +1,142 @@
+"""DEM laws and contact detection: each checked against its formula or a brute-force oracle."""
+import math
+
+import numpy as np
+import pytest
+
+from sphdem.dem.laws import (analytic_restitution, contact_duration, coulomb_scale,
+                             critical_time_step, dashpot_coefficient, restitution_damping_factor,
+                             sphere_inertia, sphere_mass)
+from sphdem.dem.params import DemParams
+from sphdem.dem.system import GrainSystem
+from sphdem.dem.walls import PlaneWalls
+from sphdem.neighbors import brute_force_pairs
+from sphdem.state import Grains
+
+
+def params(dim=3, **kw):
+    base = dict(normal_stiffness=1000.0, tangential_stiffness=1000.0,
+                damping_factor=restitution_damping_factor(0.5), fixed_dashpot=-1.0,
+                tangential_damping_ratio=1.0, friction=0.6, rolling_friction=0.0,
+                limit_damping=0, rotation=1, dim=dim, gx=0.0, gy=0.0, gz=0.0,
+                global_damping=0.0, bond_normal_stiffness=1e3, bond_shear_stiffness=1e3,
+                bond_normal_strength=1.0, bond_shear_strength=1.0)
+    base.update(kw)
+    return DemParams(**base)
+
+
+@pytest.mark.parametrize("e", [0.1, 0.3, 0.6, 0.9, 0.999])
+def test_restitution_inverse(e):
+    m, k = 2.0e-6, 1000.0
+    gamma = dashpot_coefficient(restitution_damping_factor(e), m, k)
+    assert analytic_restitution(m, k, gamma) == pytest.approx(e, rel=1e-12)
+
+
+def test_critical_step_is_0p4_contact_time_undamped():
+    m, k = 3.0e-6, 500.0
+    assert critical_time_step(m, k) == pytest.approx(0.4 * contact_duration(m, k, 0.0), rel=1e-12)
+
+
+def test_sphere_inertia_is_m_d2_over_10():
+    r = 0.4e-3
+    m = sphere_mass(r, 2650.0)
+    assert m == pytest.approx(2650.0 * math.pi * (2 * r) ** 3 / 6)
+    assert sphere_inertia(m, r) == pytest.approx(m * (2 * r) ** 2 / 10)
+
+
+def test_coulomb_cap():
+    assert coulomb_scale(0.5, 1.0, 0.6) == 1.0
+    assert coulomb_scale(2.0, 1.0, 0.6) == pytest.approx(0.3)
+
+
+def random_packing(dim, n, rng, radius=0.5e-3, spread=0.3):
+    size = (n ** (1 / dim)) * 2.2 * radius
+    pos = rng.uniform(0, size, (n, 3))
+    if dim == 2:
+        pos[:, 1] = 0.0
+    radii = radius * rng.uniform(1 - spread, 1 + spread, n)
+    return Grains.spheres(pos, radii, 2650.0)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_contact_detection_equals_brute_force(dim):
+    rng = np.random.default_rng(7)
+    grains = random_packing(dim, 400, rng)
+    system = GrainSystem(grains, params(dim), PlaneWalls(), 1e-7, skin=0.2e-3)
+    system.prepare()
+    g = system.grains
+    # the Verlet list holds exactly the pairs closer than the list cutoff
+    listed = {(i, int(system.contacts.table[i, k])) for i in range(len(g))
+              for k in range(system.contacts.counts[i])}
+    assert listed == brute_force_pairs(g.pos, system.cutoff, np.zeros(3))
+    # and the force loop touches exactly the overlapping pairs
+    d = np.linalg.norm(g.pos[:, None] - g.pos[None], axis=-1)
+    overlap = (d < g.radius[:, None] + g.radius[None]) & ~np.eye(len(g), dtype=bool)
+    assert np.array_equal(system.contact_count, overlap.sum(axis=1))
+    assert overlap.sum() > len(g)  # the packing is dense enough to test something
+
+
+def test_tangential_history_survives_rebuild_and_reorder():
+    """Two grains pressed together and sheared: the spring is carried by partner id through
+    a rebuild that re-sorts the grains, and dropped when the contact opens."""
+    r = 0.5e-3
+    # a lone grain listed first but lying highest: sorting by cell moves it to the end
+    grains = Grains.spheres([[0, 0, 0.01], [0, 0, 0], [0, 0, 2 * r - 1e-5]], [r, r, r], 2650.0,
+                            vel=[[0, 0, 0], [0, 0, 0], [1e-3, 0, 0]])
+    grains.pid[:] = [9, 5, 3]
+    system = GrainSystem(grains, params(3, friction=10.0), PlaneWalls(), 1e-7, skin=0.1e-3)
+    system.prepare()
+    system.run(5)
+    assert list(system.grains.pid) == [5, 3, 9]
+    shear = {int(system.grains.pid[i]): system.contacts.shear[i, 0].copy() for i in range(2)}
+    assert np.linalg.norm(shear[5]) > 0
+    np.testing.assert_array_equal(shear[5], -shear[3])  # exactly antisymmetric
+    # reorder by hand to the reverse order and rebuild: the springs must follow the ids
+    system.grains.reorder(np.array([2, 1, 0]))
+    for name in system._per_grain():
+        setattr(system, name, getattr(system, name)[::-1].copy())
+    old_partners = system.contacts.partner_pids(system.grains.pid[::-1])
+    grid, order, cell_start = system.contacts.sort_order(
+        system.grains.pos, system.cutoff, system.domain_lo, system.domain_hi, system.periodic, 3)
+    assert list(order) == [1, 2, 0]
+    identity_rows = np.array([2, 1, 0])  # row r of old_partners belongs to the grain now at 2-r
+    system.grains.reorder(order)
+    system.contacts.build(system.grains.pos, system.grains.pid, grid, cell_start, system.cutoff,
+                          identity_rows[order], old_partners)
+    after = {int(system.grains.pid[i]): system.contacts.shear[i, 0] for i in range(2)}
+    assert list(system.grains.pid) == [3, 5, 9]
+    for pid in (3, 5):
+        np.testing.assert_array_equal(after[pid], shear[pid])
+    system.forces_current = False
+    system.grains.vel[:] = 0.0
+    system.grains.vel[0, 2] = 1.0  # pid 3, the upper grain, moves up and pid 5 down: apart
+    system.grains.vel[1, 2] = -1.0
+    system.run(200)
+    assert not system.contacts.shear.any()
+
+
+def test_2d_grains_stay_in_the_plane():
+    rng = np.random.default_rng(3)
+    grains = random_packing(2, 100, rng)
+    grains.vel[:] = rng.normal(0, 0.1, (100, 3))
+    grains.vel[:, 1] = 0.0
+    walls = PlaneWalls()
+    walls.add("floor", (0, 0, 0), (0, 0, 1))
+    system = GrainSystem(grains, params(2, gz=-9.81), walls, 1e-6, skin=0.2e-3)
+    system.run(300)
+    g = system.grains
+    assert not g.pos[:, 1].any() and not g.vel[:, 1].any()
+    assert not g.omega[:, 0].any() and not g.omega[:, 2].any()
+    assert g.omega[:, 1].any()
+
+
+def test_momentum_is_conserved_between_free_grains():
+    rng = np.random.default_rng(11)
+    grains = random_packing(3, 300, rng)
+    grains.vel[:] = rng.normal(0, 0.05, (300, 3))
+    system = GrainSystem(grains, params(3), PlaneWalls(), 1e-6, skin=0.2e-3)
+    p0 = (system.grains.mass[:, None] * system.grains.vel).sum(axis=0)
+    system.run(500)
+    p1 = (system.grains.mass[:, None] * system.grains.vel).sum(axis=0)
+    scale = (system.grains.mass[:, None] * np.abs(system.grains.vel)).sum()
+    assert np.abs(p1 - p0).max() < 1e-12 * scale
