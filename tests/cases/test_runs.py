@@ -13,22 +13,40 @@ from sphdem.io.series import read_series_columns
 from sphdem.io.vtk import PvdSeries
 
 
+#: smaller grain regions, so that the bed cases build in seconds in the test run
+QUICK = {"bed": ["geometry.bed_length=0.02", "geometry.bed_height=0.006"],
+         "column-collapse": ["geometry.column_width=0.012", "geometry.column_height=0.012",
+                             "geometry.channel_length=0.04"]}
+
+
 @pytest.mark.parametrize("name", sphdem.builtin_case_names())
 def test_every_builtin_case_runs_a_few_steps(run_case, name):
-    summary, out = run_case(name, "time.max_steps=5")
-    assert summary["steps"] == 5
-    for f in ("case.toml", "series.csv", "summary.json", "fluid.pvd", "boundary.pvd"):
+    case = sphdem.load_case(name)
+    summary, out = run_case(name, "time.max_steps=5", *QUICK.get(name, []))
+    # a grains-only run counts grain sub-steps, taken in blocks of dem.substeps_per_call
+    block = 1 if case.has_fluid else case.dem.substeps_per_call
+    assert summary["steps"] == -(-5 // block) * block
+    sets = (["fluid", "boundary"] if case.has_fluid else []) + (["grains"] if case.has_grains else [])
+    for f in ["case.toml", "series.csv", "summary.json"] + [f"{s}.pvd" for s in sets]:
         assert (out / f).exists(), f
     assert latest_valid_checkpoint(out / "checkpoints") is not None
     # the resolved case re-loads and gives the same case
     again = sphdem.load_case(str(out / "case.toml"))
-    assert again.sph.dx == sphdem.load_case(name).sph.dx
-    assert again.fluid.sound_speed == pytest.approx(summary["sound_speed"])
+    assert again.sph.dx == case.sph.dx
     # ParaView files: the .pvd names .vtu files meshio can read with the particle count
-    pvd = PvdSeries.read(out / "fluid.pvd")
-    mesh = meshio.read(out / pvd.entries[-1][1])
-    assert len(mesh.points) == summary["n_fluid"]
-    assert "velocity" in mesh.point_data and "pressure" in mesh.point_data
+    if case.has_fluid:
+        assert again.fluid.sound_speed == pytest.approx(summary["sound_speed"])
+        pvd = PvdSeries.read(out / "fluid.pvd")
+        mesh = meshio.read(out / pvd.entries[-1][1])
+        assert len(mesh.points) == summary["n_fluid"]
+        assert "velocity" in mesh.point_data and "pressure" in mesh.point_data
+    if case.has_grains:
+        assert again.dem.dt == pytest.approx(summary["grain_dt"])
+        mesh = meshio.read(out / PvdSeries.read(out / "grains.pvd").entries[-1][1])
+        assert len(mesh.points) == summary["n_grains"]
+        assert {"velocity", "angular_velocity", "radius"} <= set(mesh.point_data)
+        columns = read_series_columns(out / "series.csv")
+        assert "grain_kinetic_energy" in columns and "broken_bonds" in columns
 
 
 def test_mass_conserved_with_gate_and_outflow(run_case):
@@ -102,3 +120,30 @@ def test_cli_run_cases_and_errors(tmp_path):
     bad = subprocess.run(exe + ["run", "hydrostatic", "--out", str(tmp_path / "x"),
                                 "--set", "sph.dx=-1"], capture_output=True, text=True)
     assert bad.returncode == 2 and "sph.dx" in bad.stderr and "Traceback" not in bad.stderr
+
+
+def _grain_state(out):
+    arrays, scalars, _ = read_checkpoint(latest_valid_checkpoint(out / "checkpoints"))
+    g = arrays["grains"]
+    order = np.argsort(g["pid"])
+    return {k: g[k][order] for k in ("pos", "vel", "omega")}, scalars
+
+
+def test_grain_restart_matches_uninterrupted_run(tmp_path):
+    """A collapsing column, stopped and restarted: the tangential springs and bonds come back
+    from the checkpoint, so the two runs agree to round-off."""
+    base = QUICK["column-collapse"] + ["output.progress=false", "output.vtk=false",
+                                        "bonds.enabled=true", "bonds.normal_strength=1e-4"]
+    n = 600  # grain sub-steps
+    full = sphdem.load_case("column-collapse", base + [f"time.max_steps={2 * n}"])
+    sphdem.run_case(full, tmp_path / "full")
+    half = sphdem.load_case("column-collapse", base + [f"time.max_steps={n}"])
+    sphdem.run_case(half, tmp_path / "split")
+    summary = sphdem.run_case(full, tmp_path / "split", restart=True)
+    a, sa = _grain_state(tmp_path / "full")
+    b, sb = _grain_state(tmp_path / "split")
+    assert sa["step"] == sb["step"] == 2 * n
+    assert summary["final"]["broken_bonds"] > 0  # bonds broke, and the restart kept them broken
+    for k in a:
+        scale = np.abs(a[k]).max()
+        np.testing.assert_allclose(b[k], a[k], rtol=0, atol=1e-9 * scale)

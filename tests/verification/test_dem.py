@@ -143,3 +143,23 @@ def test_deposited_bed_is_at_rest_with_promised_porosity(dim):
     assert again.info["bed_from_cache"]
     cached = again.system.grains
     np.testing.assert_array_equal(cached.pos[np.argsort(cached.pid)], built)
+
+
+#: Lube et al. (2005) give (L_inf - L0)/L0 = 1.2 a with scatter; seeds of the same 2D column
+#: scatter by about +/-7% here, and the 2D monolayer has no side-wall friction. The tolerance and
+#: its reasons are in docs/validation.md (column collapse).
+RUNOUT_TOLERANCE = 0.25
+
+
+@pytest.mark.slow
+def test_column_collapse_runout_against_lube(run_case):
+    summary, out = run_case("column-collapse", "time.end=0.8", "output.vtk=false")
+    final = summary["final"]
+    assert final["grain_max_speed"] < 0.01  # the deposit has stopped
+    from sphdem.analysis.references import lube_runout_ratio
+
+    case = sphdem.load_case("column-collapse")
+    aspect = case.geometry.column_height / case.geometry.column_width
+    assert final["runout_ratio"] == pytest.approx(lube_runout_ratio(aspect), rel=RUNOUT_TOLERANCE)
+    # below a = 1.15 the top of the column stays in place (Lube et al. 2005): H_inf ~ H0
+    assert final["final_height"] == pytest.approx(case.geometry.column_height, rel=0.2)

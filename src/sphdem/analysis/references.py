@@ -39,3 +39,14 @@ def bingham_channel_velocity(z, half_width, pressure_gradient, plastic_viscosity
 def relative_l2(numerical, exact) -> float:
     numerical, exact = np.asarray(numerical), np.asarray(exact)
     return float(np.sqrt(np.sum((numerical - exact) ** 2) / np.sum(exact**2)))
+
+
+def lube_runout_ratio(aspect: float) -> float:
+    """Lube et al. (2005), quasi-2D collapse: (L_inf - L0)/L0 = 1.2 a for a < 1.8 and
+    1.9 a^(2/3) for a > 2.8 (ANALYTIC.md); between the two the curves are joined linearly."""
+    if aspect < 1.8:
+        return 1.2 * aspect
+    if aspect > 2.8:
+        return 1.9 * aspect ** (2.0 / 3.0)
+    lo, hi = 1.2 * 1.8, 1.9 * 2.8 ** (2.0 / 3.0)
+    return lo + (hi - lo) * (aspect - 1.8) / (2.8 - 1.8)

@@ -65,7 +65,7 @@ def box_walls(lo, hi, dim: int, names=("floor", "x-", "x+", "y-", "y+")) -> Plan
     return walls
 
 
-def _system(case, grains, walls, lo, hi, global_damping=0.0) -> GrainSystem:
+def grain_system(case, grains, walls, lo, hi, global_damping=0.0) -> GrainSystem:
     span = float(np.max(np.asarray(hi) - np.asarray(lo)))
     margin = ESCAPE_MARGIN * span
     lo = np.asarray(lo, float) - margin
@@ -96,15 +96,17 @@ def deposit_bed(case, lo, hi, walls: PlaneWalls) -> SettledBed:
     pts = start_lattice(lo, (hi[0], hi[1], top), spacing, dim, bed.jitter * d50, rng)
     radii = draw_radii(len(pts), d50, gr.diameter_spread, rng)
     grains = Grains.spheres(pts, radii, gr.density)
-    system = _system(case, grains, walls, lo, (hi[0], hi[1], top), bed.settling_damping)
+    system = grain_system(case, grains, walls, lo, (hi[0], hi[1], top), bed.settling_damping)
     settled = settle(system, bed.rest_speed, bed.max_time)
     deposition_time = system.time
     keep = system.grains.pos[:, 2] + system.grains.radius <= hi[2]
-    for _ in range(PRUNE_ROUNDS):
+    for round_ in range(PRUNE_ROUNDS):
         g = system.grains
         grains = Grains.spheres(g.pos[keep], g.radius[keep], gr.density)
-        system = _system(case, grains, walls, lo, hi)
-        settled = settle(system, bed.rest_speed, bed.max_time, bed.rest_hold) and settled
+        system = grain_system(case, grains, walls, lo, hi)
+        last_round = round_ == PRUNE_ROUNDS - 1
+        settled = settle(system, bed.rest_speed, bed.max_time, bed.rest_hold,
+                         ignore_unstable=not last_round) and settled
         keep = ~unstable_grains(system)
         if keep.all():
             break
@@ -138,7 +140,7 @@ def build_grain_impact(case) -> GrainScene:
     walls = PlaneWalls()
     walls.add("floor", (0, 0, 0), (0, 0, 1))
     size = max(geo.drop_height * 2, 20 * r)
-    return GrainScene(_system(case, grains, walls, (-size, -size, 0.0), (size, size, size)))
+    return GrainScene(grain_system(case, grains, walls, (-size, -size, 0.0), (size, size, size)))
 
 
 def build_incline(case) -> GrainScene:
@@ -149,7 +151,7 @@ def build_incline(case) -> GrainScene:
     walls = PlaneWalls()
     walls.add("slope", (0, 0, 0), normal)
     size = 2.0  # the grain slides at most a few metres in a test run
-    return GrainScene(_system(case, grains, walls, (-size, -size, -size), (size, size, size)))
+    return GrainScene(grain_system(case, grains, walls, (-size, -size, -size), (size, size, size)))
 
 
 def build_column_collapse(case) -> GrainScene:
@@ -174,7 +176,7 @@ def build_bed(case) -> GrainScene:
 
 def _restored(case, bed: SettledBed, walls, lo, hi) -> GrainSystem:
     """A system holding the settled bed with its contact springs, at time 0."""
-    system = _system(case, bed.grains, walls, lo, hi)
+    system = grain_system(case, bed.grains, walls, lo, hi)
     system.restore(bed.state, {})
     return system
 

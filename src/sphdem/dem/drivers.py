@@ -23,7 +23,8 @@ def inverse_mass(mass, kind):
 @njit(cache=True, parallel=True)
 def grain_contact_forces(pos, vel, omega, radius, mass, inertia, kind, external_force, table,
                          counts, shear, box, dt, prm, force, torque, energy, contacts):
-    """Body forces (gravity, external, builder damping) plus every grain-grain contact.
+    """Body forces (gravity, external, the builder's damping of translation and spin) plus every
+    grain-grain contact.
     Overwrites force, torque, energy and contacts; fixed grains get zero."""
     for i in prange(pos.shape[0]):
         fx = fy = fz = 0.0
@@ -37,6 +38,10 @@ def grain_contact_forces(pos, vel, omega, radius, mass, inertia, kind, external_
             fx = m_i * (prm.gx - prm.global_damping * vel[i, 0]) + external_force[i, 0]
             fy = m_i * (prm.gy - prm.global_damping * vel[i, 1]) + external_force[i, 1]
             fz = m_i * (prm.gz - prm.global_damping * vel[i, 2]) + external_force[i, 2]
+            damp_spin = prm.global_damping * inertia[i]
+            tx = -damp_spin * omega[i, 0]
+            ty = -damp_spin * omega[i, 1]
+            tz = -damp_spin * omega[i, 2]
             for k in range(counts[i]):
                 j = table[i, k]
                 dx = minimum_image(pos[i, 0] - pos[j, 0], box[0])

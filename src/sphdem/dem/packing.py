@@ -89,14 +89,17 @@ def porosity(grains: Grains, lo, hi, dim: int, d50: float) -> float:
 
 
 def settle(system, rest_speed: float, max_time: float, hold_time: float = 0.0,
-           check_every: int = 200) -> bool:
+           ignore_unstable: bool = False, check_every: int = 200) -> bool:
     """Step until every free grain has stayed slower than rest_speed for hold_time;
-    False if max_time passes first."""
+    False if max_time passes first. With ignore_unstable, grains with too few contacts to rest
+    (unstable_grains: a sphere rolling alone on the floor never stops) are not waited for."""
     deadline = system.time + max_time
     resting_since = None
     while system.time < deadline:
         system.run(check_every)
         speeds = system.speeds()
+        if ignore_unstable:
+            speeds = speeds[~unstable_grains(system)[system.free()]]
         if not np.isfinite(speeds).all():
             raise FloatingPointError("the deposition produced non-finite grain speeds")
         if speeds.max(initial=0.0) >= rest_speed:

@@ -13,6 +13,9 @@ from .integrator import first_half, second_half
 from .params import DemParams
 from .walls import PlaneWalls
 
+#: first width of the contact table (it grows when a grain has more partners)
+INITIAL_WIDTH = {2: 8, 3: 16}
+
 
 class GrainSystem:
     def __init__(self, grains: Grains, params: DemParams, walls: PlaneWalls, dt: float,
@@ -29,7 +32,7 @@ class GrainSystem:
         self.domain_hi = big if domain_hi is None else np.asarray(domain_hi, float)
         self.periodic = np.zeros(3, dtype=bool)
         self.box = np.zeros(3)
-        self.contacts = ContactList()
+        self.contacts = ContactList(INITIAL_WIDTH[self.dim])
         self.contact_count = np.zeros(n, dtype=np.int32)
         self.wall_shear = np.zeros((n, len(walls), 3))
         self.wall_contact_age = np.zeros((n, len(walls)))
