@@ -1,7 +1,7 @@
 """`sphdem bench dem`: throughput of grain sub-steps on settled beds.
 
-A settled bed is deposited once (and cached) on a small footprint, then tiled side by side to
-the benchmark size; the tiles met at wall planes, so the tiled bed is at rest too. Every case
+A settled bed is deposited once (and cached) on a small periodic footprint, then tiled side by
+side to the benchmark size (periodic too), so the tiled bed is at rest like the tile. Every case
 uses the LAMMPS reference settings of issue 3: 1 mm grains, K^n = 1000 N/m, e = 0.5, mu = 0.6,
 dt = t_c/50 (dem.dt_factor = 0.05 of Eq. 35).
 """
@@ -10,7 +10,8 @@ import tracemalloc
 
 import numpy as np
 
-from .case.grain_builders import box_walls, deposit_bed, grain_system
+from .case.grain_builders import deposit_bed, grain_system
+from .dem.walls import PlaneWalls
 from .case.schema import load_case
 from .state import Grains
 
@@ -23,8 +24,8 @@ CASES = [
     ("bed-2d-12k", 2, 6, 1, 2000),
     ("bed-2d-50k", 2, 25, 1, 1000),
     ("bed-2d-100k", 2, 50, 1, 500),
-    ("bed-3d-50k", 3, 4, 4, 400),
-    ("bed-3d-200k", 3, 8, 8, 200),
+    ("bed-3d-44k", 3, 4, 4, 400),
+    ("bed-3d-198k", 3, 9, 8, 200),
 ]
 
 
@@ -36,31 +37,53 @@ def tile_case(dim):
 
 
 def tiled_bed(dim, nx, ny):
-    """The cached tile repeated nx x ny times, with its contact springs (ids shifted per tile),
-    so that the tiled bed starts at rest like the tile."""
+    """A bed deposited on a small footprint that is periodic along x (and y in 3D), repeated
+    nx x ny times into a periodic bed nx (ny) times larger. Because the tile is periodic, the copies
+    fit without seams, and its contact springs carry over (a contact across the tile's period
+    joins neighbouring copies), so the tiled bed starts at rest like the tile."""
     case = tile_case(dim)
     length, depth, height = TILE[dim]
     lo = np.zeros(3)
     hi = np.array([length, depth, height])
-    tile = deposit_bed(case, lo, hi, box_walls(lo, hi, dim)).state
-    n_tile = int(tile["pid"].max()) + 1
+    periodic = np.array([True, dim == 3, False])
+    tile = deposit_bed(case, lo, hi, floor_only(), periodic).state
+    n_tile = len(tile["pid"])
+    assert np.array_equal(np.sort(tile["pid"]), np.arange(n_tile))
+    partners = tile["contact_partner_pid"]
+    pos_of_pid = np.empty((n_tile, 3))
+    pos_of_pid[tile["pid"]] = tile["pos"]
+    # +1 / -1 where a contact reaches across the tile's period along x (y)
+    crossing = []
+    for axis, size in ((0, length), (1, depth if dim == 3 else 0.0)):
+        gap = np.where(partners >= 0, pos_of_pid[np.maximum(partners, 0), axis]
+                       - tile["pos"][:, axis, None], 0.0)
+        crossing.append(np.where(gap < -0.5 * size, 1, np.where(gap > 0.5 * size, -1, 0))
+                        if size > 0 else np.zeros_like(partners))
     copies = []
-    for index, (i, j) in enumerate((i, j) for i in range(nx) for j in range(ny)):
-        shifted = dict(tile)
-        shifted["pos"] = tile["pos"] + np.array([i * length, j * depth, 0.0])
-        for key in ("pid", "contact_partner_pid", "bond_partner"):
-            ids = tile[key]
-            shifted[key] = np.where(ids >= 0, ids + index * n_tile, ids)
-        copies.append(shifted)
+    for i in range(nx):
+        for j in range(ny):
+            shifted = dict(tile)
+            shifted["pos"] = tile["pos"] + np.array([i * length, j * depth, 0.0])
+            shifted["pid"] = tile["pid"] + (i * ny + j) * n_tile
+            partner_tile = ((i + crossing[0]) % nx) * ny + (j + crossing[1]) % ny
+            shifted["contact_partner_pid"] = np.where(partners >= 0,
+                                                      partners + partner_tile * n_tile, -1)
+            copies.append(shifted)
     state = {key: np.concatenate([c[key] for c in copies]) for key in tile}
     hi_all = np.array([nx * length, ny * depth, height])
-    return case, state, box_walls(lo, hi_all, dim), lo, hi_all
+    return case, state, floor_only(), lo, hi_all, periodic
+
+
+def floor_only():
+    walls = PlaneWalls()
+    walls.add("floor", (0, 0, 0), (0, 0, 1))
+    return walls
 
 
 def bench_case(label, dim, nx, ny, substeps):
-    case, state, walls, lo, hi = tiled_bed(dim, nx, ny)
+    case, state, walls, lo, hi, periodic = tiled_bed(dim, nx, ny)
     tracemalloc.start()
-    system = grain_system(case, Grains.from_persistent(state), walls, lo, hi)
+    system = grain_system(case, Grains.from_persistent(state), walls, lo, hi, periodic=periodic)
     system.restore(state, {})
     system.run(20)  # compile, first list
     tracemalloc.reset_peak()

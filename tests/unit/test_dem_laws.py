@@ -112,7 +112,7 @@ def test_tangential_history_survives_rebuild_and_reorder():
     system.grains.vel[0, 2] = 1.0  # pid 3, the upper grain, moves up and pid 5 down: apart
     system.grains.vel[1, 2] = -1.0
     system.run(200)
-    assert not system.contacts.shear.any()
+    assert not system.contacts.active.any()  # both springs dropped
 
 
 def test_2d_grains_stay_in_the_plane():

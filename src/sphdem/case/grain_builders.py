@@ -65,24 +65,31 @@ def box_walls(lo, hi, dim: int, names=("floor", "x-", "x+", "y-", "y+")) -> Plan
     return walls
 
 
-def grain_system(case, grains, walls, lo, hi, global_damping=0.0) -> GrainSystem:
+def grain_system(case, grains, walls, lo, hi, global_damping=0.0, periodic=None) -> GrainSystem:
+    """A GrainSystem for the grains in the walled region [lo, hi]: the escape box is the region
+    grown by ESCAPE_MARGIN on open axes; a periodic axis spans [lo, hi) exactly."""
+    periodic = np.zeros(3, dtype=bool) if periodic is None else np.asarray(periodic, bool)
     span = float(np.max(np.asarray(hi) - np.asarray(lo)))
-    margin = ESCAPE_MARGIN * span
+    margin = np.where(periodic, 0.0, ESCAPE_MARGIN * span)
     lo = np.asarray(lo, float) - margin
     hi = np.asarray(hi, float) + margin
     if case.case.dim == 2:
         lo[1] = hi[1] = 0.0
     return GrainSystem(grains, dem_params(case, global_damping), walls,
-                       grain_time_step(case, grains), case.dem.skin * case.grains.diameter, lo, hi)
+                       grain_time_step(case, grains), case.dem.skin * case.grains.diameter, lo, hi,
+                       periodic)
 
 
-def deposit_bed(case, lo, hi, walls: PlaneWalls) -> SettledBed:
+def deposit_bed(case, lo, hi, walls: PlaneWalls, periodic=None) -> SettledBed:
     """Grains rained from a lattice into the walled box [lo, hi] under gravity, settled with an
     extra damping force, trimmed flat at hi_z, then settled with the case's own laws until at
-    rest. Cached by every input that shapes the bed."""
+    rest. Axes marked periodic have no walls and wrap. Cached by every input that shapes the
+    bed."""
     dim = case.case.dim
     gr, bed = case.grains, case.bed
+    periodic = [False, False, False] if periodic is None else [bool(p) for p in periodic]
     key = cache_key({"dim": dim, "lo": list(lo), "hi": list(hi), "walls": walls.names,
+                     "periodic": periodic,
                      "grains": gr.model_dump(), "dem": case.dem.model_dump(),
                      "bed": bed.model_dump(exclude={"cache"}), "gravity": case.gravity.model_dump()})
     if bed.cache:
@@ -96,14 +103,15 @@ def deposit_bed(case, lo, hi, walls: PlaneWalls) -> SettledBed:
     pts = start_lattice(lo, (hi[0], hi[1], top), spacing, dim, bed.jitter * d50, rng)
     radii = draw_radii(len(pts), d50, gr.diameter_spread, rng)
     grains = Grains.spheres(pts, radii, gr.density)
-    system = grain_system(case, grains, walls, lo, (hi[0], hi[1], top), bed.settling_damping)
+    system = grain_system(case, grains, walls, lo, (hi[0], hi[1], top), bed.settling_damping,
+                          periodic)
     settled = settle(system, bed.rest_speed, bed.max_time)
     deposition_time = system.time
     keep = system.grains.pos[:, 2] + system.grains.radius <= hi[2]
     for round_ in range(PRUNE_ROUNDS):
         g = system.grains
         grains = Grains.spheres(g.pos[keep], g.radius[keep], gr.density)
-        system = grain_system(case, grains, walls, lo, hi)
+        system = grain_system(case, grains, walls, lo, hi, periodic=periodic)
         last_round = round_ == PRUNE_ROUNDS - 1
         settled = settle(system, bed.rest_speed, bed.max_time, bed.rest_hold,
                          ignore_unstable=not last_round) and settled

@@ -20,23 +20,23 @@ def partner_ids(table, counts, pid, out):
 
 @njit(cache=True, parallel=True)
 def transfer_history(order, new_table, new_counts, new_pid, old_partner_pid, old_counts,
-                     old_shear, new_shear):
-    """new_shear[i, k] = the old spring of the same pair, found by partner id (0 if new).
+                     old_shear, old_active, new_shear, new_active):
+    """new_shear[i, k] = the old spring of the same pair, found by partner id (inactive if new).
     order[i] is the old index of the grain now at i."""
     for i in prange(new_table.shape[0]):
         old_row = order[i]
         for k in range(new_counts[i]):
             partner = new_pid[new_table[i, k]]
-            new_shear[i, k, 0] = 0.0
-            new_shear[i, k, 1] = 0.0
-            new_shear[i, k, 2] = 0.0
+            new_active[i, k] = 0
             if old_row < 0:
                 continue
             for m in range(old_counts[old_row]):
                 if old_partner_pid[old_row, m] == partner:
-                    new_shear[i, k, 0] = old_shear[old_row, m, 0]
-                    new_shear[i, k, 1] = old_shear[old_row, m, 1]
-                    new_shear[i, k, 2] = old_shear[old_row, m, 2]
+                    if old_active[old_row, m]:
+                        new_active[i, k] = 1
+                        new_shear[i, k, 0] = old_shear[old_row, m, 0]
+                        new_shear[i, k, 1] = old_shear[old_row, m, 1]
+                        new_shear[i, k, 2] = old_shear[old_row, m, 2]
                     break
 
 
@@ -47,6 +47,7 @@ class ContactList:
         self.table = np.zeros((0, capacity), dtype=np.int32)
         self.counts = np.zeros(0, dtype=np.int32)
         self.shear = np.zeros((0, capacity, 3))
+        self.active = np.zeros((0, capacity), dtype=np.uint8)  # the spring holds a value
         self.builds = 0
 
     @property
@@ -73,6 +74,7 @@ class ContactList:
         sorted_identity = np.arange(n, dtype=np.int64)
         old_counts = self.counts
         old_shear = self.shear
+        old_active = self.active
         while True:
             table = np.zeros((n, capacity), dtype=np.int32)
             counts = np.zeros(n, dtype=np.int32)
@@ -83,12 +85,14 @@ class ContactList:
                 break
             capacity = int(largest * 1.25) + 2  # grow and rebuild: never truncate
         shear = np.zeros((n, capacity, 3))
+        active = np.zeros((n, capacity), dtype=np.uint8)
         if old_partner_pid is not None and len(old_counts):
             transfer_history(order_from_old, table, counts, pid, old_partner_pid, old_counts,
-                             old_shear, shear)
-        self.table, self.counts, self.shear = table, counts, shear
+                             old_shear, old_active, shear, active)
+        self.table, self.counts, self.shear, self.active = table, counts, shear, active
         self.builds += 1
 
     def arrays(self, pid) -> dict:
         """For checkpoints: partners by id and their springs."""
-        return {"partner_pid": self.partner_pids(pid), "counts": self.counts, "shear": self.shear}
+        return {"partner_pid": self.partner_pids(pid), "counts": self.counts, "shear": self.shear,
+                "active": self.active}

@@ -22,9 +22,10 @@ def inverse_mass(mass, kind):
 
 @njit(cache=True, parallel=True)
 def grain_contact_forces(pos, vel, omega, radius, mass, inertia, kind, external_force, table,
-                         counts, shear, box, dt, prm, force, torque, energy, contacts):
+                         counts, shear, active, box, dt, prm, force, torque, energy, contacts):
     """Body forces (gravity, external, the builder's damping of translation and spin) plus every
-    grain-grain contact.
+    grain-grain contact. active[i, k] marks the list entries whose spring holds a value: the
+    springs of entries that do not touch are never read (the list is mostly such entries).
     Overwrites force, torque, energy and contacts; fixed grains get zero."""
     for i in prange(pos.shape[0]):
         fx = fy = fz = 0.0
@@ -47,13 +48,18 @@ def grain_contact_forces(pos, vel, omega, radius, mass, inertia, kind, external_
                 dx = minimum_image(pos[i, 0] - pos[j, 0], box[0])
                 dy = minimum_image(pos[i, 1] - pos[j, 1], box[1])
                 dz = minimum_image(pos[i, 2] - pos[j, 2], box[2])
-                dist = math.sqrt(dx * dx + dy * dy + dz * dz)
-                overlap = r_i + radius[j] - dist
-                if overlap <= 0.0 or dist == 0.0:
-                    shear[i, k, 0] = 0.0  # an open contact forgets its history
+                reach = r_i + radius[j]
+                dist2 = dx * dx + dy * dy + dz * dz
+                if dist2 >= reach * reach or dist2 == 0.0:
+                    active[i, k] = 0  # an open contact forgets its history
+                    continue
+                dist = math.sqrt(dist2)
+                overlap = reach - dist
+                if not active[i, k]:
+                    active[i, k] = 1
+                    shear[i, k, 0] = 0.0
                     shear[i, k, 1] = 0.0
                     shear[i, k, 2] = 0.0
-                    continue
                 touching += 1
                 nx = dx / dist
                 ny = dy / dist

@@ -29,16 +29,18 @@ def _kick(i, vel, omega, mass, inertia, force, torque, half_dt, prm):
 
 
 @njit(cache=True, parallel=True)
-def first_half(pos, vel, omega, mass, inertia, kind, force, torque, dt, prm):
-    """Kick by dt/2 and drift by dt; returns the largest speed (for the Verlet-list skin)."""
+def first_half(pos, vel, omega, mass, inertia, kind, force, torque, dt, prm, domain_lo, box):
+    """Kick by dt/2 and drift by dt, wrapping around periodic axes (box > 0); returns the
+    largest speed (for the Verlet-list skin)."""
     v_max = 0.0
     for i in prange(pos.shape[0]):
         if kind[i] == FIXED_GRAIN:
             continue
         _kick(i, vel, omega, mass, inertia, force, torque, 0.5 * dt, prm)
-        pos[i, 0] += dt * vel[i, 0]
-        pos[i, 1] += dt * vel[i, 1]
-        pos[i, 2] += dt * vel[i, 2]
+        for a in range(3):
+            pos[i, a] += dt * vel[i, a]
+            if box[a] > 0.0:
+                pos[i, a] = domain_lo[a] + (pos[i, a] - domain_lo[a]) % box[a]
         v_max = max(v_max, math.sqrt(vel[i, 0] ** 2 + vel[i, 1] ** 2 + vel[i, 2] ** 2))
     return v_max
 

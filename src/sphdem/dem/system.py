@@ -19,7 +19,7 @@ INITIAL_WIDTH = {2: 8, 3: 16}
 
 class GrainSystem:
     def __init__(self, grains: Grains, params: DemParams, walls: PlaneWalls, dt: float,
-                 skin: float, domain_lo=None, domain_hi=None):
+                 skin: float, domain_lo=None, domain_hi=None, periodic=None):
         self.grains = grains
         self.params = params
         self.walls = walls
@@ -30,8 +30,9 @@ class GrainSystem:
         big = np.full(3, np.inf)
         self.domain_lo = -big if domain_lo is None else np.asarray(domain_lo, float)
         self.domain_hi = big if domain_hi is None else np.asarray(domain_hi, float)
-        self.periodic = np.zeros(3, dtype=bool)
-        self.box = np.zeros(3)
+        # a periodic axis spans [domain_lo, domain_hi) exactly; grains wrap around it
+        self.periodic = np.zeros(3, dtype=bool) if periodic is None else np.asarray(periodic, bool)
+        self.box = np.where(self.periodic, self.domain_hi - self.domain_lo, 0.0)
         self.contacts = ContactList(INITIAL_WIDTH[self.dim])
         self.contact_count = np.zeros(n, dtype=np.int32)
         self.wall_shear = np.zeros((n, len(walls), 3))
@@ -118,7 +119,8 @@ class GrainSystem:
         prm = self.params
         c = self.contacts
         grain_contact_forces(g.pos, g.vel, g.omega, g.radius, g.mass, g.inertia, g.kind,
-                             g.external_force, c.table, c.counts, c.shear, self.box, self.dt, prm,
+                             g.external_force, c.table, c.counts, c.shear, c.active, self.box,
+                             self.dt, prm,
                              g.force, g.torque, g.elastic_energy, self.contact_count)
         w = self.walls
         if len(w):
@@ -146,7 +148,7 @@ class GrainSystem:
         g = self.grains
         dt = self.dt
         self.max_speed = first_half(g.pos, g.vel, g.omega, g.mass, g.inertia, g.kind, g.force,
-                                    g.torque, dt, self.params)
+                                    g.torque, dt, self.params, self.domain_lo, self.box)
         self.time += dt
         self.substeps += 1
         self.drift += dt * self.max_speed
@@ -209,6 +211,7 @@ class GrainSystem:
         self.contacts = ContactList(max(1, arrays["contact_shear"].shape[1]))
         self.contacts.counts = np.ascontiguousarray(arrays["contact_counts"])
         self.contacts.shear = np.ascontiguousarray(arrays["contact_shear"])
+        self.contacts.active = np.ascontiguousarray(arrays["contact_active"])
         saved_partners = np.ascontiguousarray(arrays["contact_partner_pid"])
         grid, order, cell_start = self.contacts.sort_order(
             self.grains.pos, self.cutoff, self.domain_lo, self.domain_hi, self.periodic, self.dim)
