@@ -7,6 +7,10 @@ def run(name, tmp_path, *overrides, progress=False):
     """Run a built-in case with overrides into a fresh directory; returns (summary, directory)."""
     case = sphdem.load_case(name, list(overrides) + ["output.progress=false"])
     out = tmp_path / name
+    count = 1
+    while out.exists():  # a test that runs the same case twice gets a directory per run
+        count += 1
+        out = tmp_path / f"{name}-{count}"
     return sphdem.run_case(case, out), out
 
 

@@ -145,21 +145,27 @@ def test_deposited_bed_is_at_rest_with_promised_porosity(dim):
     np.testing.assert_array_equal(cached.pos[np.argsort(cached.pid)], built)
 
 
-#: Lube et al. (2005) give (L_inf - L0)/L0 = 1.2 a with scatter; seeds of the same 2D column
-#: scatter by about +/-7% here, and the 2D monolayer has no side-wall friction. The tolerance and
-#: its reasons are in docs/validation.md (column collapse).
+#: Lube et al. (2005) give (L_inf - L0)/L0 = 1.2 a with scatter. One 2D column of ~600 grains
+#: scatters by 8% (one standard deviation) from seed to seed, so the test takes the mean of
+#: SEEDS columns; the tolerance and its reasons are in docs/validation.md (column collapse).
 RUNOUT_TOLERANCE = 0.25
+SEEDS = (1, 2, 3, 4, 5, 6)
 
 
 @pytest.mark.slow
 def test_column_collapse_runout_against_lube(run_case):
-    summary, out = run_case("column-collapse", "time.end=0.8", "output.vtk=false")
-    final = summary["final"]
-    assert final["grain_max_speed"] < 0.01  # the deposit has stopped
     from sphdem.analysis.references import lube_runout_ratio
 
     case = sphdem.load_case("column-collapse")
     aspect = case.geometry.column_height / case.geometry.column_width
-    assert final["runout_ratio"] == pytest.approx(lube_runout_ratio(aspect), rel=RUNOUT_TOLERANCE)
+    ratios, heights = [], []
+    for seed in SEEDS:
+        summary, _ = run_case("column-collapse", f"grains.seed={seed}", "time.end=0.7",
+                              "output.vtk=false")
+        final = summary["final"]
+        assert final["grain_max_speed"] < 0.01  # the deposit has stopped
+        ratios.append(final["runout_ratio"])
+        heights.append(final["final_height"])
+    assert np.mean(ratios) == pytest.approx(lube_runout_ratio(aspect), rel=RUNOUT_TOLERANCE)
     # below a = 1.15 the top of the column stays in place (Lube et al. 2005): H_inf ~ H0
-    assert final["final_height"] == pytest.approx(case.geometry.column_height, rel=0.2)
+    assert np.mean(heights) == pytest.approx(case.geometry.column_height, rel=0.2)

@@ -54,7 +54,7 @@ class DemSection(Section):
     dt_factor: Annotated[float, Field(gt=0, le=1)] = Field(
         0.05, description="dt = dt_factor x the critical step of Eq. 35 (0.05 gives t_c/50)")
     dt: Positive | None = Field(None, description="a fixed grain step [s]; refused above Eq. 35")
-    skin: Positive = Field(0.3, description="Verlet-list skin, in d50")
+    skin: Positive = Field(0.15, description="Verlet-list skin, in d50 (docs/performance.md)")
     substeps_per_call: Annotated[int, Field(ge=1, le=10000)] = Field(
         20, description="grain sub-steps per step of a grains-only run (output granularity)")
 

@@ -29,14 +29,16 @@ def _kick(i, vel, omega, mass, inertia, force, torque, half_dt, prm):
 
 
 @njit(cache=True, parallel=True)
-def first_half(pos, vel, omega, mass, inertia, kind, force, torque, dt, prm, domain_lo, box):
-    """Kick by dt/2 and drift by dt, wrapping around periodic axes (box > 0); returns the
-    largest speed (for the Verlet-list skin)."""
+def first_half(pos, vel, omega, mass, inertia, kind, force, torque, kick_dt, dt, prm, domain_lo,
+               box):
+    """Kick by kick_dt (dt/2; or dt, which fuses the last step's second half-kick into this
+    one) and drift by dt, wrapping around periodic axes (box > 0); returns the largest speed
+    (for the Verlet-list skin)."""
     v_max = 0.0
     for i in prange(pos.shape[0]):
         if kind[i] == FIXED_GRAIN:
             continue
-        _kick(i, vel, omega, mass, inertia, force, torque, 0.5 * dt, prm)
+        _kick(i, vel, omega, mass, inertia, force, torque, kick_dt, prm)
         for a in range(3):
             pos[i, a] += dt * vel[i, a]
             if box[a] > 0.0:

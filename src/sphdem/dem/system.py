@@ -142,13 +142,14 @@ class GrainSystem:
         self.walls.move(self.time)
         self.compute_forces()
 
-    def substep(self) -> None:
-        if not self.forces_current or self.drift == np.inf:
-            self.prepare()
+    def _substep(self, fused: bool) -> None:
+        """One sub-step up to the forces at the new positions; the closing half-kick is left to
+        the caller (fused with the next sub-step's opening half-kick when `fused`)."""
         g = self.grains
         dt = self.dt
+        kick = dt if fused else 0.5 * dt
         self.max_speed = first_half(g.pos, g.vel, g.omega, g.mass, g.inertia, g.kind, g.force,
-                                    g.torque, dt, self.params, self.domain_lo, self.box)
+                                    g.torque, kick, dt, self.params, self.domain_lo, self.box)
         self.time += dt
         self.substeps += 1
         self.drift += dt * self.max_speed
@@ -156,11 +157,23 @@ class GrainSystem:
             self.rebuild()
         self.walls.move(self.time)
         self.compute_forces()
-        second_half(g.vel, g.omega, g.mass, g.inertia, g.kind, g.force, g.torque, dt, self.params)
 
     def run(self, substeps: int) -> None:
-        for _ in range(substeps):
-            self.substep()
+        """`substeps` velocity-Verlet sub-steps. Between two sub-steps the closing half-kick of
+        one and the opening half-kick of the next are one kick by dt (the same arithmetic, one
+        pass over the grains less); velocities are whole-step again when run() returns."""
+        if substeps <= 0:
+            return
+        if not self.forces_current or self.drift == np.inf:
+            self.prepare()
+        for k in range(substeps):
+            self._substep(fused=k > 0)
+        g = self.grains
+        second_half(g.vel, g.omega, g.mass, g.inertia, g.kind, g.force, g.torque, self.dt,
+                    self.params)
+
+    def substep(self) -> None:
+        self.run(1)
 
     # ---- diagnostics --------------------------------------------------------------------
     def free(self) -> np.ndarray:
