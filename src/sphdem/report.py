@@ -8,6 +8,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import meshio  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.collections import PatchCollection  # noqa: E402
+from matplotlib.patches import Circle  # noqa: E402
 
 from .analysis.references import (bingham_channel_velocity, front_error_vs_martin_moyce,  # noqa: E402
                                   martin_moyce_1952, poiseuille_velocity)
@@ -92,6 +94,48 @@ def plot_snapshot(run, out):
     return _save(fig, out / "snapshot.png")
 
 
+GRAIN_GAUGE_PLOTS = {"grain-impact": ("grain_vz", "grain vertical velocity [m/s]"),
+                     "incline": ("grain_us", "speed down the slope [m/s]"),
+                     "column-collapse": ("runout_ratio", "(L - L0)/L0"),
+                     "bed": ("porosity", "porosity")}
+
+
+def plot_grain_series(s, kind, out):
+    fig, axes = plt.subplots(3, 1, figsize=(7, 8), sharex=True)
+    for key in ("grain_kinetic_energy", "grain_rotational_energy", "grain_elastic_energy"):
+        axes[0].plot(s["time"], s[key], label=key.replace("grain_", "").replace("_", " "))
+    axes[0].plot(s["time"], np.array(s["grain_potential_energy"]) - s["grain_potential_energy"][0],
+                 label="potential - initial")
+    axes[0].set_ylabel("grain energy [J]")
+    axes[0].legend(fontsize=8)
+    axes[1].semilogy(s["time"], np.maximum(s["grain_max_speed"], 1e-12))
+    axes[1].set_ylabel("max grain speed [m/s]")
+    key, label = GRAIN_GAUGE_PLOTS.get(kind, ("contacts_per_grain", "contacts per grain"))
+    axes[2].plot(s["time"], s[key])
+    axes[2].set_ylabel(label)
+    axes[2].set_xlabel("time [s]")
+    return _save(fig, out / "grain_series.png")
+
+
+def plot_grain_snapshot(run, out):
+    pvd = PvdSeries.read(run / "grains.pvd")
+    if not pvd.entries:
+        return None
+    t, name = pvd.entries[-1]
+    mesh = meshio.read(run / name)
+    speed = np.linalg.norm(mesh.point_data["velocity"], axis=1)
+    fig, ax = plt.subplots(figsize=(8, 4))
+    circles = PatchCollection([Circle((p[0], p[2]), r) for p, r in
+                               zip(mesh.points, mesh.point_data["radius"])], array=speed,
+                              cmap="viridis", lw=0)
+    ax.add_collection(circles)
+    ax.autoscale_view()
+    fig.colorbar(circles, ax=ax, label="speed [m/s]")
+    ax.set_aspect("equal")
+    ax.set_title(f"grains (x-z), t = {t:.3f} s")
+    return _save(fig, out / "grain_snapshot.png")
+
+
 def make_report(run: Path, reference=None) -> list[Path]:
     run = Path(run)
     if not (run / "series.csv").exists():
@@ -100,13 +144,19 @@ def make_report(run: Path, reference=None) -> list[Path]:
     out.mkdir(exist_ok=True)
     case = tomllib.loads((run / "case.toml").read_text())
     s = read_series_columns(run / "series.csv")
-    figures = [plot_series(s, out)]
     kind = case["geometry"]["kind"]
+    figures = [plot_series(s, out)] if kind not in GRAIN_GAUGE_PLOTS else []
+    if "grain_kinetic_energy" in s:
+        figures.append(plot_grain_series(s, kind, out))
+        snap = plot_grain_snapshot(run, out)
+        if snap:
+            figures.append(snap)
     if kind == "dam-break" and "front_x" in s:
         figures.append(plot_dam_break(s, case, out))
     if kind == "channel" and (run / "profile.csv").exists():
         figures.append(plot_profile(run, case, out))
-    snap = plot_snapshot(run, out)
-    if snap:
-        figures.append(snap)
+    if (run / "fluid.pvd").exists():
+        snap = plot_snapshot(run, out)
+        if snap:
+            figures.append(snap)
     return figures

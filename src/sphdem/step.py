@@ -5,6 +5,10 @@
 
 where "rates" is: boundary motion -> equation of state -> boundary extrapolation
 -> strain rate and viscosity -> continuity and momentum.
+
+A grains-only case has no fluid step: one step is dem.substeps_per_call grain sub-steps of
+GrainSystem.run (velocity Verlet: half kick + drift -> walls -> Verlet list -> contact, wall and
+bond forces -> half kick), followed by the grain checks (non-finite state, escape).
 """
 import numpy as np
 

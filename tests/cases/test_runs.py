@@ -147,3 +147,15 @@ def test_grain_restart_matches_uninterrupted_run(tmp_path):
     for k in a:
         scale = np.abs(a[k]).max()
         np.testing.assert_allclose(b[k], a[k], rtol=0, atol=1e-9 * scale)
+
+
+@pytest.mark.parametrize("name", ["hydrostatic", "column-collapse"])
+def test_report_makes_figures(run_case, name):
+    from sphdem.report import make_report
+
+    _, out = run_case(name, "time.max_steps=40", *QUICK.get(name, []))
+    figures = make_report(out)
+    expected = {"series.png", "snapshot.png"} if name == "hydrostatic" else \
+        {"grain_series.png", "grain_snapshot.png"}
+    assert expected <= {f.name for f in figures}
+    assert all(f.stat().st_size > 1000 for f in figures)
