@@ -32,3 +32,17 @@ def test_unknown_case_name_lists_builtins():
 def test_builtin_cases_validate():
     for name in sphdem.builtin_case_names():
         assert load_case(name).case.name == name
+
+
+def test_grain_step_above_the_critical_step_is_refused():
+    from sphdem.dem.laws import critical_time_step, sphere_mass
+
+    critical = critical_time_step(sphere_mass(0.5 * 0.85e-3, 2650.0), 1000.0)
+    sphdem.load_case("grain-impact", [f"dem.dt={0.9 * critical}"])
+    with pytest.raises(sphdem.CaseError, match=r"dem\.dt.*critical step of Eq\. 35"):
+        sphdem.load_case("grain-impact", [f"dem.dt={1.1 * critical}"])
+
+
+def test_grain_region_too_small_names_the_key():
+    with pytest.raises(sphdem.CaseError, match="grains.diameter"):
+        sphdem.load_case("bed", ["geometry.bed_height=0.002"])

@@ -140,3 +140,51 @@ def test_momentum_is_conserved_between_free_grains():
     p1 = (system.grains.mass[:, None] * system.grains.vel).sum(axis=0)
     scale = (system.grains.mass[:, None] * np.abs(system.grains.vel)).sum()
     assert np.abs(p1 - p0).max() < 1e-12 * scale
+
+
+def test_grain_rests_on_fixed_boundary_spheres_with_its_weight():
+    """A grain dropped on a row of fixed spheres (the flume's boundary particles) comes to rest
+    in the gap between two of them, each pushing with F = m g / (2 cos(alpha))."""
+    r = 0.5e-3
+    spacing = 1.5 * r  # boundary spheres of radius r/2 at 1.5 r apart, like SPH walls at dx
+    xs = (np.arange(-5, 6)) * spacing
+    floor = np.column_stack([xs, np.zeros_like(xs), np.zeros_like(xs)])
+    pos = np.vstack([floor, [[0.5 * spacing, 0.0, 3 * r]]])
+    radius = np.concatenate([np.full(len(xs), 0.5 * r), [r]])
+    kind = np.concatenate([np.ones(len(xs)), [0]])
+    grains = Grains.spheres(pos, radius, 2650.0, kind=kind)
+    system = GrainSystem(grains, params(2, gz=-9.81), PlaneWalls(), 1e-6, skin=0.2e-3)
+    system.run(40000)
+    g = system.grains
+    free = np.flatnonzero(g.kind == 0)[0]
+    assert np.linalg.norm(g.vel[free]) < 1e-4
+    assert system.contact_count[free] == 2
+    assert g.pos[free, 0] == pytest.approx(0.5 * spacing, abs=1e-7)  # centred in the gap
+    # static balance: the two contact forces carry the weight; overlap = F / K^n
+    reach = 1.5 * r
+    half_gap = 0.5 * spacing
+    cos_alpha = math.sqrt(reach**2 - half_gap**2) / reach
+    force = g.mass[free] * 9.81 / (2 * cos_alpha)
+    height = math.sqrt((reach - force / 1000.0) ** 2 - half_gap**2)
+    assert g.pos[free, 2] == pytest.approx(height, rel=1e-4)
+    assert not g.vel[g.kind == 1].any() and np.array_equal(g.pos[g.kind == 1], floor)
+
+
+def test_lifted_gate_holds_grains_then_lets_them_through():
+    """A finite wall (a gate over z >= its lower edge) with a prescribed lift: the grain pressed
+    against it by a sideways gravity stays until the gate's edge rises above it."""
+    from sphdem.motion import LinearLift
+
+    r = 0.5e-3
+    walls = PlaneWalls()
+    walls.add("floor", (0, 0, 0), (0, 0, 1))
+    walls.add("gate", (0.01, 0, 0), (-1, 0, 0), lo=(-np.inf, -np.inf, 0.0),
+              motion=LinearLift(height=4 * r, duration=0.01, start=0.01))
+    grains = Grains.spheres([[0.01 - r, 0, r]], [r], 2650.0)
+    system = GrainSystem(grains, params(2, gx=2.0, gz=-9.81), walls, 1e-6, skin=0.2e-3)
+    system.run(9000)  # t = 0.009 s: the gate has not moved, the grain leans on it
+    assert system.grains.pos[0, 0] < 0.01 - 0.99 * r
+    assert abs(system.grains.vel[0, 0]) < 1e-3
+    system.run(51000)  # t = 0.06 s: the gate's edge is 2 R above the floor: the grain rolled on
+    assert system.walls.point[1, 2] == pytest.approx(4 * r)
+    assert system.grains.pos[0, 0] > 0.01 + r
