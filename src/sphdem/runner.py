@@ -140,6 +140,7 @@ class Runner:
 
     def write_output(self) -> None:
         sim = self.sim
+        sim.check_conservation()
         row = diagnostics(sim)
         row.update(self.gauges())
         wall = self.wall_seconds()

@@ -14,6 +14,10 @@ from .state import FLUID
 from .step import InstabilityError, advance
 from .timers import PhaseTimers
 
+#: relative mass error above which the conservation guard stops a run (masses are constant per
+#: particle, so only round-off in the sums is expected)
+MASS_TOLERANCE = 1e-10
+
 FACES = {(0, -1): "x-", (0, 1): "x+", (1, -1): "y-", (1, 1): "y+", (2, -1): "z-", (2, 1): "z+"}
 
 
@@ -53,6 +57,10 @@ class Simulation:
         self.outflow_count = 0
         self.rebuilds = 0
         self.timers = PhaseTimers()
+        fluid = self.particles.kind == FLUID
+        self.initial_fluid_mass = float(self.particles.mass[fluid].sum())
+        self.initial_fluid_count = int(fluid.sum())
+        self.initial_grain_count = len(self.grains.grains) if self.grains is not None else 0
         self.on_failure = None  # set by the runner: saves the last good state
         self.fault = None  # test hook: (step, callable) injected after the rates
 
@@ -150,6 +158,24 @@ class Simulation:
         if self.on_failure is not None:
             message += self.on_failure(message)
         raise InstabilityError(message)
+
+    def check_conservation(self) -> None:
+        """The guard run at every output: fluid mass plus outflow equals the initial mass, every
+        fluid particle is present or counted as outflow, and no grain was lost."""
+        p = self.particles
+        fluid = p.kind == FLUID
+        mass = float(p.mass[fluid].sum()) + self.outflow_mass
+        if abs(mass - self.initial_fluid_mass) > MASS_TOLERANCE * max(self.initial_fluid_mass, 1e-300):
+            self.fail(f"mass is not conserved: fluid + outflow = {mass:.12g} kg against "
+                      f"{self.initial_fluid_mass:.12g} kg at the start (t = {self.time:.6g} s, "
+                      f"step {self.step})")
+        count = int(fluid.sum()) + self.outflow_count
+        if count != self.initial_fluid_count:
+            self.fail(f"fluid particles were lost: {count} present or out against "
+                      f"{self.initial_fluid_count} at the start (t = {self.time:.6g} s)")
+        if self.grains is not None and len(self.grains.grains) != self.initial_grain_count:
+            self.fail(f"grains were lost: {len(self.grains.grains)} against "
+                      f"{self.initial_grain_count} at the start (t = {self.time:.6g} s)")
 
     def check_grains(self) -> None:
         """Stop on a non-finite grain state or a grain outside the domain."""

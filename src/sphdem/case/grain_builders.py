@@ -12,6 +12,7 @@ from ..dem.system import GrainSystem
 from ..dem.walls import PlaneWalls
 from ..state import Grains
 from .dem_schema import BedGeometry, ColumnCollapseGeometry, GrainImpactGeometry, InclineGeometry
+from .schema_base import CaseError
 
 #: grains-only domains: how far past the walls a grain may go before it counts as escaped,
 #: in units of the region's largest size
@@ -119,7 +120,7 @@ def deposit_bed(case, lo, hi, walls: PlaneWalls, periodic=None) -> SettledBed:
         if keep.all():
             break
     if not settled:
-        raise RuntimeError(f"the bed did not come to rest (max grain speed "
+        raise CaseError(f"the bed did not come to rest (max grain speed "
                            f"{system.speeds().max():.3g} m/s > bed.rest_speed = "
                            f"{bed.rest_speed:g}) within bed.max_time = {bed.max_time:g} s: "
                            "raise bed.max_time or bed.settling_damping")

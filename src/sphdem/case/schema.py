@@ -16,17 +16,17 @@ from pydantic import Field, ValidationError, field_validator, model_validator
 
 from .dem_schema import (DEM_GEOMETRIES, DEM_KINDS, BedSection, BondsSection, DemSection,
                          GrainsSection, check_dem, grain_count_estimate)
-from .schema_base import Finite, NonNegative, Positive, Section
+from .schema_base import CaseError, Finite, NonNegative, Positive, Section
 
 
 #: a case may not ask for more SPH particles than this (a typo in dx is the usual cause)
 MAX_PARTICLES = 20_000_000
 #: ... and no more grains than this
 MAX_GRAINS = 20_000_000
-
-
-class CaseError(ValueError):
-    """A case that cannot run, with a message that names the key and the fix."""
+#: c0 must be at least this many times the expected maximum speed (paper, Eq. 18 text)
+MACH_FACTOR = 10.0
+#: above this CFL number the step limits of Eqs. 36-37 do not keep WCSPH stable
+MAX_CFL = 0.5
 
 
 class CaseInfo(Section):
@@ -83,8 +83,8 @@ class RheologySection(Section):
 
 class TimeSection(Section):
     end: Positive = Field(1.0, description="simulated time to reach [s]")
-    cfl: Annotated[float, Field(gt=0, le=1.0, allow_inf_nan=False)] = Field(
-        0.1, description="CFL number of Eq. 36-37")
+    cfl: Annotated[float, Field(gt=0, allow_inf_nan=False)] = Field(
+        0.1, description="CFL number of Eq. 36-37, at most 0.5 (0.2 is typical)")
     output_interval: Positive = Field(0.05, description="time between series rows and VTK [s]")
     checkpoint_interval: Positive = Field(0.25, description="time between checkpoints [s]")
     scheme: Literal["verlet", "symplectic"] = Field(
@@ -92,6 +92,15 @@ class TimeSection(Section):
                               "symplectic: two, and stable for viscosity-dominated flows")
     dt_floor: Positive = Field(1e-9, description="a step below this stops the run [s]")
     max_steps: Annotated[int, Field(ge=1)] | None = Field(None, description="stop after this many steps")
+
+
+    @field_validator("cfl")
+    @classmethod
+    def _cfl_stable(cls, v):
+        if v > MAX_CFL:
+            raise ValueError(f"must be at most {MAX_CFL} for a stable WCSPH step (Eqs. 36-37), "
+                             f"got {v}; 0.2 is typical")
+        return v
 
 
 class OutputSection(Section):
@@ -194,6 +203,7 @@ class Case(Section):
             _resolved(2 * g.half_width, dx, "geometry.half_width (x2)")
         if self.case.dim == 3 and hasattr(g, "tank_depth"):
             _resolved(g.tank_depth, dx, "geometry.tank_depth")
+        check_sound_speed(self)
         n = estimated_particle_count(self)
         if n > MAX_PARTICLES:
             raise ValueError(f"sph.dx = {dx} gives about {n:.3g} particles, above the limit of "
@@ -215,6 +225,32 @@ class Case(Section):
 
     def gravity_vector(self):
         return (self.gravity.x, self.gravity.y, self.gravity.z)
+
+
+def expected_max_speed(case: Case) -> float:
+    """The speed scale a case is expected to reach: free fall from the highest water column,
+    sqrt(2 g H), or the analytic centreline speed of a channel, F d^2 / (2 nu)."""
+    g = case.geometry
+    gravity = abs(case.gravity.z) or 9.81
+    if isinstance(g, TankGeometry):
+        return math.sqrt(2 * gravity * g.water_height)
+    if isinstance(g, DamBreakGeometry):
+        return math.sqrt(2 * gravity * g.column_height)
+    nu = case.fluid.viscosity / case.fluid.rest_density
+    return g.body_force * g.half_width**2 / (2 * nu) if nu > 0 else math.inf
+
+
+def check_sound_speed(case: Case) -> None:
+    """Weak compressibility needs c0 >= 10 u_max (density error ~ (u/c0)^2 <= 1%, paper Eq. 18
+    text); a smaller given c0 is refused with the value that would do."""
+    c0 = case.fluid.sound_speed
+    if c0 is None:
+        return
+    u = expected_max_speed(case)
+    if c0 < MACH_FACTOR * u:
+        raise ValueError(f"fluid.sound_speed = {c0:g} m/s is below {MACH_FACTOR:g} x the expected "
+                         f"maximum speed {u:.3g} m/s: set it to at least {MACH_FACTOR * u:.3g} "
+                         "m/s, or leave it out for the default")
 
 
 def _resolved(length: float, dx: float, key: str, minimum: int = 4) -> None:
@@ -250,7 +286,7 @@ def format_validation_error(err: ValidationError) -> str:
     lines = []
     for e in err.errors():
         key = ".".join(str(p) for p in e["loc"])
-        msg = e["msg"]
+        msg = e["msg"].removeprefix("Value error, ")
         if e["type"] == "extra_forbidden":
             msg = "unknown key (check the spelling; `sphdem cases --schema` lists the keys)"
         elif e["type"] == "missing":

@@ -101,7 +101,10 @@ def settle(system, rest_speed: float, max_time: float, hold_time: float = 0.0,
         if ignore_unstable:
             speeds = speeds[~unstable_grains(system)[system.free()]]
         if not np.isfinite(speeds).all():
-            raise FloatingPointError("the deposition produced non-finite grain speeds")
+            from ..case.schema_base import CaseError
+
+            raise CaseError("the bed deposition produced non-finite grain speeds: the grain "
+                            "step is too large for the contacts; lower dem.dt_factor")
         if speeds.max(initial=0.0) >= rest_speed:
             resting_since = None
         elif resting_since is None:

@@ -1,0 +1,74 @@
+"""Instability and conservation guards: injected faults stop the run with a message that says
+which particle, where and when, a non-zero exit code, and the last state on disk."""
+import numpy as np
+import pytest
+
+import sphdem
+from sphdem import cli
+from sphdem.io.checkpoint import latest_valid_checkpoint
+from sphdem.runner import Runner
+from sphdem.simulation import Simulation
+from sphdem.step import InstabilityError
+
+
+def _nan_fluid(sim):
+    fluid = np.flatnonzero(sim.particles.kind == 0)
+    sim.particles.acc[fluid[3]] = np.nan
+
+
+def _nan_grain(sim):
+    sim.grains.grains.pos[0, 2] = np.nan
+
+
+def _leak_mass(sim):
+    sim.particles.mass[np.flatnonzero(sim.particles.kind == 0)[0]] *= 1.01
+
+
+def _lose_grain(sim):
+    """What a bug that drops a grain would do: every per-grain array one shorter."""
+    from sphdem.dem.contacts import ContactList
+
+    system = sim.grains
+    keep = np.arange(len(system.grains) - 1)
+    system.grains.reorder(keep)
+    for name in system._per_grain():
+        setattr(system, name, getattr(system, name)[keep])
+    system.contacts = ContactList()
+    system.rebuild()
+
+
+CASES = {
+    "fluid-nan": ("hydrostatic", ["sph.dx=0.03"], _nan_fluid, "non-finite", "fluid"),
+    "grain-nan": ("grain-impact", [], _nan_grain, r"non-finite value \(NaN or inf\) at grain \d+", "grains"),
+    "mass-leak": ("hydrostatic", ["sph.dx=0.03"], _leak_mass, "mass is not conserved", "fluid"),
+    "grain-lost": ("bed", ["geometry.bed_length=0.01", "geometry.bed_height=0.004"], _lose_grain,
+                   "grains were lost", "grains"),
+}
+
+
+@pytest.mark.parametrize("label", CASES)
+def test_fault_stops_the_run_and_saves_the_last_state(tmp_path, label):
+    name, overrides, fault, words, vtk_set = CASES[label]
+    case = sphdem.load_case(name, overrides + ["output.progress=false", "time.output_interval=1e-4"])
+    runner = Runner(case, tmp_path / label)
+    runner.sim.fault = (3 * (1 if case.has_fluid else case.dem.substeps_per_call), fault)
+    with pytest.raises(InstabilityError, match=words) as err:
+        runner.run()
+    assert "t = " in str(err.value) and "saved" in str(err.value)
+    summary = (tmp_path / label / "summary.json").read_text()
+    assert '"status": "failed"' in summary
+    assert latest_valid_checkpoint(tmp_path / label / "checkpoints") is not None
+    assert (tmp_path / label / "vtk" / f"{vtk_set}_failure.vtu").exists()
+
+
+def test_cli_exit_code_on_instability(tmp_path, monkeypatch, capsys):
+    def hook(sim):
+        if sim.step == 4:
+            _nan_fluid(sim)
+
+    monkeypatch.setattr(Simulation, "fault_hook", hook)
+    code = cli.main(["run", "hydrostatic", "--out", str(tmp_path / "x"), "--quiet",
+                     "--set", "sph.dx=0.03"])
+    assert code == 3
+    err = capsys.readouterr().err
+    assert "unstable" in err and "fluid particle" in err and "Traceback" not in err
