@@ -188,6 +188,7 @@ class Runner:
                        wall_seconds=self.wall_seconds())
         path = self.out / "checkpoints" / f"checkpoint_{sim.step:09d}.h5"
         write_checkpoint(path, sim.state_arrays(), scalars, self.case_text)
+        sim.rebuild_lists_as_a_restart_would()
         for old in checkpoint_files(self.out / "checkpoints")[:-CHECKPOINTS_KEPT]:
             old.unlink(missing_ok=True)
         return path

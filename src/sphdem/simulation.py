@@ -201,6 +201,14 @@ class Simulation:
                   f"x = {p.pos[i].round(6).tolist()}, t = {self.time:.6g} s, step {self.step}")
 
     # ---- state for checkpoints ----------------------------------------------------------
+    def rebuild_lists_as_a_restart_would(self) -> None:
+        """After a checkpoint: re-sort and rebuild the neighbour lists now, as a run restarted
+        from that checkpoint must. Both runs then sum in the same order, so a restart is
+        bit-identical to the run that went on."""
+        self.drift = np.inf
+        if self.grains is not None:
+            self.grains.rebuild()
+
     def state_scalars(self) -> dict:
         scalars = {"time": self.time, "step": self.step, "last_dt": self.last_dt,
                    "outflow_mass": self.outflow_mass, "outflow_count": self.outflow_count}

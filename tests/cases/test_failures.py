@@ -72,3 +72,45 @@ def test_cli_exit_code_on_instability(tmp_path, monkeypatch, capsys):
     assert code == 3
     err = capsys.readouterr().err
     assert "unstable" in err and "fluid particle" in err and "Traceback" not in err
+
+
+def test_kill_9_then_restart_equals_an_uninterrupted_run(tmp_path):
+    """A run killed with SIGKILL (no chance to clean up) continues with --restart from its last
+    complete checkpoint and ends where an uninterrupted run ends."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from sphdem.io.checkpoint import checkpoint_files, read_checkpoint
+
+    settings = ["--set", "sph.dx=0.05", "--set", "time.end=0.6", "--set",
+                "time.checkpoint_interval=0.05", "--set", "output.vtk=false", "--quiet"]
+    exe = [sys.executable, "-m", "sphdem.cli", "run", "dam-break"]
+    killed = tmp_path / "killed"
+    proc = subprocess.Popen(exe + ["--out", str(killed)] + settings)
+    deadline = time.time() + 120
+    while not checkpoint_files(killed / "checkpoints") and time.time() < deadline:
+        time.sleep(0.05)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert proc.returncode == -signal.SIGKILL
+    assert not (killed / "summary.json").exists()  # it died before finishing
+    restarted = subprocess.run([sys.executable, "-m", "sphdem.cli", "run", "--out", str(killed),
+                                "--restart", "--quiet"], capture_output=True, text=True)
+    assert restarted.returncode == 0, restarted.stderr
+    full = tmp_path / "full"
+    subprocess.run(exe + ["--out", str(full)] + settings, check=True)
+
+    def final(out):
+        arrays, scalars, _ = read_checkpoint(latest_valid_checkpoint(out / "checkpoints"))
+        sph = arrays["sph"]
+        order = np.argsort(sph["pid"])
+        return {k: sph[k][order] for k in ("pos", "vel", "rho")}, scalars
+
+    a, sa = final(full)
+    b, sb = final(killed)
+    assert sa["step"] == sb["step"]
+    for k in a:
+        np.testing.assert_array_equal(b[k], a[k])  # bit-identical

@@ -98,6 +98,7 @@ def test_restart_matches_uninterrupted_run(tmp_path, scheme):
     b, sb = _final_state(tmp_path / "split")
     assert sa["step"] == sb["step"] == 2 * n
     assert sb["time"] == pytest.approx(sa["time"], rel=1e-12)
+    # the stop at max_steps re-sorted the split run where the full run did not: round-off
     for k in a:
         np.testing.assert_allclose(b[k], a[k], rtol=1e-9, atol=1e-11)
     rows = read_series_columns(tmp_path / "split" / "series.csv")
@@ -145,8 +146,7 @@ def test_grain_restart_matches_uninterrupted_run(tmp_path):
     assert sa["step"] == sb["step"] == 2 * n
     assert summary["final"]["broken_bonds"] > 0  # bonds broke, and the restart kept them broken
     for k in a:
-        scale = np.abs(a[k]).max()
-        np.testing.assert_allclose(b[k], a[k], rtol=0, atol=1e-9 * scale)
+        np.testing.assert_array_equal(b[k], a[k])  # bit-identical
 
 
 @pytest.mark.parametrize("name", ["hydrostatic", "column-collapse"])
