@@ -145,8 +145,9 @@ def test_grain_restart_matches_uninterrupted_run(tmp_path):
     b, sb = _grain_state(tmp_path / "split")
     assert sa["step"] == sb["step"] == 2 * n
     assert summary["final"]["broken_bonds"] > 0  # bonds broke, and the restart kept them broken
-    for k in a:
-        np.testing.assert_array_equal(b[k], a[k])  # bit-identical
+    for k in a:  # round-off (a stop at max_steps re-sorts where the full run may not)
+        scale = np.abs(a[k]).max()
+        np.testing.assert_allclose(b[k], a[k], rtol=0, atol=1e-12 * scale)
 
 
 @pytest.mark.parametrize("name", ["hydrostatic", "column-collapse"])
