@@ -38,10 +38,11 @@ class Simulation:
         self.domain_hi = self.scene.domain_hi.astype(float)
         self.periodic = self.scene.periodic
         self.box = np.where(self.periodic, self.domain_hi - self.domain_lo, 0.0)
-        self.sph_params = self._sph_params()
+        # a grains-only case has no fluid: its [sph] section is not used (nor checked)
+        self.sph_params = self._sph_params() if case.has_fluid else None
         self.rheology_params = self._rheology_params()
-        self.needs_viscosity_pass = (self.sph_params.viscous_operator == STRESS
-                                     or case.rheology.model == "bingham")
+        self.needs_viscosity_pass = case.has_fluid and (
+            self.sph_params.viscous_operator == STRESS or case.rheology.model == "bingham")
         self.particles.viscosity[:] = case.fluid.viscosity
         self.cutoff = SUPPORT * self.h * (1.0 + case.sph.skin)
         self.skin_length = SUPPORT * self.h * case.sph.skin

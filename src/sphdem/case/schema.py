@@ -275,6 +275,8 @@ def estimated_particle_count(case: Case) -> float:
         area = (g.length or 16 * dx) * (2 * g.half_width + 6 * dx)
         if case.case.dim == 3:
             depth = g.depth or 16 * dx
+    if dx**3 == 0.0:  # underflows: the count is beyond any limit
+        return float("inf")
     count = area / dx**2
     if case.case.dim == 3:
         count *= depth / dx
@@ -285,12 +287,17 @@ def estimated_particle_count(case: Case) -> float:
 def format_validation_error(err: ValidationError) -> str:
     lines = []
     for e in err.errors():
-        key = ".".join(str(p) for p in e["loc"])
+        loc = list(e["loc"])
+        if len(loc) > 2 and loc[0] == "geometry":
+            loc.pop(1)  # the union's tag (the geometry kind) is not a key the user wrote
+        key = ".".join(str(p) for p in loc)
         msg = e["msg"].removeprefix("Value error, ")
         if e["type"] == "extra_forbidden":
             msg = "unknown key (check the spelling; `sphdem cases --schema` lists the keys)"
         elif e["type"] == "missing":
             msg = "required key is missing"
+        elif e["type"] == "model_type":
+            msg = "must be a table of keys (a [section] in TOML)"
         value = e.get("input")
         shown = "" if isinstance(value, dict) or value is None else f" (got {value!r})"
         lines.append(f"  {key or '<case>'}: {msg}{shown}")

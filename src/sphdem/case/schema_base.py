@@ -13,4 +13,5 @@ class CaseError(ValueError):
 
 
 class Section(BaseModel):
-    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+    # strict: a boolean or a string is never taken for a number (TOML gives every value its type)
+    model_config = ConfigDict(extra="forbid", validate_assignment=True, strict=True)

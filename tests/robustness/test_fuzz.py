@@ -1,0 +1,180 @@
+"""Fuzzing the case files: every mutation of a built-in case ends in a valid short run or in an
+error that names a key. Never a traceback, never a hang.
+
+The mutations are drawn from a seeded generator (FUZZ_SEED, FUZZ_COUNT), on top of built-in cases
+shrunk so that a valid run is quick. The outcome counts are printed and written to
+fuzz_outcomes.json in the test's directory; docs/robustness.md reports them.
+"""
+import copy
+import json
+import math
+import random
+import re
+import signal
+from collections import Counter
+
+import pytest
+
+import sphdem
+from sphdem.case.schema import CaseError, read_toml
+from sphdem.runner import RunDirectoryError, Runner
+from sphdem.step import InstabilityError
+
+FUZZ_SEED = 20261213
+FUZZ_COUNT = 520
+#: a mutation that neither fails nor finishes its short run within this is a hang [s]
+HANG_SECONDS = 120
+
+#: built-in cases shrunk so that a valid mutation runs in a fraction of a second
+SMALL = {
+    "hydrostatic": ["sph.dx=0.03"],
+    "dam-break": ["geometry.column_width=0.2", "geometry.column_height=0.4",
+                  "geometry.tank_length=0.8", "sph.dx=0.04"],
+    "poiseuille": ["sph.dx=0.001"],
+    "bingham-poiseuille": ["sph.dx=0.002"],
+    "grain-impact": [],
+    "incline": [],
+    "column-collapse": ["geometry.column_width=0.012", "geometry.column_height=0.012",
+                        "geometry.channel_length=0.04", "bed.max_time=0.3"],
+    "bed": ["geometry.bed_length=0.012", "geometry.bed_height=0.006", "grains.diameter=2e-3",
+            "bed.max_time=0.3"],
+}
+#: keys whose growth multiplies the work (particle or grain counts): only invalid values for them
+SIZE_KEYS = {"grains.diameter", "geometry.bed_length", "geometry.bed_height",
+             "geometry.bed_depth", "geometry.column_width", "geometry.column_height",
+             "geometry.channel_length", "geometry.channel_depth", "bed.max_time"}
+SECTIONS = ("case", "geometry", "fluid", "sph", "rheology", "time", "output", "gravity",
+            "grains", "dem", "bonds", "bed")
+#: an error names a key: a dotted key anywhere, or a section or key heading a line of the list
+NAMED_KEY = re.compile(r"\b(" + "|".join(SECTIONS) + r")(\.\w+)+|^\s+(" + "|".join(SECTIONS)
+                       + r")\b[\w.]*:|\bunknown case\b", re.MULTILINE)
+BAD_VALUES = [0, -1, -1e-3, float("nan"), float("inf"), -float("inf"), 1e30, 1e-30, "text", "",
+              [1, 2], {"a": 1}, True, None]
+
+
+def base_case(name: str) -> dict:
+    data = read_toml(name)
+    return sphdem.case.schema.apply_overrides(copy.deepcopy(data), SMALL[name])
+
+
+def leaves(data, prefix=()):
+    for key, value in data.items():
+        if isinstance(value, dict):
+            yield from leaves(value, prefix + (key,))
+        else:
+            yield prefix + (key,), value
+
+
+def set_path(data, path, value):
+    node = data
+    for key in path[:-1]:
+        node = node.setdefault(key, {})
+        if not isinstance(node, dict):
+            return
+    node[path[-1]] = value
+
+
+def drop_path(data, path):
+    node = data
+    for key in path[:-1]:
+        node = node.get(key, {})
+    if isinstance(node, dict):
+        node.pop(path[-1], None)
+
+
+def mutate(rng: random.Random, data: dict) -> str:
+    """Apply one mutation in place; returns what was done (for the failure message)."""
+    paths = [p for p, _ in leaves(data)]
+    op = rng.choice(["drop", "unknown", "bad", "bad", "scale", "scale", "section", "geometry",
+                     "huge"])
+    if op == "drop" and paths:
+        # a dropped size falls back to its default: the full-size bed, valid but minutes of work
+        path = rng.choice([p for p in paths if ".".join(p) not in SIZE_KEYS] or paths)
+        drop_path(data, path)
+        return f"drop {'.'.join(path)}"
+    if op == "unknown":
+        section = rng.choice(SECTIONS)
+        set_path(data, (section, "bogus_key"), 1.0)
+        return f"add {section}.bogus_key"
+    if op == "section":
+        section = rng.choice(SECTIONS)
+        if rng.random() < 0.5:
+            data.pop(section, None)
+            return f"drop section {section}"
+        data[section] = rng.choice(["text", 3, [1], {}])
+        return f"section {section} = {data[section]!r}"
+    if op == "geometry":
+        data["geometry"] = rng.choice([{}, {"kind": "nonexistent"}, {"kind": "incline"},
+                                       {"kind": "channel", "half_width": 0.0}])
+        return f"geometry = {data['geometry']!r}"
+    if op == "huge":
+        key, value = rng.choice([("sph.dx", 1e-5), ("grains.diameter", 1e-7),
+                                 ("sph.dx", 1e-300)])
+        set_path(data, tuple(key.split(".")), value)
+        return f"{key} = {value}"
+    path = rng.choice(paths) if paths else ("case", "name")
+    key = ".".join(path)
+    old = dict(leaves(data)).get(path)
+    if op == "scale" and isinstance(old, (int, float)) and not isinstance(old, bool) \
+            and key not in SIZE_KEYS:
+        value = old * rng.choice([10, 0.1, 1000, -1, 0.5])
+        if isinstance(old, int):
+            value = int(value)
+    else:
+        value = rng.choice(BAD_VALUES)
+    set_path(data, path, value)
+    return f"{key} = {value!r}"
+
+
+class Hang(Exception):
+    pass
+
+
+def _alarm(*_):
+    raise Hang()
+
+
+def test_fuzzed_cases_run_or_name_the_key(tmp_path, capsys):
+    rng = random.Random(FUZZ_SEED)
+    names = sphdem.builtin_case_names()
+    outcomes = Counter()
+    previous = signal.signal(signal.SIGALRM, _alarm)
+    try:
+        for index in range(FUZZ_COUNT):
+            name = rng.choice(names)
+            data = base_case(name)
+            done = [mutate(rng, data) for _ in range(rng.choice([1, 1, 2, 3]))]
+            label = f"#{index} {name}: {'; '.join(done)}"
+            signal.alarm(HANG_SECONDS)
+            try:
+                case = sphdem.load_case(data, ["time.max_steps=2", "output.progress=false",
+                                               "output.vtk=false"])
+                Runner(case, tmp_path / f"m{index}").run()
+                outcomes["valid run"] += 1
+            except CaseError as err:
+                assert NAMED_KEY.search(str(err)), f"{label}: error names no key: {err}"
+                assert "Traceback" not in str(err)
+                outcomes["named error"] += 1
+            except InstabilityError as err:
+                # a valid case that the run's guards stopped, with particle, place and time
+                assert "t = " in str(err), f"{label}: {err}"
+                outcomes["stopped by a guard"] += 1
+            except RunDirectoryError as err:
+                pytest.fail(f"{label}: run directory error {err}")
+            except Hang:
+                pytest.fail(f"{label}: no result within {HANG_SECONDS} s (a hang)")
+            except Exception as err:  # noqa: BLE001 - any other exception is a traceback
+                pytest.fail(f"{label}: traceback {type(err).__name__}: {err}")
+            finally:
+                signal.alarm(0)
+    finally:
+        signal.signal(signal.SIGALRM, previous)
+    outcomes["mutations"] = FUZZ_COUNT
+    outcomes["tracebacks"] = 0
+    (tmp_path / "fuzz_outcomes.json").write_text(json.dumps(outcomes, indent=2))
+    with capsys.disabled():
+        print(f"\nfuzz: {dict(outcomes)}")
+    assert sum(v for k, v in outcomes.items() if k not in ("mutations", "tracebacks")) \
+        == FUZZ_COUNT
+    assert outcomes["valid run"] > 0.1 * FUZZ_COUNT and outcomes["named error"] > 0.3 * FUZZ_COUNT
+    assert not math.isnan(FUZZ_SEED)
