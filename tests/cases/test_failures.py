@@ -5,7 +5,7 @@ import pytest
 
 import sphdem
 from sphdem import cli
-from sphdem.io.checkpoint import latest_valid_checkpoint
+from sphdem.io.checkpoint import latest_valid_checkpoint, read_checkpoint
 from sphdem.runner import Runner
 from sphdem.simulation import Simulation
 from sphdem.step import InstabilityError
@@ -114,3 +114,76 @@ def test_kill_9_then_restart_equals_an_uninterrupted_run(tmp_path):
     assert sa["step"] == sb["step"]
     for k in a:
         np.testing.assert_array_equal(b[k], a[k])  # bit-identical
+
+
+def test_ctrl_c_writes_a_checkpoint_and_stops_cleanly(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from sphdem.io.checkpoint import checkpoint_files
+
+    out = tmp_path / "interrupted"
+    proc = subprocess.Popen([sys.executable, "-m", "sphdem.cli", "run", "dam-break", "--out",
+                             str(out), "--quiet", "--set", "sph.dx=0.05", "--set", "time.end=5",
+                             "--set", "time.checkpoint_interval=0.05", "--set", "output.vtk=false"],
+                            stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    while not checkpoint_files(out / "checkpoints") and time.time() < deadline:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130 and "Traceback" not in err
+    summary = (out / "summary.json").read_text()
+    assert '"status": "interrupted"' in summary and "--restart" in summary
+    arrays, scalars, _ = read_checkpoint(latest_valid_checkpoint(out / "checkpoints"))
+    assert 0 < scalars["time"] < 5.0  # the checkpoint of the moment it stopped
+
+
+def test_a_checkpoint_cut_off_halfway_is_never_taken_for_valid(tmp_path):
+    """Checkpoints are written to a temporary name and renamed; a file without the `complete`
+    flag or a truncated file is skipped, and --restart takes the newest whole one."""
+    case = sphdem.load_case("hydrostatic", ["sph.dx=0.03", "time.max_steps=4",
+                                            "output.progress=false"])
+    out = tmp_path / "run"
+    sphdem.run_case(case, out)
+    good = latest_valid_checkpoint(out / "checkpoints")
+    newer = out / "checkpoints" / "checkpoint_999999998.h5"
+    newer.write_bytes(good.read_bytes()[: good.stat().st_size // 2])  # cut off halfway
+    import h5py
+
+    unflagged = out / "checkpoints" / "checkpoint_999999999.h5"
+    with h5py.File(unflagged, "w") as f:
+        f.attrs["format_version"] = 1
+    assert latest_valid_checkpoint(out / "checkpoints") == good
+    again = sphdem.load_case("hydrostatic", ["sph.dx=0.03", "time.max_steps=6",
+                                             "output.progress=false"])
+    summary = sphdem.run_case(again, out, restart=True)
+    assert summary["steps"] == 6
+
+
+def test_read_only_run_directory_is_refused_at_start(tmp_path):
+    import os
+
+    if os.geteuid() == 0:
+        pytest.skip("root can write to read-only directories")
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    locked.chmod(0o500)
+    try:
+        with pytest.raises(Exception, match="cannot write to run directory"):
+            Runner(sphdem.load_case("hydrostatic", ["sph.dx=0.03"]), locked / "run")
+    finally:
+        locked.chmod(0o700)
+
+
+def test_unwritable_run_directory_is_refused_at_start(tmp_path):
+    """A path that cannot be a directory (a file is in the way): refused before any step, with
+    the reason (this holds for root too, unlike a read-only directory)."""
+    from sphdem.runner import RunDirectoryError
+
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    with pytest.raises(RunDirectoryError, match="cannot write to run directory"):
+        Runner(sphdem.load_case("hydrostatic", ["sph.dx=0.03"]), blocker / "run")
