@@ -75,13 +75,21 @@ def plot_profile(run, case, out):
     return _save(fig, out / "profile.png")
 
 
-def plot_snapshot(run, out):
-    pvd = PvdSeries.read(run / "fluid.pvd")
+def last_frame(run, set_name):
+    """(time, mesh, speed) of the last VTK output of a particle set, or None."""
+    pvd = PvdSeries.read(run / f"{set_name}.pvd")
     if not pvd.entries:
         return None
     t, name = pvd.entries[-1]
     mesh = meshio.read(run / name)
-    speed = np.linalg.norm(mesh.point_data["velocity"], axis=1)
+    return t, mesh, np.linalg.norm(mesh.point_data["velocity"], axis=1)
+
+
+def plot_snapshot(run, out):
+    frame = last_frame(run, "fluid")
+    if frame is None:
+        return None
+    t, mesh, speed = frame
     fig, ax = plt.subplots(figsize=(8, 4))
     sc = ax.scatter(mesh.points[:, 0], mesh.points[:, 2], c=speed, s=2, cmap="viridis")
     bpvd = PvdSeries.read(run / "boundary.pvd")
@@ -118,12 +126,10 @@ def plot_grain_series(s, kind, out):
 
 
 def plot_grain_snapshot(run, out):
-    pvd = PvdSeries.read(run / "grains.pvd")
-    if not pvd.entries:
+    frame = last_frame(run, "grains")
+    if frame is None:
         return None
-    t, name = pvd.entries[-1]
-    mesh = meshio.read(run / name)
-    speed = np.linalg.norm(mesh.point_data["velocity"], axis=1)
+    t, mesh, speed = frame
     fig, ax = plt.subplots(figsize=(8, 4))
     circles = PatchCollection([Circle((p[0], p[2]), r) for p, r in
                                zip(mesh.points, mesh.point_data["radius"])], array=speed,

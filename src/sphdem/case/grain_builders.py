@@ -165,22 +165,24 @@ def build_incline(case) -> GrainScene:
 
 def build_column_collapse(case) -> GrainScene:
     geo: ColumnCollapseGeometry = case.geometry
-    dim = case.case.dim
     lo, hi = _region(case, geo.column_width, geo.column_height, geo.channel_depth)
-    walls = box_walls(lo, hi, dim)
-    bed = deposit_bed(case, lo, hi, walls)
     channel_hi = np.array([geo.channel_length, hi[1], geo.column_height])
-    walls = box_walls(lo, channel_hi, dim)  # the far wall closes the channel, the column is free
-    return GrainScene(_restored(case, bed, walls, lo, channel_hi), _bed_info(bed, dim))
+    # deposited between walls at 0 and L0; then the far wall closes the channel instead
+    return _settled_scene(case, lo, hi, channel_hi)
 
 
 def build_bed(case) -> GrainScene:
     geo: BedGeometry = case.geometry
-    dim = case.case.dim
     lo, hi = _region(case, geo.bed_length, geo.bed_height, geo.bed_depth)
-    walls = box_walls(lo, hi, dim)
-    bed = deposit_bed(case, lo, hi, walls)
-    return GrainScene(_restored(case, bed, walls, lo, hi), _bed_info(bed, dim))
+    return _settled_scene(case, lo, hi, hi)
+
+
+def _settled_scene(case, lo, hi, run_hi) -> GrainScene:
+    """A bed deposited in the walled box [lo, hi], run in the walled box [lo, run_hi]."""
+    dim = case.case.dim
+    bed = deposit_bed(case, lo, hi, box_walls(lo, hi, dim))
+    walls = box_walls(lo, run_hi, dim)
+    return GrainScene(_restored(case, bed, walls, lo, run_hi), _bed_info(bed, dim))
 
 
 def _restored(case, bed: SettledBed, walls, lo, hi) -> GrainSystem:

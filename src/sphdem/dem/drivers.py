@@ -20,6 +20,25 @@ def inverse_mass(mass, kind):
     return 0.0 if kind == FIXED_GRAIN else 1.0 / mass
 
 
+@njit(cache=True, inline="always")
+def pair_separation(i, j, pos, box):
+    """x_i - x_j, with the minimum image along periodic axes."""
+    return (minimum_image(pos[i, 0] - pos[j, 0], box[0]),
+            minimum_image(pos[i, 1] - pos[j, 1], box[1]),
+            minimum_image(pos[i, 2] - pos[j, 2], box[2]))
+
+
+@njit(cache=True, inline="always")
+def pair_slip_velocity(i, j, nx, ny, nz, vel, omega, radius):
+    """Velocity of i's contact point relative to j's, for the normal n from j to i."""
+    r_i = radius[i]
+    r_j = radius[j]
+    return contact_point_velocity(
+        nx, ny, nz, vel[i, 0] - vel[j, 0], vel[i, 1] - vel[j, 1], vel[i, 2] - vel[j, 2],
+        r_i * omega[i, 0] + r_j * omega[j, 0], r_i * omega[i, 1] + r_j * omega[j, 1],
+        r_i * omega[i, 2] + r_j * omega[j, 2])
+
+
 @njit(cache=True, parallel=True)
 def grain_contact_forces(pos, vel, omega, radius, mass, inertia, kind, external_force, table,
                          counts, shear, active, box, dt, prm, force, torque, energy, contacts):
@@ -45,9 +64,7 @@ def grain_contact_forces(pos, vel, omega, radius, mass, inertia, kind, external_
             tz = -damp_spin * omega[i, 2]
             for k in range(counts[i]):
                 j = table[i, k]
-                dx = minimum_image(pos[i, 0] - pos[j, 0], box[0])
-                dy = minimum_image(pos[i, 1] - pos[j, 1], box[1])
-                dz = minimum_image(pos[i, 2] - pos[j, 2], box[2])
+                dx, dy, dz = pair_separation(i, j, pos, box)
                 reach = r_i + radius[j]
                 dist2 = dx * dx + dy * dy + dz * dz
                 if dist2 >= reach * reach or dist2 == 0.0:
@@ -65,10 +82,7 @@ def grain_contact_forces(pos, vel, omega, radius, mass, inertia, kind, external_
                 ny = dy / dist
                 nz = dz / dist
                 r_j = radius[j]
-                rvx, rvy, rvz = contact_point_velocity(
-                    nx, ny, nz, vel[i, 0] - vel[j, 0], vel[i, 1] - vel[j, 1], vel[i, 2] - vel[j, 2],
-                    r_i * omega[i, 0] + r_j * omega[j, 0], r_i * omega[i, 1] + r_j * omega[j, 1],
-                    r_i * omega[i, 2] + r_j * omega[j, 2])
+                rvx, rvy, rvz = pair_slip_velocity(i, j, nx, ny, nz, vel, omega, radius)
                 m_eff = effective_mass(inv_i, inverse_mass(mass[j], kind[j]))
                 cfx, cfy, cfz, sx, sy, sz, fn, e_pair = contact_force(
                     nx, ny, nz, overlap, rvx, rvy, rvz, shear[i, k, 0], shear[i, k, 1],
@@ -173,22 +187,16 @@ def bond_forces(pos, vel, omega, radius, mass, kind, index_of_pid, bond_partner,
             if bond_partner[i, b] < 0 or not bond_intact[i, b]:
                 continue
             j = index_of_pid[bond_partner[i, b]]
-            dx = minimum_image(pos[i, 0] - pos[j, 0], box[0])
-            dy = minimum_image(pos[i, 1] - pos[j, 1], box[1])
-            dz = minimum_image(pos[i, 2] - pos[j, 2], box[2])
+            dx, dy, dz = pair_separation(i, j, pos, box)
             dist = math.sqrt(dx * dx + dy * dy + dz * dz)
             nx = dx / dist
             ny = dy / dist
             nz = dz / dist
-            r_j = radius[j]
-            rvx, rvy, rvz = contact_point_velocity(
-                nx, ny, nz, vel[i, 0] - vel[j, 0], vel[i, 1] - vel[j, 1], vel[i, 2] - vel[j, 2],
-                r_i * omega[i, 0] + r_j * omega[j, 0], r_i * omega[i, 1] + r_j * omega[j, 1],
-                r_i * omega[i, 2] + r_j * omega[j, 2])
+            rvx, rvy, rvz = pair_slip_velocity(i, j, nx, ny, nz, vel, omega, radius)
             vn = rvx * nx + rvy * ny + rvz * nz
             tension = prm.bond_normal_stiffness * (dist - bond_length[i, b])
-            m_eff = effective_mass(inv_i, inverse_mass(mass[j], kind[j])) if inv_i > 0.0 or \
-                kind[j] != FIXED_GRAIN else mass[i]
+            inv_j = inverse_mass(mass[j], kind[j])
+            m_eff = effective_mass(inv_i, inv_j) if inv_i + inv_j > 0.0 else mass[i]
             fn = -tension - normal_dashpot(m_eff, prm) * vn
             sx = bond_shear[i, b, 0]
             sy = bond_shear[i, b, 1]
