@@ -181,21 +181,24 @@ class Runner:
             if tag[0].isdigit():
                 self.pvd[set_name].add(self.sim.time, name)
 
-    def write_checkpoint(self) -> Path:
+    def write_checkpoint(self, going_on: bool = True) -> Path:
+        """A checkpoint of the current state; when the run is going on, the lists are rebuilt
+        after it exactly as a restart from it would (bit-identical restarts)."""
         sim = self.sim
         scalars = dict(sim.state_scalars(), output_index=self.output_index,
                        next_output=self.next_output, next_checkpoint=self.next_checkpoint,
                        wall_seconds=self.wall_seconds())
         path = self.out / "checkpoints" / f"checkpoint_{sim.step:09d}.h5"
         write_checkpoint(path, sim.state_arrays(), scalars, self.case_text)
-        sim.rebuild_lists_as_a_restart_would()
+        if going_on:
+            sim.rebuild_lists_as_a_restart_would()
         for old in checkpoint_files(self.out / "checkpoints")[:-CHECKPOINTS_KEPT]:
             old.unlink(missing_ok=True)
         return path
 
     def _save_failure_state(self, message: str) -> str:
         try:
-            path = self.write_checkpoint()
+            path = self.write_checkpoint(going_on=False)  # the state may hold NaNs
             self.write_vtk("failure")
             sets = " and ".join(f"{self.out}/vtk/{s}_failure.vtu" for s in self.pvd
                                 if s != "boundary")
