@@ -73,6 +73,9 @@ class BedSection(Section):
     rest_hold: NonNegative = Field(
         0.02, description="... and must stay below it this long, without the extra damping [s]")
     max_time: Positive = Field(2.0, description="give up if the bed has not settled by then [s]")
+    tile_length: NonNegative = Field(
+        40.0, description="a bed longer than twice this (in d50) is deposited as a periodic tile "
+                          "this long, repeated along x and settled again; 0: never tile")
     cache: bool = Field(True, description="reuse a bed settled before with the same inputs")
 
 

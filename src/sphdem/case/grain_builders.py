@@ -84,8 +84,8 @@ def grain_system(case, grains, walls, lo, hi, global_damping=0.0, periodic=None)
 def deposit_bed(case, lo, hi, walls: PlaneWalls, periodic=None) -> SettledBed:
     """Grains rained from a lattice into the walled box [lo, hi] under gravity, settled with an
     extra damping force, trimmed flat at hi_z, then settled with the case's own laws until at
-    rest. Axes marked periodic have no walls and wrap. Cached by every input that shapes the
-    bed."""
+    rest. A bed longer than 2 bed.tile_length d50 is rained as a periodic tile repeated along x.
+    Axes marked periodic have no walls and wrap. Cached by every input that shapes the bed."""
     dim = case.case.dim
     gr, bed = case.grains, case.bed
     periodic = [False, False, False] if periodic is None else [bool(p) for p in periodic]
@@ -97,17 +97,14 @@ def deposit_bed(case, lo, hi, walls: PlaneWalls, periodic=None) -> SettledBed:
         cached = load_cached(key)
         if cached is not None:
             return cached
-    rng = np.random.default_rng(gr.seed)
     d50 = gr.diameter
-    spacing = gr.largest_diameter * (1.0 + bed.initial_gap)
-    top = lo[2] + fill_height(hi[2] - lo[2], spacing, d50, dim)
-    pts = start_lattice(lo, (hi[0], hi[1], top), spacing, dim, bed.jitter * d50, rng)
-    radii = draw_radii(len(pts), d50, gr.diameter_spread, rng)
-    grains = Grains.spheres(pts, radii, gr.density)
-    system = grain_system(case, grains, walls, lo, (hi[0], hi[1], top), bed.settling_damping,
-                          periodic)
-    settled = settle(system, bed.rest_speed, bed.max_time)
-    deposition_time = system.time
+    tile = bed.tile_length * d50
+    if tile > 0 and not periodic[0] and hi[0] - lo[0] > 2 * tile:
+        system, deposition_time = _rain_tiled(case, lo, hi, walls, periodic, tile)
+        settled = True
+    else:
+        system, settled = _rain(case, lo, hi, walls, periodic)
+        deposition_time = system.time
     keep = system.grains.pos[:, 2] + system.grains.radius <= hi[2]
     for round_ in range(PRUNE_ROUNDS):
         g = system.grains
@@ -134,6 +131,41 @@ def deposit_bed(case, lo, hi, walls: PlaneWalls, periodic=None) -> SettledBed:
     if bed.cache:
         result.cache_path = store_cached(key, result)
     return result
+
+
+def _rain(case, lo, hi, walls, periodic):
+    """Grains rained from a lattice into [lo, hi] and settled with the deposition damping."""
+    gr, bed = case.grains, case.bed
+    rng = np.random.default_rng(gr.seed)
+    spacing = gr.largest_diameter * (1.0 + bed.initial_gap)
+    top = lo[2] + fill_height(hi[2] - lo[2], spacing, gr.diameter, case.case.dim)
+    pts = start_lattice(lo, (hi[0], hi[1], top), spacing, case.case.dim, bed.jitter * gr.diameter,
+                        rng)
+    grains = Grains.spheres(pts, draw_radii(len(pts), gr.diameter, gr.diameter_spread, rng),
+                            gr.density)
+    system = grain_system(case, grains, walls, lo, (hi[0], hi[1], top), bed.settling_damping,
+                          periodic)
+    return system, settle(system, bed.rest_speed, bed.max_time)
+
+
+def _rain_tiled(case, lo, hi, walls, periodic, tile):
+    """A long bed: a tile of length `tile`, periodic along x, is deposited (and cached) like any
+    bed, repeated along x to the bed's length, and the grains cut by the end walls are removed;
+    the caller then settles the whole bed with its walls."""
+    tile_hi = np.array([lo[0] + tile, hi[1], hi[2]])
+    tile_walls = PlaneWalls()
+    for name, point, normal in zip(walls.names, walls.point_ref, walls.normal):
+        if abs(normal[0]) < 0.5:  # keep the floor (and y walls), drop the x walls
+            tile_walls.add(name, point, normal)
+    tile_bed = deposit_bed(case, lo, tile_hi, tile_walls, [True, periodic[1], periodic[2]])
+    g = tile_bed.grains
+    copies = int(np.ceil((hi[0] - lo[0]) / tile))
+    pos = np.vstack([g.pos + np.array([k * tile, 0.0, 0.0]) for k in range(copies)])
+    radius = np.tile(g.radius, copies)
+    inside = (pos[:, 0] - radius >= lo[0]) & (pos[:, 0] + radius <= hi[0])
+    grains = Grains.spheres(pos[inside], radius[inside], case.grains.density)
+    system = grain_system(case, grains, walls, lo, hi, periodic=periodic)
+    return system, tile_bed.settle_time
 
 
 def _region(case, length, height, depth):
