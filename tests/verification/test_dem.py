@@ -124,12 +124,20 @@ def test_bond_breaks_at_its_strength_and_not_before():
     assert system.intact_bonds == 0  # broken for good, though the grains meet again
 
 
-@pytest.mark.parametrize("dim", [2, 3])
-def test_deposited_bed_is_at_rest_with_promised_porosity(dim):
-    overrides = [f"case.dim={dim}", "grains.diameter_spread=0.2"]
-    overrides += (["geometry.bed_length=0.03", "geometry.bed_height=0.01"] if dim == 2 else
-                  ["geometry.bed_length=0.008", "geometry.bed_height=0.006",
-                   "geometry.bed_depth=0.006"])
+BEDS = {
+    "2d": ["geometry.bed_length=0.03", "geometry.bed_height=0.01"],
+    # longer than 2 tiles: rained as a periodic tile 10 d50 long, repeated and settled again
+    "2d-tiled": ["geometry.bed_length=0.025", "geometry.bed_height=0.008",
+                 "bed.tile_length=10"],
+    "3d": ["case.dim=3", "geometry.bed_length=0.008", "geometry.bed_height=0.006",
+           "geometry.bed_depth=0.006"],
+}
+
+
+@pytest.mark.parametrize("label", BEDS)
+def test_deposited_bed_is_at_rest_with_promised_porosity(label):
+    overrides = ["grains.diameter_spread=0.2"] + BEDS[label]
+    dim = 3 if label == "3d" else 2
     case = sphdem.load_case("bed", overrides)
     scene = build_grain_scene(case)
     lo, hi = POROSITY_RANGE[dim]
