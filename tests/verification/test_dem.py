@@ -154,7 +154,7 @@ def test_deposited_bed_is_at_rest_with_promised_porosity(label):
 
 
 #: Lube et al. (2005) give (L_inf - L0)/L0 = 1.2 a with scatter. One 2D column of ~600 grains
-#: scatters by 8% (one standard deviation) from seed to seed, so the test takes the mean of
+#: scatters by 3-8% (one standard deviation) from seed to seed, so the test takes the mean of
 #: SEEDS columns; the tolerance and its reasons are in docs/validation.md (column collapse).
 RUNOUT_TOLERANCE = 0.25
 SEEDS = (1, 2, 3, 4, 5, 6)
