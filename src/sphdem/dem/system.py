@@ -1,8 +1,8 @@
 """A set of grains with its contacts, walls and bonds, stepped by velocity Verlet.
 
 One sub-step (`substep`) is: first half-kick and drift -> move walls -> Verlet list if the skin
-is used up -> contact, wall and bond forces -> second half-kick. The coupled step in step.py calls
-it for every grain sub-step inside a fluid step.
+is used up -> contact, wall and bond forces -> second half-kick. A grains-only case calls run()
+from step.py; the coupling will call it for the grain sub-steps of each fluid step.
 """
 import numpy as np
 
@@ -15,6 +15,9 @@ from .walls import PlaneWalls
 
 #: first width of the contact table (it grows when a grain has more partners)
 INITIAL_WIDTH = {2: 8, 3: 16}
+#: per-grain state saved in checkpoints besides the grains' own arrays
+SAVED_PER_GRAIN = ("wall_shear", "wall_contact_age", "last_contact_duration", "bond_partner",
+                   "bond_length", "bond_intact", "bond_shear")
 
 
 class GrainSystem:
@@ -49,6 +52,7 @@ class GrainSystem:
         self.drift = np.inf
         self.max_speed = 0.0
         self.forces_current = False
+        self.index_of_pid = np.zeros(0, dtype=np.int64)  # set by every re-sort
 
     # ---- per-grain arrays that travel with the grains when they are re-sorted -------------
     def _per_grain(self):
@@ -60,8 +64,14 @@ class GrainSystem:
         return 2.0 * float(self.grains.radius.max()) + self.skin
 
     def rebuild(self) -> None:
+        old_partners = self.contacts.partner_pids(self.grains.pid) \
+            if len(self.contacts.counts) else None
+        self._resort_and_build(old_partners)
+
+    def _resort_and_build(self, old_partners) -> np.ndarray:
+        """Sort the grains (and every per-grain array) by cell, rebuild the Verlet list and carry
+        the springs over from old_partners (partner ids per old row); returns the permutation."""
         g = self.grains
-        old_partners = self.contacts.partner_pids(g.pid) if len(self.contacts.counts) else None
         grid, order, cell_start = self.contacts.sort_order(
             g.pos, self.cutoff, self.domain_lo, self.domain_hi, self.periodic, self.dim)
         g.reorder(order)
@@ -69,13 +79,10 @@ class GrainSystem:
             setattr(self, name, np.ascontiguousarray(getattr(self, name)[order]))
         self.contacts.build(g.pos, g.pid, grid, cell_start, self.cutoff, order, old_partners)
         self.drift = 0.0
-
-    @property
-    def index_of_pid(self) -> np.ndarray:
-        pid = self.grains.pid
-        index = np.full(int(pid.max()) + 1 if len(pid) else 0, -1, dtype=np.int64)
-        index[pid] = np.arange(len(pid))
-        return index
+        # bonds name partners by id; ids only move here, so the lookup is built here, not per step
+        self.index_of_pid = np.full(int(g.pid.max()) + 1 if len(g) else 0, -1, dtype=np.int64)
+        self.index_of_pid[g.pid] = np.arange(len(g))
+        return order
 
     # ---- bonds --------------------------------------------------------------------------
     def create_bonds(self, tolerance: float) -> int:
@@ -203,17 +210,14 @@ class GrainSystem:
         out = dict(g.persistent_arrays(), force=g.force, torque=g.torque,
                    elastic_energy=g.elastic_energy)
         out.update({f"contact_{k}": v for k, v in self.contacts.arrays(g.pid).items()})
-        for name in ("wall_shear", "wall_contact_age", "last_contact_duration", "bond_partner",
-                     "bond_length", "bond_intact", "bond_shear"):
+        for name in SAVED_PER_GRAIN:
             out[name] = getattr(self, name)
         return out
 
     def restore(self, arrays: dict, scalars: dict) -> None:
         """Continue from state_arrays(): grains, springs (by partner id) and bonds."""
         self.grains = Grains.from_persistent(arrays)
-        n_saved = len(self.grains)
-        for name in ("wall_shear", "wall_contact_age", "last_contact_duration", "bond_partner",
-                     "bond_length", "bond_intact", "bond_shear"):
+        for name in SAVED_PER_GRAIN:
             setattr(self, name, np.ascontiguousarray(arrays[name]))
         n = len(self.grains)
         self.contact_count = np.zeros(n, dtype=np.int32)
@@ -225,15 +229,7 @@ class GrainSystem:
         self.contacts.counts = np.ascontiguousarray(arrays["contact_counts"])
         self.contacts.shear = np.ascontiguousarray(arrays["contact_shear"])
         self.contacts.active = np.ascontiguousarray(arrays["contact_active"])
-        saved_partners = np.ascontiguousarray(arrays["contact_partner_pid"])
-        grid, order, cell_start = self.contacts.sort_order(
-            self.grains.pos, self.cutoff, self.domain_lo, self.domain_hi, self.periodic, self.dim)
-        self.grains.reorder(order)
-        for name in self._per_grain():
-            setattr(self, name, np.ascontiguousarray(getattr(self, name)[order]))
-        self.contacts.build(self.grains.pos, self.grains.pid, grid, cell_start, self.cutoff,
-                            order, saved_partners)
-        self.drift = 0.0
+        order = self._resort_and_build(np.ascontiguousarray(arrays["contact_partner_pid"]))
         # the saved forces belong to the saved state: recomputing them would advance the springs
         for name in ("force", "torque", "elastic_energy"):
             setattr(self.grains, name, np.ascontiguousarray(arrays[name])[order])
