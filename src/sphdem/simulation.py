@@ -41,8 +41,10 @@ class Simulation:
         # a grains-only case has no fluid: its [sph] section is not used (nor checked)
         self.sph_params = self._sph_params() if case.has_fluid else None
         self.rheology_params = self._rheology_params()
+        # the coupling feeds alpha_s into mu_mix (Eq. 16), so a coupled case always needs it
         self.needs_viscosity_pass = case.has_fluid and (
-            self.sph_params.viscous_operator == STRESS or case.rheology.model == "bingham")
+            self.sph_params.viscous_operator == STRESS or case.rheology.model == "bingham"
+            or case.is_coupled)
         self.particles.viscosity[:] = case.fluid.viscosity
         self.cutoff = SUPPORT * self.h * (1.0 + case.sph.skin)
         self.skin_length = SUPPORT * self.h * case.sph.skin
@@ -64,6 +66,7 @@ class Simulation:
         self.initial_grain_count = len(self.grains.grains) if self.grains is not None else 0
         self.on_failure = None  # set by the runner: saves the last good state
         self.fault = None  # test hook: (step, callable) injected after the rates
+        self.coupling = self._coupling() if case.is_coupled else None
 
     # ---- parameters ---------------------------------------------------------------------
     def _sph_params(self) -> SphParams:
@@ -89,13 +92,30 @@ class Simulation:
                               regularisation=r.regularisation, cohesion=r.cohesion,
                               friction_coefficient=r.friction_coefficient)
 
+    def _coupling(self):
+        from .coupling.bed import BedLattice
+        from .coupling.coupler import Coupling
+
+        info = self.grain_scene.info
+        lattice = None
+        if "bed_top" in info:
+            dx = self.case.sph.dx
+            lattice = BedLattice(origin=np.array([0.0, 0.0, info["bed_top"]]), dx=dx,
+                                 layers=self.case.sph.wall_layers, floor_z=0.0,
+                                 tolerance=self.case.grains.diameter, dim=self.dim)
+        return Coupling(self, self.case.coupling, lattice)
+
     # ---- neighbours ---------------------------------------------------------------------
     def neighbours_stale(self) -> bool:
         """The Verlet list holds every pair within 2h while no two particles can have closed
         the skin: 2 * (accumulated max displacement) < skin."""
-        return 2.0 * self.drift >= self.skin_length
+        return 2.0 * self.drift >= self.skin_length or (
+            self.coupling is not None and self.coupling.stale())
 
     def rebuild_neighbours(self) -> None:
+        if self.coupling is not None:
+            self.coupling.regenerate_bed()
+            self.wall_acc = np.zeros((len(self.particles), 3))
         p = self.particles
         grid = make_grid(p.pos, self.cutoff, self.domain_lo, self.domain_hi, self.periodic,
                          self.dim)
@@ -104,6 +124,8 @@ class Simulation:
         p.reorder(order)  # locality: neighbours in memory are neighbours in space
         identity = np.arange(len(p), dtype=np.int64)
         self.nbr.build(p.pos, p.pos, grid, identity, cell_start, self.cutoff, exclude_self=True)
+        if self.coupling is not None:
+            self.coupling.rebuild(grid, cell_start)
         self.drift = 0.0
         self.rebuilds += 1
 

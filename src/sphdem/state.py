@@ -11,6 +11,7 @@ import numpy as np
 FLUID = 0
 WALL = 1  # fixed boundary particle
 MOVING_WALL = 2  # boundary particle with a prescribed motion (a gate)
+BED_WALL = 3  # boundary particle standing for the resting grains of a bed (MODEL.md 4.5)
 
 
 @dataclass
@@ -21,7 +22,7 @@ class SphParticles:
     vel: np.ndarray
     rho: np.ndarray
     mass: np.ndarray
-    kind: np.ndarray  # int8: FLUID, WALL, MOVING_WALL
+    kind: np.ndarray  # int8: FLUID, WALL, MOVING_WALL, BED_WALL
     pid: np.ndarray  # int64 stable identity across re-sorting and removal
     pos_ref: np.ndarray  # initial position; moving walls follow pos_ref + offset(t)
     sediment_fraction: np.ndarray  # alpha_s (Eq. 17); zero until the coupling supplies it
@@ -88,6 +89,15 @@ class SphParticles:
         """Keep only the particles where the boolean mask `keep` is true."""
         self._apply(keep)
 
+    def append(self, other: "SphParticles") -> None:
+        """Add the particles of `other` at the end, with new identities after the largest one."""
+        start = int(self.pid.max()) + 1 if len(self) else 0
+        other.pid = start + np.arange(len(other), dtype=np.int64)
+        for name in self.PERSISTENT:
+            setattr(self, name, np.ascontiguousarray(
+                np.concatenate([getattr(self, name), getattr(other, name)])))
+        self.allocate_work()
+
     @property
     def fluid(self) -> np.ndarray:
         return self.kind == FLUID
@@ -148,6 +158,12 @@ class Grains:
 
     def __len__(self):
         return len(self.pos)
+
+    @property
+    def volume(self) -> np.ndarray:
+        from .dem.laws import sphere_volume
+
+        return sphere_volume(self.radius)
 
     def reorder(self, order: np.ndarray) -> None:
         for f in fields(self):

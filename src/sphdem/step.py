@@ -6,6 +6,10 @@
 where "rates" is: boundary motion -> equation of state -> boundary extrapolation
 -> strain rate and viscosity -> continuity and momentum.
 
+A coupled case (coupling/) adds, after the rates at t_n: fields and fluid forces at the grains
+-> their reaction on the fluid (held fixed through the fluid step) -> alpha_s; and after the fluid
+integration: n = ceil(dt_f / dt_s) grain sub-steps of dt_f / n with the fluid forces frozen.
+
 A grains-only case has no fluid step: one step is dem.substeps_per_call grain sub-steps of
 GrainSystem.run (velocity Verlet: half kick + drift -> walls -> Verlet list -> contact, wall and
 bond forces -> half kick), followed by the grain checks (non-finite state, escape).
@@ -56,16 +60,22 @@ def advance_grains_only(sim) -> float:
 
 
 def advance(sim) -> float:
-    """Advance `sim` by one fluid step; returns the step taken."""
+    """Advance `sim` by one fluid step (with its grain sub-steps); returns the step taken."""
     if not sim.case.has_fluid:
         return advance_grains_only(sim)
     p = sim.particles
     timers = sim.timers
+    coupling = sim.coupling
     with timers("neighbours"):
         if sim.neighbours_stale():
             sim.rebuild_neighbours()
     with timers("fluid"):
         evaluate_rates(sim, sim.time)
+    if coupling is not None:
+        with timers("coupling"):
+            coupling.update()
+            p.acc += coupling.fluid_acc
+    with timers("fluid"):
         sim.fault_hook()
         a_max, v_max, nu_max = fluid_extrema(p.acc, p.vel, p.viscosity, p.rho, p.kind)
         if not (np.isfinite(a_max) and np.isfinite(v_max)):
@@ -85,9 +95,16 @@ def advance(sim) -> float:
             args = (p.pos, p.vel, p.rho, p.pos_start, p.vel_prev, p.rho_prev)
             symplectic_predict(*args, p.acc, p.drho, p.kind, dt, sim.domain_lo, sim.box)
             evaluate_rates(sim, sim.time + 0.5 * dt)
+            if coupling is not None:
+                p.acc += coupling.fluid_acc  # the fluid forces stay fixed through the step
             if not np.isfinite(p.acc).all():
                 sim.fail_non_finite()
             symplectic_correct(*args, p.acc, p.drho, p.kind, dt, sim.domain_lo, sim.box)
+    if coupling is not None:
+        with timers("grains"):
+            sim.grains.dt = coupling.plan_substeps(dt)
+            sim.grains.run(coupling.substeps)
+            sim.check_grains()
     sim.time += dt
     sim.step += 1
     sim.last_dt = dt

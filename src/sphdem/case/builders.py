@@ -58,20 +58,43 @@ def _c0(case, height, velocity_scale=0.0):
 
 def build_tank(case: Case) -> Scene:
     g: TankGeometry = case.geometry
+    return tank_scene(case, g.tank_width, g.tank_depth, 0.0, g.water_height,
+                      g.tank_height or 1.2 * g.water_height, "p_bottom")
+
+
+def tank_scene(case: Case, width, depth, water_bottom, water_top, tank_height,
+               probe_name) -> Scene:
+    """Still water between water_bottom and water_top in an open tank with its floor at z = 0;
+    the pressure probe sits at the water's bottom centre."""
     dim, dx = case.case.dim, case.sph.dx
     thick = case.sph.wall_layers * dx
-    depth = g.tank_depth if dim == 3 else 0.0
-    tank_h = g.tank_height or 1.2 * g.water_height
-    c0 = _c0(case, g.water_height)
-    fluid = fill_box((0, 0, 0), (g.tank_width, depth, g.water_height), dx, dim)
-    walls = shell((0, 0, 0), (g.tank_width, depth, tank_h), thick, dx, dim)
-    parts = _assemble(case, fluid, _hydrostatic_fluid(fluid, g.water_height, case, c0), walls)
+    depth = depth if dim == 3 else 0.0
+    c0 = _c0(case, water_top - water_bottom)
+    fluid = fill_box((0, 0, water_bottom), (width, depth, water_top), dx, dim)
+    walls = shell((0, 0, 0), (width, depth, tank_height), thick, dx, dim)
+    parts = _assemble(case, fluid, _hydrostatic_fluid(fluid, water_top, case, c0), walls)
     lo = np.array([-thick, -thick if dim == 3 else 0.0, -thick])
-    hi = np.array([g.tank_width + thick, depth + thick if dim == 3 else 0.0,
-                   tank_h * (1 + DOMAIN_HEADROOM)])
-    probe = np.array([0.5 * g.tank_width, 0.5 * depth, 0.0])
-    return Scene(parts, lo, hi, np.zeros(3, bool), [], g.water_height, c0,
-                 probes={"p_bottom": probe})
+    hi = np.array([width + thick, depth + thick if dim == 3 else 0.0,
+                   tank_height * (1 + DOMAIN_HEADROOM)])
+    probe = np.array([0.5 * width, 0.5 * depth, water_bottom])
+    return Scene(parts, lo, hi, np.zeros(3, bool), [], water_top - water_bottom, c0,
+                 probes={probe_name: probe})
+
+
+def closed_periodic_box(case: Case, width, depth, height) -> Scene:
+    """Water filling a box between a floor and a lid, periodic along x (and y in 3D)."""
+    dim, dx = case.case.dim, case.sph.dx
+    thick = case.sph.wall_layers * dx
+    depth = depth if dim == 3 else 0.0
+    c0 = _c0(case, height)
+    fluid = fill_box((0, 0, 0), (width, depth, height), dx, dim)
+    walls = np.vstack([fill_box((0, 0, -thick), (width, depth, 0.0), dx, dim),
+                       fill_box((0, 0, height), (width, depth, height + thick), dx, dim)])
+    parts = _assemble(case, fluid, _hydrostatic_fluid(fluid, height, case, c0), walls)
+    periodic = np.array([True, dim == 3, False])
+    lo = np.array([0.0, 0.0, -thick - dx])
+    hi = np.array([width, depth, height + thick + dx])
+    return Scene(parts, lo, hi, periodic, [], height, c0)
 
 
 def build_dam_break(case: Case) -> Scene:
@@ -125,6 +148,10 @@ BUILDERS = {"hydrostatic": build_tank, "dam-break": build_dam_break, "channel": 
 
 
 def build_scene(case: Case) -> Scene:
+    if case.is_coupled:
+        from .coupled_builders import FLUID_BUILDERS
+
+        return FLUID_BUILDERS[case.geometry.kind](case)
     return BUILDERS[case.geometry.kind](case)
 
 

@@ -235,7 +235,12 @@ GRAIN_BUILDERS = {"grain-impact": build_grain_impact, "incline": build_incline,
 
 
 def build_grain_scene(case) -> GrainScene:
-    scene = GRAIN_BUILDERS[case.geometry.kind](case)
+    if case.is_coupled:
+        from .coupled_builders import GRAIN_BUILDERS as COUPLED
+
+        scene = COUPLED[case.geometry.kind](case)
+    else:
+        scene = GRAIN_BUILDERS[case.geometry.kind](case)
     if case.bonds.enabled:
         scene.info["bonds_created"] = scene.system.create_bonds(
             case.bonds.tolerance * case.grains.diameter)

@@ -14,6 +14,8 @@ from typing import Annotated, Literal, Union
 
 from pydantic import Field, ValidationError, field_validator, model_validator
 
+from .coupled_schema import (COUPLED_GEOMETRIES, COUPLED_KINDS, CouplingSection, check_coupling,
+                             coupled_extent, coupled_grain_estimate, water_column)
 from .dem_schema import (DEM_GEOMETRIES, DEM_KINDS, BedSection, BondsSection, DemSection,
                          GrainsSection, check_dem, grain_count_estimate)
 from .schema_base import CaseError, Finite, NonNegative, Positive, Section
@@ -151,7 +153,8 @@ class ChannelGeometry(Section):
     body_force: Positive = Field(1.0, description="driving acceleration F along x [m/s^2]")
 
 
-Geometry = Annotated[Union[TankGeometry, DamBreakGeometry, ChannelGeometry, *DEM_GEOMETRIES],
+Geometry = Annotated[Union[TankGeometry, DamBreakGeometry, ChannelGeometry, *DEM_GEOMETRIES,
+                           *COUPLED_GEOMETRIES],
                      Field(discriminator="kind")]
 
 
@@ -168,6 +171,7 @@ class Case(Section):
     dem: DemSection = DemSection()
     bonds: BondsSection = BondsSection()
     bed: BedSection = BedSection()
+    coupling: CouplingSection = CouplingSection()
 
     @model_validator(mode="after")
     def _consistent(self):
@@ -175,13 +179,16 @@ class Case(Section):
         dx = self.sph.dx
         if self.has_grains:
             check_dem(self)
-            n = grain_count_estimate(g, self.grains, self.case.dim)
+            n = coupled_grain_estimate(g, self.grains.diameter, self.case.dim) \
+                if self.is_coupled else grain_count_estimate(g, self.grains, self.case.dim)
             if n > MAX_GRAINS:
                 raise ValueError(f"grains.diameter = {self.grains.diameter} gives about {n:.3g} "
                                  f"grains, above the limit of {MAX_GRAINS:.0e}: use larger grains "
                                  "or a smaller region")
         if not self.has_fluid:
             return self
+        if self.is_coupled:
+            check_coupling(self)
         if isinstance(g, TankGeometry):
             if g.tank_height is not None and g.tank_height < g.water_height:
                 raise ValueError(f"geometry.tank_height ({g.tank_height}) is below "
@@ -217,7 +224,11 @@ class Case(Section):
 
     @property
     def has_grains(self) -> bool:
-        return self.geometry.kind in DEM_KINDS
+        return self.geometry.kind in DEM_KINDS or self.is_coupled
+
+    @property
+    def is_coupled(self) -> bool:
+        return self.geometry.kind in COUPLED_KINDS
 
     @property
     def smoothing_length(self) -> float:
@@ -236,6 +247,8 @@ def expected_max_speed(case: Case) -> float:
         return math.sqrt(2 * gravity * g.water_height)
     if isinstance(g, DamBreakGeometry):
         return math.sqrt(2 * gravity * g.column_height)
+    if isinstance(g, COUPLED_GEOMETRIES):
+        return math.sqrt(2 * gravity * water_column(g))
     nu = case.fluid.viscosity / case.fluid.rest_density
     return g.body_force * g.half_width**2 / (2 * nu) if nu > 0 else math.inf
 
@@ -271,6 +284,11 @@ def estimated_particle_count(case: Case) -> float:
         area = (g.tank_length + 6 * dx) * ((g.tank_height or 1.2 * g.column_height) + 3 * dx)
         if case.case.dim == 3:
             depth = g.tank_depth + 6 * dx
+    elif isinstance(g, COUPLED_GEOMETRIES):
+        length, height, extent_y = coupled_extent(g, case.case.dim)
+        area = (length + 6 * dx) * (height + 6 * dx)
+        if case.case.dim == 3:
+            depth = extent_y + 6 * dx
     else:
         area = (g.length or 16 * dx) * (2 * g.half_width + 6 * dx)
         if case.case.dim == 3:

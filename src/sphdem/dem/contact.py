@@ -24,7 +24,8 @@ def contact_force(nx, ny, nz, overlap, rvx, rvy, rvz, sx, sy, sz, dt, mass_eff, 
 
     n: unit normal from j to i; rv: velocity of i's contact point relative to j's;
     s: the tangential spring elongation carried from the last step (history).
-    Returns (fx, fy, fz, sx, sy, sz, normal_force, elastic_energy)."""
+    Returns (fx, fy, fz, sx, sy, sz, normal_force, elastic_energy, sliding), sliding = 1 when
+    the tangential force sits on the Coulomb limit (the yielding state of MODEL.md 4.4)."""
     vn = rvx * nx + rvy * ny + rvz * nz
     dashpot = normal_dashpot(mass_eff, prm)
     fn = spring_dashpot_force(prm.normal_stiffness, dashpot, overlap, -vn)
@@ -48,6 +49,7 @@ def contact_force(nx, ny, nz, overlap, rvx, rvy, rvz, sx, sy, sz, dt, mass_eff, 
     ftz = -kt * sz - gt * tvz
     ft = math.sqrt(ftx * ftx + fty * fty + ftz * ftz)
     scale = coulomb_scale(ft, fn, prm.friction)
+    sliding = 1 if scale < 1.0 else 0
     if scale < 1.0:
         # sliding: the force sits on the Coulomb limit and the spring holds just that force
         ftx *= scale
@@ -60,7 +62,7 @@ def contact_force(nx, ny, nz, overlap, rvx, rvy, rvz, sx, sy, sz, dt, mass_eff, 
     energy = 0.5 * prm.normal_stiffness * overlap * overlap
     if kt > 0.0:
         energy += 0.5 * kt * (sx * sx + sy * sy + sz * sz)
-    return (fn * nx + ftx, fn * ny + fty, fn * nz + ftz, sx, sy, sz, fn, energy)
+    return (fn * nx + ftx, fn * ny + fty, fn * nz + ftz, sx, sy, sz, fn, energy, sliding)
 
 
 @njit(cache=True, inline="always")

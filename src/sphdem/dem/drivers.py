@@ -41,16 +41,19 @@ def pair_slip_velocity(i, j, nx, ny, nz, vel, omega, radius):
 
 @njit(cache=True, parallel=True)
 def grain_contact_forces(pos, vel, omega, radius, mass, inertia, kind, external_force, table,
-                         counts, shear, active, box, dt, prm, force, torque, energy, contacts):
+                         counts, shear, active, box, dt, prm, force, torque, energy, contacts,
+                         sliding):
     """Body forces (gravity, external, the builder's damping of translation and spin) plus every
     grain-grain contact. active[i, k] marks the list entries whose spring holds a value: the
     springs of entries that do not touch are never read (the list is mostly such entries).
-    Overwrites force, torque, energy and contacts; fixed grains get zero."""
+    Overwrites force, torque, energy, contacts and sliding (the count of contacts on the
+    Coulomb limit); fixed grains get zero."""
     for i in prange(pos.shape[0]):
         fx = fy = fz = 0.0
         tx = ty = tz = 0.0
         e_i = 0.0
         touching = 0
+        slipping = 0
         if kind[i] != FIXED_GRAIN:
             m_i = mass[i]
             inv_i = 1.0 / m_i
@@ -84,12 +87,13 @@ def grain_contact_forces(pos, vel, omega, radius, mass, inertia, kind, external_
                 r_j = radius[j]
                 rvx, rvy, rvz = pair_slip_velocity(i, j, nx, ny, nz, vel, omega, radius)
                 m_eff = effective_mass(inv_i, inverse_mass(mass[j], kind[j]))
-                cfx, cfy, cfz, sx, sy, sz, fn, e_pair = contact_force(
+                cfx, cfy, cfz, sx, sy, sz, fn, e_pair, slides = contact_force(
                     nx, ny, nz, overlap, rvx, rvy, rvz, shear[i, k, 0], shear[i, k, 1],
                     shear[i, k, 2], dt, m_eff, prm)
                 shear[i, k, 0] = sx
                 shear[i, k, 1] = sy
                 shear[i, k, 2] = sz
+                slipping += slides
                 fx += cfx
                 fy += cfy
                 fz += cfz
@@ -113,12 +117,14 @@ def grain_contact_forces(pos, vel, omega, radius, mass, inertia, kind, external_
         torque[i, 2] = tz
         energy[i] = e_i
         contacts[i] = touching
+        sliding[i] = slipping
 
 
 @njit(cache=True, parallel=True)
 def wall_contact_forces(pos, vel, omega, radius, mass, inertia, kind, wall_point, wall_normal,
                         wall_velocity, wall_lo, wall_hi, wall_shear, wall_contact_age,
-                        last_contact_duration, dt, prm, force, torque, energy, contacts):
+                        last_contact_duration, dt, prm, force, torque, energy, contacts,
+                        sliding):
     """Adds the contacts of every grain with the plane walls. A wall is the plane through
     wall_point with the unit normal wall_normal (pointing into the grains' side); it acts only
     where the contact point lies inside the box [wall_lo, wall_hi] (a finite gate)."""
@@ -153,12 +159,13 @@ def wall_contact_forces(pos, vel, omega, radius, mass, inertia, kind, wall_point
                 nx, ny, nz, vel[i, 0] - wall_velocity[w, 0], vel[i, 1] - wall_velocity[w, 1],
                 vel[i, 2] - wall_velocity[w, 2], r_i * omega[i, 0], r_i * omega[i, 1],
                 r_i * omega[i, 2])
-            cfx, cfy, cfz, sx, sy, sz, fn, e_pair = contact_force(
+            cfx, cfy, cfz, sx, sy, sz, fn, e_pair, slides = contact_force(
                 nx, ny, nz, overlap, rvx, rvy, rvz, wall_shear[i, w, 0], wall_shear[i, w, 1],
                 wall_shear[i, w, 2], dt, mass[i], prm)
             wall_shear[i, w, 0] = sx
             wall_shear[i, w, 1] = sy
             wall_shear[i, w, 2] = sz
+            sliding[i] += slides
             force[i, 0] += cfx
             force[i, 1] += cfy
             force[i, 2] += cfz

@@ -9,9 +9,15 @@ from numba import njit
 
 
 @njit(cache=True, inline="always")
+def sphere_volume(radius):
+    """V = (4/3) pi R^3."""
+    return (4.0 / 3.0) * math.pi * radius**3
+
+
+@njit(cache=True, inline="always")
 def sphere_mass(radius, density):
-    """m = rho_s (4/3) pi R^3."""
-    return density * (4.0 / 3.0) * math.pi * radius**3
+    """m = rho_s V."""
+    return density * sphere_volume(radius)
 
 
 @njit(cache=True, inline="always")

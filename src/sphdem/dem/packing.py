@@ -12,8 +12,9 @@ import numpy as np
 
 from ..state import Grains
 
-#: bump when the deposition procedure changes, so that stale cached beds are not reused
-BED_FORMAT = 2
+#: bump when the deposition procedure or the saved state changes, so that stale cached beds are
+#: not reused
+BED_FORMAT = 3
 #: grain volume fraction of a start lattice versus a settled random packing, 2D (per slab
 #: thickness d50, hexagonal start) and 3D (cubic start): used to fill enough grains to settle
 #: above the target height, which is then trimmed flat

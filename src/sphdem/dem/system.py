@@ -16,7 +16,8 @@ from .walls import PlaneWalls
 #: first width of the contact table (it grows when a grain has more partners)
 INITIAL_WIDTH = {2: 8, 3: 16}
 #: per-grain state saved in checkpoints besides the grains' own arrays
-SAVED_PER_GRAIN = ("wall_shear", "wall_contact_age", "last_contact_duration", "bond_partner",
+SAVED_PER_GRAIN = ("contact_count", "sliding_count", "wall_shear", "wall_contact_age",
+                   "last_contact_duration", "bond_partner",
                    "bond_length", "bond_intact", "bond_shear")
 
 
@@ -38,6 +39,9 @@ class GrainSystem:
         self.box = np.where(self.periodic, self.domain_hi - self.domain_lo, 0.0)
         self.contacts = ContactList(INITIAL_WIDTH[self.dim])
         self.contact_count = np.zeros(n, dtype=np.int32)
+        self.sliding_count = np.zeros(n, dtype=np.int32)  # contacts on the Coulomb limit
+        self.travel = 0.0  # largest distance a grain may have moved since the coupling's lists
+        self.resorts = 0  # grain indices change at each re-sort; the coupling's lists follow
         self.wall_shear = np.zeros((n, len(walls), 3))
         self.wall_contact_age = np.zeros((n, len(walls)))
         self.last_contact_duration = np.zeros(n)
@@ -56,7 +60,8 @@ class GrainSystem:
 
     # ---- per-grain arrays that travel with the grains when they are re-sorted -------------
     def _per_grain(self):
-        return ("contact_count", "wall_shear", "wall_contact_age", "last_contact_duration",
+        return ("contact_count", "sliding_count", "wall_shear", "wall_contact_age",
+                "last_contact_duration",
                 "bond_partner", "bond_length", "bond_intact", "bond_shear", "broken_tension")
 
     @property
@@ -75,6 +80,7 @@ class GrainSystem:
         grid, order, cell_start = self.contacts.sort_order(
             g.pos, self.cutoff, self.domain_lo, self.domain_hi, self.periodic, self.dim)
         g.reorder(order)
+        self.resorts += 1
         for name in self._per_grain():
             setattr(self, name, np.ascontiguousarray(getattr(self, name)[order]))
         self.contacts.build(g.pos, g.pid, grid, cell_start, self.cutoff, order, old_partners)
@@ -128,13 +134,15 @@ class GrainSystem:
         grain_contact_forces(g.pos, g.vel, g.omega, g.radius, g.mass, g.inertia, g.kind,
                              g.external_force, c.table, c.counts, c.shear, c.active, self.box,
                              self.dt, prm,
-                             g.force, g.torque, g.elastic_energy, self.contact_count)
+                             g.force, g.torque, g.elastic_energy, self.contact_count,
+                             self.sliding_count)
         w = self.walls
         if len(w):
             wall_contact_forces(g.pos, g.vel, g.omega, g.radius, g.mass, g.inertia, g.kind,
                                 w.point, w.normal, w.velocity, w.lo, w.hi, self.wall_shear,
                                 self.wall_contact_age, self.last_contact_duration, self.dt, prm,
-                                g.force, g.torque, g.elastic_energy, self.contact_count)
+                                g.force, g.torque, g.elastic_energy, self.contact_count,
+                                self.sliding_count)
         if self.bond_partner.shape[1]:
             bond_forces(g.pos, g.vel, g.omega, g.radius, g.mass, g.kind, self.index_of_pid,
                         self.bond_partner, self.bond_length, self.bond_intact, self.bond_shear,
@@ -160,6 +168,7 @@ class GrainSystem:
         self.time += dt
         self.substeps += 1
         self.drift += dt * self.max_speed
+        self.travel += dt * self.max_speed
         if 2.0 * self.drift >= self.skin:
             self.rebuild()
         self.walls.move(self.time)
@@ -220,7 +229,6 @@ class GrainSystem:
         for name in SAVED_PER_GRAIN:
             setattr(self, name, np.ascontiguousarray(arrays[name]))
         n = len(self.grains)
-        self.contact_count = np.zeros(n, dtype=np.int32)
         self.broken_tension = np.zeros(n)
         self.bonds_created = int(scalars.get("bonds_created", 0))
         self.time = float(scalars.get("grain_time", 0.0))

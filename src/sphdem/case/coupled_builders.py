@@ -1,0 +1,110 @@
+"""Builders of the coupled verification cases: the water (a Scene) and the grains (a GrainScene)."""
+import numpy as np
+
+from ..dem.packing import draw_radii
+from ..dem.walls import PlaneWalls
+from ..state import Grains
+from .builders import closed_periodic_box, tank_scene
+from .coupled_schema import HinderedSettlingGeometry, SettlingGrainGeometry, StillWaterBedGeometry
+from .grain_builders import GrainScene, _bed_info, _restored, box_walls, deposit_bed, grain_system
+from .schema_base import CaseError
+
+#: suspension lattice spacing in grain diameters: room to jitter without overlaps
+SUSPENSION_SPACING = 1.1
+
+
+def settling_fluid(case):
+    g: SettlingGrainGeometry = case.geometry
+    return tank_scene(case, g.tank_width, g.tank_depth, 0.0, g.water_height,
+                      g.tank_height or 1.2 * g.water_height, "p_bottom")
+
+
+def settling_grains(case) -> GrainScene:
+    g: SettlingGrainGeometry = case.geometry
+    dim = case.case.dim
+    depth = g.tank_depth if dim == 3 else 0.0
+    r = 0.5 * case.grains.diameter
+    grains = Grains.spheres([[0.5 * g.tank_width, 0.5 * depth, g.release_height]], [r],
+                            case.grains.density)
+    top = g.tank_height or 1.2 * g.water_height
+    lo, hi = (0.0, 0.0, 0.0), (g.tank_width, depth, top)
+    return GrainScene(grain_system(case, grains, box_walls(lo, hi, dim), lo, hi))
+
+
+def hindered_fluid(case):
+    g: HinderedSettlingGeometry = case.geometry
+    return closed_periodic_box(case, g.box_width, g.box_depth, g.box_height)
+
+
+def suspension_count(case) -> int:
+    """Grains for the volume fraction phi: phi x the slab volume W H_s t (2D) or the box volume
+    W D H_s (3D), over the mean grain volume."""
+    g: HinderedSettlingGeometry = case.geometry
+    d = case.grains.diameter
+    slab = case.coupling.slab_thickness or d
+    extent_y = g.box_depth if case.case.dim == 3 else slab
+    volume = g.box_width * extent_y * g.box_height * g.suspension_height
+    return int(round(g.volume_fraction * volume / (np.pi * d**3 / 6.0)))
+
+
+def hindered_grains(case) -> GrainScene:
+    """Grains on random sites of a lattice (spacing SUSPENSION_SPACING largest diameters) that
+    fills the suspension's height, each jittered inside its own cell: uniform, seeded, no
+    overlaps."""
+    g: HinderedSettlingGeometry = case.geometry
+    dim = case.case.dim
+    gr = case.grains
+    rng = np.random.default_rng(gr.seed)
+    spacing = SUSPENSION_SPACING * gr.largest_diameter
+    depth = g.box_depth if dim == 3 else 0.0
+    axes = [np.arange(0.5, int(g.box_width / spacing)) * spacing]
+    if dim == 3:
+        axes.append(np.arange(0.5, int(depth / spacing)) * spacing)
+    axes.append(np.arange(0.5, int(g.box_height * g.suspension_height / spacing)) * spacing)
+    mesh = np.meshgrid(*axes, indexing="ij")
+    sites = np.zeros((mesh[0].size, 3))
+    for slot, axis in enumerate([0, 1, 2] if dim == 3 else [0, 2]):
+        sites[:, axis] = mesh[slot].ravel()
+    wanted = suspension_count(case)
+    if wanted > len(sites):
+        raise CaseError(f"geometry.volume_fraction = {g.volume_fraction} needs {wanted} grains "
+                        f"but only {len(sites)} fit without overlap: lower it or raise "
+                        "geometry.suspension_height")
+    chosen = sites[rng.choice(len(sites), size=wanted, replace=False)]
+    radius = draw_radii(wanted, gr.diameter, gr.diameter_spread, rng)
+    room = 0.5 * spacing - radius
+    for axis in ([0, 1, 2] if dim == 3 else [0, 2]):
+        chosen[:, axis] += rng.uniform(-1.0, 1.0, wanted) * room
+    grains = Grains.spheres(chosen, radius, gr.density)
+    walls = PlaneWalls()
+    walls.add("floor", (0, 0, 0), (0, 0, 1))
+    walls.add("lid", (0, 0, g.box_height), (0, 0, -1))
+    lo, hi = (0.0, 0.0, 0.0), (g.box_width, depth, g.box_height)
+    system = grain_system(case, grains, walls, lo, hi, periodic=[True, dim == 3, False])
+    return GrainScene(system, {"n_grains": wanted, "volume_fraction": g.volume_fraction})
+
+
+def still_bed_fluid(case):
+    g: StillWaterBedGeometry = case.geometry
+    return tank_scene(case, g.tank_width, g.tank_depth, g.bed_height,
+                      g.bed_height + g.water_depth, g.bed_height + 1.2 * g.water_depth, "p_bed")
+
+
+def still_bed_grains(case) -> GrainScene:
+    g: StillWaterBedGeometry = case.geometry
+    dim = case.case.dim
+    depth = g.tank_depth if dim == 3 else 0.0
+    lo = np.zeros(3)
+    hi = np.array([g.tank_width, depth, g.bed_height])
+    bed = deposit_bed(case, lo, hi, box_walls(lo, hi, dim))
+    run_hi = np.array([g.tank_width, depth, g.bed_height + 1.2 * g.water_depth])
+    system = _restored(case, bed, box_walls(lo, run_hi, dim), lo, run_hi)
+    info = _bed_info(bed, dim)
+    info["bed_top"] = g.bed_height
+    return GrainScene(system, info)
+
+
+FLUID_BUILDERS = {"settling-grain": settling_fluid, "hindered-settling": hindered_fluid,
+                  "still-water-bed": still_bed_fluid}
+GRAIN_BUILDERS = {"settling-grain": settling_grains, "hindered-settling": hindered_grains,
+                  "still-water-bed": still_bed_grains}

@@ -1,0 +1,119 @@
+"""The case sections of the fluid-grain coupling (MODEL.md 4) and the geometries of the coupled
+verification cases. SI units."""
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import Field
+
+from .schema_base import Positive, Section
+
+#: the unresolved coupling needs the fluid's support to hold several grains: h >= 2 d50
+MIN_H_OVER_D50 = 2.0
+
+
+class CouplingSection(Section):
+    slab_thickness: Positive | None = Field(
+        None, description="2D: the slab a grain monolayer fills, t [m]; default d50 (MODEL.md 3)")
+    drag: bool = Field(True, description="Gidaspow drag, Eqs. 28-32")
+    buoyancy: bool = Field(True, description="-V grad P, Eq. 33")
+    viscous_term: bool = Field(False, description="V mu_mix lap(u), Eq. 34 (Morris Laplacian)")
+    bed_boundary: bool = Field(
+        True, description="resting bed grains are a fixed boundary for the fluid (MODEL.md 4.5)")
+
+
+class SettlingGrainGeometry(Section):
+    """One grain released at rest in a tank of still water."""
+
+    kind: Literal["settling-grain"] = "settling-grain"
+    tank_width: Positive = Field(0.04, description="[m]")
+    tank_depth: Positive = Field(0.04, description="extent along y (3D only) [m]")
+    water_height: Positive = Field(0.08, description="[m]")
+    tank_height: Positive | None = Field(None, description="default: 1.2 x water_height")
+    release_height: Positive = Field(0.07, description="height of the grain's centre [m]")
+
+
+class HinderedSettlingGeometry(Section):
+    """A uniform suspension at grain volume fraction phi in a closed box of water, periodic along
+    x (and y in 3D): the grains settle against the fluid's return flow."""
+
+    kind: Literal["hindered-settling"] = "hindered-settling"
+    box_width: Positive = Field(0.02, description="periodic length along x [m]")
+    box_depth: Positive = Field(0.02, description="periodic extent along y (3D only) [m]")
+    box_height: Positive = Field(0.04, description="floor to lid [m]")
+    volume_fraction: Annotated[float, Field(gt=0, le=0.4, allow_inf_nan=False)] = Field(
+        0.05, description="phi, grain volume per volume of the slab (2D) or box (3D)")
+    suspension_height: Annotated[float, Field(gt=0, le=1, allow_inf_nan=False)] = Field(
+        0.75, description="the grains fill the box up to this share of its height")
+
+
+class StillWaterBedGeometry(Section):
+    """A settled bed on the floor of a tank, under still water."""
+
+    kind: Literal["still-water-bed"] = "still-water-bed"
+    tank_width: Positive = Field(0.06, description="the bed spans the tank [m]")
+    tank_depth: Positive = Field(0.01, description="extent along y (3D only) [m]")
+    bed_height: Positive = Field(0.015, description="[m]")
+    water_depth: Positive = Field(0.05, description="water above the bed [m]")
+
+
+COUPLED_GEOMETRIES = (SettlingGrainGeometry, HinderedSettlingGeometry, StillWaterBedGeometry)
+COUPLED_KINDS = tuple(g.model_fields["kind"].default for g in COUPLED_GEOMETRIES)
+
+
+def check_coupling(case) -> None:
+    """Choices the coupling cannot run with, with the key to change."""
+    h = case.smoothing_length
+    d50 = case.grains.diameter
+    if h < MIN_H_OVER_D50 * d50:
+        raise ValueError(
+            f"sph.dx = {case.sph.dx:g} m gives h = {h:.3g} m, below {MIN_H_OVER_D50:g} x d50 = "
+            f"{MIN_H_OVER_D50 * d50:.3g} m: the unresolved coupling needs several grains in the "
+            f"fluid's support; use sph.dx >= {MIN_H_OVER_D50 * d50 / case.sph.h_factor:.3g} m "
+            "or smaller grains")
+    g = case.geometry
+    if isinstance(g, SettlingGrainGeometry):
+        r = 0.5 * case.grains.largest_diameter
+        if not (r < g.release_height < g.water_height - r):
+            raise ValueError(f"geometry.release_height = {g.release_height} must put the grain "
+                             f"inside the water (between {r:.3g} and "
+                             f"{g.water_height - r:.3g} m)")
+        if g.tank_height is not None and g.tank_height < g.water_height:
+            raise ValueError(f"geometry.tank_height ({g.tank_height}) is below "
+                             f"geometry.water_height ({g.water_height}): raise tank_height")
+    if isinstance(g, StillWaterBedGeometry) and g.bed_height < 3 * case.grains.largest_diameter:
+        raise ValueError(f"geometry.bed_height = {g.bed_height} holds fewer than 3 grains of "
+                         f"grains.diameter = {case.grains.diameter}: raise it")
+
+
+def coupled_extent(g, dim: int):
+    """(length, height, depth) of a coupled case's fluid region, for the size estimates."""
+    if isinstance(g, SettlingGrainGeometry):
+        return g.tank_width, g.tank_height or 1.2 * g.water_height, g.tank_depth
+    if isinstance(g, HinderedSettlingGeometry):
+        return g.box_width, g.box_height, g.box_depth
+    return g.tank_width, g.bed_height + 1.2 * g.water_depth, g.tank_depth
+
+
+def water_column(g) -> float:
+    """The highest water column (for c0 and the expected speed)."""
+    if isinstance(g, SettlingGrainGeometry):
+        return g.water_height
+    if isinstance(g, HinderedSettlingGeometry):
+        return g.box_height
+    return g.water_depth
+
+
+def coupled_grain_estimate(g, diameter: float, dim: int) -> float:
+    """About how many grains a coupled case holds."""
+    if isinstance(g, SettlingGrainGeometry):
+        return 1.0
+    length, height, depth = coupled_extent(g, dim)
+    if isinstance(g, StillWaterBedGeometry):
+        height = g.bed_height
+    count = length * height / diameter**2
+    if dim == 3:
+        count *= depth / diameter
+    if isinstance(g, HinderedSettlingGeometry):
+        count *= g.volume_fraction
+    return count

@@ -1,0 +1,166 @@
+"""The coupling of one simulation: its pair lists, its per-grain fields and forces, and what it
+hands to each side. step.py calls it; the laws are in laws.py, the loops in drivers.py."""
+import math
+
+import numpy as np
+
+from ..neighbors import NeighborTable, cell_ids, counting_sort, make_grid
+from ..sph.kernels import SUPPORT
+from ..state import BED_WALL, FLUID, FREE_GRAIN, SphParticles
+from .bed import BedLattice, bed_boundary_points, bed_surface
+from .drivers import (grain_fluid_fields, grain_fluid_forces, grain_solid_sums,
+                      grain_volume_near_fluid, spread_reaction, suspended_fraction_field)
+from .laws import fluid_side_volume
+
+
+class Coupling:
+    """Fields at the grains, fluid forces on them, the reaction on the fluid and alpha_s."""
+
+    def __init__(self, sim, section, bed_lattice: BedLattice | None):
+        self.sim = sim
+        self.dim = sim.dim
+        self.section = section
+        grains = sim.grains.grains
+        self.slab = section.slab_thickness or sim.case.grains.diameter
+        self.fluid_side_scale = 1.0 / self.slab if self.dim == 2 else 1.0
+        self.bed_lattice = bed_lattice if section.bed_boundary else None
+        self.cutoff = SUPPORT * sim.h * (1.0 + sim.case.sph.skin)
+        self.table = NeighborTable(capacity=32)
+        self.grain_step = sim.grains.dt  # the grain step of Eq. 35 with its safety factor
+        self.substeps = 1
+        self.built_at_resort = -1
+        n = len(grains)
+        self.force = np.zeros((n, 3))
+        self.mobilised = np.zeros(n, dtype=bool)
+        self.exposed = np.zeros(n, dtype=bool)
+        self.porosity = np.ones(n)
+        self.slip = np.zeros(n)
+        self.fluid_acc = np.zeros((len(sim.particles), 3))
+        self._allocate(n)
+
+    def _allocate(self, n):
+        self.fluid_sum = np.zeros(n)
+        self.grain_sum = np.zeros(n)
+        self.u_bar = np.zeros((n, 3))
+        self.rho_bar = np.zeros(n)
+        self.mu_bar = np.zeros(n)
+        self.grad_p = np.zeros((n, 3))
+        self.laplacian_u = np.zeros((n, 3))
+        self.fluid_neighbours = np.zeros(n, dtype=np.int64)
+
+    # ---- lists ----------------------------------------------------------------------------
+    def stale(self) -> bool:
+        """The grain->fluid list holds every pair within 2h while the fluid's largest drift plus
+        the grains' largest travel stays below the skin, and the grains keep their order."""
+        system = self.sim.grains
+        return (self.sim.drift + system.travel >= self.sim.skin_length
+                or system.resorts != self.built_at_resort)
+
+    def regenerate_bed(self) -> None:
+        """Replace the bed boundary particles by those under the current resting grains."""
+        if self.bed_lattice is None:
+            return
+        p = self.sim.particles
+        p.remove(p.kind != BED_WALL)
+        g = self.sim.grains.grains
+        columns, tops = bed_surface(g.pos, g.radius, self.resting(), self.bed_lattice)
+        pts = bed_boundary_points(columns, tops, self.bed_lattice)
+        if len(pts):
+            rho0 = self.sim.case.fluid.rest_density
+            new = SphParticles.from_arrays(pts, np.zeros_like(pts), np.full(len(pts), rho0),
+                                           np.full(len(pts), rho0 * self.bed_lattice.dx ** self.dim),
+                                           np.full(len(pts), BED_WALL, dtype=np.int8))
+            p.append(new)
+
+    def rebuild(self, grid, cell_start) -> None:
+        """Grain->fluid list on the fluid's cell grid (just built, identity order)."""
+        p = self.sim.particles
+        g = self.sim.grains.grains
+        identity = np.arange(len(p), dtype=np.int64)
+        self.table.build(g.pos, p.pos, grid, identity, cell_start, self.cutoff, exclude_self=False)
+        self.sim.grains.travel = 0.0
+        self.built_at_resort = self.sim.grains.resorts
+        if len(self.fluid_sum) != len(g):
+            self._allocate(len(g))
+
+    # ---- one fluid step -------------------------------------------------------------------
+    def resting(self) -> np.ndarray:
+        """Grains held in the bed: fixed, or free with a contact and none on the Coulomb limit."""
+        system = self.sim.grains
+        free = system.grains.kind == FREE_GRAIN
+        return ~free | ((system.contact_count > 0) & (system.sliding_count == 0))
+
+    def update_mobilised(self) -> None:
+        """MODEL.md 4.4: a grain is mobilised when a fluid particle lies within 2h (exposed)
+        and it is free or yielding: no contact, or a contact on the Coulomb limit."""
+        self.mobilised = self.exposed & ~self.resting()
+
+    def update(self) -> None:
+        """Fields and forces at the grains from the fluid at the current time, the reaction on
+        the fluid (self.fluid_acc) and alpha_s at the fluid particles."""
+        sim = self.sim
+        p = sim.particles
+        system = sim.grains
+        g = system.grains
+        prm = sim.sph_params
+        grain_fluid_fields(g.pos, p.pos, p.vel, p.rho, p.mass, p.pressure, p.viscosity, p.kind,
+                           self.table.table, self.table.counts, sim.box, prm, self.dim,
+                           self.fluid_sum, self.u_bar, self.rho_bar, self.mu_bar, self.grad_p,
+                           self.laplacian_u, self.fluid_neighbours)
+        self.exposed = self.fluid_neighbours > 0
+        volume_fs = fluid_side_volume(g.volume, self.slab, self.dim)
+        grid = make_grid(g.pos, SUPPORT * sim.h, system.domain_lo, system.domain_hi,
+                         system.periodic, self.dim)
+        ids = cell_ids(g.pos, grid.origin, grid.cell_size, grid.shape, grid.box_length)
+        order, cell_start = counting_sort(ids, grid.count)
+        grain_solid_sums(g.pos, volume_fs, self.exposed, order, cell_start, grid.origin,
+                         grid.cell_size, grid.shape, grid.box_length, prm, self.grain_sum)
+        s = self.section
+        grain_fluid_forces(g.vel, g.radius, g.volume, g.kind == FREE_GRAIN, self.fluid_sum,
+                           self.grain_sum, self.u_bar, self.rho_bar, self.mu_bar, self.grad_p,
+                           self.laplacian_u, s.drag, s.buoyancy, s.viscous_term, self.porosity,
+                           self.slip, self.force)
+        self.update_mobilised()
+        # resting bed grains belong to the fixed boundary: their reaction goes to it, not to the
+        # fluid, which already meets them as bed boundary particles (MODEL.md 4.5)
+        returns = self.mobilised if self.bed_lattice is not None else self.exposed
+        if len(self.fluid_acc) != len(p):
+            self.fluid_acc = np.zeros((len(p), 3))
+        spread_reaction(g.pos, self.force, self.fluid_side_scale, returns, p.pos, p.rho, p.mass,
+                        p.kind, self.table.table, self.table.counts, sim.box, prm, self.fluid_acc)
+        if system.forces_current:
+            # the forces of the current state hold the old fluid force: swap it for the new one
+            # rather than recompute them (that would advance the tangential springs twice)
+            g.force += self.force - g.external_force
+        g.external_force[:] = self.force
+        self._suspended_fraction(volume_fs)
+
+    def _suspended_fraction(self, volume_fs) -> None:
+        sim = self.sim
+        p = sim.particles
+        grains_all = np.zeros(len(p))
+        grains_mobilised = np.zeros(len(p))
+        grain_volume_near_fluid(sim.grains.grains.pos, volume_fs, self.mobilised, p.pos, p.kind,
+                                self.table.table, self.table.counts, sim.box, sim.sph_params,
+                                grains_all, grains_mobilised)
+        suspended_fraction_field(p.pos, p.rho, p.mass, p.kind, sim.nbr.table, sim.nbr.counts,
+                                 sim.box, sim.sph_params, grains_all, grains_mobilised,
+                                 p.sediment_fraction)
+
+    def plan_substeps(self, fluid_dt: float) -> float:
+        """n = ceil(dt_f / dt_s) grain sub-steps of dt_f / n per fluid step (MODEL.md 5); when the
+        grain step is the larger one, the grains take the fluid step (n = 1)."""
+        self.substeps = max(1, math.ceil(fluid_dt / self.grain_step * (1.0 - 1e-12)))
+        return fluid_dt / self.substeps
+
+    # ---- diagnostics ----------------------------------------------------------------------
+    def total_momentum(self) -> np.ndarray:
+        """Grains plus fluid (the fluid's per-unit-depth momentum times t in 2D)."""
+        sim = self.sim
+        p = sim.particles
+        g = sim.grains.grains
+        free = g.kind == FREE_GRAIN
+        fluid = p.kind == FLUID
+        grains = (g.mass[free, None] * g.vel[free]).sum(axis=0)
+        water = (p.mass[fluid, None] * p.vel[fluid]).sum(axis=0) / self.fluid_side_scale
+        return grains + water

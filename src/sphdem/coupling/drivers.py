@@ -1,0 +1,307 @@
+"""Loops of the fluid-grain coupling (the laws are in laws.py and sph/kernels.py).
+
+Grain-side sums gather over each grain's fluid neighbours in parallel. Fluid-side sums (the
+reaction of Newton's third law and the suspended fraction) scatter from the grains; they run
+serially, because two grains may write to the same fluid particle. Only fluid particles within
+the support 2h take part; boundary particles never do.
+"""
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from ..neighbors import _cell_coordinate, minimum_image
+from ..sph.kernels import SUPPORT, kernel_gradient_factor, kernel_value
+from ..state import FLUID
+from .laws import gidaspow_exchange, local_porosity, suspended_fraction
+
+#: a pivot below this share of the largest one makes the linear pressure fit singular
+FIT_PIVOT_TOLERANCE = 1e-9
+
+
+@njit(cache=True)
+def _solve_in_place(a, b, n):
+    """Gauss elimination with partial pivoting on the n x n system a x = b (b becomes x);
+    returns False when a pivot falls below FIT_PIVOT_TOLERANCE of the largest diagonal."""
+    scale = 0.0
+    for r in range(n):
+        scale = max(scale, abs(a[r, r]))
+    if scale == 0.0:
+        return False
+    for c in range(n):
+        p = c
+        for r in range(c + 1, n):
+            if abs(a[r, c]) > abs(a[p, c]):
+                p = r
+        if abs(a[p, c]) < FIT_PIVOT_TOLERANCE * scale:
+            return False
+        if p != c:
+            for k in range(n):
+                a[c, k], a[p, k] = a[p, k], a[c, k]
+            b[c], b[p] = b[p], b[c]
+        for r in range(c + 1, n):
+            f = a[r, c] / a[c, c]
+            for k in range(c, n):
+                a[r, k] -= f * a[c, k]
+            b[r] -= f * b[c]
+    for c in range(n - 1, -1, -1):
+        s = b[c]
+        for k in range(c + 1, n):
+            s -= a[c, k] * b[k]
+        b[c] = s / a[c, c]
+    return True
+
+
+@njit(cache=True, parallel=True)
+def grain_fluid_fields(gpos, fpos, fvel, frho, fmass, fpressure, fviscosity, fkind, table, counts,
+                       box, prm, dim, fluid_sum, u_bar, rho_bar, mu_bar, grad_p, laplacian_u,
+                       fluid_neighbours):
+    """At each grain k, from the fluid particles i within 2h (weights W_ki V_i, V_i = m_i/rho_i):
+    sum_i W_ki V_i, the averaged velocity u_bar (Eq. 30), density and mixed viscosity, the
+    pressure gradient of a weighted linear least-squares fit P ~ P_k + g.(x_i - x_k) (exact for a
+    linear field, also where the support is cut by the bed or a free surface), and the Morris
+    Laplacian of the fluid velocity, sum_i 2 V_i (u_bar_k - u_i) F_ki (Eq. 34)."""
+    h = prm.h
+    axes = np.array([0, 2, 1])  # 2D fits x and z only
+    n_fit = dim + 1
+    for k in prange(gpos.shape[0]):
+        a = np.zeros((4, 4))
+        b = np.zeros(4)
+        s_w = 0.0
+        svx = svy = svz = 0.0
+        s_rho = 0.0
+        s_mu = 0.0
+        s_p = 0.0
+        found = 0
+        for m in range(counts[k]):
+            i = table[k, m]
+            if fkind[i] != FLUID:
+                continue
+            d0 = minimum_image(fpos[i, 0] - gpos[k, 0], box[0])
+            d1 = minimum_image(fpos[i, 1] - gpos[k, 1], box[1])
+            d2 = minimum_image(fpos[i, 2] - gpos[k, 2], box[2])
+            q = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) / h
+            if q >= SUPPORT:
+                continue
+            w = kernel_value(prm.kernel_id, q, prm.alpha_d) * fmass[i] / frho[i]
+            found += 1
+            s_w += w
+            svx += w * fvel[i, 0]
+            svy += w * fvel[i, 1]
+            svz += w * fvel[i, 2]
+            s_rho += w * frho[i]
+            s_mu += w * fviscosity[i]
+            s_p += w * fpressure[i]
+            # the fit in units of h keeps the normal matrix well scaled
+            row = (1.0, d0 / h, d2 / h, d1 / h)
+            for r in range(n_fit):
+                b[r] += w * row[r] * fpressure[i]
+                for c in range(n_fit):
+                    a[r, c] += w * row[r] * row[c]
+        fluid_neighbours[k] = found
+        fluid_sum[k] = s_w
+        for ax in range(3):
+            grad_p[k, ax] = 0.0
+            laplacian_u[k, ax] = 0.0
+            u_bar[k, ax] = 0.0
+        rho_bar[k] = 0.0
+        mu_bar[k] = 0.0
+        if s_w <= 0.0:
+            continue
+        u_bar[k, 0] = svx / s_w
+        u_bar[k, 1] = svy / s_w
+        u_bar[k, 2] = svz / s_w
+        rho_bar[k] = s_rho / s_w
+        mu_bar[k] = s_mu / s_w
+        fitted = found >= n_fit and _solve_in_place(a, b, n_fit)
+        p_k = b[0] if fitted else s_p / s_w
+        for m in range(counts[k]):
+            i = table[k, m]
+            if fkind[i] != FLUID:
+                continue
+            r0 = minimum_image(gpos[k, 0] - fpos[i, 0], box[0])
+            r1 = minimum_image(gpos[k, 1] - fpos[i, 1], box[1])
+            r2 = minimum_image(gpos[k, 2] - fpos[i, 2], box[2])
+            q = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2) / h
+            f = kernel_gradient_factor(prm.kernel_id, q, prm.alpha_d, h)
+            if f == 0.0:
+                continue
+            vf = 2.0 * fmass[i] / frho[i] * f
+            laplacian_u[k, 0] += vf * (u_bar[k, 0] - fvel[i, 0])
+            laplacian_u[k, 1] += vf * (u_bar[k, 1] - fvel[i, 1])
+            laplacian_u[k, 2] += vf * (u_bar[k, 2] - fvel[i, 2])
+            if not fitted:  # too few or collinear neighbours: the plain difference form
+                g = fmass[i] / frho[i] * (fpressure[i] - p_k) * f
+                grad_p[k, 0] -= g * r0
+                grad_p[k, 1] -= g * r1
+                grad_p[k, 2] -= g * r2
+        if fitted:
+            for slot in range(1, n_fit):
+                grad_p[k, axes[slot - 1]] = b[slot] / h
+
+
+@njit(cache=True, parallel=True)
+def grain_solid_sums(gpos, fluid_side_volume, needed, order, cell_start, origin, cell_size, shape,
+                     box, prm, grain_sum):
+    """sum_l W_kl V_l over every other grain l within 2h of grain k, for the grains marked
+    `needed`; the grains are binned in cells no smaller than 2h (order, cell_start). The grain
+    itself is left out: a lone grain then sees eps = 1 and the drag reduces to the single-sphere
+    law, and in a uniform suspension the sum estimates phi without a bias of W(0) V_k."""
+    h = prm.h
+    for k in prange(gpos.shape[0]):
+        grain_sum[k] = 0.0
+        if not needed[k]:
+            continue
+        cx = _cell_coordinate(gpos[k, 0], origin[0], cell_size, shape[0], box[0])
+        cy = _cell_coordinate(gpos[k, 1], origin[1], cell_size, shape[1], box[1])
+        cz = _cell_coordinate(gpos[k, 2], origin[2], cell_size, shape[2], box[2])
+        total = 0.0
+        for dz in range(-1, 2):
+            kz = cz + dz
+            if box[2] > 0.0:
+                kz = kz % shape[2]
+            elif kz < 0 or kz >= shape[2]:
+                continue
+            for dy in range(-1, 2):
+                ky = cy + dy
+                if box[1] > 0.0:
+                    ky = ky % shape[1]
+                elif ky < 0 or ky >= shape[1]:
+                    continue
+                for dx in range(-1, 2):
+                    kx = cx + dx
+                    if box[0] > 0.0:
+                        kx = kx % shape[0]
+                    elif kx < 0 or kx >= shape[0]:
+                        continue
+                    cell = kx + shape[0] * (ky + shape[1] * kz)
+                    for s in range(cell_start[cell], cell_start[cell + 1]):
+                        j = order[s]
+                        if j == k:
+                            continue
+                        r0 = minimum_image(gpos[k, 0] - gpos[j, 0], box[0])
+                        r1 = minimum_image(gpos[k, 1] - gpos[j, 1], box[1])
+                        r2 = minimum_image(gpos[k, 2] - gpos[j, 2], box[2])
+                        q = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2) / h
+                        if q < SUPPORT:
+                            total += kernel_value(prm.kernel_id, q, prm.alpha_d) * \
+                                fluid_side_volume[j]
+        grain_sum[k] = total
+
+
+@njit(cache=True, parallel=True)
+def grain_fluid_forces(gvel, gradius, gvolume, gkind_free, fluid_sum, grain_sum, u_bar, rho_bar,
+                       mu_bar, grad_p, laplacian_u, use_drag, use_buoyancy, use_viscous,
+                       porosity, reynolds_slip, force):
+    """F_k = F_d + F_b (+ the viscous term): F_d = V_k zeta (u_bar - u_k) (Eqs. 28-32),
+    F_b = -V_k grad P (Eq. 33), F_v = V_k mu_mix lap(u) (Eq. 34, switchable). No fluid in the
+    support: no fluid force. porosity[k] and reynolds_slip[k] (= |u_bar - u_k|) are kept for
+    the outputs."""
+    for k in prange(gvel.shape[0]):
+        for ax in range(3):
+            force[k, ax] = 0.0
+        eps = local_porosity(fluid_sum[k], grain_sum[k])
+        porosity[k] = eps
+        reynolds_slip[k] = 0.0
+        if fluid_sum[k] <= 0.0 or not gkind_free[k]:
+            continue
+        volume = gvolume[k]
+        sx = u_bar[k, 0] - gvel[k, 0]
+        sy = u_bar[k, 1] - gvel[k, 1]
+        sz = u_bar[k, 2] - gvel[k, 2]
+        slip = math.sqrt(sx * sx + sy * sy + sz * sz)
+        reynolds_slip[k] = slip
+        if use_drag:
+            zeta = gidaspow_exchange(eps, slip, 2.0 * gradius[k], rho_bar[k], mu_bar[k])
+            force[k, 0] += volume * zeta * sx
+            force[k, 1] += volume * zeta * sy
+            force[k, 2] += volume * zeta * sz
+        if use_buoyancy:
+            force[k, 0] -= volume * grad_p[k, 0]
+            force[k, 1] -= volume * grad_p[k, 1]
+            force[k, 2] -= volume * grad_p[k, 2]
+        if use_viscous:
+            force[k, 0] += volume * mu_bar[k] * laplacian_u[k, 0]
+            force[k, 1] += volume * mu_bar[k] * laplacian_u[k, 1]
+            force[k, 2] += volume * mu_bar[k] * laplacian_u[k, 2]
+
+
+@njit(cache=True)
+def spread_reaction(gpos, force, fluid_side_scale, returns, fpos, frho, fmass, fkind, table,
+                    counts, box, prm, fluid_acc):
+    """Newton's third law (MODEL.md 4.6): fluid particle i receives -F_k W_ki V_i / sum W V of
+    each grain k with returns[k] (in 2D the force is per unit depth: fluid_side_scale = 1/t).
+    Serial: grains scatter into shared fluid rows. fluid_acc is overwritten."""
+    h = prm.h
+    fluid_acc[:, :] = 0.0
+    for k in range(gpos.shape[0]):
+        if not returns[k]:
+            continue
+        s_w = 0.0
+        for m in range(counts[k]):
+            i = table[k, m]
+            if fkind[i] != FLUID:
+                continue
+            q = _distance(gpos, k, fpos, i, box) / h
+            if q < SUPPORT:
+                s_w += kernel_value(prm.kernel_id, q, prm.alpha_d) * fmass[i] / frho[i]
+        if s_w <= 0.0:
+            continue
+        for m in range(counts[k]):
+            i = table[k, m]
+            if fkind[i] != FLUID:
+                continue
+            q = _distance(gpos, k, fpos, i, box) / h
+            if q >= SUPPORT:
+                continue
+            share = kernel_value(prm.kernel_id, q, prm.alpha_d) / frho[i] / s_w * fluid_side_scale
+            # share = W V_i / (sum W V) / m_i: the acceleration per unit force
+            fluid_acc[i, 0] -= force[k, 0] * share
+            fluid_acc[i, 1] -= force[k, 1] * share
+            fluid_acc[i, 2] -= force[k, 2] * share
+
+
+@njit(cache=True, inline="always")
+def _distance(gpos, k, fpos, i, box):
+    r0 = minimum_image(gpos[k, 0] - fpos[i, 0], box[0])
+    r1 = minimum_image(gpos[k, 1] - fpos[i, 1], box[1])
+    r2 = minimum_image(gpos[k, 2] - fpos[i, 2], box[2])
+    return math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
+
+
+@njit(cache=True)
+def grain_volume_near_fluid(gpos, fluid_side_volume, mobilised, fpos, fkind, table, counts, box,
+                            prm, all_volume, mobilised_volume):
+    """Scatter: for every fluid particle, the volume of all grains and of the mobilised grains
+    whose centre lies within 2h (the numerator and part of the denominator of Eq. 17)."""
+    reach = SUPPORT * prm.h
+    all_volume[:] = 0.0
+    mobilised_volume[:] = 0.0
+    for k in range(gpos.shape[0]):
+        for m in range(counts[k]):
+            i = table[k, m]
+            if fkind[i] != FLUID or _distance(gpos, k, fpos, i, box) >= reach:
+                continue
+            all_volume[i] += fluid_side_volume[k]
+            if mobilised[k]:
+                mobilised_volume[i] += fluid_side_volume[k]
+
+
+@njit(cache=True, parallel=True)
+def suspended_fraction_field(pos, rho, mass, kind, table, counts, box, prm, grain_volume,
+                             mobilised_volume, alpha):
+    """alpha_s of Eq. 17 at every fluid particle: the mobilised grain volume within 2h over the
+    volume of every fluid particle (itself included) and grain within 2h. Boundary particles
+    are not part of the mixture and do not count."""
+    reach = SUPPORT * prm.h
+    for i in prange(pos.shape[0]):
+        alpha[i] = 0.0
+        if kind[i] != FLUID:
+            continue
+        total = mass[i] / rho[i] + grain_volume[i]
+        for m in range(counts[i]):
+            j = table[i, m]
+            if kind[j] != FLUID or _distance(pos, i, pos, j, box) >= reach:
+                continue
+            total += mass[j] / rho[j]
+        alpha[i] = suspended_fraction(mobilised_volume[i], total)

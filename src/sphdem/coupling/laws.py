@@ -1,0 +1,100 @@
+"""Laws of the fluid-grain coupling, one scalar function each (MODEL.md 4, paper Eqs. 16-17,
+28-34). Porosity means the void fraction throughout."""
+import math
+
+from numba import njit
+
+#: Reynolds number above which the drag coefficient is constant (Newton regime, Eq. 32)
+NEWTON_REYNOLDS = 1000.0
+#: the constant drag coefficient of the Newton regime (Eq. 32)
+NEWTON_DRAG_COEFFICIENT = 0.42
+#: porosity at which Gidaspow's model switches from Ergun to Wen-Yu (Eq. 28)
+GIDASPOW_SWITCH = 0.8
+#: steepness of the arctan blend between the two branches (Lu Huilin & Gidaspow 2003: 150 x 1.75)
+BLEND_STEEPNESS = 262.5
+#: Wen & Yu (1966) porosity exponent
+WEN_YU_EXPONENT = -1.65
+
+
+@njit(cache=True, inline="always")
+def schiller_naumann_factor(reynolds):
+    """1 + 0.15 Re^0.687 (Schiller & Naumann 1933). The paper prints 0.681; 0.687 is the
+    published exponent (MODEL.md 4.2)."""
+    return 1.0 + 0.15 * reynolds**0.687
+
+
+@njit(cache=True)
+def drag_coefficient(reynolds):
+    """Cd = 24/Re (1 + 0.15 Re^0.687) for Re <= 1000, 0.42 above (Eq. 32)."""
+    if reynolds > NEWTON_REYNOLDS:
+        return NEWTON_DRAG_COEFFICIENT
+    return 24.0 / reynolds * schiller_naumann_factor(reynolds)
+
+
+@njit(cache=True, inline="always")
+def particle_reynolds(porosity, density, diameter, slip_speed, viscosity):
+    """Re = eps rho d |u_bar - u_k| / mu_mix (Eq. 31)."""
+    return porosity * density * diameter * slip_speed / viscosity
+
+
+@njit(cache=True, inline="always")
+def ergun_exchange(porosity, slip_speed, diameter, density, viscosity):
+    """Ergun branch (eps <= 0.8), per unit grain volume:
+    zeta = 150 (1 - eps)/eps mu/d^2 + 1.75 rho |du| / d (Eq. 29 divided by 1 - eps)."""
+    return (150.0 * (1.0 - porosity) / porosity * viscosity / (diameter * diameter)
+            + 1.75 * density * slip_speed / diameter)
+
+
+@njit(cache=True, inline="always")
+def wen_yu_exchange(porosity, slip_speed, diameter, density, viscosity):
+    """Wen-Yu branch (eps > 0.8), per unit grain volume:
+    zeta = 0.75 Cd rho |du| eps^-1.65 / d (Eq. 29 divided by 1 - eps). Cd |du| is written out
+    so that it stays finite as |du| -> 0: 24 mu (1 + 0.15 Re^0.687) / (eps rho d)."""
+    reynolds = particle_reynolds(porosity, density, diameter, slip_speed, viscosity)
+    if reynolds > NEWTON_REYNOLDS:
+        cd_slip = NEWTON_DRAG_COEFFICIENT * slip_speed
+    else:
+        cd_slip = 24.0 * viscosity / (porosity * density * diameter) \
+            * schiller_naumann_factor(reynolds)
+    return 0.75 * cd_slip * density * porosity**WEN_YU_EXPONENT / diameter
+
+
+@njit(cache=True, inline="always")
+def ergun_share(porosity):
+    """Weight of the Ergun branch, 1/2 - arctan(262.5 (eps - 0.8))/pi (Lu Huilin & Gidaspow
+    2003): Ergun below 0.8 and Wen-Yu above, joined smoothly so that a grain crossing eps = 0.8
+    feels no jump (docs/model.md states the bound)."""
+    return 0.5 - math.atan(BLEND_STEEPNESS * (porosity - GIDASPOW_SWITCH)) / math.pi
+
+
+@njit(cache=True)
+def gidaspow_exchange(porosity, slip_speed, diameter, density, viscosity):
+    """zeta of F_d = V_k zeta (u_bar - u_k) (Eqs. 28-32, Gidaspow's model per particle)."""
+    share = ergun_share(porosity)
+    return (share * ergun_exchange(porosity, slip_speed, diameter, density, viscosity)
+            + (1.0 - share) * wen_yu_exchange(porosity, slip_speed, diameter, density, viscosity))
+
+
+@njit(cache=True, inline="always")
+def local_porosity(fluid_sum, grain_sum):
+    """eps_k = sum_i W_ki V_i / (sum_i W_ki V_i + sum_l W_kl V_l) (Eq. 30 read as the void
+    fraction, MODEL.md 4.1); 1 when nothing is in reach."""
+    total = fluid_sum + grain_sum
+    if total <= 0.0:
+        return 1.0
+    return fluid_sum / total
+
+
+@njit(cache=True, inline="always")
+def suspended_fraction(mobilised_volume, total_volume):
+    """alpha_s,i = sum of V_k over mobilised grains within 2h / sum of V over every particle
+    within 2h (Eq. 17, MODEL.md 4.4)."""
+    if total_volume <= 0.0:
+        return 0.0
+    return mobilised_volume / total_volume
+
+
+def fluid_side_volume(grain_volume: float, slab_thickness: float, dim: int) -> float:
+    """The volume a grain stands for in fluid sums: V_k in 3D, V_k / t per unit depth in 2D
+    (a monolayer in a slab of thickness t, MODEL.md 3)."""
+    return grain_volume / slab_thickness if dim == 2 else grain_volume
