@@ -28,15 +28,16 @@ class Progress:
             self.task = self.bar.add_task("run", total=end_time, t=start_time, info="")
             self.bar.start()
 
-    def line(self, t: float, step: int, dt: float) -> str:
+    def line(self, t: float, step: int, dt: float, detail: str = "") -> str:
         wall = time.perf_counter() - self.start_wall
         done = max(t - self.start_time, 1e-300)
         eta = wall * (self.end_time - t) / done if t > self.start_time else float("nan")
         rate = (step - self.steps0) / wall if wall > 0 and self.steps0 is not None else 0.0
-        return (f"step {step}  dt {dt:.3g} s  wall {wall:.1f} s  ETA {eta:.1f} s  "
+        return (f"step {step}  dt {dt:.3g} s{detail}  wall {wall:.1f} s  ETA {eta:.1f} s  "
                 f"{rate:.1f} steps/s")
 
-    def update(self, t: float, step: int, dt: float) -> None:
+    def update(self, t: float, step: int, dt: float, detail: str = "") -> None:
+        """detail: extra text after the step, e.g. the grain step and the sub-step ratio."""
         if not self.enabled:
             return
         if self.steps0 is None:
@@ -45,10 +46,10 @@ class Progress:
         if self.bar is not None:
             if now - self.last_log > 0.2:
                 self.bar.update(self.task, completed=min(t, self.end_time), t=t,
-                                info=self.line(t, step, dt))
+                                info=self.line(t, step, dt, detail))
                 self.last_log = now
         elif now - self.last_log >= LOG_INTERVAL:
-            print(f"[sphdem] t = {t:.4f} / {self.end_time:g} s  " + self.line(t, step, dt),
+            print(f"[sphdem] t = {t:.4f} / {self.end_time:g} s  " + self.line(t, step, dt, detail),
                   file=sys.stderr, flush=True)
             self.last_log = now
 

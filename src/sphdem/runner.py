@@ -11,6 +11,7 @@ import numpy as np
 import tomli_w
 
 from .analysis.gauges import CASE_GAUGE_NAMES, DIAGNOSTIC_NAMES, case_gauges, channel_profile, diagnostics
+from .analysis.coupled_gauges import COUPLING_DIAGNOSTIC_NAMES, CoupledGauges, coupling_diagnostics
 from .analysis.grain_gauges import GRAIN_DIAGNOSTIC_NAMES, GrainGauges, grain_diagnostics
 from .case.schema import Case, case_from_dict
 from .io.checkpoint import checkpoint_files, latest_valid_checkpoint, read_checkpoint, write_checkpoint
@@ -109,6 +110,9 @@ class Runner:
             CASE_GAUGE_NAMES.get(case.geometry.kind, [])
         if self.grain_gauges is not None:
             self.columns += GRAIN_DIAGNOSTIC_NAMES + self.grain_gauges.names()
+        self.coupled_gauges = CoupledGauges(self.sim) if case.is_coupled else None
+        if self.coupled_gauges is not None:
+            self.columns += COUPLING_DIAGNOSTIC_NAMES + self.coupled_gauges.names()
         self.output_index = 0
         self.next_output = 0.0
         self.next_checkpoint = case.time.checkpoint_interval
@@ -158,6 +162,9 @@ class Runner:
         if self.grain_gauges is not None:
             values.update(grain_diagnostics(self.sim.grains))
             values.update(self.grain_gauges.values(self.sim))
+        if self.coupled_gauges is not None:
+            values.update(coupling_diagnostics(self.sim))
+            values.update(self.coupled_gauges.values(self.sim))
         return values
 
     def write_vtk(self, tag: str) -> None:
@@ -234,12 +241,24 @@ class Runner:
                 / max(time.perf_counter() - self.start_wall, 1e-9) if not self.case.has_fluid
                 else None,
                 "grains": {k: v for k, v in sim.grain_scene.info.items()}})
+        if sim.coupling is not None:
+            c = sim.coupling
+            summary["coupling"] = {
+                "slab_thickness": c.slab if sim.dim == 2 else None,
+                "grain_step_limit": c.grain_step, "last_grain_substeps": c.substeps,
+                "bed_boundary": c.bed_lattice is not None}
         if self.case.geometry.kind == "channel":
             z, u = channel_profile(sim)
             np.savetxt(self.out / "profile.csv", np.column_stack([z, u]), delimiter=",",
                        header="y,u", comments="", fmt="%.10g")
         (self.out / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
         return summary
+
+    def _step_detail(self) -> str:
+        c = self.sim.coupling
+        if c is None:
+            return ""
+        return f" (grains {self.sim.grains.dt:.3g} s x {c.substeps})"
 
     # ---- the loop -----------------------------------------------------------------------
     def _stop_requested(self, *_):
@@ -266,7 +285,7 @@ class Runner:
                 if sim.time >= self.next_checkpoint:
                     self.next_checkpoint += case.time.checkpoint_interval
                     self.write_checkpoint()
-                progress.update(sim.time, sim.step, sim.last_dt)
+                progress.update(sim.time, sim.step, sim.last_dt, self._step_detail())
                 if self._interrupted:
                     self.status = "interrupted"
                     self.message = "stopped by Ctrl-C; continue with --restart"

@@ -81,6 +81,8 @@ def advance(sim) -> float:
         if not (np.isfinite(a_max) and np.isfinite(v_max)):
             sim.fail_non_finite()
         limits = fluid_step_limits(sim.h, sim.case.time.cfl, a_max, v_max, sim.sound_speed, nu_max)
+        if coupling is not None:
+            limits.drag = coupling.step_limit()
         dt = limits.dt
         if dt < sim.case.time.dt_floor:
             sim.fail(f"the time step collapsed to {dt:.3g} s (below time.dt_floor = "
@@ -103,7 +105,12 @@ def advance(sim) -> float:
     if coupling is not None:
         with timers("grains"):
             sim.grains.dt = coupling.plan_substeps(dt)
-            sim.grains.run(coupling.substeps)
+            try:
+                sim.grains.run(coupling.substeps)
+            except ValueError as err:  # a grain flew off: the cell grid cannot hold it
+                sim.check_grains()
+                sim.fail(f"the grain sub-steps failed at t = {sim.time:.6g} s, step "
+                         f"{sim.step}: {err}")
             sim.check_grains()
     sim.time += dt
     sim.step += 1

@@ -17,15 +17,16 @@ class StepLimits:
     force: float
     acoustic: float
     viscous: float
+    drag: float = math.inf  # a coupled step: the drag is held fixed through it
 
     @property
     def dt(self) -> float:
-        return min(self.force, self.acoustic, self.viscous)
+        return min(self.force, self.acoustic, self.viscous, self.drag)
 
     @property
     def limiting(self) -> str:
         return min(("force", self.force), ("acoustic", self.acoustic),
-                   ("viscous", self.viscous), key=lambda p: p[1])[0]
+                   ("viscous", self.viscous), ("drag", self.drag), key=lambda p: p[1])[0]
 
 
 @njit(cache=True, parallel=True)

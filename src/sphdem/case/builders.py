@@ -81,19 +81,27 @@ def tank_scene(case: Case, width, depth, water_bottom, water_top, tank_height,
                  probes={probe_name: probe})
 
 
-def closed_periodic_box(case: Case, width, depth, height) -> Scene:
-    """Water filling a box between a floor and a lid, periodic along x (and y in 3D)."""
+def closed_periodic_box(case: Case, width, depth, height, walls=True) -> Scene:
+    """Water filling a box between a floor and a lid, periodic along x (and y in 3D); without
+    walls, periodic along z too."""
     dim, dx = case.case.dim, case.sph.dx
     thick = case.sph.wall_layers * dx
     depth = depth if dim == 3 else 0.0
     c0 = _c0(case, height)
     fluid = fill_box((0, 0, 0), (width, depth, height), dx, dim)
-    walls = np.vstack([fill_box((0, 0, -thick), (width, depth, 0.0), dx, dim),
-                       fill_box((0, 0, height), (width, depth, height + thick), dx, dim)])
-    parts = _assemble(case, fluid, _hydrostatic_fluid(fluid, height, case, c0), walls)
-    periodic = np.array([True, dim == 3, False])
-    lo = np.array([0.0, 0.0, -thick - dx])
-    hi = np.array([width, depth, height + thick + dx])
+    if walls:
+        boundary = np.vstack([fill_box((0, 0, -thick), (width, depth, 0.0), dx, dim),
+                              fill_box((0, 0, height), (width, depth, height + thick), dx, dim)])
+        rho = _hydrostatic_fluid(fluid, height, case, c0)
+        lo = np.array([0.0, 0.0, -thick - dx])
+        hi = np.array([width, depth, height + thick + dx])
+    else:
+        boundary = np.zeros((0, 3))
+        rho = np.full(len(fluid), case.fluid.rest_density)
+        lo = np.zeros(3)
+        hi = np.array([width, depth, height])
+    parts = _assemble(case, fluid, rho, boundary)
+    periodic = np.array([True, dim == 3, not walls])
     return Scene(parts, lo, hi, periodic, [], height, c0)
 
 

@@ -33,7 +33,7 @@ def settling_grains(case) -> GrainScene:
 
 def hindered_fluid(case):
     g: HinderedSettlingGeometry = case.geometry
-    return closed_periodic_box(case, g.box_width, g.box_depth, g.box_height)
+    return closed_periodic_box(case, g.box_width, g.box_depth, g.box_height, g.walls)
 
 
 def suspension_count(case) -> int:
@@ -77,10 +77,11 @@ def hindered_grains(case) -> GrainScene:
         chosen[:, axis] += rng.uniform(-1.0, 1.0, wanted) * room
     grains = Grains.spheres(chosen, radius, gr.density)
     walls = PlaneWalls()
-    walls.add("floor", (0, 0, 0), (0, 0, 1))
-    walls.add("lid", (0, 0, g.box_height), (0, 0, -1))
+    if g.walls:
+        walls.add("floor", (0, 0, 0), (0, 0, 1))
+        walls.add("lid", (0, 0, g.box_height), (0, 0, -1))
     lo, hi = (0.0, 0.0, 0.0), (g.box_width, depth, g.box_height)
-    system = grain_system(case, grains, walls, lo, hi, periodic=[True, dim == 3, False])
+    system = grain_system(case, grains, walls, lo, hi, periodic=[True, dim == 3, not g.walls])
     return GrainScene(system, {"n_grains": wanted, "volume_fraction": g.volume_fraction})
 
 

@@ -20,6 +20,12 @@ class CouplingSection(Section):
     viscous_term: bool = Field(False, description="V mu_mix lap(u), Eq. 34 (Morris Laplacian)")
     bed_boundary: bool = Field(
         True, description="resting bed grains are a fixed boundary for the fluid (MODEL.md 4.5)")
+    porosity_floor: Annotated[float, Field(gt=0, lt=1, allow_inf_nan=False)] = Field(
+        0.2, description="the local porosity is kept at least this (a kernel sum can overshoot "
+                         "in dense packings; random close packing leaves 0.36)")
+    drag_step_factor: Annotated[float, Field(gt=0, le=1, allow_inf_nan=False)] = Field(
+        0.5, description="the fluid step is at most this x the shortest drag relaxation time "
+                         "rho / zeta, since the drag is held fixed through a step")
 
 
 class SettlingGrainGeometry(Section):
@@ -45,6 +51,8 @@ class HinderedSettlingGeometry(Section):
         0.05, description="phi, grain volume per volume of the slab (2D) or box (3D)")
     suspension_height: Annotated[float, Field(gt=0, le=1, allow_inf_nan=False)] = Field(
         0.75, description="the grains fill the box up to this share of its height")
+    walls: bool = Field(True, description="a floor and a lid; false: periodic along z too, no "
+                                          "wall anywhere (for conservation checks)")
 
 
 class StillWaterBedGeometry(Section):

@@ -20,27 +20,57 @@ class BedLattice:
     dim: int
 
 
-def bed_surface(grain_pos, grain_radius, resting, lattice: BedLattice):
-    """Top (max z + radius) of the resting grains in each lattice column; returns the column
-    indices (n, 2) and their tops (n,)."""
-    dx = lattice.dx
+@dataclass
+class BedSurface:
+    """Top (max z + radius) of the resting grains per lattice column, on a dense grid of
+    columns starting at column index `first`; -inf where no resting grain stands."""
+
+    first: np.ndarray  # (2,) int64 column index of tops[0, 0]
+    tops: np.ndarray  # (nx, ny)
+    lattice: BedLattice
+
+    def column_of(self, pos):
+        dx = self.lattice.dx
+        ix = np.floor((pos[:, 0] - self.lattice.origin[0]) / dx).astype(np.int64)
+        iy = np.floor((pos[:, 1] - self.lattice.origin[1]) / dx).astype(np.int64) \
+            if self.lattice.dim == 3 else np.zeros_like(ix)
+        return ix - self.first[0], iy - self.first[1]
+
+    def top_at(self, pos) -> np.ndarray:
+        """The bed surface above each point (-inf off the bed)."""
+        ix, iy = self.column_of(pos)
+        nx, ny = self.tops.shape
+        inside = (ix >= 0) & (ix < nx) & (iy >= 0) & (iy < ny)
+        out = np.full(len(pos), -np.inf)
+        out[inside] = self.tops[ix[inside], iy[inside]]
+        return out
+
+    def columns(self):
+        """(column indices (n, 2), tops (n,)) of the columns that hold resting grains."""
+        filled = np.argwhere(np.isfinite(self.tops))
+        return filled + self.first[None, :], self.tops[filled[:, 0], filled[:, 1]]
+
+
+def bed_surface(grain_pos, grain_radius, resting, lattice: BedLattice) -> BedSurface:
+    """The surface of the resting grains, column by column."""
     pos = grain_pos[resting]
-    top = pos[:, 2] + grain_radius[resting]
-    ix = np.floor((pos[:, 0] - lattice.origin[0]) / dx).astype(np.int64)
-    iy = np.floor((pos[:, 1] - lattice.origin[1]) / dx).astype(np.int64) if lattice.dim == 3 \
-        else np.zeros_like(ix)
-    if len(ix) == 0:
-        return np.zeros((0, 2), np.int64), np.zeros(0)
-    columns, inverse = np.unique(np.stack([ix, iy], axis=1), axis=0, return_inverse=True)
-    tops = np.full(len(columns), -np.inf)
-    np.maximum.at(tops, inverse.ravel(), top)
-    return columns, tops
+    empty = BedSurface(np.zeros(2, np.int64), np.full((0, 0), -np.inf), lattice)
+    if len(pos) == 0:
+        return empty
+    probe = BedSurface(np.zeros(2, np.int64), empty.tops, lattice)
+    ix, iy = probe.column_of(pos)
+    first = np.array([ix.min(), iy.min()])
+    tops = np.full((ix.max() - first[0] + 1, iy.max() - first[1] + 1), -np.inf)
+    np.maximum.at(tops, (ix - first[0], iy - first[1]), pos[:, 2] + grain_radius[resting])
+    return BedSurface(first, tops, lattice)
 
 
-def bed_boundary_points(columns, tops, lattice: BedLattice):
+def bed_boundary_points(surface: BedSurface):
     """The lattice nodes of the `layers` top levels under each column's surface: a level
     z_ref - (j + 1/2) dx is in the bed when its top face z_ref - j dx lies below the column's top
     plus the tolerance."""
+    lattice = surface.lattice
+    columns, tops = surface.columns()
     dx = lattice.dx
     z_ref = lattice.origin[2]
     first = np.ceil((z_ref - tops - lattice.tolerance) / dx).astype(np.int64)

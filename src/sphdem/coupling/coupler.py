@@ -24,10 +24,12 @@ class Coupling:
         self.slab = section.slab_thickness or sim.case.grains.diameter
         self.fluid_side_scale = 1.0 / self.slab if self.dim == 2 else 1.0
         self.bed_lattice = bed_lattice if section.bed_boundary else None
+        self.surface = None  # of the resting grains, set with the bed boundary particles
         self.cutoff = SUPPORT * sim.h * (1.0 + sim.case.sph.skin)
         self.table = NeighborTable(capacity=32)
         self.grain_step = sim.grains.dt  # the grain step of Eq. 35 with its safety factor
         self.substeps = 1
+        self.drag_relaxation = math.inf
         self.built_at_resort = -1
         n = len(grains)
         self.force = np.zeros((n, 3))
@@ -63,8 +65,8 @@ class Coupling:
         p = self.sim.particles
         p.remove(p.kind != BED_WALL)
         g = self.sim.grains.grains
-        columns, tops = bed_surface(g.pos, g.radius, self.resting(), self.bed_lattice)
-        pts = bed_boundary_points(columns, tops, self.bed_lattice)
+        self.surface = bed_surface(g.pos, g.radius, self.resting(), self.bed_lattice)
+        pts = bed_boundary_points(self.surface)
         if len(pts):
             rho0 = self.sim.case.fluid.rest_density
             new = SphParticles.from_arrays(pts, np.zeros_like(pts), np.full(len(pts), rho0),
@@ -116,14 +118,13 @@ class Coupling:
         grain_solid_sums(g.pos, volume_fs, self.exposed, order, cell_start, grid.origin,
                          grid.cell_size, grid.shape, grid.box_length, prm, self.grain_sum)
         s = self.section
-        grain_fluid_forces(g.vel, g.radius, g.volume, g.kind == FREE_GRAIN, self.fluid_sum,
-                           self.grain_sum, self.u_bar, self.rho_bar, self.mu_bar, self.grad_p,
-                           self.laplacian_u, s.drag, s.buoyancy, s.viscous_term, self.porosity,
-                           self.slip, self.force)
+        self.drag_relaxation = grain_fluid_forces(
+            g.vel, g.radius, g.volume, g.mass, self.fluid_sum,
+            self.grain_sum, self.u_bar, self.rho_bar, self.mu_bar, self.grad_p, self.laplacian_u,
+            s.drag, s.buoyancy, s.viscous_term, s.porosity_floor, self.porosity, self.slip,
+            self.force)
         self.update_mobilised()
-        # resting bed grains belong to the fixed boundary: their reaction goes to it, not to the
-        # fluid, which already meets them as bed boundary particles (MODEL.md 4.5)
-        returns = self.mobilised if self.bed_lattice is not None else self.exposed
+        returns = self.returns_to_fluid()
         if len(self.fluid_acc) != len(p):
             self.fluid_acc = np.zeros((len(p), 3))
         spread_reaction(g.pos, self.force, self.fluid_side_scale, returns, p.pos, p.rho, p.mass,
@@ -134,6 +135,16 @@ class Coupling:
             g.force += self.force - g.external_force
         g.external_force[:] = self.force
         self._suspended_fraction(volume_fs)
+
+    def returns_to_fluid(self) -> np.ndarray:
+        """Grains whose fluid force the fluid receives back (MODEL.md 4.6). With the bed
+        boundary, grains whose centre lies under the surface of the resting grains belong to
+        the fixed boundary the fluid meets there (4.5): their reaction goes to it. Only grains
+        above it, in the water, exchange momentum with the fluid particles."""
+        if self.bed_lattice is None or self.surface is None:
+            return self.exposed
+        return self.exposed & (self.sim.grains.grains.pos[:, 2] > self.surface.top_at(
+            self.sim.grains.grains.pos))
 
     def _suspended_fraction(self, volume_fs) -> None:
         sim = self.sim
@@ -146,6 +157,10 @@ class Coupling:
         suspended_fraction_field(p.pos, p.rho, p.mass, p.kind, sim.nbr.table, sim.nbr.counts,
                                  sim.box, sim.sph_params, grains_all, grains_mobilised,
                                  p.sediment_fraction)
+
+    def step_limit(self) -> float:
+        """The fluid step holds the drag fixed: at most drag_step_factor x rho / zeta."""
+        return self.section.drag_step_factor * self.drag_relaxation
 
     def plan_substeps(self, fluid_dt: float) -> float:
         """n = ceil(dt_f / dt_s) grain sub-steps of dt_f / n per fluid step (MODEL.md 5); when the

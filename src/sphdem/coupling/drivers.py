@@ -13,10 +13,14 @@ from numba import njit, prange
 from ..neighbors import _cell_coordinate, minimum_image
 from ..sph.kernels import SUPPORT, kernel_gradient_factor, kernel_value
 from ..state import FLUID
-from .laws import gidaspow_exchange, local_porosity, suspended_fraction
+from .laws import drag_relaxation_time, gidaspow_exchange, local_porosity, suspended_fraction
 
 #: a pivot below this share of the largest one makes the linear pressure fit singular
 FIT_PIVOT_TOLERANCE = 1e-9
+#: weight of the hydrostatic prior in the pressure fit, against a full support's weight (1):
+#: negligible for a grain well inside the water (it shifts the fitted gradient by ~0.3%), it
+#: holds the fit of a grain that sees only a few fluid particles at the edge of its support
+HYDROSTATIC_PRIOR_WEIGHT = 1e-3
 
 
 @njit(cache=True)
@@ -58,9 +62,12 @@ def grain_fluid_fields(gpos, fpos, fvel, frho, fmass, fpressure, fviscosity, fki
                        fluid_neighbours):
     """At each grain k, from the fluid particles i within 2h (weights W_ki V_i, V_i = m_i/rho_i):
     sum_i W_ki V_i, the averaged velocity u_bar (Eq. 30), density and mixed viscosity, the
-    pressure gradient of a weighted linear least-squares fit P ~ P_k + g.(x_i - x_k) (exact for a
+    pressure gradient of a weighted linear least-squares fit P ~ P_k + G.(x_i - x_k) (exact for a
     linear field, also where the support is cut by the bed or a free surface), and the Morris
-    Laplacian of the fluid velocity, sum_i 2 V_i (u_bar_k - u_i) F_ki (Eq. 34)."""
+    Laplacian of the fluid velocity, sum_i 2 V_i (u_bar_k - u_i) F_ki (Eq. 34). The fit carries
+    a weak prior G = rho_bar g (HYDROSTATIC_PRIOR_WEIGHT), so that a grain seen by a handful of
+    fluid particles at the edge of its support gets the hydrostatic gradient, not an
+    extrapolation of their pressure noise."""
     h = prm.h
     axes = np.array([0, 2, 1])  # 2D fits x and z only
     n_fit = dim + 1
@@ -113,6 +120,10 @@ def grain_fluid_fields(gpos, fpos, fvel, frho, fmass, fpressure, fviscosity, fki
         u_bar[k, 2] = svz / s_w
         rho_bar[k] = s_rho / s_w
         mu_bar[k] = s_mu / s_w
+        gravity = (prm.gx, prm.gz, prm.gy)  # in the order of the fit's slots
+        for slot in range(1, n_fit):
+            a[slot, slot] += HYDROSTATIC_PRIOR_WEIGHT
+            b[slot] += HYDROSTATIC_PRIOR_WEIGHT * rho_bar[k] * gravity[slot - 1] * h
         fitted = found >= n_fit and _solve_in_place(a, b, n_fit)
         p_k = b[0] if fitted else s_p / s_w
         for m in range(counts[k]):
@@ -190,32 +201,36 @@ def grain_solid_sums(gpos, fluid_side_volume, needed, order, cell_start, origin,
 
 
 @njit(cache=True, parallel=True)
-def grain_fluid_forces(gvel, gradius, gvolume, gkind_free, fluid_sum, grain_sum, u_bar, rho_bar,
-                       mu_bar, grad_p, laplacian_u, use_drag, use_buoyancy, use_viscous,
-                       porosity, reynolds_slip, force):
+def grain_fluid_forces(gvel, gradius, gvolume, gmass, fluid_sum, grain_sum, u_bar,
+                       rho_bar, mu_bar, grad_p, laplacian_u, use_drag, use_buoyancy, use_viscous,
+                       porosity_floor, porosity, slip_speed, force):
     """F_k = F_d + F_b (+ the viscous term): F_d = V_k zeta (u_bar - u_k) (Eqs. 28-32),
     F_b = -V_k grad P (Eq. 33), F_v = V_k mu_mix lap(u) (Eq. 34, switchable). No fluid in the
-    support: no fluid force. porosity[k] and reynolds_slip[k] (= |u_bar - u_k|) are kept for
-    the outputs."""
+    support: no fluid force. Fixed grains get theirs too (the force on an obstacle); they just
+    do not move. porosity[k] and slip_speed[k] (= |u_bar - u_k|) are kept for the outputs;
+    returns the shortest drag relaxation time, min(rho_s, rho_f) / zeta, for the step."""
+    shortest = math.inf
     for k in prange(gvel.shape[0]):
         for ax in range(3):
             force[k, ax] = 0.0
-        eps = local_porosity(fluid_sum[k], grain_sum[k])
+        eps = local_porosity(grain_sum[k], porosity_floor)
         porosity[k] = eps
-        reynolds_slip[k] = 0.0
-        if fluid_sum[k] <= 0.0 or not gkind_free[k]:
+        slip_speed[k] = 0.0
+        if fluid_sum[k] <= 0.0:
             continue
         volume = gvolume[k]
         sx = u_bar[k, 0] - gvel[k, 0]
         sy = u_bar[k, 1] - gvel[k, 1]
         sz = u_bar[k, 2] - gvel[k, 2]
         slip = math.sqrt(sx * sx + sy * sy + sz * sz)
-        reynolds_slip[k] = slip
+        slip_speed[k] = slip
         if use_drag:
             zeta = gidaspow_exchange(eps, slip, 2.0 * gradius[k], rho_bar[k], mu_bar[k])
             force[k, 0] += volume * zeta * sx
             force[k, 1] += volume * zeta * sy
             force[k, 2] += volume * zeta * sz
+            lighter = min(gmass[k] / volume, rho_bar[k])
+            shortest = min(shortest, drag_relaxation_time(lighter, zeta))
         if use_buoyancy:
             force[k, 0] -= volume * grad_p[k, 0]
             force[k, 1] -= volume * grad_p[k, 1]
@@ -224,6 +239,7 @@ def grain_fluid_forces(gvel, gradius, gvolume, gkind_free, fluid_sum, grain_sum,
             force[k, 0] += volume * mu_bar[k] * laplacian_u[k, 0]
             force[k, 1] += volume * mu_bar[k] * laplacian_u[k, 1]
             force[k, 2] += volume * mu_bar[k] * laplacian_u[k, 2]
+    return shortest
 
 
 @njit(cache=True)

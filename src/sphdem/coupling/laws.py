@@ -10,8 +10,8 @@ NEWTON_REYNOLDS = 1000.0
 NEWTON_DRAG_COEFFICIENT = 0.42
 #: porosity at which Gidaspow's model switches from Ergun to Wen-Yu (Eq. 28)
 GIDASPOW_SWITCH = 0.8
-#: steepness of the arctan blend between the two branches (Lu Huilin & Gidaspow 2003: 150 x 1.75)
-BLEND_STEEPNESS = 262.5
+#: the two branches are blended over eps in 0.8 -/+ this (docs/model.md gives the bound it keeps)
+BLEND_HALF_WIDTH = 0.02
 #: Wen & Yu (1966) porosity exponent
 WEN_YU_EXPONENT = -1.65
 
@@ -61,10 +61,16 @@ def wen_yu_exchange(porosity, slip_speed, diameter, density, viscosity):
 
 @njit(cache=True, inline="always")
 def ergun_share(porosity):
-    """Weight of the Ergun branch, 1/2 - arctan(262.5 (eps - 0.8))/pi (Lu Huilin & Gidaspow
-    2003): Ergun below 0.8 and Wen-Yu above, joined smoothly so that a grain crossing eps = 0.8
-    feels no jump (docs/model.md states the bound)."""
-    return 0.5 - math.atan(BLEND_STEEPNESS * (porosity - GIDASPOW_SWITCH)) / math.pi
+    """Weight of the Ergun branch: 1 below 0.8 - w, 0 above 0.8 + w, and the smoothstep
+    1 - (3 t^2 - 2 t^3), t = (eps - 0.8 + w) / 2w, between (w = BLEND_HALF_WIDTH). Each branch
+    holds exactly outside the window, and a grain crossing eps = 0.8 feels no jump
+    (docs/model.md states the bound)."""
+    t = (porosity - GIDASPOW_SWITCH + BLEND_HALF_WIDTH) / (2.0 * BLEND_HALF_WIDTH)
+    if t <= 0.0:
+        return 1.0
+    if t >= 1.0:
+        return 0.0
+    return 1.0 - t * t * (3.0 - 2.0 * t)
 
 
 @njit(cache=True)
@@ -76,13 +82,20 @@ def gidaspow_exchange(porosity, slip_speed, diameter, density, viscosity):
 
 
 @njit(cache=True, inline="always")
-def local_porosity(fluid_sum, grain_sum):
-    """eps_k = sum_i W_ki V_i / (sum_i W_ki V_i + sum_l W_kl V_l) (Eq. 30 read as the void
-    fraction, MODEL.md 4.1); 1 when nothing is in reach."""
-    total = fluid_sum + grain_sum
-    if total <= 0.0:
-        return 1.0
-    return fluid_sum / total
+def local_porosity(grain_sum, floor):
+    """eps_k = 1 - sum_{l != k} W_kl V_l, the void fraction around grain k (Eq. 30 read as the
+    void fraction; docs/model.md says why the grain sum is taken against the kernel's full
+    volume rather than against the fluid sum of MODEL.md 4.1). Kept at least `floor`."""
+    return max(1.0 - grain_sum, floor)
+
+
+@njit(cache=True, inline="always")
+def drag_relaxation_time(density, exchange):
+    """tau = rho / zeta: the time in which the drag F_d = V zeta du brings a body of density rho
+    to the fluid's speed (used for the step limit of a drag held fixed through a step)."""
+    if exchange <= 0.0:
+        return math.inf
+    return density / exchange
 
 
 @njit(cache=True, inline="always")

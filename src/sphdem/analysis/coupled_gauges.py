@@ -1,0 +1,64 @@
+"""Gauges of the coupled cases written to series.csv: the coupling's own diagnostics (steps,
+mobilised grains, alpha_s) and each coupled case's gauges."""
+import numpy as np
+
+from ..state import FLUID, FREE_GRAIN
+from .gauges import probe_pressure
+
+COUPLING_DIAGNOSTIC_NAMES = ["dt_fluid", "dt_grain", "grain_substeps", "mobilised_grains",
+                             "exposed_grains", "max_sediment_fraction"]
+
+
+def coupling_diagnostics(sim) -> dict:
+    c = sim.coupling
+    p = sim.particles
+    fluid = p.kind == FLUID
+    return {"dt_fluid": sim.last_dt, "dt_grain": sim.grains.dt, "grain_substeps": c.substeps,
+            "mobilised_grains": int(c.mobilised.sum()), "exposed_grains": int(c.exposed.sum()),
+            "max_sediment_fraction": float(p.sediment_fraction[fluid].max(initial=0.0))}
+
+
+class CoupledGauges:
+    """Each coupled case's own gauges; the grains' start positions are kept for displacements."""
+
+    def __init__(self, sim):
+        self.kind = sim.case.geometry.kind
+        g = sim.grains.grains
+        self.start = {int(pid): pos.copy() for pid, pos in zip(g.pid, g.pos)}
+
+    def names(self) -> list:
+        return COUPLED_CASE_GAUGES.get(self.kind, [])
+
+    def values(self, sim) -> dict:
+        c = sim.coupling
+        g = sim.grains.grains
+        free = g.kind == FREE_GRAIN
+        if self.kind == "settling-grain":
+            return {"grain_z": float(g.pos[0, 2]), "grain_vz": float(g.vel[0, 2]),
+                    "grain_slip_vz": float(g.vel[0, 2] - c.u_bar[0, 2]),
+                    "grain_porosity": float(c.porosity[0])}
+        if self.kind == "hindered-settling":
+            return {"mean_grain_vz": float(g.vel[free, 2].mean()),
+                    "mean_fluid_vz_at_grains": float(c.u_bar[free, 2].mean()),
+                    "mean_slip_vz": float((g.vel[free, 2] - c.u_bar[free, 2]).mean()),
+                    "mean_porosity": float(c.porosity[free].mean())}
+        if self.kind == "still-water-bed":
+            p = sim.particles
+            fluid = p.kind == FLUID
+            speed = np.sqrt(np.einsum("ij,ij->i", p.vel[fluid], p.vel[fluid]))
+            start = np.array([self.start[int(pid)] for pid in g.pid])
+            moved = np.sqrt(((g.pos - start) ** 2).sum(axis=1))
+            bed_top = sim.case.geometry.bed_height
+            return {"u_max": float(speed.max(initial=0.0)),
+                    "grain_disp_max": float(moved[free].max(initial=0.0)),
+                    "p_bed": probe_pressure(sim, sim.scene.probes["p_bed"]),
+                    "fluid_depth_into_bed": float(bed_top - p.pos[fluid, 2].min())}
+        return {}
+
+
+COUPLED_CASE_GAUGES = {
+    "settling-grain": ["grain_z", "grain_vz", "grain_slip_vz", "grain_porosity"],
+    "hindered-settling": ["mean_grain_vz", "mean_fluid_vz_at_grains", "mean_slip_vz",
+                          "mean_porosity"],
+    "still-water-bed": ["u_max", "grain_disp_max", "p_bed", "fluid_depth_into_bed"],
+}

@@ -1,0 +1,169 @@
+"""Unit checks of the coupling's laws and loops against exact values (issue 4)."""
+import math
+
+import numpy as np
+import pytest
+
+from sphdem.coupling.drivers import (grain_fluid_fields, grain_solid_sums, grain_volume_near_fluid,
+                                     suspended_fraction_field)
+from sphdem.coupling.laws import (BLEND_HALF_WIDTH, GIDASPOW_SWITCH, drag_coefficient, ergun_exchange,
+                                  gidaspow_exchange, local_porosity, wen_yu_exchange)
+from sphdem.neighbors import NeighborTable, cell_ids, counting_sort, make_grid
+from sphdem.sph.kernels import CUBIC_SPLINE, kernel_normalisation, kernel_value
+from sphdem.sph.params import SphParams
+from sphdem.sph.rheology import MIXTURE_FRACTION_LIMIT, mixed_viscosity
+from sphdem.state import FLUID
+
+RHO, MU, D = 1000.0, 1.0e-3, 0.85e-3
+
+
+def params(h, dim, g=(0.0, 0.0, -9.81)):
+    return SphParams(kernel_id=CUBIC_SPLINE, h=h, alpha_d=kernel_normalisation(CUBIC_SPLINE, h, dim),
+                     rest_density=RHO, stiffness_b=1.0, eos_exponent=7.0, sound_speed=1.0,
+                     background_pressure=0.0, diffusion_form=0, delta=0.0, artificial_alpha=0.0,
+                     viscous_operator=1, gx=g[0], gy=g[1], gz=g[2])
+
+
+@pytest.mark.parametrize("reynolds", [0.1, 1.0, 10.0, 100.0, 999.0])
+def test_lone_grain_drag_is_the_single_sphere_law(reynolds):
+    """eps = 1: V zeta |du| = 1/2 rho Cd (pi d^2/4) |du|^2 with Cd of Schiller-Naumann."""
+    slip = reynolds * MU / (RHO * D)
+    volume = math.pi * D**3 / 6
+    drag = volume * wen_yu_exchange(1.0, slip, D, RHO, MU) * slip
+    expected = 0.5 * RHO * drag_coefficient(reynolds) * math.pi * D**2 / 4 * slip**2
+    assert drag == pytest.approx(expected, rel=1e-12)
+    assert gidaspow_exchange(1.0, slip, D, RHO, MU) == wen_yu_exchange(1.0, slip, D, RHO, MU)
+
+
+def test_drag_coefficient_regimes():
+    assert drag_coefficient(1.0) == pytest.approx(24.0 * 1.15)
+    assert drag_coefficient(2000.0) == 0.42
+
+
+@pytest.mark.parametrize("slip", [1e-4, 1e-2, 0.1, 1.0])
+def test_drag_has_no_jump_across_the_switch(slip):
+    """The bound of docs/model.md: across eps = 0.8, zeta changes by less than 1% for a porosity
+    step of 1e-4 (a grain crossing the switch feels no jump), and far from it each branch holds."""
+    eps = np.arange(0.70, 0.90, 1e-4)
+    zeta = np.array([gidaspow_exchange(e, slip, D, RHO, MU) for e in eps])
+    assert np.max(np.abs(np.diff(zeta)) / zeta[:-1]) < 0.01
+    below, above = GIDASPOW_SWITCH - BLEND_HALF_WIDTH, GIDASPOW_SWITCH + BLEND_HALF_WIDTH
+    assert gidaspow_exchange(below, slip, D, RHO, MU) == ergun_exchange(below, slip, D, RHO, MU)
+    assert gidaspow_exchange(above, slip, D, RHO, MU) == wen_yu_exchange(above, slip, D, RHO, MU)
+
+
+def test_mixed_viscosity_at_the_switch():
+    """Eq. 16: mu_mix = mu exp(2.5 a / (1 - 39 a/64)) up to a = 0.3, mu above."""
+    mu = 2.0e-3
+    a = MIXTURE_FRACTION_LIMIT
+    assert mixed_viscosity(mu, a) == pytest.approx(mu * math.exp(2.5 * a / (1 - 39 * a / 64)),
+                                                   rel=1e-14)
+    assert mixed_viscosity(mu, 0.1) == pytest.approx(mu * math.exp(0.25 / (1 - 3.9 / 64)), rel=1e-14)
+    assert mixed_viscosity(mu, a + 1e-9) == mu
+    assert mixed_viscosity(mu, 0.0) == mu
+
+
+def _table(query, target, cutoff, dim):
+    lo, hi = np.full(3, -1.0), np.full(3, 1.0)
+    grid = make_grid(target, cutoff, lo, hi, np.zeros(3, bool), dim)
+    ids = cell_ids(target, grid.origin, grid.cell_size, grid.shape, grid.box_length)
+    order, start = counting_sort(ids, grid.count)
+    table = NeighborTable()
+    table.build(query, target, grid, order, start, cutoff, exclude_self=False)
+    return table, grid, order, start
+
+
+def test_suspended_fraction_of_a_hand_made_arrangement():
+    """Eq. 17 at fluid particle 0: mobilised grain volume within 2h over the fluid and grain
+    volume within 2h, counted by hand."""
+    h, dim = 0.01, 2
+    prm = params(h, dim)
+    fluid = np.array([[0.0, 0, 0], [0.012, 0, 0], [0.0, 0, 0.015], [0.05, 0, 0]])
+    rho = np.full(4, RHO)
+    mass = np.array([0.1, 0.12, 0.09, 0.1])  # volumes 1e-4, 1.2e-4, 0.9e-4 m^2 (per unit depth)
+    grains = np.array([[0.005, 0, 0.0], [0.0, 0, -0.019], [0.0, 0, 0.021], [0.011, 0, 0.011]])
+    grain_volume = np.array([2e-6, 3e-6, 5e-6, 7e-6])
+    mobilised = np.array([True, False, True, True])
+    kind = np.full(4, FLUID, dtype=np.int8)
+    gf, *_ = _table(grains, fluid, 2 * h, dim)
+    ff, *_ = _table(fluid, fluid, 2 * h, dim)
+    # the fluid's own table must not hold the particle itself
+    ff_table = ff.table.copy()
+    ff_counts = ff.counts.copy()
+    for i in range(4):
+        row = [j for j in ff_table[i, :ff_counts[i]] if j != i]
+        ff_counts[i] = len(row)
+        ff_table[i, :len(row)] = row
+    all_v, mob_v, alpha = np.zeros(4), np.zeros(4), np.zeros(4)
+    grain_volume_near_fluid(grains, grain_volume, mobilised, fluid, kind, gf.table, gf.counts,
+                            np.zeros(3), prm, all_v, mob_v)
+    suspended_fraction_field(fluid, rho, mass, kind, ff_table, ff_counts, np.zeros(3), prm,
+                             all_v, mob_v, alpha)
+    # particle 0 reaches fluid 1 (0.012) and 2 (0.015) and grains 0, 1, 3 (0.019 < 0.02,
+    # 0.0156); grain 2 at 0.021 is out; grain 1 is not mobilised
+    fluid_v = (0.1 + 0.12 + 0.09) / RHO
+    expected = (2e-6 + 7e-6) / (fluid_v + 2e-6 + 3e-6 + 7e-6)
+    assert alpha[0] == pytest.approx(expected, rel=1e-14)
+    assert alpha[3] == 0.0  # alone: no grain within 2h
+
+
+def test_porosity_of_a_hexagonal_monolayer():
+    """eps = 1 - sum_{l != k} W V_l / t at the centre of a hexagonal monolayer of touching
+    spheres equals the brute-force sum, and comes near the monolayer's 1 - pi/(3 sqrt 3)."""
+    d, dim = 1e-3, 2
+    h = 3 * d
+    prm = params(h, dim)
+    rows = []
+    for j in range(-12, 13):
+        for i in range(-12, 13):
+            rows.append([(i + 0.5 * (j % 2)) * d, 0.0, j * d * math.sqrt(3) / 2])
+    pos = np.array(rows)
+    volume = np.full(len(pos), math.pi * d**3 / 6 / d)  # per unit depth, slab t = d
+    table, grid, order, start = _table(pos, pos, 2 * h, dim)
+    grid = make_grid(pos, 2 * h, np.full(3, -1.0), np.full(3, 1.0), np.zeros(3, bool), dim)
+    ids = cell_ids(pos, grid.origin, grid.cell_size, grid.shape, grid.box_length)
+    order, start = counting_sort(ids, grid.count)
+    sums = np.zeros(len(pos))
+    grain_solid_sums(pos, volume, np.ones(len(pos), bool), order, start, grid.origin,
+                     grid.cell_size, grid.shape, grid.box_length, prm, sums)
+    centre = int(np.argmin(np.linalg.norm(pos, axis=1)))
+    r = np.linalg.norm(pos - pos[centre], axis=1)
+    brute = sum(kernel_value(CUBIC_SPLINE, q, prm.alpha_d) * v
+                for q, v in zip(r / h, volume) if 0 < q < 2)
+    assert sums[centre] == pytest.approx(brute, rel=1e-12)
+    eps = local_porosity(sums[centre], 0.2)
+    assert eps == pytest.approx(1 - math.pi / (3 * math.sqrt(3)), abs=0.05)
+    assert local_porosity(0.0, 0.2) == 1.0
+    assert local_porosity(0.95, 0.2) == 0.2
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_pressure_fit_is_exact_for_the_hydrostatic_field_and_close_for_any_linear_one(dim):
+    """The gradient at a grain from scattered fluid, also with the support cut in half (a grain
+    at a bed): exact for P = P0 + rho g.x, within 1% for another linear field."""
+    rng = np.random.default_rng(3)
+    h = 0.01
+    g = (0.0, 0.0, -9.81)
+    prm = params(h, dim, g)
+    n = 400 if dim == 2 else 3000
+    pts = rng.uniform(-2.2 * h, 2.2 * h, (n, 3))
+    if dim == 2:
+        pts[:, 1] = 0.0
+    pts = pts[pts[:, 2] > 0.0]  # only water above the grain, as at the bed
+    grain = np.zeros((1, 3))
+    volume = (4.4 * h) ** dim / n
+    mass = np.full(len(pts), RHO * volume)
+    rho = np.full(len(pts), RHO)
+    kind = np.zeros(len(pts), np.int8)
+    table, *_ = _table(grain, pts, 2 * h, dim)
+    for gradient, tol in (((0.0, 0.0, -RHO * 9.81), 1e-9), ((300.0, 40.0, -7000.0), 0.01)):
+        grad = np.array(gradient)
+        if dim == 2:
+            grad[1] = 0.0
+        pressure = 500.0 + pts @ grad
+        out = [np.zeros(1), np.zeros((1, 3)), np.zeros(1), np.zeros(1), np.zeros((1, 3)),
+               np.zeros((1, 3)), np.zeros(1, np.int64)]
+        grain_fluid_fields(grain, pts, np.zeros_like(pts), rho, mass, pressure, np.full(len(pts), MU),
+                           kind, table.table, table.counts, np.zeros(3), prm, dim, *out)
+        fitted = out[4][0]
+        assert np.linalg.norm(fitted - grad) <= tol * np.linalg.norm(grad)

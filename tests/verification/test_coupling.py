@@ -1,0 +1,141 @@
+"""Verification of the fluid-grain coupling (issue 4): each test asserts a number against an
+analytic solution or a conservation law."""
+import math
+
+import numpy as np
+import pytest
+
+from sphdem.case.schema import load_case
+from sphdem.simulation import Simulation
+from sphdem.state import FIXED_GRAIN, FLUID
+
+GRAVITY = 9.81
+WATER = 1000.0
+
+
+def schiller_naumann_terminal_velocity(d, mu, rho_s, rho_f=WATER, g=GRAVITY):
+    """Solve (rho_s - rho_f) g pi d^3/6 = 1/2 rho_f Cd(Re) pi d^2/4 u^2 by bisection, with
+    Cd = 24/Re (1 + 0.15 Re^0.687) (Re <= 1000) or 0.42 (ANALYTIC.md)."""
+    def excess(u):
+        re = rho_f * u * d / mu
+        cd = 24.0 / re * (1.0 + 0.15 * re**0.687) if re <= 1000.0 else 0.42
+        return (rho_s - rho_f) * g * d / 6.0 - 0.5 * rho_f * cd * u * u / 4.0
+    lo, hi = 1e-12, 100.0
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if excess(mid) > 0 else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+def settling_case(dim, d, mu, dx, width, end, density=2650.0):
+    """A tank `width` wide (rounded to whole particle spacings, so the water is symmetric)."""
+    width = round(width / dx) * dx
+    return load_case({
+        "case": {"dim": dim},
+        "geometry": {"kind": "settling-grain", "tank_width": width, "tank_depth": width,
+                     "water_height": 1.6 * width, "release_height": 1.35 * width},
+        "grains": {"diameter": d, "density": density}, "fluid": {"viscosity": mu},
+        "sph": {"dx": dx, "viscous_operator": "morris"}, "time": {"end": end}})
+
+
+def run_until(sim, end):
+    while sim.time < end:
+        sim.advance()
+
+
+# (d, mu, h/d): particle Reynolds numbers near 0.5, 10 and 100 at terminal velocity
+SETTLING = {"Re0.5": (0.1e-3, 1.3e-3), "Re10": (0.4e-3, 2.0e-3), "Re100": (0.85e-3, 1.0e-3)}
+
+
+def _settle(dim, label):
+    d, mu = SETTLING[label]
+    u_t = schiller_naumann_terminal_velocity(d, mu, 2650.0)
+    relax = u_t / (GRAVITY * 1650.0 / 2650.0)  # the time to reach u_t at the initial acceleration
+    spacing = 3.0 * d if dim == 2 else 2.0 * d
+    width = (30 if dim == 2 else 14) * d
+    sim = Simulation(settling_case(dim, d, mu, spacing, width, 1.0))
+    run_until(sim, 8.0 * relax)
+    g = sim.grains.grains
+    slip = float(sim.coupling.u_bar[0, 2] - g.vel[0, 2])
+    return sim, u_t, slip, float(-g.vel[0, 2]), WATER * u_t * d / mu
+
+
+@pytest.mark.parametrize("label", list(SETTLING))
+def test_terminal_velocity_2d(label):
+    """A grain's settling velocity relative to the water around it reaches the
+    Schiller-Naumann terminal velocity within 3% (2D; docs/validation.md explains why the
+    velocity against the far water is not asserted in 2D at low Re)."""
+    sim, u_t, slip, speed, reynolds = _settle(2, label)
+    assert slip == pytest.approx(u_t, rel=0.03), (label, reynolds, slip, u_t, speed)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("label", list(SETTLING))
+def test_terminal_velocity_3d(label):
+    """3D: both the slip and the velocity against the still far water reach u_t within 3%."""
+    sim, u_t, slip, speed, reynolds = _settle(3, label)
+    assert slip == pytest.approx(u_t, rel=0.03), (label, reynolds, slip, u_t, speed)
+    assert speed == pytest.approx(u_t, rel=0.03), (label, reynolds, slip, u_t, speed)
+
+
+@pytest.mark.parametrize("dim", [2, pytest.param(3, marks=pytest.mark.slow)])
+def test_buoyancy_on_a_fixed_grain_is_archimedes(dim):
+    """The fluid force on a fixed grain at depth in still water is rho g V within 2%, averaged
+    over the slow pressure oscillation of the small tank (about +/-4% in 3D)."""
+    d = 0.85e-3
+    case = settling_case(dim, d, 1e-3, 2.5 * d, (30 if dim == 2 else 20) * d, 1.0)
+    sim = Simulation(case)
+    g = sim.grains.grains
+    g.kind[0] = FIXED_GRAIN
+    run_until(sim, 0.01)  # past the first start-up pressure wave
+    forces = []
+    while sim.time < 0.1:
+        sim.advance()
+        forces.append(sim.coupling.force[0, 2])
+    expected = WATER * GRAVITY * math.pi * d**3 / 6.0
+    assert np.mean(forces) == pytest.approx(expected, rel=0.02)
+
+
+def test_neutrally_buoyant_grain_stays_put():
+    """A grain as dense as the water drifts less than 0.05 d in 1 s (2D)."""
+    d = 0.85e-3
+    sim = Simulation(settling_case(2, d, 1e-3, 2.55e-3, 0.025, 1.0, density=WATER))
+    start = sim.grains.grains.pos[0].copy()
+    run_until(sim, 1.0)
+    drift = float(np.linalg.norm(sim.grains.grains.pos[0] - start))
+    assert drift < 0.05 * d, drift
+
+
+def periodic_suspension(dim):
+    return load_case({
+        "case": {"dim": dim}, "gravity": {"z": 0.0},
+        "geometry": {"kind": "hindered-settling", "box_width": 0.006, "box_depth": 0.006,
+                     "box_height": 0.006, "volume_fraction": 0.1, "suspension_height": 1.0,
+                     "walls": False},
+        "grains": {"diameter": 0.3e-3}, "fluid": {"sound_speed": 2.0},
+        "sph": {"dx": 0.5e-3, "viscous_operator": "morris"}, "time": {"end": 1.0}})
+
+
+@pytest.mark.parametrize("dim", [2, pytest.param(3, marks=pytest.mark.slow)])
+def test_momentum_is_conserved_with_the_sub_steps(dim):
+    """Gravity off, no wall anywhere (periodic box): fluid plus grains keep their momentum to
+    1e-10 of its scale over 1,000 fluid steps, grain sub-steps and contacts included."""
+    sim = Simulation(periodic_suspension(dim))
+    rng = np.random.default_rng(7)
+    p = sim.particles
+    g = sim.grains.grains
+    axes = [0, 2] if dim == 2 else [0, 1, 2]
+    for a in axes:
+        p.vel[p.kind == FLUID, a] = rng.uniform(-0.02, 0.02, int((p.kind == FLUID).sum()))
+        g.vel[:, a] = rng.uniform(-0.05, 0.05, len(g))
+    start = sim.coupling.total_momentum()
+    scale = float(np.abs(g.mass[:, None] * g.vel).sum() + np.abs(
+        p.mass[:, None] * p.vel).sum() / sim.coupling.fluid_side_scale)
+    substeps = 0
+    for _ in range(1000):
+        sim.advance()
+        substeps += sim.coupling.substeps
+    assert substeps > 1000  # the grains did take sub-steps
+    assert sim.grains.contact_count.sum() > 0 or dim == 3
+    change = np.abs(sim.coupling.total_momentum() - start).max()
+    assert change < 1e-10 * scale, (change, scale)
