@@ -7,7 +7,7 @@ import pytest
 
 from sphdem.case.schema import load_case
 from sphdem.simulation import Simulation
-from sphdem.state import FIXED_GRAIN, FLUID
+from sphdem.state import FIXED_GRAIN, FLUID, FREE_GRAIN
 
 GRAVITY = 9.81
 WATER = 1000.0
@@ -27,7 +27,7 @@ def schiller_naumann_terminal_velocity(d, mu, rho_s, rho_f=WATER, g=GRAVITY):
     return 0.5 * (lo + hi)
 
 
-def settling_case(dim, d, mu, dx, width, end, density=2650.0):
+def settling_case(dim, d, mu, dx, width, end, density=2650.0, h_factor=1.3):
     """A tank `width` wide (rounded to whole particle spacings, so the water is symmetric)."""
     width = round(width / dx) * dx
     return load_case({
@@ -35,7 +35,8 @@ def settling_case(dim, d, mu, dx, width, end, density=2650.0):
         "geometry": {"kind": "settling-grain", "tank_width": width, "tank_depth": width,
                      "water_height": 1.6 * width, "release_height": 1.35 * width},
         "grains": {"diameter": d, "density": density}, "fluid": {"viscosity": mu},
-        "sph": {"dx": dx, "viscous_operator": "morris"}, "time": {"end": end}})
+        "sph": {"dx": dx, "h_factor": h_factor, "viscous_operator": "morris"},
+        "time": {"end": end}})
 
 
 def run_until(sim, end):
@@ -97,12 +98,21 @@ def test_buoyancy_on_a_fixed_grain_is_archimedes(dim):
 
 
 def test_neutrally_buoyant_grain_stays_put():
-    """A grain as dense as the water drifts less than 0.05 d in 1 s (2D)."""
+    """A grain as dense as the water, released in still water, drifts less than 0.05 d in 1 s
+    (2D). The water is made still first: the grain is held while the start-up waves of the
+    tank die out (0.3 s), with the artificial viscosity alpha = 0.02 of DualSPHysics' cases and
+    h = 1.2 dx, which keep the still water's own particles within 0.1 d over the second."""
     d = 0.85e-3
-    sim = Simulation(settling_case(2, d, 1e-3, 2.55e-3, 0.025, 1.0, density=WATER))
-    start = sim.grains.grains.pos[0].copy()
-    run_until(sim, 1.0)
-    drift = float(np.linalg.norm(sim.grains.grains.pos[0] - start))
+    case = settling_case(2, d, 1e-3, 2.55e-3, 0.025, 1.0, density=WATER, h_factor=1.2)
+    case.sph.artificial_viscosity = 0.02
+    sim = Simulation(case)
+    g = sim.grains.grains
+    g.kind[0] = FIXED_GRAIN
+    run_until(sim, 0.3)
+    g.kind[0] = FREE_GRAIN
+    start = g.pos[0].copy()
+    run_until(sim, 1.3)
+    drift = float(np.linalg.norm(g.pos[0] - start))
     assert drift < 0.05 * d, drift
 
 
@@ -112,7 +122,7 @@ def periodic_suspension(dim):
         "geometry": {"kind": "hindered-settling", "box_width": 0.006, "box_depth": 0.006,
                      "box_height": 0.006, "volume_fraction": 0.1, "suspension_height": 1.0,
                      "walls": False},
-        "grains": {"diameter": 0.3e-3}, "fluid": {"sound_speed": 2.0},
+        "grains": {"diameter": 0.3e-3}, "fluid": {"sound_speed": 4.0},
         "sph": {"dx": 0.5e-3, "viscous_operator": "morris"}, "time": {"end": 1.0}})
 
 
@@ -132,10 +142,94 @@ def test_momentum_is_conserved_with_the_sub_steps(dim):
     scale = float(np.abs(g.mass[:, None] * g.vel).sum() + np.abs(
         p.mass[:, None] * p.vel).sum() / sim.coupling.fluid_side_scale)
     substeps = 0
+    contacts = 0
     for _ in range(1000):
         sim.advance()
         substeps += sim.coupling.substeps
+        contacts += int(sim.grains.contact_count.sum())
     assert substeps > 1000  # the grains did take sub-steps
-    assert sim.grains.contact_count.sum() > 0 or dim == 3
+    assert contacts > 0  # ... and collided
     change = np.abs(sim.coupling.total_momentum() - start).max()
     assert change < 1e-10 * scale, (change, scale)
+
+
+def suspension_case(phi, dim=2):
+    return load_case({
+        "case": {"dim": dim},
+        "geometry": {"kind": "hindered-settling", "box_width": 0.012, "box_depth": 0.012,
+                     "box_height": 0.024, "volume_fraction": phi, "suspension_height": 0.9},
+        "grains": {"diameter": 0.3e-3},
+        "sph": {"dx": 1.2e-3, "h_factor": 1.2, "viscous_operator": "morris"},
+        "time": {"end": 1.0}})
+
+
+def closure_slip(porosity, buoyancy_density, viscosity, d, rho_s, rho_f=WATER, g=GRAVITY):
+    """The slip s of the closure's own steady force balance per unit grain volume,
+    zeta(eps, s; mu_mix) s = g (rho_s - rho_b), with rho_b g the buoyancy per unit volume that
+    the mixture's pressure gradient gives; by bisection."""
+    from sphdem.coupling.laws import gidaspow_exchange
+
+    target = g * (rho_s - buoyancy_density)
+    lo, hi = 0.0, 10.0
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if gidaspow_exchange(porosity, mid, d, rho_f, viscosity) * mid < target:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+def measure_suspension(phi, start=0.01, end=0.04):
+    """Time averages over the grains that are free (no contact) and above the floor layer:
+    slip, porosity, mixed viscosity at the grains and the buoyancy density |grad P| / g."""
+    sim = Simulation(suspension_case(phi))
+    g = sim.grains.grains
+    c = sim.coupling
+    run_until(sim, start)
+    samples = []
+    while sim.time < end:
+        sim.advance()
+        free = (sim.grains.contact_count == 0) & (g.pos[:, 2] > 0.1 * 0.024)
+        buoyancy = -(c.grad_p[free, 2] * WATER / c.rho_bar[free]) / GRAVITY
+        samples.append(((c.u_bar[free, 2] - g.vel[free, 2]).mean(), c.porosity[free].mean(),
+                        c.mu_bar[free].mean(), buoyancy.mean(), (-g.vel[free, 2]).mean()))
+    slip, eps, mu, rho_b, speed = np.mean(samples, axis=0)
+    return dict(slip=slip, porosity=eps, viscosity=mu, buoyancy_density=rho_b, speed=speed)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("phi", [0.05, 0.15, 0.3])
+def test_hindered_settling_meets_the_closure_balance(phi):
+    """The mean slip of a settling suspension (2D, closed box) equals the steady slip of the
+    closure's own force balance within 5%: Gidaspow drag at the measured porosity and mixed
+    viscosity against the weight less the buoyancy of the measured mixture pressure gradient.
+    Wen-Yu at phi = 0.05 and 0.15, Ergun at 0.3."""
+    m = measure_suspension(phi)
+    predicted = closure_slip(m["porosity"], m["buoyancy_density"], m["viscosity"], 0.3e-3, 2650.0)
+    assert (m["porosity"] < 0.78) == (phi == 0.3)  # the branch the case is meant to test
+    assert m["slip"] == pytest.approx(predicted, rel=0.05), (m, predicted)
+
+
+@pytest.mark.slow
+def test_still_water_over_a_bed_for_one_second(tmp_path):
+    """The built-in still-water bed (2D), 1 s: fluid speed below 0.01 sqrt(g H), no grain moved
+    by 0.1 d50, bed pressure within 5% of rho g H, and no fluid particle sinks below the bed
+    surface by more than a quarter spacing (the bed boundary holds the water above it)."""
+    import csv
+
+    from sphdem.runner import run_case
+
+    case = load_case("still-water-bed", ["output.vtk=false", "output.progress=false",
+                                          "geometry.tank_width=0.04", "geometry.water_depth=0.04"])
+    run_case(case, tmp_path / "run")
+    rows = list(csv.DictReader(open(tmp_path / "run" / "series.csv")))
+    assert float(rows[-1]["time"]) >= 1.0
+    depth = case.geometry.water_depth
+    rho_gh = WATER * GRAVITY * depth
+    later = rows[1:]  # the first row is written before the first step
+    assert max(float(r["u_max"]) for r in later) < 0.01 * math.sqrt(GRAVITY * depth)
+    assert max(float(r["grain_disp_max"]) for r in later) < 0.1 * case.grains.diameter
+    for r in later:
+        assert float(r["p_bed"]) == pytest.approx(rho_gh, rel=0.05)
+    assert max(float(r["fluid_depth_into_bed"]) for r in later) < 0.25 * case.sph.dx

@@ -121,8 +121,8 @@ class Coupling:
         self.drag_relaxation = grain_fluid_forces(
             g.vel, g.radius, g.volume, g.mass, self.fluid_sum,
             self.grain_sum, self.u_bar, self.rho_bar, self.mu_bar, self.grad_p, self.laplacian_u,
-            s.drag, s.buoyancy, s.viscous_term, s.porosity_floor, self.porosity, self.slip,
-            self.force)
+            s.drag, s.buoyancy, s.viscous_term, s.porosity_floor, prm.rest_density, self.porosity,
+            self.slip, self.force)
         self.update_mobilised()
         returns = self.returns_to_fluid()
         if len(self.fluid_acc) != len(p):

@@ -203,9 +203,11 @@ def grain_solid_sums(gpos, fluid_side_volume, needed, order, cell_start, origin,
 @njit(cache=True, parallel=True)
 def grain_fluid_forces(gvel, gradius, gvolume, gmass, fluid_sum, grain_sum, u_bar,
                        rho_bar, mu_bar, grad_p, laplacian_u, use_drag, use_buoyancy, use_viscous,
-                       porosity_floor, porosity, slip_speed, force):
+                       porosity_floor, rest_density, porosity, slip_speed, force):
     """F_k = F_d + F_b (+ the viscous term): F_d = V_k zeta (u_bar - u_k) (Eqs. 28-32),
-    F_b = -V_k grad P (Eq. 33), F_v = V_k mu_mix lap(u) (Eq. 34, switchable). No fluid in the
+    F_b = -V_k (rho0 / rho_bar) grad P (Eq. 33 without the share of the weakly compressible
+    water's artificial compression, which would lift a grain as dense as water: docs/model.md),
+    F_v = V_k mu_mix lap(u) (Eq. 34, switchable). No fluid in the
     support: no fluid force. Fixed grains get theirs too (the force on an obstacle); they just
     do not move. porosity[k] and slip_speed[k] (= |u_bar - u_k|) are kept for the outputs;
     returns the shortest drag relaxation time, min(rho_s, rho_f) / zeta, for the step."""
@@ -232,9 +234,10 @@ def grain_fluid_forces(gvel, gradius, gvolume, gmass, fluid_sum, grain_sum, u_ba
             lighter = min(gmass[k] / volume, rho_bar[k])
             shortest = min(shortest, drag_relaxation_time(lighter, zeta))
         if use_buoyancy:
-            force[k, 0] -= volume * grad_p[k, 0]
-            force[k, 1] -= volume * grad_p[k, 1]
-            force[k, 2] -= volume * grad_p[k, 2]
+            incompressible = volume * rest_density / rho_bar[k]
+            force[k, 0] -= incompressible * grad_p[k, 0]
+            force[k, 1] -= incompressible * grad_p[k, 1]
+            force[k, 2] -= incompressible * grad_p[k, 2]
         if use_viscous:
             force[k, 0] += volume * mu_bar[k] * laplacian_u[k, 0]
             force[k, 1] += volume * mu_bar[k] * laplacian_u[k, 1]
