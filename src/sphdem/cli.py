@@ -58,6 +58,10 @@ def _cmd_bench(args) -> int:
         from .bench_dem import run_dem_benchmarks
 
         return run_dem_benchmarks(quick=args.quick)
+    if args.suite == "coupled":
+        from .bench_coupled import run_coupled_benchmark
+
+        return run_coupled_benchmark(quick=args.quick)
     from .bench import run_benchmarks
 
     return run_benchmarks(args.suite, quick=args.quick)
@@ -88,7 +92,7 @@ def build_parser() -> argparse.ArgumentParser:
     report.add_argument("--reference", help="measured profile CSV (x,z) to compare against")
     report.set_defaults(func=_cmd_report)
     bench = sub.add_parser("bench", help="throughput benchmarks")
-    bench.add_argument("suite", nargs="?", default="sph", choices=["sph", "dem"])
+    bench.add_argument("suite", nargs="?", default="sph", choices=["sph", "dem", "coupled"])
     bench.add_argument("--quick", action="store_true", help="small sizes, for a smoke check")
     bench.set_defaults(func=_cmd_bench)
     sweep = sub.add_parser("sweep", help="run a parameter sweep")

@@ -38,11 +38,15 @@ def resolved_case_dict(case: Case, sim: Simulation) -> dict:
     if sim.grains is not None:
         data["dem"]["dt"] = float(sim.grains.dt)
         data["dem"]["tangential_stiffness"] = float(sim.grains.params.tangential_stiffness)
+    if sim.coupling is not None:
+        data["dem"]["dt"] = float(sim.coupling.grain_step)
+        data["coupling"]["slab_thickness"] = float(sim.coupling.slab)
     return data
 
 
 #: keys that the resolved case.toml fills in when the user left them out
-DERIVED_KEYS = (("fluid", "sound_speed"), ("dem", "dt"), ("dem", "tangential_stiffness"))
+DERIVED_KEYS = (("fluid", "sound_speed"), ("dem", "dt"), ("dem", "tangential_stiffness"),
+                ("coupling", "slab_thickness"))
 
 
 #: sections that a restart may change (how long to run and what to write), not the physics
@@ -235,7 +239,8 @@ class Runner:
         if sim.grains is not None:
             grains = sim.grains
             summary.update({
-                "n_grains": len(grains.grains), "grain_dt": grains.dt,
+                "n_grains": len(grains.grains),
+                "grain_dt": sim.coupling.grain_step if sim.coupling is not None else grains.dt,
                 "grain_substeps": grains.substeps, "contact_list_builds": grains.contacts.builds,
                 "grain_steps_per_second": len(grains.grains) * (steps - self.start_step)
                 / max(time.perf_counter() - self.start_wall, 1e-9) if not self.case.has_fluid

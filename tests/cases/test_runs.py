@@ -15,6 +15,9 @@ from sphdem.io.vtk import PvdSeries
 
 #: smaller grain regions, so that the bed cases build in seconds in the test run
 QUICK = {"bed": ["geometry.bed_length=0.02", "geometry.bed_height=0.006"],
+         "still-water-bed": ["geometry.tank_width=0.02", "geometry.bed_height=0.006",
+                             "geometry.water_depth=0.02"],
+         "hindered-settling": ["geometry.box_width=0.006", "geometry.box_height=0.01"],
          "column-collapse": ["geometry.column_width=0.012", "geometry.column_height=0.012",
                              "geometry.channel_length=0.04"]}
 
@@ -148,6 +151,31 @@ def test_grain_restart_matches_uninterrupted_run(tmp_path):
     for k in a:  # round-off (a stop at max_steps re-sorts where the full run may not)
         scale = np.abs(a[k]).max()
         np.testing.assert_allclose(b[k], a[k], rtol=0, atol=1e-12 * scale)
+
+
+@pytest.mark.parametrize("name", ["still-water-bed", "hindered-settling"])
+def test_coupled_restart_matches_uninterrupted_run(tmp_path, name):
+    """Water and grains stopped and restarted: grains (springs included), fluid, the fluid
+    forces and the bed boundary come back from the checkpoint, so both runs agree to
+    round-off."""
+    base = QUICK[name] + ["output.progress=false", "output.vtk=false"]
+    n = 150
+    full = sphdem.load_case(name, base + [f"time.max_steps={2 * n}"])
+    sphdem.run_case(full, tmp_path / "full")
+    half = sphdem.load_case(name, base + [f"time.max_steps={n}"])
+    sphdem.run_case(half, tmp_path / "split")
+    sphdem.run_case(full, tmp_path / "split", restart=True)
+    a, sa = _grain_state(tmp_path / "full")
+    b, sb = _grain_state(tmp_path / "split")
+    assert sa["step"] == sb["step"] == 2 * n
+    for k in a:
+        scale = max(np.abs(a[k]).max(), 1e-30)
+        np.testing.assert_allclose(b[k], a[k], rtol=0, atol=1e-9 * scale)
+    fa, fb = (read_checkpoint(latest_valid_checkpoint(d / "checkpoints"))[0]["sph"]
+              for d in (tmp_path / "full", tmp_path / "split"))
+    for k in ("pos", "vel"):
+        va, vb = (f[k][f["kind"] == 0][np.argsort(f["pid"][f["kind"] == 0])] for f in (fa, fb))
+        np.testing.assert_allclose(vb, va, rtol=0, atol=1e-9 * max(np.abs(va).max(), 1e-30))
 
 
 @pytest.mark.parametrize("name", ["hydrostatic", "column-collapse"])

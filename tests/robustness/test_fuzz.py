@@ -38,13 +38,23 @@ SMALL = {
                         "geometry.channel_length=0.04", "bed.max_time=0.3"],
     "bed": ["geometry.bed_length=0.012", "geometry.bed_height=0.006", "grains.diameter=2e-3",
             "bed.max_time=0.3"],
+    "settling-grain": ["geometry.tank_width=0.02", "geometry.water_height=0.03",
+                       "geometry.release_height=0.02", "sph.dx=0.004"],
+    "hindered-settling": ["geometry.box_width=0.006", "geometry.box_height=0.008"],
+    "still-water-bed": ["geometry.tank_width=0.012", "geometry.bed_height=0.004",
+                        "geometry.water_depth=0.01", "grains.diameter=1e-3", "sph.dx=0.002",
+                        "bed.max_time=0.3"],
 }
 #: keys whose growth multiplies the work (particle or grain counts): only invalid values for them
 SIZE_KEYS = {"grains.diameter", "geometry.bed_length", "geometry.bed_height",
              "geometry.bed_depth", "geometry.column_width", "geometry.column_height",
-             "geometry.channel_length", "geometry.channel_depth", "bed.max_time"}
+             "geometry.channel_length", "geometry.channel_depth", "bed.max_time",
+             "geometry.tank_width", "geometry.tank_depth", "geometry.tank_height",
+             "geometry.water_height", "geometry.water_depth", "geometry.box_width",
+             "geometry.box_depth", "geometry.box_height", "geometry.volume_fraction",
+             "geometry.suspension_height"}
 SECTIONS = ("case", "geometry", "fluid", "sph", "rheology", "time", "output", "gravity",
-            "grains", "dem", "bonds", "bed")
+            "grains", "dem", "bonds", "bed", "coupling")
 #: an error names a key: a dotted key anywhere, or a section or key heading a line of the list
 NAMED_KEY = re.compile(r"\b(" + "|".join(SECTIONS) + r")(\.\w+)+|^\s+(" + "|".join(SECTIONS)
                        + r")\b[\w.]*:|\bunknown case\b", re.MULTILINE)

@@ -50,3 +50,45 @@ def lube_runout_ratio(aspect: float) -> float:
         return 1.9 * aspect ** (2.0 / 3.0)
     lo, hi = 1.2 * 1.8, 1.9 * 2.8 ** (2.0 / 3.0)
     return lo + (hi - lo) * (aspect - 1.8) / (2.8 - 1.8)
+
+
+def _bisect(excess, lo, hi, iterations=200):
+    """The root of a function that is positive below it and negative above."""
+    for _ in range(iterations):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if excess(mid) > 0 else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+def terminal_velocity(diameter, viscosity, grain_density, fluid_density=1000.0, gravity=9.81):
+    """Terminal velocity of a lone sphere: (rho_s - rho_f) g pi d^3/6 = 1/2 rho_f Cd pi d^2/4 u^2
+    with the Schiller-Naumann Cd of coupling/laws.py (ANALYTIC.md)."""
+    from ..coupling.laws import drag_coefficient
+
+    def excess(u):
+        re = fluid_density * u * diameter / viscosity
+        return ((grain_density - fluid_density) * gravity * diameter / 6.0
+                - 0.5 * fluid_density * drag_coefficient(re) * u * u / 4.0)
+    return _bisect(excess, 1e-12, 100.0)
+
+
+def richardson_zaki_exponent(reynolds):
+    """n of u = u_t (1 - phi)^n, from the single-particle Re at terminal velocity (ANALYTIC.md)."""
+    if reynolds < 0.2:
+        return 4.65
+    if reynolds < 1.0:
+        return 4.4 * reynolds**-0.03
+    if reynolds < 500.0:
+        return 4.4 * reynolds**-0.1
+    return 2.4
+
+
+def closure_slip(porosity, buoyancy_density, viscosity, diameter, grain_density,
+                 fluid_density=1000.0, gravity=9.81):
+    """The steady slip s of sphdem's closure: zeta(eps, s; mu_mix) s = g (rho_s - rho_b), with
+    rho_b g the buoyancy per unit volume from the mixture's pressure gradient."""
+    from ..coupling.laws import gidaspow_exchange
+
+    target = gravity * (grain_density - buoyancy_density)
+    return _bisect(lambda s: target - gidaspow_exchange(porosity, s, diameter, fluid_density,
+                                                        viscosity) * s, 0.0, 10.0)
