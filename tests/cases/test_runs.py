@@ -155,27 +155,27 @@ def test_grain_restart_matches_uninterrupted_run(tmp_path):
 
 @pytest.mark.parametrize("name", ["still-water-bed", "hindered-settling"])
 def test_coupled_restart_matches_uninterrupted_run(tmp_path, name):
-    """Water and grains stopped and restarted: grains (springs included), fluid, the fluid
-    forces and the bed boundary come back from the checkpoint, so both runs agree to
-    round-off."""
-    base = QUICK[name] + ["output.progress=false", "output.vtk=false"]
-    n = 150
-    full = sphdem.load_case(name, base + [f"time.max_steps={2 * n}"])
+    """Water and grains stopped and restarted: grains (springs and fluid forces included),
+    fluid and the bed boundary come back from the checkpoint. The split run stops where the
+    full run writes a checkpoint (and rebuilds its lists as a restart would), so both runs
+    agree to the last bit."""
+    base = QUICK[name] + ["output.progress=false", "output.vtk=false",
+                          "time.checkpoint_interval=0.004", "time.output_interval=0.002"]
+    full = sphdem.load_case(name, base + ["time.end=0.008"])
     sphdem.run_case(full, tmp_path / "full")
-    half = sphdem.load_case(name, base + [f"time.max_steps={n}"])
+    half = sphdem.load_case(name, base + ["time.end=0.004"])
     sphdem.run_case(half, tmp_path / "split")
     sphdem.run_case(full, tmp_path / "split", restart=True)
     a, sa = _grain_state(tmp_path / "full")
     b, sb = _grain_state(tmp_path / "split")
-    assert sa["step"] == sb["step"] == 2 * n
+    assert sa["step"] == sb["step"] > 100
     for k in a:
-        scale = max(np.abs(a[k]).max(), 1e-30)
-        np.testing.assert_allclose(b[k], a[k], rtol=0, atol=1e-9 * scale)
+        np.testing.assert_array_equal(b[k], a[k])
     fa, fb = (read_checkpoint(latest_valid_checkpoint(d / "checkpoints"))[0]["sph"]
               for d in (tmp_path / "full", tmp_path / "split"))
     for k in ("pos", "vel"):
         va, vb = (f[k][f["kind"] == 0][np.argsort(f["pid"][f["kind"] == 0])] for f in (fa, fb))
-        np.testing.assert_allclose(vb, va, rtol=0, atol=1e-9 * max(np.abs(va).max(), 1e-30))
+        np.testing.assert_array_equal(vb, va)
 
 
 @pytest.mark.parametrize("name", ["hydrostatic", "column-collapse"])

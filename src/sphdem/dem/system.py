@@ -217,7 +217,7 @@ class GrainSystem:
     def state_arrays(self) -> dict:
         g = self.grains
         out = dict(g.persistent_arrays(), force=g.force, torque=g.torque,
-                   elastic_energy=g.elastic_energy)
+                   elastic_energy=g.elastic_energy, external_force=g.external_force)
         out.update({f"contact_{k}": v for k, v in self.contacts.arrays(g.pid).items()})
         for name in SAVED_PER_GRAIN:
             out[name] = getattr(self, name)
@@ -239,7 +239,7 @@ class GrainSystem:
         self.contacts.active = np.ascontiguousarray(arrays["contact_active"])
         order = self._resort_and_build(np.ascontiguousarray(arrays["contact_partner_pid"]))
         # the saved forces belong to the saved state: recomputing them would advance the springs
-        for name in ("force", "torque", "elastic_energy"):
+        for name in ("force", "torque", "elastic_energy", "external_force"):
             setattr(self.grains, name, np.ascontiguousarray(arrays[name])[order])
         self.walls.move(self.time)
         self.forces_current = True
