@@ -20,6 +20,10 @@ def _nan_grain(sim):
     sim.grains.grains.pos[0, 2] = np.nan
 
 
+def _nan_grain_velocity(sim):
+    sim.grains.grains.vel[0, 2] = np.nan
+
+
 def _leak_mass(sim):
     sim.particles.mass[np.flatnonzero(sim.particles.kind == 0)[0]] *= 1.01
 
@@ -41,6 +45,9 @@ CASES = {
     "fluid-nan": ("hydrostatic", ["sph.dx=0.03"], _nan_fluid, "non-finite", "fluid"),
     "grain-nan": ("grain-impact", [], _nan_grain, r"non-finite value \(NaN or inf\) at grain \d+", "grains"),
     "mass-leak": ("hydrostatic", ["sph.dx=0.03"], _leak_mass, "mass is not conserved", "fluid"),
+    "coupled-grain-nan": ("hindered-settling", ["geometry.box_width=0.006",
+                                                "geometry.box_height=0.01"], _nan_grain_velocity,
+                          r"non-finite value \(NaN or inf\) at grain \d+", "grains"),
     "grain-lost": ("bed", ["geometry.bed_length=0.01", "geometry.bed_height=0.004"], _lose_grain,
                    "grains were lost", "grains"),
 }

@@ -153,6 +153,28 @@ def test_grain_restart_matches_uninterrupted_run(tmp_path):
         np.testing.assert_allclose(b[k], a[k], rtol=0, atol=1e-12 * scale)
 
 
+COUPLED_3D = {
+    "settling-grain": ["geometry.tank_width=0.012", "geometry.tank_depth=0.012",
+                       "geometry.water_height=0.02", "geometry.release_height=0.015",
+                       "sph.dx=0.002"],
+    "hindered-settling": ["geometry.box_width=0.0055", "geometry.box_depth=0.0055",
+                          "geometry.box_height=0.006", "sph.dx=0.0006"],
+    "still-water-bed": ["geometry.tank_width=0.008", "geometry.tank_depth=0.008",
+                        "geometry.bed_height=0.004", "geometry.water_depth=0.01",
+                        "grains.diameter=1e-3", "sph.dx=0.002"],
+}
+
+
+@pytest.mark.parametrize("name", list(COUPLED_3D))
+def test_coupled_cases_run_in_3d(run_case, name):
+    """Each coupled case is defined in 3D too: a short run exchanges forces both ways."""
+    summary, out = run_case(name, "case.dim=3", "time.max_steps=20", *COUPLED_3D[name])
+    final = summary["final"]
+    assert summary["steps"] == 20 and summary["dim"] == 3
+    assert final["grain_substeps"] >= 1 and final["exposed_grains"] > 0
+    assert "grain_substeps" in read_series_columns(out / "series.csv")
+
+
 @pytest.mark.parametrize("name", ["still-water-bed", "hindered-settling"])
 def test_coupled_restart_matches_uninterrupted_run(tmp_path, name):
     """Water and grains stopped and restarted: grains (springs and fluid forces included),

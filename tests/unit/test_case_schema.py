@@ -46,3 +46,14 @@ def test_grain_step_above_the_critical_step_is_refused():
 def test_grain_region_too_small_names_the_key():
     with pytest.raises(sphdem.CaseError, match="grains.diameter"):
         sphdem.load_case("bed", ["geometry.bed_height=0.002"])
+
+
+def test_coupled_h_below_two_d50_is_refused_with_a_value():
+    with pytest.raises(CaseError, match=r"sph.dx = 0.001 .* below 2 x d50 .* use sph.dx >= "):
+        load_case("settling-grain", ["sph.dx=0.001"])
+    load_case("settling-grain", ["sph.dx=0.0014"])  # h = 1.82 mm >= 2 d50 = 1.7 mm
+
+
+def test_short_periodic_box_is_refused_before_the_run():
+    with pytest.raises(CaseError, match=r"geometry.box_width = 0.004 is periodic"):
+        load_case("hindered-settling", ["geometry.box_width=0.004", "sph.dx=0.0006"])

@@ -89,6 +89,18 @@ def check_coupling(case) -> None:
         if g.tank_height is not None and g.tank_height < g.water_height:
             raise ValueError(f"geometry.tank_height ({g.tank_height}) is below "
                              f"geometry.water_height ({g.water_height}): raise tank_height")
+    if isinstance(g, HinderedSettlingGeometry):
+        reach = 2.0 * h * (1.0 + case.sph.skin)  # the neighbour search's interaction radius
+        periodic = [("box_width", g.box_width)]
+        if case.case.dim == 3:
+            periodic.append(("box_depth", g.box_depth))
+        if not g.walls:
+            periodic.append(("box_height", g.box_height))
+        for key, length in periodic:
+            if length < 3.0 * reach:
+                raise ValueError(f"geometry.{key} = {length} is periodic and must span at least "
+                                 f"3 interaction radii 2h(1 + sph.skin) = {3 * reach:.3g} m: "
+                                 "enlarge it or reduce sph.dx")
     if isinstance(g, StillWaterBedGeometry) and g.bed_height < 3 * case.grains.largest_diameter:
         raise ValueError(f"geometry.bed_height = {g.bed_height} holds fewer than 3 grains of "
                          f"grains.diameter = {case.grains.diameter}: raise it")
