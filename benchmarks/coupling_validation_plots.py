@@ -22,21 +22,28 @@ from sphdem.analysis.references import (closure_slip, richardson_zaki_exponent, 
 IMG = Path("docs/img")
 G = 9.81
 SETTLING = {"Re0.5": (0.1e-3, 1.3e-3), "Re10": (0.4e-3, 2.0e-3), "Re100": (0.85e-3, 1.0e-3)}
+SPACING = {"Re0.5": (5.0, 5.0), "Re10": (3.0, 3.0), "Re100": (3.0, 2.0)}  # as the tests
 
 
 def settling(dim, label):
     d, mu = SETTLING[label]
     u_t = terminal_velocity(d, mu, 2650.0)
-    spacing = 3.0 * d if dim == 2 else 2.0 * d
-    width = round((30 if dim == 2 else 14) * d / spacing) * spacing
+    spacing = SPACING[label][dim - 2] * d
+    width = max(30 * d, 12 * spacing) if dim == 2 else 10 * spacing
+    width = round(width / spacing) * spacing
+    relax = u_t / (G * 1650.0 / 2650.0)
+    settle, window = (6.0, 4.0) if 1000.0 * u_t * d / mu < 50 else (4.0, 2.0)
+    end = (settle + window) * relax
+    h = 1.3 * spacing
+    release = max(1.35 * width, u_t * end + 6.0 * h)
     case = sphdem.load_case({
         "case": {"dim": dim},
         "geometry": {"kind": "settling-grain", "tank_width": width, "tank_depth": width,
-                     "water_height": 1.6 * width, "release_height": 1.35 * width},
+                     "water_height": max(1.6 * width, release + 4.0 * h),
+                     "release_height": release},
         "grains": {"diameter": d}, "fluid": {"viscosity": mu},
         "sph": {"dx": spacing, "viscous_operator": "morris"}, "time": {"end": 1.0}})
     sim = sphdem.Simulation(case)
-    end = 8.0 * u_t / (G * 1650.0 / 2650.0)
     t, v, s = [], [], []
     while sim.time < end:
         sim.advance()
@@ -44,8 +51,11 @@ def settling(dim, label):
         t.append(sim.time)
         v.append(-g.vel[0, 2])
         s.append(sim.coupling.u_bar[0, 2] - g.vel[0, 2])
-    return dict(t=np.array(t), speed=np.array(v), slip=np.array(s), u_t=u_t,
-                re=1000.0 * u_t * d / mu)
+    t = np.array(t)
+    late = t >= settle * relax  # the window the test averages over
+    return dict(t=t, speed=np.array(v), slip=np.array(s), u_t=u_t, re=1000.0 * u_t * d / mu,
+                mean_speed=float(np.mean(np.array(v)[late])),
+                mean_slip=float(np.mean(np.array(s)[late])))
 
 
 def settling_figure(results):
@@ -57,7 +67,7 @@ def settling_figure(results):
                     label=f"{label}: slip")
         ax.axhline(1.0, color="k", lw=0.8)
         ax.axhspan(0.97, 1.03, color="0.9")
-        ax.set_xlabel("t / t_end (t_end = 8 u_t / g')")
+        ax.set_xlabel("t / t_end (t_end = 10 u_t/g' below Re 50, 6 u_t/g' above)")
         ax.set_ylabel("u / u_t (Schiller-Naumann)")
         ax.set_title(f"{dim}D settling grain")
         ax.set_ylim(0, 1.25)
@@ -156,8 +166,8 @@ def main():
     results = {dim: {label: settling(dim, label) for label in SETTLING} for dim in dims}
     settling_figure(results)
     table = {f"{dim}D {label}": {"Re": r["re"], "u_t": r["u_t"],
-                                  "speed_error": float(r["speed"][-1] / r["u_t"] - 1),
-                                  "slip_error": float(r["slip"][-1] / r["u_t"] - 1)}
+                                  "speed_error": r["mean_speed"] / r["u_t"] - 1,
+                                  "slip_error": r["mean_slip"] / r["u_t"] - 1}
              for dim, runs in results.items() for label, r in runs.items()}
     runs = [suspension(phi) for phi in (0.05, 0.15, 0.3)]
     suspension_figure(runs)
