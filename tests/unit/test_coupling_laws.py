@@ -164,6 +164,42 @@ def test_pressure_fit_is_exact_for_the_hydrostatic_field_and_close_for_any_linea
         out = [np.zeros(1), np.zeros((1, 3)), np.zeros(1), np.zeros(1), np.zeros((1, 3)),
                np.zeros((1, 3)), np.zeros(1, np.int64)]
         grain_fluid_fields(grain, pts, np.zeros_like(pts), rho, mass, pressure, np.full(len(pts), MU),
-                           kind, table.table, table.counts, np.zeros(3), prm, dim, *out)
+                           np.zeros_like(pts), kind, table.table, table.counts, np.zeros(3), prm,
+                           dim, *out)
         fitted = out[4][0]
         assert np.linalg.norm(fitted - grad) <= tol * np.linalg.norm(grad)
+
+
+def test_velocity_laplacian_of_a_quadratic_field_at_a_grain():
+    """Eq. 34's lap(u) at a grain, for u_x = z^2 (lap = 2) on a square lattice in 2D: the Morris
+    form at the fluid particles, Shepard-averaged to the grain, within 2%."""
+    from sphdem.coupling.drivers import fluid_velocity_laplacian
+
+    dx, dim = 1e-3, 2
+    h = 1.3 * dx
+    prm = params(h, dim)
+    ax = (np.arange(-12, 12) + 0.5) * dx
+    xx, zz = np.meshgrid(ax, ax, indexing="ij")
+    pts = np.zeros((xx.size, 3))
+    pts[:, 0], pts[:, 2] = xx.ravel(), zz.ravel()
+    vel = np.zeros_like(pts)
+    vel[:, 0] = pts[:, 2] ** 2
+    rho = np.full(len(pts), RHO)
+    mass = np.full(len(pts), RHO * dx * dx)
+    kind = np.zeros(len(pts), np.int8)
+    ff, *_ = _table(pts, pts, 2 * h, dim)
+    table, counts = ff.table.copy(), ff.counts.copy()
+    for i in range(len(pts)):  # no self-pairs in the fluid's own list
+        row = [j for j in table[i, :counts[i]] if j != i]
+        counts[i] = len(row)
+        table[i, :len(row)] = row
+    lap = np.zeros_like(pts)
+    fluid_velocity_laplacian(pts, vel, vel, rho, mass, kind, table, counts, np.zeros(3), prm, lap)
+    grain = np.array([[0.2 * dx, 0.0, -0.3 * dx]])
+    gf, *_ = _table(grain, pts, 2 * h, dim)
+    out = [np.zeros(1), np.zeros((1, 3)), np.zeros(1), np.zeros(1), np.zeros((1, 3)),
+           np.zeros((1, 3)), np.zeros(1, np.int64)]
+    grain_fluid_fields(grain, pts, vel, rho, mass, np.zeros(len(pts)), np.full(len(pts), MU), lap,
+                       kind, gf.table, gf.counts, np.zeros(3), prm, dim, *out)
+    assert out[5][0, 0] == pytest.approx(2.0, rel=0.02)
+    assert abs(out[5][0, 2]) < 1e-9

@@ -258,3 +258,25 @@ def test_still_water_over_a_bed_for_one_second(tmp_path):
     for r in later:
         assert float(r["p_bed"]) == pytest.approx(rho_gh, rel=0.05)
     assert max(float(r["fluid_depth_into_bed"]) for r in later) < 0.25 * case.sph.dx
+
+
+@pytest.mark.slow
+def test_water_released_onto_a_bed_runs_over_it_and_erodes_it(tmp_path):
+    """MODEL.md 4.5, second half: a 4 cm column released over the bed runs across it (its front
+    moves faster than a quarter of the Ritter speed 2 sqrt(g H) on this rough, no-slip bed)
+    instead of draining into it, and it erodes the bed (grains displaced by more than d50,
+    mobilised grains, a suspended fraction in the water)."""
+    from sphdem.io.series import read_series_columns
+    from sphdem.runner import run_case
+
+    case = load_case("still-water-bed", [
+        "output.vtk=false", "output.progress=false", "geometry.tank_width=0.06",
+        "geometry.bed_height=0.01", "geometry.water_depth=0.04", "geometry.water_length=0.02",
+        "time.end=0.08", "time.output_interval=0.02"])
+    run_case(case, tmp_path / "run")
+    s = read_series_columns(tmp_path / "run" / "series.csv")
+    g = case.geometry
+    advance = s["front_x"][-1] - g.water_length
+    assert advance > 0.5 * math.sqrt(GRAVITY * g.water_depth) * s["time"][-1], advance
+    assert s["grains_moved"][-1] > 10
+    assert max(s["mobilised_grains"]) > 10 and max(s["max_sediment_fraction"]) > 0.01

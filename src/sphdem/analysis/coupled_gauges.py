@@ -51,8 +51,10 @@ class CoupledGauges:
             bed_top = sim.case.geometry.bed_height
             return {"u_max": float(speed.max(initial=0.0)),
                     "grain_disp_max": float(moved[free].max(initial=0.0)),
+                    "grains_moved": int((moved[free] > sim.case.grains.diameter).sum()),
                     "p_bed": probe_pressure(sim, sim.scene.probes["p_bed"]),
-                    "fluid_depth_into_bed": float(bed_top - p.pos[fluid, 2].min())}
+                    "fluid_depth_into_bed": float(bed_top - p.pos[fluid, 2].min()),
+                    "front_x": float(p.pos[fluid, 0].max() + 0.5 * sim.case.sph.dx)}
         return {}
 
 
@@ -60,5 +62,6 @@ COUPLED_CASE_GAUGES = {
     "settling-grain": ["grain_z", "grain_vz", "grain_slip_vz", "grain_porosity"],
     "hindered-settling": ["mean_grain_vz", "mean_fluid_vz_at_grains", "mean_slip_vz",
                           "mean_porosity"],
-    "still-water-bed": ["u_max", "grain_disp_max", "p_bed", "fluid_depth_into_bed"],
+    "still-water-bed": ["u_max", "grain_disp_max", "grains_moved", "p_bed",
+                        "fluid_depth_into_bed", "front_x"],
 }

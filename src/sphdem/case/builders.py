@@ -63,20 +63,21 @@ def build_tank(case: Case) -> Scene:
 
 
 def tank_scene(case: Case, width, depth, water_bottom, water_top, tank_height,
-               probe_name) -> Scene:
-    """Still water between water_bottom and water_top in an open tank with its floor at z = 0;
-    the pressure probe sits at the water's bottom centre."""
+               probe_name, water_length=None) -> Scene:
+    """Still water between water_bottom and water_top in an open tank with its floor at z = 0
+    (over x < water_length only, if given); the pressure probe sits at the water's bottom
+    centre."""
     dim, dx = case.case.dim, case.sph.dx
     thick = case.sph.wall_layers * dx
     depth = depth if dim == 3 else 0.0
     c0 = _c0(case, water_top - water_bottom)
-    fluid = fill_box((0, 0, water_bottom), (width, depth, water_top), dx, dim)
+    fluid = fill_box((0, 0, water_bottom), (water_length or width, depth, water_top), dx, dim)
     walls = shell((0, 0, 0), (width, depth, tank_height), thick, dx, dim)
     parts = _assemble(case, fluid, _hydrostatic_fluid(fluid, water_top, case, c0), walls)
     lo = np.array([-thick, -thick if dim == 3 else 0.0, -thick])
     hi = np.array([width + thick, depth + thick if dim == 3 else 0.0,
                    tank_height * (1 + DOMAIN_HEADROOM)])
-    probe = np.array([0.5 * width, 0.5 * depth, water_bottom])
+    probe = np.array([0.5 * (water_length or width), 0.5 * depth, water_bottom])
     return Scene(parts, lo, hi, np.zeros(3, bool), [], water_top - water_bottom, c0,
                  probes={probe_name: probe})
 

@@ -88,7 +88,8 @@ def hindered_grains(case) -> GrainScene:
 def still_bed_fluid(case):
     g: StillWaterBedGeometry = case.geometry
     return tank_scene(case, g.tank_width, g.tank_depth, g.bed_height,
-                      g.bed_height + g.water_depth, g.bed_height + 1.2 * g.water_depth, "p_bed")
+                      g.bed_height + g.water_depth, g.bed_height + 1.2 * g.water_depth, "p_bed",
+                      g.water_length)
 
 
 def still_bed_grains(case) -> GrainScene:

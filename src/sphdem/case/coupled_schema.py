@@ -63,6 +63,9 @@ class StillWaterBedGeometry(Section):
     tank_depth: Positive = Field(0.01, description="extent along y (3D only) [m]")
     bed_height: Positive = Field(0.015, description="[m]")
     water_depth: Positive = Field(0.05, description="water above the bed [m]")
+    water_length: Positive | None = Field(
+        None, description="water only over x < this, released at t = 0 to run over the bed "
+                          "(a dam break on a bed); default: the whole tank (still water)")
 
 
 COUPLED_GEOMETRIES = (SettlingGrainGeometry, HinderedSettlingGeometry, StillWaterBedGeometry)
@@ -101,6 +104,10 @@ def check_coupling(case) -> None:
                 raise ValueError(f"geometry.{key} = {length} is periodic and must span at least "
                                  f"3 interaction radii 2h(1 + sph.skin) = {3 * reach:.3g} m: "
                                  "enlarge it or reduce sph.dx")
+    if isinstance(g, StillWaterBedGeometry) and g.water_length is not None \
+            and g.water_length > g.tank_width:
+        raise ValueError(f"geometry.water_length ({g.water_length}) exceeds geometry.tank_width "
+                         f"({g.tank_width}): the water must fit in the tank")
     if isinstance(g, StillWaterBedGeometry) and g.bed_height < 3 * case.grains.largest_diameter:
         raise ValueError(f"geometry.bed_height = {g.bed_height} holds fewer than 3 grains of "
                          f"grains.diameter = {case.grains.diameter}: raise it")

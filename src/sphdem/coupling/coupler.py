@@ -8,8 +8,9 @@ from ..neighbors import NeighborTable, cell_ids, counting_sort, make_grid
 from ..sph.kernels import SUPPORT
 from ..state import BED_WALL, FLUID, FREE_GRAIN, SphParticles
 from .bed import BedLattice, bed_boundary_points, bed_surface
-from .drivers import (grain_fluid_fields, grain_fluid_forces, grain_solid_sums,
-                      grain_volume_near_fluid, spread_reaction, suspended_fraction_field)
+from .drivers import (fluid_velocity_laplacian, grain_fluid_fields, grain_fluid_forces,
+                      grain_solid_sums, grain_volume_near_fluid, spread_reaction,
+                      suspended_fraction_field)
 from .laws import fluid_side_volume
 
 
@@ -38,6 +39,7 @@ class Coupling:
         self.porosity = np.ones(n)
         self.slip = np.zeros(n)
         self.fluid_acc = np.zeros((len(sim.particles), 3))
+        self.fluid_laplacian = np.zeros((len(sim.particles), 3))
         self._allocate(n)
 
     def _allocate(self, n):
@@ -105,7 +107,16 @@ class Coupling:
         system = sim.grains
         g = system.grains
         prm = sim.sph_params
-        grain_fluid_fields(g.pos, p.pos, p.vel, p.rho, p.mass, p.pressure, p.viscosity, p.kind,
+        if self.section.viscous_term:
+            if self.fluid_laplacian.shape != p.vel.shape:
+                self.fluid_laplacian = np.zeros_like(p.vel)
+            fluid_velocity_laplacian(p.pos, p.vel, p.ghost_vel, p.rho, p.mass, p.kind,
+                                     sim.nbr.table, sim.nbr.counts, sim.box, prm,
+                                     self.fluid_laplacian)
+        elif len(self.fluid_laplacian) != len(p):
+            self.fluid_laplacian = np.zeros_like(p.vel)  # stays zero: the term is off
+        grain_fluid_fields(g.pos, p.pos, p.vel, p.rho, p.mass, p.pressure, p.viscosity,
+                           self.fluid_laplacian, p.kind,
                            self.table.table, self.table.counts, sim.box, prm, self.dim,
                            self.fluid_sum, self.u_bar, self.rho_bar, self.mu_bar, self.grad_p,
                            self.laplacian_u, self.fluid_neighbours)

@@ -12,6 +12,7 @@ from numba import njit, prange
 
 from ..neighbors import _cell_coordinate, minimum_image
 from ..sph.kernels import SUPPORT, kernel_gradient_factor, kernel_value
+from ..sph.laws import laminar_viscosity_morris
 from ..state import FLUID
 from .laws import drag_relaxation_time, gidaspow_exchange, local_porosity, suspended_fraction
 
@@ -57,14 +58,14 @@ def _solve_in_place(a, b, n):
 
 
 @njit(cache=True, parallel=True)
-def grain_fluid_fields(gpos, fpos, fvel, frho, fmass, fpressure, fviscosity, fkind, table, counts,
-                       box, prm, dim, fluid_sum, u_bar, rho_bar, mu_bar, grad_p, laplacian_u,
-                       fluid_neighbours):
+def grain_fluid_fields(gpos, fpos, fvel, frho, fmass, fpressure, fviscosity, flaplacian, fkind,
+                       table, counts, box, prm, dim, fluid_sum, u_bar, rho_bar, mu_bar, grad_p,
+                       laplacian_u, fluid_neighbours):
     """At each grain k, from the fluid particles i within 2h (weights W_ki V_i, V_i = m_i/rho_i):
     sum_i W_ki V_i, the averaged velocity u_bar (Eq. 30), density and mixed viscosity, the
     pressure gradient of a weighted linear least-squares fit P ~ P_k + G.(x_i - x_k) (exact for a
-    linear field, also where the support is cut by the bed or a free surface), and the Morris
-    Laplacian of the fluid velocity, sum_i 2 V_i (u_bar_k - u_i) F_ki (Eq. 34). The fit carries
+    linear field, also where the support is cut by the bed or a free surface), and the Shepard
+    average of the fluid's velocity Laplacian `flaplacian` (Eq. 34). The fit carries
     a weak prior G = rho_bar g (HYDROSTATIC_PRIOR_WEIGHT), so that a grain seen by a handful of
     fluid particles at the edge of its support gets the hydrostatic gradient, not an
     extrapolation of their pressure noise."""
@@ -76,6 +77,7 @@ def grain_fluid_fields(gpos, fpos, fvel, frho, fmass, fpressure, fviscosity, fki
         b = np.zeros(4)
         s_w = 0.0
         svx = svy = svz = 0.0
+        slx = sly = slz = 0.0
         s_rho = 0.0
         s_mu = 0.0
         s_p = 0.0
@@ -96,6 +98,9 @@ def grain_fluid_fields(gpos, fpos, fvel, frho, fmass, fpressure, fviscosity, fki
             svx += w * fvel[i, 0]
             svy += w * fvel[i, 1]
             svz += w * fvel[i, 2]
+            slx += w * flaplacian[i, 0]
+            sly += w * flaplacian[i, 1]
+            slz += w * flaplacian[i, 2]
             s_rho += w * frho[i]
             s_mu += w * fviscosity[i]
             s_p += w * fpressure[i]
@@ -118,6 +123,9 @@ def grain_fluid_fields(gpos, fpos, fvel, frho, fmass, fpressure, fviscosity, fki
         u_bar[k, 0] = svx / s_w
         u_bar[k, 1] = svy / s_w
         u_bar[k, 2] = svz / s_w
+        laplacian_u[k, 0] = slx / s_w
+        laplacian_u[k, 1] = sly / s_w
+        laplacian_u[k, 2] = slz / s_w
         rho_bar[k] = s_rho / s_w
         mu_bar[k] = s_mu / s_w
         gravity = (prm.gx, prm.gz, prm.gy)  # in the order of the fit's slots
@@ -125,7 +133,11 @@ def grain_fluid_fields(gpos, fpos, fvel, frho, fmass, fpressure, fviscosity, fki
             a[slot, slot] += HYDROSTATIC_PRIOR_WEIGHT
             b[slot] += HYDROSTATIC_PRIOR_WEIGHT * rho_bar[k] * gravity[slot - 1] * h
         fitted = found >= n_fit and _solve_in_place(a, b, n_fit)
-        p_k = b[0] if fitted else s_p / s_w
+        if fitted:
+            for slot in range(1, n_fit):
+                grad_p[k, axes[slot - 1]] = b[slot] / h
+            continue
+        p_k = s_p / s_w  # too few or collinear neighbours: the plain difference form
         for m in range(counts[k]):
             i = table[k, m]
             if fkind[i] != FLUID:
@@ -135,20 +147,42 @@ def grain_fluid_fields(gpos, fpos, fvel, frho, fmass, fpressure, fviscosity, fki
             r2 = minimum_image(gpos[k, 2] - fpos[i, 2], box[2])
             q = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2) / h
             f = kernel_gradient_factor(prm.kernel_id, q, prm.alpha_d, h)
-            if f == 0.0:
-                continue
-            vf = 2.0 * fmass[i] / frho[i] * f
-            laplacian_u[k, 0] += vf * (u_bar[k, 0] - fvel[i, 0])
-            laplacian_u[k, 1] += vf * (u_bar[k, 1] - fvel[i, 1])
-            laplacian_u[k, 2] += vf * (u_bar[k, 2] - fvel[i, 2])
-            if not fitted:  # too few or collinear neighbours: the plain difference form
-                g = fmass[i] / frho[i] * (fpressure[i] - p_k) * f
-                grad_p[k, 0] -= g * r0
-                grad_p[k, 1] -= g * r1
-                grad_p[k, 2] -= g * r2
-        if fitted:
-            for slot in range(1, n_fit):
-                grad_p[k, axes[slot - 1]] = b[slot] / h
+            g = fmass[i] / frho[i] * (fpressure[i] - p_k) * f
+            grad_p[k, 0] -= g * r0
+            grad_p[k, 1] -= g * r1
+            grad_p[k, 2] -= g * r2
+
+
+@njit(cache=True, parallel=True)
+def fluid_velocity_laplacian(pos, vel, ghost_vel, rho, mass, kind, table, counts, box, prm,
+                             laplacian):
+    """lap(u) at every fluid particle by the Morris form sum_j 2 V_j F_ij (u_i - u_j) (the
+    laminar law of sph/laws.py with mu = rho_i), boundary neighbours with their no-slip ghost
+    velocity. Interpolated to the grains for Eq. 34 (a Morris sum centred on a grain would need
+    the fluid velocity at the grain, which a Shepard average only gives to O(h^2), an O(1) error
+    in the Laplacian)."""
+    h = prm.h
+    for i in prange(pos.shape[0]):
+        lx = ly = lz = 0.0
+        if kind[i] == FLUID:
+            rho_i = rho[i]
+            for m in range(counts[i]):
+                j = table[i, m]
+                r0 = minimum_image(pos[i, 0] - pos[j, 0], box[0])
+                r1 = minimum_image(pos[i, 1] - pos[j, 1], box[1])
+                r2 = minimum_image(pos[i, 2] - pos[j, 2], box[2])
+                dist2 = r0 * r0 + r1 * r1 + r2 * r2
+                f = kernel_gradient_factor(prm.kernel_id, math.sqrt(dist2) / h, prm.alpha_d, h)
+                if f == 0.0:
+                    continue
+                c = laminar_viscosity_morris(mass[j], rho_i, rho_i, rho_i, rho[j], dist2, h, f)
+                other = vel if kind[j] == FLUID else ghost_vel
+                lx += c * (vel[i, 0] - other[j, 0])
+                ly += c * (vel[i, 1] - other[j, 1])
+                lz += c * (vel[i, 2] - other[j, 2])
+        laplacian[i, 0] = lx
+        laplacian[i, 1] = ly
+        laplacian[i, 2] = lz
 
 
 @njit(cache=True, parallel=True)
