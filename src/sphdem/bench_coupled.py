@@ -27,16 +27,19 @@ def run_coupled_benchmark(quick: bool = False, steps: int = 200) -> int:
         sim.advance()
     steps = 5 if quick else steps
     sim.timers.seconds.clear()
-    tracemalloc.start()
     start = time.perf_counter()
     substeps = 0
     for _ in range(steps):
         sim.advance()
         substeps += sim.coupling.substeps
     wall = time.perf_counter() - start
+    phases = dict(sim.timers.seconds)
+    # memory in a separate pass: tracing every allocation would slow the timed steps
+    tracemalloc.start()
+    for _ in range(3):
+        sim.advance()
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
-    phases = dict(sim.timers.seconds)
     n_grains = len(sim.grains.grains)
     n_sph = len(sim.particles)
     split = "  ".join(f"{k} {1e3 * v / steps:.2f} ms" for k, v in sorted(phases.items()))
@@ -46,7 +49,8 @@ def run_coupled_benchmark(quick: bool = False, steps: int = 200) -> int:
           f"{n_grains * substeps / wall / 1e6:.2f} M grain-steps/s; "
           f"{n_sph * steps / wall / 1e6:.3f} M SPH particle-steps/s; "
           f"exposed grains {int(sim.coupling.exposed.sum())}; "
-          f"peak memory {peak / (n_sph + n_grains):.0f} B/particle; bed built in "
+          f"peak memory of a step {peak / (n_sph + n_grains):.0f} B/particle (beyond the "
+          f"particle arrays); bed built or loaded in "
           f"{build_seconds:.1f} s")
     coupling, fluid = phases.get("coupling", 0.0), phases.get("fluid", 0.0)
     print(f"  coupling / fluid = {coupling / max(fluid, 1e-12):.2f} (the bar: <= 1)", flush=True)

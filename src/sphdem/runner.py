@@ -2,7 +2,6 @@
 import json
 import shutil
 import signal
-import sys
 import time
 import tomllib
 from pathlib import Path

@@ -17,6 +17,13 @@ from sphdem.state import FLUID
 RHO, MU, D = 1000.0, 1.0e-3, 0.85e-3
 
 
+def scratch():
+    """The pressure fit's work space, one per thread."""
+    import numba
+
+    return np.zeros((numba.config.NUMBA_NUM_THREADS, 5, 4))
+
+
 def params(h, dim, g=(0.0, 0.0, -9.81)):
     return SphParams(kernel_id=CUBIC_SPLINE, h=h, alpha_d=kernel_normalisation(CUBIC_SPLINE, h, dim),
                      rest_density=RHO, stiffness_b=1.0, eos_exponent=7.0, sound_speed=1.0,
@@ -95,8 +102,8 @@ def test_suspended_fraction_of_a_hand_made_arrangement():
         ff_counts[i] = len(row)
         ff_table[i, :len(row)] = row
     all_v, mob_v, alpha = np.zeros(4), np.zeros(4), np.zeros(4)
-    grain_volume_near_fluid(grains, grain_volume, mobilised, fluid, kind, gf.table, gf.counts,
-                            np.zeros(3), prm, all_v, mob_v)
+    grain_volume_near_fluid(np.arange(len(grains)), grains, grain_volume, mobilised, fluid, kind,
+                            gf.table, gf.counts, np.zeros(3), prm, all_v, mob_v)
     suspended_fraction_field(fluid, rho, mass, kind, ff_table, ff_counts, np.zeros(3), prm,
                              all_v, mob_v, alpha)
     # particle 0 reaches fluid 1 (0.012) and 2 (0.015) and grains 0, 1, 3 (0.019 < 0.02,
@@ -163,9 +170,10 @@ def test_pressure_fit_is_exact_for_the_hydrostatic_field_and_close_for_any_linea
         pressure = 500.0 + pts @ grad
         out = [np.zeros(1), np.zeros((1, 3)), np.zeros(1), np.zeros(1), np.zeros((1, 3)),
                np.zeros((1, 3)), np.zeros(1, np.int64)]
-        grain_fluid_fields(grain, pts, np.zeros_like(pts), rho, mass, pressure, np.full(len(pts), MU),
+        grain_fluid_fields(np.arange(1), grain, pts, np.zeros_like(pts), rho, mass, pressure,
+                           np.full(len(pts), MU),
                            np.zeros_like(pts), kind, table.table, table.counts, np.zeros(3), prm,
-                           dim, *out)
+                           dim, *out, scratch())
         fitted = out[4][0]
         assert np.linalg.norm(fitted - grad) <= tol * np.linalg.norm(grad)
 
@@ -199,7 +207,8 @@ def test_velocity_laplacian_of_a_quadratic_field_at_a_grain():
     gf, *_ = _table(grain, pts, 2 * h, dim)
     out = [np.zeros(1), np.zeros((1, 3)), np.zeros(1), np.zeros(1), np.zeros((1, 3)),
            np.zeros((1, 3)), np.zeros(1, np.int64)]
-    grain_fluid_fields(grain, pts, vel, rho, mass, np.zeros(len(pts)), np.full(len(pts), MU), lap,
-                       kind, gf.table, gf.counts, np.zeros(3), prm, dim, *out)
+    grain_fluid_fields(np.arange(1), grain, pts, vel, rho, mass, np.zeros(len(pts)),
+                       np.full(len(pts), MU), lap, kind, gf.table, gf.counts, np.zeros(3), prm,
+                       dim, *out, scratch())
     assert out[5][0, 0] == pytest.approx(2.0, rel=0.02)
     assert abs(out[5][0, 2]) < 1e-9

@@ -23,6 +23,9 @@ class CouplingSection(Section):
     porosity_floor: Annotated[float, Field(gt=0, lt=1, allow_inf_nan=False)] = Field(
         0.2, description="the local porosity is kept at least this (a kernel sum can overshoot "
                          "in dense packings; random close packing leaves 0.36)")
+    porosity_refresh: Annotated[float, Field(gt=0, allow_inf_nan=False)] = Field(
+        0.25, description="the grain sums of the porosity are taken again once a grain may have "
+                          "moved this many d50 (and at every list rebuild)")
     drag_step_factor: Annotated[float, Field(gt=0, le=1, allow_inf_nan=False)] = Field(
         0.5, description="the fluid step is at most this x the shortest drag relaxation time "
                          "rho / zeta, since the drag is held fixed through a step")

@@ -2,6 +2,7 @@
 hands to each side. step.py calls it; the laws are in laws.py, the loops in drivers.py."""
 import math
 
+import numba
 import numpy as np
 
 from ..neighbors import NeighborTable, cell_ids, counting_sort, make_grid
@@ -9,8 +10,8 @@ from ..sph.kernels import SUPPORT
 from ..state import BED_WALL, FLUID, FREE_GRAIN, SphParticles
 from .bed import BedLattice, bed_boundary_points, bed_surface
 from .drivers import (fluid_velocity_laplacian, grain_fluid_fields, grain_fluid_forces,
-                      grain_solid_sums, grain_volume_near_fluid, spread_reaction,
-                      suspended_fraction_field)
+                      grain_solid_sums, grain_volume_near_fluid, grains_near_fluid,
+                      spread_reaction, suspended_fraction_field)
 from .laws import fluid_side_volume
 
 
@@ -30,19 +31,27 @@ class Coupling:
         self.table = NeighborTable(capacity=32)
         self.grain_step = sim.grains.dt  # the grain step of Eq. 35 with its safety factor
         self.substeps = 1
+        self.d50 = sim.case.grains.diameter
+        self.porosity_due = True  # the grain sums of the porosity need taking
+        self.travel_at_porosity = 0.0
+        self.porosity_updates = 0
+        self.near_fluid = np.zeros(len(grains), dtype=bool)
+        self.active = np.zeros(0, dtype=np.int64)
+        # padded so that two threads never share a cache line
+        self.fit_scratch = np.zeros((numba.config.NUMBA_NUM_THREADS, 16, 4))
         self.drag_relaxation = math.inf
         self.built_at_resort = -1
         n = len(grains)
-        self.force = np.zeros((n, 3))
         self.mobilised = np.zeros(n, dtype=bool)
         self.exposed = np.zeros(n, dtype=bool)
-        self.porosity = np.ones(n)
-        self.slip = np.zeros(n)
         self.fluid_acc = np.zeros((len(sim.particles), 3))
         self.fluid_laplacian = np.zeros((len(sim.particles), 3))
         self._allocate(n)
 
     def _allocate(self, n):
+        self.force = np.zeros((n, 3))
+        self.porosity = np.ones(n)
+        self.slip = np.zeros(n)
         self.fluid_sum = np.zeros(n)
         self.grain_sum = np.zeros(n)
         self.u_bar = np.zeros((n, 3))
@@ -84,8 +93,12 @@ class Coupling:
         self.table.build(g.pos, p.pos, grid, identity, cell_start, self.cutoff, exclude_self=False)
         self.sim.grains.travel = 0.0
         self.built_at_resort = self.sim.grains.resorts
-        if len(self.fluid_sum) != len(g):
-            self._allocate(len(g))
+        self._allocate(len(g))  # zeros for the grains out of the fluid's reach
+        self.near_fluid = grains_near_fluid(self.table.table, self.table.counts, p.kind)
+        self.active = np.flatnonzero(self.near_fluid)  # the only grains the coupling loops visit
+        self.volume = g.volume
+        self.volume_fs = fluid_side_volume(self.volume, self.slab, self.dim)
+        self.porosity_due = True
 
     # ---- one fluid step -------------------------------------------------------------------
     def resting(self) -> np.ndarray:
@@ -115,22 +128,18 @@ class Coupling:
                                      self.fluid_laplacian)
         elif len(self.fluid_laplacian) != len(p):
             self.fluid_laplacian = np.zeros_like(p.vel)  # stays zero: the term is off
-        grain_fluid_fields(g.pos, p.pos, p.vel, p.rho, p.mass, p.pressure, p.viscosity,
-                           self.fluid_laplacian, p.kind,
-                           self.table.table, self.table.counts, sim.box, prm, self.dim,
-                           self.fluid_sum, self.u_bar, self.rho_bar, self.mu_bar, self.grad_p,
-                           self.laplacian_u, self.fluid_neighbours)
+        grain_fluid_fields(self.active, g.pos, p.pos, p.vel, p.rho, p.mass, p.pressure,
+                           p.viscosity, self.fluid_laplacian, p.kind, self.table.table,
+                           self.table.counts, sim.box, prm, self.dim, self.fluid_sum, self.u_bar,
+                           self.rho_bar, self.mu_bar, self.grad_p, self.laplacian_u,
+                           self.fluid_neighbours, self.fit_scratch)
         self.exposed = self.fluid_neighbours > 0
-        volume_fs = fluid_side_volume(g.volume, self.slab, self.dim)
-        grid = make_grid(g.pos, SUPPORT * sim.h, system.domain_lo, system.domain_hi,
-                         system.periodic, self.dim)
-        ids = cell_ids(g.pos, grid.origin, grid.cell_size, grid.shape, grid.box_length)
-        order, cell_start = counting_sort(ids, grid.count)
-        grain_solid_sums(g.pos, volume_fs, self.exposed, order, cell_start, grid.origin,
-                         grid.cell_size, grid.shape, grid.box_length, prm, self.grain_sum)
+        volume_fs = self.volume_fs
+        if self._porosity_stale():
+            self._grain_sums(volume_fs)
         s = self.section
         self.drag_relaxation = grain_fluid_forces(
-            g.vel, g.radius, g.volume, g.mass, self.fluid_sum,
+            self.active, g.vel, g.radius, self.volume, g.mass, self.fluid_sum,
             self.grain_sum, self.u_bar, self.rho_bar, self.mu_bar, self.grad_p, self.laplacian_u,
             s.drag, s.buoyancy, s.viscous_term, s.porosity_floor, prm.rest_density, self.porosity,
             self.slip, self.force)
@@ -138,14 +147,39 @@ class Coupling:
         returns = self.returns_to_fluid()
         if len(self.fluid_acc) != len(p):
             self.fluid_acc = np.zeros((len(p), 3))
-        spread_reaction(g.pos, self.force, self.fluid_side_scale, returns, p.pos, p.rho, p.mass,
-                        p.kind, self.table.table, self.table.counts, sim.box, prm, self.fluid_acc)
+        spread_reaction(self.active, g.pos, self.force, self.fluid_side_scale, returns, p.pos,
+                        p.rho, p.mass, p.kind, self.table.table, self.table.counts, sim.box, prm,
+                        self.fluid_acc)
         if system.forces_current:
             # the forces of the current state hold the old fluid force: swap it for the new one
             # rather than recompute them (that would advance the tangential springs twice)
             g.force += self.force - g.external_force
         g.external_force[:] = self.force
         self._suspended_fraction(volume_fs)
+
+    def _porosity_stale(self) -> bool:
+        """The grain sums of the porosity are kept until the lists are rebuilt or a grain may
+        have moved `coupling.porosity_refresh` d50 since they were taken (docs/model.md)."""
+        system = self.sim.grains
+        moved = system.travel - self.travel_at_porosity
+        return self.porosity_due or moved >= self.section.porosity_refresh * self.d50
+
+    def _grain_sums(self, volume_fs) -> None:
+        """sum_{l != k} W_kl V_l for every grain with fluid in its list (a superset of the
+        exposed ones that holds until the next rebuild)."""
+        sim = self.sim
+        system = sim.grains
+        g = system.grains
+        grid = make_grid(g.pos, SUPPORT * sim.h, system.domain_lo, system.domain_hi,
+                         system.periodic, self.dim)
+        ids = cell_ids(g.pos, grid.origin, grid.cell_size, grid.shape, grid.box_length)
+        order, cell_start = counting_sort(ids, grid.count)
+        grain_solid_sums(g.pos, volume_fs, self.near_fluid, order, cell_start, grid.origin,
+                         grid.cell_size, grid.shape, grid.box_length, sim.sph_params,
+                         self.grain_sum)
+        self.porosity_due = False
+        self.travel_at_porosity = system.travel
+        self.porosity_updates += 1
 
     def returns_to_fluid(self) -> np.ndarray:
         """Grains whose fluid force the fluid receives back (MODEL.md 4.6). With the bed
@@ -154,17 +188,19 @@ class Coupling:
         above it, in the water, exchange momentum with the fluid particles."""
         if self.bed_lattice is None or self.surface is None:
             return self.exposed
-        return self.exposed & (self.sim.grains.grains.pos[:, 2] > self.surface.top_at(
-            self.sim.grains.grains.pos))
+        returns = np.zeros_like(self.exposed)
+        pos = self.sim.grains.grains.pos[self.active]
+        returns[self.active] = self.exposed[self.active] & (pos[:, 2] > self.surface.top_at(pos))
+        return returns
 
     def _suspended_fraction(self, volume_fs) -> None:
         sim = self.sim
         p = sim.particles
         grains_all = np.zeros(len(p))
         grains_mobilised = np.zeros(len(p))
-        grain_volume_near_fluid(sim.grains.grains.pos, volume_fs, self.mobilised, p.pos, p.kind,
-                                self.table.table, self.table.counts, sim.box, sim.sph_params,
-                                grains_all, grains_mobilised)
+        grain_volume_near_fluid(self.active, sim.grains.grains.pos, volume_fs, self.mobilised,
+                                p.pos, p.kind, self.table.table, self.table.counts, sim.box,
+                                sim.sph_params, grains_all, grains_mobilised)
         suspended_fraction_field(p.pos, p.rho, p.mass, p.kind, sim.nbr.table, sim.nbr.counts,
                                  sim.box, sim.sph_params, grains_all, grains_mobilised,
                                  p.sediment_fraction)

@@ -8,7 +8,7 @@ the support 2h take part; boundary particles never do.
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import get_thread_id, njit, prange
 
 from ..neighbors import _cell_coordinate, minimum_image
 from ..sph.kernels import SUPPORT, kernel_gradient_factor, kernel_value
@@ -58,23 +58,29 @@ def _solve_in_place(a, b, n):
 
 
 @njit(cache=True, parallel=True)
-def grain_fluid_fields(gpos, fpos, fvel, frho, fmass, fpressure, fviscosity, flaplacian, fkind,
-                       table, counts, box, prm, dim, fluid_sum, u_bar, rho_bar, mu_bar, grad_p,
-                       laplacian_u, fluid_neighbours):
-    """At each grain k, from the fluid particles i within 2h (weights W_ki V_i, V_i = m_i/rho_i):
+def grain_fluid_fields(active, gpos, fpos, fvel, frho, fmass, fpressure, fviscosity, flaplacian,
+                       fkind, table, counts, box, prm, dim, fluid_sum, u_bar, rho_bar, mu_bar,
+                       grad_p, laplacian_u, fluid_neighbours, scratch):
+    """At each grain k of `active` (the others keep zeros), from the fluid particles i within 2h
+    (weights W_ki V_i, V_i = m_i/rho_i):
     sum_i W_ki V_i, the averaged velocity u_bar (Eq. 30), density and mixed viscosity, the
     pressure gradient of a weighted linear least-squares fit P ~ P_k + G.(x_i - x_k) (exact for a
     linear field, also where the support is cut by the bed or a free surface), and the Shepard
     average of the fluid's velocity Laplacian `flaplacian` (Eq. 34). The fit carries
     a weak prior G = rho_bar g (HYDROSTATIC_PRIOR_WEIGHT), so that a grain seen by a handful of
     fluid particles at the edge of its support gets the hydrostatic gradient, not an
-    extrapolation of their pressure noise."""
+    extrapolation of their pressure noise. scratch: (threads, 5, 4), one fit system per thread
+    (allocating one per grain costs more than the fit)."""
     h = prm.h
     axes = np.array([0, 2, 1])  # 2D fits x and z only
     n_fit = dim + 1
-    for k in prange(gpos.shape[0]):
-        a = np.zeros((4, 4))
-        b = np.zeros(4)
+    for n in prange(active.shape[0]):
+        k = active[n]
+        work = scratch[get_thread_id()]
+        a = work[:4]
+        b = work[4]
+        a[:, :] = 0.0
+        b[:] = 0.0
         s_w = 0.0
         svx = svy = svz = 0.0
         slx = sly = slz = 0.0
@@ -186,6 +192,18 @@ def fluid_velocity_laplacian(pos, vel, ghost_vel, rho, mass, kind, table, counts
 
 
 @njit(cache=True, parallel=True)
+def grains_near_fluid(table, counts, fkind):
+    """True for the grains whose list holds a fluid particle (within 2h plus the skin)."""
+    near = np.zeros(counts.shape[0], dtype=np.bool_)
+    for k in prange(counts.shape[0]):
+        for m in range(counts[k]):
+            if fkind[table[k, m]] == FLUID:
+                near[k] = True
+                break
+    return near
+
+
+@njit(cache=True, parallel=True)
 def grain_solid_sums(gpos, fluid_side_volume, needed, order, cell_start, origin, cell_size, shape,
                      box, prm, grain_sum):
     """sum_l W_kl V_l over every other grain l within 2h of grain k, for the grains marked
@@ -235,18 +253,19 @@ def grain_solid_sums(gpos, fluid_side_volume, needed, order, cell_start, origin,
 
 
 @njit(cache=True, parallel=True)
-def grain_fluid_forces(gvel, gradius, gvolume, gmass, fluid_sum, grain_sum, u_bar,
+def grain_fluid_forces(active, gvel, gradius, gvolume, gmass, fluid_sum, grain_sum, u_bar,
                        rho_bar, mu_bar, grad_p, laplacian_u, use_drag, use_buoyancy, use_viscous,
                        porosity_floor, rest_density, porosity, slip_speed, force):
     """F_k = F_d + F_b (+ the viscous term): F_d = V_k zeta (u_bar - u_k) (Eqs. 28-32),
     F_b = -V_k (rho0 / rho_bar) grad P (Eq. 33 without the share of the weakly compressible
     water's artificial compression, which would lift a grain as dense as water: docs/model.md),
     F_v = V_k mu_mix lap(u) (Eq. 34, switchable). No fluid in the
-    support: no fluid force. Fixed grains get theirs too (the force on an obstacle); they just
+    support: no fluid force (grains outside `active` keep zero). Fixed grains get theirs too (the force on an obstacle); they just
     do not move. porosity[k] and slip_speed[k] (= |u_bar - u_k|) are kept for the outputs;
     returns the shortest drag relaxation time, min(rho_s, rho_f) / zeta, for the step."""
     shortest = math.inf
-    for k in prange(gvel.shape[0]):
+    for n in prange(active.shape[0]):
+        k = active[n]
         for ax in range(3):
             force[k, ax] = 0.0
         eps = local_porosity(grain_sum[k], porosity_floor)
@@ -280,14 +299,15 @@ def grain_fluid_forces(gvel, gradius, gvolume, gmass, fluid_sum, grain_sum, u_ba
 
 
 @njit(cache=True)
-def spread_reaction(gpos, force, fluid_side_scale, returns, fpos, frho, fmass, fkind, table,
-                    counts, box, prm, fluid_acc):
+def spread_reaction(active, gpos, force, fluid_side_scale, returns, fpos, frho, fmass, fkind,
+                    table, counts, box, prm, fluid_acc):
     """Newton's third law (MODEL.md 4.6): fluid particle i receives -F_k W_ki V_i / sum W V of
     each grain k with returns[k] (in 2D the force is per unit depth: fluid_side_scale = 1/t).
     Serial: grains scatter into shared fluid rows. fluid_acc is overwritten."""
     h = prm.h
     fluid_acc[:, :] = 0.0
-    for k in range(gpos.shape[0]):
+    for n in range(active.shape[0]):
+        k = active[n]
         if not returns[k]:
             continue
         s_w = 0.0
@@ -323,14 +343,15 @@ def _distance(gpos, k, fpos, i, box):
 
 
 @njit(cache=True)
-def grain_volume_near_fluid(gpos, fluid_side_volume, mobilised, fpos, fkind, table, counts, box,
-                            prm, all_volume, mobilised_volume):
+def grain_volume_near_fluid(active, gpos, fluid_side_volume, mobilised, fpos, fkind, table,
+                            counts, box, prm, all_volume, mobilised_volume):
     """Scatter: for every fluid particle, the volume of all grains and of the mobilised grains
     whose centre lies within 2h (the numerator and part of the denominator of Eq. 17)."""
     reach = SUPPORT * prm.h
     all_volume[:] = 0.0
     mobilised_volume[:] = 0.0
-    for k in range(gpos.shape[0]):
+    for n in range(active.shape[0]):
+        k = active[n]
         for m in range(counts[k]):
             i = table[k, m]
             if fkind[i] != FLUID or _distance(gpos, k, fpos, i, box) >= reach:
