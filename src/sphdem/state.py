@@ -32,6 +32,7 @@ class SphParticles:
     # work arrays, recomputed each step
     pressure: np.ndarray = field(default=None)
     acc: np.ndarray = field(default=None)
+    pressure_acc: np.ndarray = field(default=None)  # the pressure part of acc
     drho: np.ndarray = field(default=None)
     ghost_vel: np.ndarray = field(default=None)
     viscosity: np.ndarray = field(default=None)
@@ -65,6 +66,7 @@ class SphParticles:
         n = len(self.pos)
         self.pressure = np.zeros(n)
         self.acc = np.zeros((n, 3))
+        self.pressure_acc = np.zeros((n, 3))
         self.drho = np.zeros(n)
         self.ghost_vel = np.zeros((n, 3))
         self.viscosity = np.zeros(n)

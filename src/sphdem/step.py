@@ -41,7 +41,8 @@ def evaluate_rates(sim, t: float) -> None:
                                   sim.box, sim.sph_params, sim.rheology_params,
                                   p.shear_rate, p.viscosity, p.stress)
     fluid_rates(p.pos, p.vel, p.ghost_vel, p.rho, p.mass, p.pressure, p.viscosity, p.stress,
-                p.kind, sim.nbr.table, sim.nbr.counts, sim.box, sim.sph_params, p.acc, p.drho)
+                p.kind, sim.nbr.table, sim.nbr.counts, sim.box, sim.sph_params, p.acc, p.drho,
+                p.pressure_acc)
 
 
 def advance_grains_only(sim) -> float:

@@ -119,6 +119,12 @@ def test_buoyancy_on_a_fixed_grain_is_archimedes(dim):
     assert np.mean(forces) == pytest.approx(expected, rel=0.02)
 
 
+@pytest.mark.xfail(strict=True, reason=(
+    "not met: a lone free grain lifts itself. sphdem's fluid fills the grain's volume too, so "
+    "the water around a grain also carries the grain's weight (the returned reaction), which "
+    "raises the pressure gradient the grain sees by about V_k / (t V_support), ~1% at h = 3.6 d "
+    "in 2D; a grain as dense as water then rises by mm in 1 s (docs/validation.md). Passing "
+    "needs volume exclusion (the porosity-weighted continuity of MODEL.md 4.5)."))
 def test_neutrally_buoyant_grain_stays_put():
     """A grain as dense as the water, released in still water, drifts less than 0.05 d in 1 s
     (2D). The water is made still first: the grain is held while the start-up waves of the

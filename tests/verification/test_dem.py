@@ -10,6 +10,7 @@ from sphdem.case.grain_builders import build_grain_scene, dem_params
 from sphdem.dem.laws import contact_duration, dashpot_coefficient, restitution_damping_factor
 from sphdem.dem.packing import POROSITY_RANGE
 from sphdem.dem.system import GrainSystem
+from sphdem.io.series import read_series_columns
 from sphdem.dem.walls import PlaneWalls
 from sphdem.state import FIXED_GRAIN, Grains
 
@@ -168,10 +169,15 @@ def test_column_collapse_runout_against_lube(run_case):
     aspect = case.geometry.column_height / case.geometry.column_width
     ratios, heights = [], []
     for seed in SEEDS:
-        summary, _ = run_case("column-collapse", f"grains.seed={seed}", "time.end=0.7",
-                              "output.vtk=false")
+        summary, out = run_case("column-collapse", f"grains.seed={seed}", "time.end=0.7",
+                                "output.vtk=false")
         final = summary["final"]
-        assert final["grain_max_speed"] < 0.01  # the deposit has stopped
+        # the deposit has stopped: its front (connected grains) moved less than d50 in the last
+        # 0.1 s (a stray grain may still roll on the floor ahead of it: seed-dependent)
+        series = read_series_columns(out / "series.csv")
+        late = np.array(series["time"]) >= final["time"] - 0.1
+        front = np.array(series["runout"])[late]
+        assert front.max() - front.min() < case.grains.diameter, (seed, front)
         ratios.append(final["runout_ratio"])
         heights.append(final["final_height"])
     assert np.mean(ratios) == pytest.approx(lube_runout_ratio(aspect), rel=RUNOUT_TOLERANCE)

@@ -17,6 +17,10 @@ class CouplingSection(Section):
         None, description="2D: the slab a grain monolayer fills, t [m]; default d50 (MODEL.md 3)")
     drag: bool = Field(True, description="Gidaspow drag, Eqs. 28-32")
     buoyancy: bool = Field(True, description="-V grad P, Eq. 33")
+    buoyancy_gradient: Literal["fit", "water"] = Field(
+        "fit", description="grad P for Eq. 33: a linear least-squares fit of P (exact for a "
+                           "linear field), or the water's own pressure acceleration at the grain "
+                           "(docs/model.md)")
     viscous_term: bool = Field(False, description="V mu_mix lap(u), Eq. 34 (Morris Laplacian)")
     bed_boundary: bool = Field(
         True, description="resting bed grains are a fixed boundary for the fluid (MODEL.md 4.5)")

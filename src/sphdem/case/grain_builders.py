@@ -111,8 +111,7 @@ def deposit_bed(case, lo, hi, walls: PlaneWalls, periodic=None) -> SettledBed:
         grains = Grains.spheres(g.pos[keep], g.radius[keep], gr.density)
         system = grain_system(case, grains, walls, lo, hi, periodic=periodic)
         last_round = round_ == PRUNE_ROUNDS - 1
-        settled = settle(system, bed.rest_speed, bed.max_time, bed.rest_hold,
-                         ignore_unstable=not last_round) and settled
+        settled = _damped_then_held(case, system, not last_round) and settled
         keep = ~unstable_grains(system)
         if keep.all():
             break
@@ -131,6 +130,19 @@ def deposit_bed(case, lo, hi, walls: PlaneWalls, periodic=None) -> SettledBed:
     if bed.cache:
         result.cache_path = store_cached(key, result)
     return result
+
+
+def _damped_then_held(case, system, ignore_unstable: bool) -> bool:
+    """Bring a (re)built bed to rest with the deposition damping first, then hold it at rest for
+    bed.rest_hold with the case's own laws only. The damping only shortens the way to the same
+    kind of state: without it the whole bed rang for seconds of simulated time before every
+    grain was below bed.rest_speed (docs/performance.md)."""
+    bed = case.bed
+    own_laws = system.params
+    system.params = own_laws._replace(global_damping=bed.settling_damping)
+    settle(system, bed.rest_speed, bed.max_time, 0.0, ignore_unstable)
+    system.params = own_laws
+    return settle(system, bed.rest_speed, bed.max_time, bed.rest_hold, ignore_unstable)
 
 
 def _rain(case, lo, hi, walls, periodic):

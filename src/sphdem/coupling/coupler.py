@@ -59,6 +59,7 @@ class Coupling:
         self.mu_bar = np.zeros(n)
         self.grad_p = np.zeros((n, 3))
         self.laplacian_u = np.zeros((n, 3))
+        self.pressure_acc = np.zeros((n, 3))
         self.fluid_neighbours = np.zeros(n, dtype=np.int64)
 
     # ---- lists ----------------------------------------------------------------------------
@@ -129,20 +130,21 @@ class Coupling:
         elif len(self.fluid_laplacian) != len(p):
             self.fluid_laplacian = np.zeros_like(p.vel)  # stays zero: the term is off
         grain_fluid_fields(self.active, g.pos, p.pos, p.vel, p.rho, p.mass, p.pressure,
-                           p.viscosity, self.fluid_laplacian, p.kind, self.table.table,
-                           self.table.counts, sim.box, prm, self.dim, self.fluid_sum, self.u_bar,
-                           self.rho_bar, self.mu_bar, self.grad_p, self.laplacian_u,
-                           self.fluid_neighbours, self.fit_scratch)
+                           p.viscosity, self.fluid_laplacian, p.pressure_acc, p.kind,
+                           self.table.table, self.table.counts, sim.box, prm, self.dim,
+                           self.fluid_sum, self.u_bar, self.rho_bar, self.mu_bar, self.grad_p,
+                           self.laplacian_u, self.pressure_acc, self.fluid_neighbours,
+                           self.fit_scratch)
         self.exposed = self.fluid_neighbours > 0
         volume_fs = self.volume_fs
         if self._porosity_stale():
             self._grain_sums(volume_fs)
         s = self.section
         self.drag_relaxation = grain_fluid_forces(
-            self.active, g.vel, g.radius, self.volume, g.mass, self.fluid_sum,
-            self.grain_sum, self.u_bar, self.rho_bar, self.mu_bar, self.grad_p, self.laplacian_u,
-            s.drag, s.buoyancy, s.viscous_term, s.porosity_floor, prm.rest_density, self.porosity,
-            self.slip, self.force)
+            self.active, g.vel, g.radius, self.volume, g.mass, self.fluid_sum, self.grain_sum,
+            self.u_bar, self.rho_bar, self.mu_bar, self.grad_p, self.pressure_acc,
+            self.laplacian_u, s.drag, s.buoyancy, s.buoyancy_gradient == "fit", s.viscous_term,
+            s.porosity_floor, prm.rest_density, self.porosity, self.slip, self.force)
         self.update_mobilised()
         returns = self.returns_to_fluid()
         if len(self.fluid_acc) != len(p):
@@ -182,15 +184,18 @@ class Coupling:
         self.porosity_updates += 1
 
     def returns_to_fluid(self) -> np.ndarray:
-        """Grains whose fluid force the fluid receives back (MODEL.md 4.6). With the bed
-        boundary, grains whose centre lies under the surface of the resting grains belong to
-        the fixed boundary the fluid meets there (4.5): their reaction goes to it. Only grains
-        above it, in the water, exchange momentum with the fluid particles."""
-        if self.bed_lattice is None or self.surface is None:
-            return self.exposed
+        """Grains whose fluid force the fluid receives back (MODEL.md 4.6): the free, exposed
+        ones. Fixed grains are part of the fixed boundary, and so (with the bed boundary) are
+        grains whose centre lies under the surface of the resting grains, inside what the
+        fluid sees as solid (4.5): their reaction goes to the boundary. Only grains in the
+        water exchange momentum with the fluid particles."""
+        g = self.sim.grains.grains
         returns = np.zeros_like(self.exposed)
-        pos = self.sim.grains.grains.pos[self.active]
-        returns[self.active] = self.exposed[self.active] & (pos[:, 2] > self.surface.top_at(pos))
+        pos = g.pos[self.active]
+        in_water = self.exposed[self.active] & (g.kind[self.active] == FREE_GRAIN)
+        if self.bed_lattice is not None and self.surface is not None:
+            in_water &= pos[:, 2] > self.surface.top_at(pos)
+        returns[self.active] = in_water
         return returns
 
     def _suspended_fraction(self, volume_fs) -> None:

@@ -59,14 +59,16 @@ def _solve_in_place(a, b, n):
 
 @njit(cache=True, parallel=True)
 def grain_fluid_fields(active, gpos, fpos, fvel, frho, fmass, fpressure, fviscosity, flaplacian,
-                       fkind, table, counts, box, prm, dim, fluid_sum, u_bar, rho_bar, mu_bar,
-                       grad_p, laplacian_u, fluid_neighbours, scratch):
+                       fpressure_acc, fkind, table, counts, box, prm, dim, fluid_sum, u_bar,
+                       rho_bar, mu_bar, grad_p, laplacian_u, pressure_acc_bar, fluid_neighbours,
+                       scratch):
     """At each grain k of `active` (the others keep zeros), from the fluid particles i within 2h
     (weights W_ki V_i, V_i = m_i/rho_i):
     sum_i W_ki V_i, the averaged velocity u_bar (Eq. 30), density and mixed viscosity, the
     pressure gradient of a weighted linear least-squares fit P ~ P_k + G.(x_i - x_k) (exact for a
     linear field, also where the support is cut by the bed or a free surface), and the Shepard
-    average of the fluid's velocity Laplacian `flaplacian` (Eq. 34). The fit carries
+    average of the fluid's velocity Laplacian `flaplacian` (Eq. 34) and of its pressure
+    acceleration `fpressure_acc` (-grad P / rho by the fluid's own operator). The fit carries
     a weak prior G = rho_bar g (HYDROSTATIC_PRIOR_WEIGHT), so that a grain seen by a handful of
     fluid particles at the edge of its support gets the hydrostatic gradient, not an
     extrapolation of their pressure noise. scratch: (threads, 5, 4), one fit system per thread
@@ -84,6 +86,7 @@ def grain_fluid_fields(active, gpos, fpos, fvel, frho, fmass, fpressure, fviscos
         s_w = 0.0
         svx = svy = svz = 0.0
         slx = sly = slz = 0.0
+        sax = say = saz = 0.0
         s_rho = 0.0
         s_mu = 0.0
         s_p = 0.0
@@ -107,6 +110,9 @@ def grain_fluid_fields(active, gpos, fpos, fvel, frho, fmass, fpressure, fviscos
             slx += w * flaplacian[i, 0]
             sly += w * flaplacian[i, 1]
             slz += w * flaplacian[i, 2]
+            sax += w * fpressure_acc[i, 0]
+            say += w * fpressure_acc[i, 1]
+            saz += w * fpressure_acc[i, 2]
             s_rho += w * frho[i]
             s_mu += w * fviscosity[i]
             s_p += w * fpressure[i]
@@ -121,6 +127,7 @@ def grain_fluid_fields(active, gpos, fpos, fvel, frho, fmass, fpressure, fviscos
         for ax in range(3):
             grad_p[k, ax] = 0.0
             laplacian_u[k, ax] = 0.0
+            pressure_acc_bar[k, ax] = 0.0
             u_bar[k, ax] = 0.0
         rho_bar[k] = 0.0
         mu_bar[k] = 0.0
@@ -132,6 +139,9 @@ def grain_fluid_fields(active, gpos, fpos, fvel, frho, fmass, fpressure, fviscos
         laplacian_u[k, 0] = slx / s_w
         laplacian_u[k, 1] = sly / s_w
         laplacian_u[k, 2] = slz / s_w
+        pressure_acc_bar[k, 0] = sax / s_w
+        pressure_acc_bar[k, 1] = say / s_w
+        pressure_acc_bar[k, 2] = saz / s_w
         rho_bar[k] = s_rho / s_w
         mu_bar[k] = s_mu / s_w
         gravity = (prm.gx, prm.gz, prm.gy)  # in the order of the fit's slots
@@ -254,11 +264,14 @@ def grain_solid_sums(gpos, fluid_side_volume, needed, order, cell_start, origin,
 
 @njit(cache=True, parallel=True)
 def grain_fluid_forces(active, gvel, gradius, gvolume, gmass, fluid_sum, grain_sum, u_bar,
-                       rho_bar, mu_bar, grad_p, laplacian_u, use_drag, use_buoyancy, use_viscous,
-                       porosity_floor, rest_density, porosity, slip_speed, force):
+                       rho_bar, mu_bar, grad_p, pressure_acc_bar, laplacian_u, use_drag,
+                       use_buoyancy, buoyancy_from_fit, use_viscous, porosity_floor,
+                       rest_density, porosity, slip_speed, force):
     """F_k = F_d + F_b (+ the viscous term): F_d = V_k zeta (u_bar - u_k) (Eqs. 28-32),
     F_b = -V_k (rho0 / rho_bar) grad P (Eq. 33 without the share of the weakly compressible
     water's artificial compression, which would lift a grain as dense as water: docs/model.md),
+    grad P / rho_bar from the linear fit (buoyancy_from_fit) or from the water's own pressure
+    acceleration -grad P / rho averaged at the grain (the default),
     F_v = V_k mu_mix lap(u) (Eq. 34, switchable). No fluid in the
     support: no fluid force (grains outside `active` keep zero). Fixed grains get theirs too (the force on an obstacle); they just
     do not move. porosity[k] and slip_speed[k] (= |u_bar - u_k|) are kept for the outputs;
@@ -286,11 +299,16 @@ def grain_fluid_forces(active, gvel, gradius, gvolume, gmass, fluid_sum, grain_s
             force[k, 2] += volume * zeta * sz
             lighter = min(gmass[k] / volume, rho_bar[k])
             shortest = min(shortest, drag_relaxation_time(lighter, zeta))
-        if use_buoyancy:
+        if use_buoyancy and buoyancy_from_fit:
             incompressible = volume * rest_density / rho_bar[k]
             force[k, 0] -= incompressible * grad_p[k, 0]
             force[k, 1] -= incompressible * grad_p[k, 1]
             force[k, 2] -= incompressible * grad_p[k, 2]
+        elif use_buoyancy:
+            displaced = volume * rest_density
+            force[k, 0] += displaced * pressure_acc_bar[k, 0]
+            force[k, 1] += displaced * pressure_acc_bar[k, 1]
+            force[k, 2] += displaced * pressure_acc_bar[k, 2]
         if use_viscous:
             force[k, 0] += volume * mu_bar[k] * laplacian_u[k, 0]
             force[k, 1] += volume * mu_bar[k] * laplacian_u[k, 1]

@@ -14,7 +14,7 @@ from ..state import Grains
 
 #: bump when the deposition procedure or the saved state changes, so that stale cached beds are
 #: not reused
-BED_FORMAT = 4
+BED_FORMAT = 5
 #: grain volume fraction of a start lattice versus a settled random packing, 2D (per slab
 #: thickness d50, hexagonal start) and 3D (cubic start): used to fill enough grains to settle
 #: above the target height, which is then trimmed flat

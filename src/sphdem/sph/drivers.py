@@ -150,9 +150,11 @@ def strain_rate_and_viscosity(pos, vel, ghost_vel, rho, mass, pressure, sediment
 
 @njit(cache=True, parallel=True)
 def fluid_rates(pos, vel, ghost_vel, rho, mass, pressure, viscosity, stress, kind, table, counts,
-                box, prm, acc, drho):
+                box, prm, acc, drho, pressure_acc):
     """d rho/dt (Eq. 4 plus density diffusion) and dv/dt (Eq. 5: pressure, artificial viscosity,
-    laminar viscosity in the Morris or the stress-tensor form, gravity) of every fluid particle."""
+    laminar viscosity in the Morris or the stress-tensor form, gravity) of every fluid particle;
+    pressure_acc keeps the pressure term alone, -grad P / rho as the water feels it (the
+    coupling's buoyancy)."""
     h = prm.h
     c0 = prm.sound_speed
     for i in prange(pos.shape[0]):
@@ -164,6 +166,7 @@ def fluid_rates(pos, vel, ghost_vel, rho, mass, pressure, viscosity, stress, kin
         ax = prm.gx
         ay = prm.gy
         az = prm.gz
+        px = py = pz = 0.0
         dr = 0.0
         for k in range(counts[i]):
             j = table[i, k]
@@ -191,6 +194,9 @@ def fluid_rates(pos, vel, ghost_vel, rho, mass, pressure, viscosity, stress, kin
                                                     -(prm.gx * rx + prm.gy * ry + prm.gz * rz))
                 dr += density_diffusion_term(prm.delta, h, c0, rho_i, rho_j, jump, m_j / rho_j, f)
             s = pressure_term(m_j, p_i, rho_i, pressure[j], rho_j, f)
+            px += s * rx
+            py += s * ry
+            pz += s * rz
             if prm.artificial_alpha > 0.0:
                 s += artificial_viscosity_term(m_j, prm.artificial_alpha, h, c0, rho_i, rho_j,
                                                vdotr, r2, f)
@@ -229,6 +235,9 @@ def fluid_rates(pos, vel, ghost_vel, rho, mass, pressure, viscosity, stress, kin
         acc[i, 0] = ax
         acc[i, 1] = ay
         acc[i, 2] = az
+        pressure_acc[i, 0] = px
+        pressure_acc[i, 1] = py
+        pressure_acc[i, 2] = pz
         drho[i] = dr
 
 
