@@ -1,15 +1,21 @@
 """`sphdem bench sph`: throughput of a whole fluid step, pairs per second, memory per particle.
 
 Each case is built in-process, warmed up (JIT compile, first neighbour build), then timed over a
-fixed number of steps. Particle-steps count every SPH particle (fluid and boundary); pairs count
+fixed number of steps, split by the phases of step.py (neighbours, fluid rates, integration); the
+output phase is timed as one write of the VTK files and a checkpoint. Memory per particle is the
+solver's arrays plus the peak of a step's temporaries (a separate, traced pass), over N. Particle-steps count every SPH particle (fluid and boundary); pairs count
 the fluid-particle interactions within the support 2h, once per rate evaluation.
 """
+import tempfile
 import time
 import tracemalloc
+from pathlib import Path
 
 import numpy as np
 
 from .case.schema import load_case
+from .io.checkpoint import write_checkpoint
+from .io.vtk import PvdSeries
 from .simulation import Simulation
 from .sph.kernels import SUPPORT
 from .state import FLUID
@@ -25,22 +31,26 @@ def _dam_break_2d(dx):
     return REFERENCE[:3] + [f"sph.dx={dx}"] + REFERENCE[4:]
 
 
-SUITES = {
-    "sph": [
-        ("dam-break-2d-reference-verlet", "dam-break", REFERENCE + ["time.scheme=\"verlet\""], 300),
-        ("dam-break-2d-reference-symplectic", "dam-break", REFERENCE, 150),
-        ("dam-break-2d-25k", "dam-break", _dam_break_2d(0.00894), 150),
-        ("dam-break-2d-100k", "dam-break", _dam_break_2d(0.00447), 40),
-        ("block-3d-100k", "dam-break", ["case.dim=3", "geometry.column_width=0.4",
-                                        "geometry.tank_depth=0.25", "geometry.column_height=1.0",
-                                        "geometry.tank_length=1.0", "sph.dx=0.01",
-                                        "sph.kernel=\"wendland\"", "sph.h_factor=1.414",
-                                        "time.cfl=0.2", "sph.artificial_viscosity=0.02",
-                                        "sph.viscous_operator=\"none\""], 20),
-    ],
-}
+def _block_3d(dx):
+    return ["case.dim=3", "geometry.column_width=0.4", "geometry.tank_depth=0.25",
+            "geometry.column_height=1.0", "geometry.tank_length=1.0", f"sph.dx={dx}",
+            "sph.kernel=\"wendland\"", "sph.h_factor=1.414", "time.cfl=0.2",
+            "sph.artificial_viscosity=0.02", "sph.viscous_operator=\"none\""]
+
+
+#: (label, case, overrides, steps timed); the 2D dam breaks span 25k to 400k fluid particles
+CASES = [
+    ("dam-break-2d-reference-verlet", "dam-break", REFERENCE + ["time.scheme=\"verlet\""], 300),
+    ("dam-break-2d-reference-symplectic", "dam-break", REFERENCE, 150),
+    ("dam-break-2d-25k", "dam-break", _dam_break_2d(0.00894), 150),
+    ("dam-break-2d-100k", "dam-break", _dam_break_2d(0.00447), 40),
+    ("dam-break-2d-400k", "dam-break", _dam_break_2d(0.002235), 10),
+    ("block-3d-25k", "dam-break", _block_3d(0.0159), 40),
+    ("block-3d-100k", "dam-break", _block_3d(0.01), 20),
+]
 QUICK_SCALE = {"sph.dx=0.01": "sph.dx=0.04", "sph.dx=0.00894": "sph.dx=0.03",
-               "sph.dx=0.00447": "sph.dx=0.02"}
+               "sph.dx=0.00447": "sph.dx=0.02", "sph.dx=0.002235": "sph.dx=0.015",
+               "sph.dx=0.0159": "sph.dx=0.05"}
 
 
 def count_pairs(sim) -> int:
@@ -60,39 +70,107 @@ def count_pairs(sim) -> int:
     return total
 
 
+def array_bytes(root, depth: int = 3) -> int:
+    """The bytes of every NumPy array reachable from `root` through attributes, dicts, lists and
+    tuples, `depth` levels down, each array counted once: the solver's persistent state."""
+    seen = set()
+    total = 0
+    level = [root]
+    for _ in range(depth + 1):
+        following = []
+        for obj in level:
+            if id(obj) in seen:
+                continue
+            seen.add(id(obj))
+            if isinstance(obj, np.ndarray):
+                total += obj.nbytes if obj.base is None else 0  # views share their base's bytes
+                continue
+            if isinstance(obj, dict):
+                following += list(obj.values())
+            elif isinstance(obj, (list, tuple)):
+                following += list(obj)
+            elif hasattr(obj, "__dict__"):
+                following += list(vars(obj).values())
+        level = following
+    return total
+
+
+def peak_bytes(root, advance, calls: int = 3) -> int:
+    """The persistent arrays reachable from `root` plus the tracemalloc peak of the temporaries
+    over a few calls of `advance` (run apart from the timed calls: tracing every allocation
+    slows them)."""
+    tracemalloc.start()
+    for _ in range(calls):
+        advance()
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    return array_bytes(root) + peak
+
+
+def output_seconds(sim) -> float:
+    """The time to write one output of `sim` (its VTK files and a checkpoint), in a scratch
+    directory."""
+    from .runner import write_state_vtk
+
+    with tempfile.TemporaryDirectory() as scratch:
+        out = Path(scratch)
+        (out / "vtk").mkdir()
+        sets = ["fluid", "boundary"] if sim.case.has_fluid else []
+        sets += ["grains"] if sim.grains is not None else []
+        start = time.perf_counter()
+        write_state_vtk(out, sim, "bench", {s: PvdSeries(out / f"{s}.pvd") for s in sets})
+        write_checkpoint(out / "bench.h5", sim.state_arrays(), sim.state_scalars(), "")
+        return time.perf_counter() - start
+
+
 def bench_case(label, name, overrides, steps):
     case = load_case(name, overrides + ["output.progress=false"])
-    tracemalloc.start()
     sim = Simulation(case)
     for _ in range(3):  # JIT compile and first neighbour build
         sim.advance()
-    pairs_per_eval = count_pairs(sim)  # before the memory window: its temporaries are not the solver's
-    tracemalloc.reset_peak()
-    base = tracemalloc.get_traced_memory()[0]
+    pairs_per_eval = count_pairs(sim)
     evals = 2 if case.time.scheme == "symplectic" else 1
+    sim.timers.seconds.clear()
     start = time.perf_counter()
     for _ in range(steps):
         sim.advance()
     wall = time.perf_counter() - start
-    peak = tracemalloc.get_traced_memory()[1]
-    tracemalloc.stop()
+    phases = sim.timers.per_step(steps)
+    phases["output (one)"] = output_seconds(sim)
     n = len(sim.particles)
+    bytes_per_particle = peak_bytes(sim, sim.advance) / n
     rate = n * steps / wall
-    pair_rate = pairs_per_eval * evals * steps / wall
-    bytes_per_particle = max(peak, base) / n
-    print(f"{label}: {rate / 1e6:.3f} M particle-steps/s, {pair_rate / 1e6:.1f} M pairs/s, "
+    pairs = pairs_per_eval * evals * steps
+    rates_seconds = phases.get("fluid rates", 0.0) * steps
+    print(f"{label}: {rate / 1e6:.3f} M particle-steps/s, {pairs / wall / 1e6:.1f} M pairs/s, "
           f"{bytes_per_particle:.0f} B/particle   "
           f"[N = {n} ({sim.n_fluid} fluid), {steps} steps in {wall:.2f} s, "
           f"{pairs_per_eval / sim.n_fluid:.1f} pairs/fluid particle, {evals} evaluations/step, "
           f"fluid-particle-steps {sim.n_fluid * steps / wall / 1e6:.3f} M/s]", flush=True)
-    return {"label": label, "n": n, "rate": rate, "pair_rate": pair_rate,
-            "bytes_per_particle": bytes_per_particle}
+    print(f"  per step: {format_phases(phases)}; fluid rates at "
+          f"{pairs / max(rates_seconds, 1e-12) / 1e6:.1f} M pairs/s", flush=True)
+    return {"suite": "sph", "label": label, "n": n, "n_fluid": sim.n_fluid, "dim": sim.dim,
+            "steps": steps, "wall": wall, "rate": rate, "pair_rate": pairs / wall,
+            "bytes_per_particle": bytes_per_particle, "phases_ms": phases_ms(phases)}
 
 
-def run_benchmarks(suite: str = "sph", quick: bool = False) -> int:
-    for label, name, overrides, steps in SUITES[suite]:
+def format_phases(per_step: dict) -> str:
+    """'phase 1.23 ms  ...' from seconds per step."""
+    return "  ".join(f"{k} {1e3 * v:.2f} ms" for k, v in sorted(per_step.items()))
+
+
+def phases_ms(per_step: dict) -> dict:
+    return {k: round(1e3 * v, 4) for k, v in per_step.items()}
+
+
+def run_benchmarks(quick: bool = False, only: str | None = None) -> list:
+    """The fluid suite; `only` picks the cases whose label contains it."""
+    results = []
+    for label, name, overrides, steps in CASES:
+        if only and only not in label:
+            continue
         if quick:
             overrides = [QUICK_SCALE.get(o, o) for o in overrides]
             steps = 5
-        bench_case(label, name, overrides, steps)
-    return 0
+        results.append(bench_case(label, name, overrides, steps))
+    return results

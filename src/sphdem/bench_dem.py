@@ -6,13 +6,13 @@ uses the LAMMPS reference settings of issue 3: 1 mm grains, K^n = 1000 N/m, e = 
 dt = t_c/50 (dem.dt_factor = 0.05 of Eq. 35).
 """
 import time
-import tracemalloc
 
 import numpy as np
 
+from .bench import format_phases, peak_bytes, phases_ms
 from .case.grain_builders import deposit_bed, grain_system
-from .dem.walls import PlaneWalls
 from .case.schema import load_case
+from .dem.walls import PlaneWalls
 from .state import Grains
 
 SETTINGS = ["grains.diameter=1e-3", "grains.diameter_spread=0.1", "dem.normal_stiffness=1000",
@@ -24,6 +24,8 @@ CASES = [
     ("bed-2d-12k", 2, 6, 1, 2000),
     ("bed-2d-50k", 2, 25, 1, 1000),
     ("bed-2d-100k", 2, 50, 1, 500),
+    ("bed-2d-200k", 2, 100, 1, 250),
+    ("bed-3d-11k", 3, 2, 2, 1000),
     ("bed-3d-44k", 3, 4, 4, 400),
     ("bed-3d-198k", 3, 9, 8, 200),
 ]
@@ -82,32 +84,38 @@ def floor_only():
 
 def bench_case(label, dim, nx, ny, substeps):
     case, state, walls, lo, hi, periodic = tiled_bed(dim, nx, ny)
-    tracemalloc.start()
     system = grain_system(case, Grains.from_persistent(state), walls, lo, hi, periodic=periodic)
     system.restore(state, {})
     system.run(20)  # compile, first list
-    tracemalloc.reset_peak()
-    base = tracemalloc.get_traced_memory()[0]
     builds = system.contacts.builds
+    system.timers.seconds.clear()
     start = time.perf_counter()
     system.run(substeps)
     wall = time.perf_counter() - start
-    peak = tracemalloc.get_traced_memory()[1]
-    tracemalloc.stop()
+    phases = system.timers.per_step(substeps)
     n = len(system.grains)
+    per_grain = peak_bytes(system, lambda: system.run(10)) / n
     rate = n * substeps / wall
     contacts = float(system.contact_count.mean())
-    per_grain = max(peak, base) / n
+    contact_seconds = phases.get("grain contacts", 0.0) * substeps
     print(f"{label}: {rate / 1e6:.3f} M grain-steps/s, {contacts:.2f} contacts/grain, "
           f"{per_grain:.0f} B/grain   [N = {n}, {substeps} sub-steps in {wall:.2f} s, "
           f"list width {system.contacts.capacity}, {system.contacts.builds - builds} rebuilds, "
           f"max speed {system.speeds().max():.2e} m/s]", flush=True)
-    return {"label": label, "n": n, "rate": rate, "contacts": contacts, "bytes": per_grain}
+    print(f"  per sub-step: {format_phases(phases)}; contacts at "
+          f"{contacts * n * substeps / max(contact_seconds, 1e-12) / 1e6:.1f} M contacts/s",
+          flush=True)
+    return {"suite": "dem", "label": label, "n": n, "dim": dim, "steps": substeps, "wall": wall,
+            "rate": rate, "contacts": contacts, "bytes_per_particle": per_grain,
+            "phases_ms": phases_ms(phases)}
 
 
-def run_dem_benchmarks(quick: bool = False) -> int:
+def run_dem_benchmarks(quick: bool = False, only: str | None = None) -> list:
+    results = []
     for label, dim, nx, ny, substeps in CASES:
+        if only and only not in label:
+            continue
         if quick:
             nx, ny, substeps = min(nx, 2), min(ny, 2), 20
-        bench_case(label, dim, nx, ny, substeps)
-    return 0
+        results.append(bench_case(label, dim, nx, ny, substeps))
+    return results

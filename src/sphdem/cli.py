@@ -54,17 +54,28 @@ def _cmd_report(args) -> int:
 
 
 def _cmd_bench(args) -> int:
-    if args.suite == "dem":
+    from .bench_plot import plot_scaling, write_results
+
+    results = []
+    if args.suite in ("sph", "all"):
+        from .bench import run_benchmarks
+
+        results += run_benchmarks(quick=args.quick, only=args.only)
+    if args.suite in ("dem", "all"):
         from .bench_dem import run_dem_benchmarks
 
-        return run_dem_benchmarks(quick=args.quick)
-    if args.suite == "coupled":
-        from .bench_coupled import run_coupled_benchmark
+        results += run_dem_benchmarks(quick=args.quick, only=args.only)
+    if args.suite in ("coupled", "all"):
+        from .bench_coupled import run_coupled_benchmarks
 
-        return run_coupled_benchmark(quick=args.quick)
-    from .bench import run_benchmarks
-
-    return run_benchmarks(args.suite, quick=args.quick)
+        results += run_coupled_benchmarks(quick=args.quick, only=args.only,
+                                          checkpoint=args.checkpoint)
+    if args.json:
+        write_results(results, Path(args.json))
+        print(f"results: {args.json}")
+    if args.plot:
+        print(f"plot: {plot_scaling(results, Path(args.plot))}")
+    return 0
 
 
 def _cmd_sweep(args) -> int:
@@ -108,8 +119,13 @@ def build_parser() -> argparse.ArgumentParser:
     report.add_argument("--reference", help="measured profile CSV (x,z) to compare against")
     report.set_defaults(func=_cmd_report)
     bench = sub.add_parser("bench", help="throughput benchmarks")
-    bench.add_argument("suite", nargs="?", default="sph", choices=["sph", "dem", "coupled"])
+    bench.add_argument("suite", nargs="?", default="sph", choices=["sph", "dem", "coupled", "all"])
     bench.add_argument("--quick", action="store_true", help="small sizes, for a smoke check")
+    bench.add_argument("--only", help="run only the cases whose label contains this")
+    bench.add_argument("--json", help="write every result to this JSON file")
+    bench.add_argument("--plot", help="write the plot of the cost against N to this PNG file")
+    bench.add_argument("--checkpoint", help="coupled suite: time the wall jet from this "
+                       "checkpoint of a wall-jet run (the eroding bed)")
     bench.set_defaults(func=_cmd_bench)
     sweep = sub.add_parser("sweep", help="run a parameter sweep")
     sweep.add_argument("sweep", help="sweep file (TOML), e.g. cases/table2.toml")

@@ -73,6 +73,32 @@ def _cell_coordinate(x, origin, cell_size, n, periodic_length):
     return c
 
 
+@njit(cache=True, inline="always")
+def _adjacent_axis(c, n, periodic_length):
+    """A cell coordinate one step off the grid wrapped along a periodic axis; -1 elsewhere."""
+    if periodic_length > 0.0:
+        return c % n
+    if c < 0 or c >= n:
+        return -1
+    return c
+
+
+#: the 3 x 3 x 3 block of cells around a cell, visited by `adjacent_cell`
+ADJACENT_CELLS = 27
+
+
+@njit(cache=True, inline="always")
+def adjacent_cell(cx, cy, cz, offset, shape, box_length):
+    """The linear index of cell number `offset` (0 .. 26) of the 3 x 3 x 3 block around
+    (cx, cy, cz), or -1 where it lies beyond a non-periodic side of the grid."""
+    kx = _adjacent_axis(cx + offset % 3 - 1, shape[0], box_length[0])
+    ky = _adjacent_axis(cy + (offset // 3) % 3 - 1, shape[1], box_length[1])
+    kz = _adjacent_axis(cz + offset // 9 - 1, shape[2], box_length[2])
+    if kx < 0 or ky < 0 or kz < 0:
+        return -1
+    return kx + shape[0] * (ky + shape[1] * kz)
+
+
 @njit(cache=True)
 def cell_ids(pos, origin, cell_size, shape, box_length):
     """Linear cell index of each particle (x fastest)."""
@@ -126,6 +152,14 @@ def minimum_image(d, length):
     return d
 
 
+@njit(cache=True, inline="always")
+def separation(pos_a, i, pos_b, j, box_length):
+    """pos_a[i] - pos_b[j], with the minimum image along the periodic axes."""
+    return (minimum_image(pos_a[i, 0] - pos_b[j, 0], box_length[0]),
+            minimum_image(pos_a[i, 1] - pos_b[j, 1], box_length[1]),
+            minimum_image(pos_a[i, 2] - pos_b[j, 2], box_length[2]))
+
+
 @njit(cache=True, parallel=True)
 def fill_neighbor_table(query_pos, target_pos, order, cell_start, origin, cell_size, shape,
                         box_length, cutoff, exclude_self, table, counts):
@@ -146,36 +180,21 @@ def fill_neighbor_table(query_pos, target_pos, order, cell_start, origin, cell_s
         cy = _cell_coordinate(yi, origin[1], cell_size, shape[1], box_length[1])
         cz = _cell_coordinate(zi, origin[2], cell_size, shape[2], box_length[2])
         found = 0
-        for dz in range(-1, 2):
-            kz = cz + dz
-            if box_length[2] > 0.0:
-                kz = kz % shape[2]
-            elif kz < 0 or kz >= shape[2]:
+        for offset in range(ADJACENT_CELLS):
+            cell = adjacent_cell(cx, cy, cz, offset, shape, box_length)
+            if cell < 0:
                 continue
-            for dy in range(-1, 2):
-                ky = cy + dy
-                if box_length[1] > 0.0:
-                    ky = ky % shape[1]
-                elif ky < 0 or ky >= shape[1]:
+            for s in range(cell_start[cell], cell_start[cell + 1]):
+                j = order[s]
+                if exclude_self and j == i:
                     continue
-                for dx in range(-1, 2):
-                    kx = cx + dx
-                    if box_length[0] > 0.0:
-                        kx = kx % shape[0]
-                    elif kx < 0 or kx >= shape[0]:
-                        continue
-                    cell = kx + shape[0] * (ky + shape[1] * kz)
-                    for s in range(cell_start[cell], cell_start[cell + 1]):
-                        j = order[s]
-                        if exclude_self and j == i:
-                            continue
-                        rx = minimum_image(xi - target_pos[j, 0], box_length[0])
-                        ry = minimum_image(yi - target_pos[j, 1], box_length[1])
-                        rz = minimum_image(zi - target_pos[j, 2], box_length[2])
-                        if rx * rx + ry * ry + rz * rz < cutoff2:
-                            if found < capacity:
-                                table[i, found] = j
-                            found += 1
+                rx = minimum_image(xi - target_pos[j, 0], box_length[0])
+                ry = minimum_image(yi - target_pos[j, 1], box_length[1])
+                rz = minimum_image(zi - target_pos[j, 2], box_length[2])
+                if rx * rx + ry * ry + rz * rz < cutoff2:
+                    if found < capacity:
+                        table[i, found] = j
+                    found += 1
         counts[i] = found
     for i in range(n_query):
         if counts[i] > largest:

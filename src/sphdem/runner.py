@@ -91,6 +91,30 @@ def prepare_directory(out: Path, overwrite: bool, restart: bool) -> None:
                                 "Choose a writable --out with free space") from None
 
 
+def write_state_vtk(out: Path, sim, tag: str, pvd: dict) -> None:
+    """The VTK files of every particle set of `sim` (grains, fluid, boundary) under out/vtk;
+    a numbered tag is also added to the set's .pvd series in `pvd`."""
+    if "grains" in pvd:
+        g = sim.grains.grains
+        name = f"vtk/grains_{tag}.vtu"
+        write_points(out / name, g.pos, {
+            "velocity": g.vel, "angular_velocity": g.omega, "radius": g.radius,
+            "diameter": 2.0 * g.radius, "id": g.pid, "kind": g.kind.astype(np.int32),
+            "contacts": sim.grains.contact_count})
+        if tag[0].isdigit():
+            pvd["grains"].add(sim.time, name)
+    if "fluid" not in pvd:
+        return
+    p = sim.particles
+    for set_name, mask in (("fluid", p.kind == FLUID), ("boundary", p.kind != FLUID)):
+        name = f"vtk/{set_name}_{tag}.vtu"
+        write_points(out / name, p.pos[mask], {
+            "velocity": p.vel[mask], "density": p.rho[mask], "pressure": p.pressure[mask],
+            "id": p.pid[mask], "kind": p.kind[mask].astype(np.int32)})
+        if tag[0].isdigit():
+            pvd[set_name].add(sim.time, name)
+
+
 class Runner:
     """Runs a Simulation into a run directory."""
 
@@ -150,6 +174,10 @@ class Runner:
         return self.wall_before + time.perf_counter() - self.start_wall
 
     def write_output(self) -> None:
+        with self.sim.timers("output"):
+            self._write_output()
+
+    def _write_output(self) -> None:
         sim = self.sim
         sim.check_conservation()
         row = diagnostics(sim)
@@ -177,25 +205,7 @@ class Runner:
         return values
 
     def write_vtk(self, tag: str) -> None:
-        if "grains" in self.pvd:
-            g = self.sim.grains.grains
-            name = f"vtk/grains_{tag}.vtu"
-            write_points(self.out / name, g.pos, {
-                "velocity": g.vel, "angular_velocity": g.omega, "radius": g.radius,
-                "diameter": 2.0 * g.radius, "id": g.pid, "kind": g.kind.astype(np.int32),
-                "contacts": self.sim.grains.contact_count})
-            if tag[0].isdigit():
-                self.pvd["grains"].add(self.sim.time, name)
-        if "fluid" not in self.pvd:
-            return
-        p = self.sim.particles
-        for set_name, mask in (("fluid", p.kind == FLUID), ("boundary", p.kind != FLUID)):
-            name = f"vtk/{set_name}_{tag}.vtu"
-            write_points(self.out / name, p.pos[mask], {
-                "velocity": p.vel[mask], "density": p.rho[mask], "pressure": p.pressure[mask],
-                "id": p.pid[mask], "kind": p.kind[mask].astype(np.int32)})
-            if tag[0].isdigit():
-                self.pvd[set_name].add(self.sim.time, name)
+        write_state_vtk(self.out, self.sim, tag, self.pvd)
 
     def write_checkpoint(self, going_on: bool = True) -> Path:
         """A checkpoint of the current state; when the run is going on, the lists are rebuilt
@@ -205,7 +215,8 @@ class Runner:
                        next_output=self.next_output, next_checkpoint=self.next_checkpoint,
                        wall_seconds=self.wall_seconds())
         path = self.out / "checkpoints" / f"checkpoint_{sim.step:09d}.h5"
-        write_checkpoint(path, sim.state_arrays(), scalars, self.case_text)
+        with sim.timers("output"):
+            write_checkpoint(path, sim.state_arrays(), scalars, self.case_text)
         if going_on:
             sim.rebuild_lists_as_a_restart_would()
         for old in checkpoint_files(self.out / "checkpoints")[:-CHECKPOINTS_KEPT]:

@@ -70,13 +70,13 @@ def advance(sim) -> float:
     with timers("neighbours"):
         if sim.neighbours_stale():
             sim.rebuild_neighbours()
-    with timers("fluid"):
+    with timers("fluid rates"):
         evaluate_rates(sim, sim.time)
     if coupling is not None:
         with timers("coupling"):
             coupling.update()
             p.acc += coupling.fluid_acc
-    with timers("fluid"):
+    with timers("integration"):
         sim.fault_hook()
         a_max, v_max, nu_max = fluid_extrema(p.acc, p.vel, p.viscosity, p.rho, p.kind)
         if not (np.isfinite(a_max) and np.isfinite(v_max)):
@@ -97,7 +97,10 @@ def advance(sim) -> float:
         else:
             args = (p.pos, p.vel, p.rho, p.pos_start, p.vel_prev, p.rho_prev)
             symplectic_predict(*args, p.acc, p.drho, p.kind, dt, sim.domain_lo, sim.box)
+    if sim.case.time.scheme != "verlet":
+        with timers("fluid rates"):
             evaluate_rates(sim, sim.time + 0.5 * dt)
+        with timers("integration"):
             if coupling is not None:
                 p.acc += coupling.fluid_acc  # the fluid forces stay fixed through the step
             if not np.isfinite(p.acc).all():

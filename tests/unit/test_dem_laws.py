@@ -215,3 +215,46 @@ def test_a_limited_wall_has_an_edge():
     right = finite_plane_contact(1e-9, 0.0, 0.1, r, point, normal, lo, hi)[3]
     assert abs(left - right) < 1e-6
     assert finite_plane_contact(-1.5, 0.0, 0.0, r, point, normal, lo, hi)[3] <= 0.0
+
+
+class _EveryWallPair(GrainSystem):
+    """The oracle: every grain visits every wall at every sub-step (no candidate pairs)."""
+
+    def mark_wall_candidates(self):
+        self.near_wall = np.ones((len(self.grains), len(self.walls)), dtype=np.bool_)
+
+
+def test_wall_candidates_give_the_forces_of_every_pair():
+    """Grains tumbling in a walled pit with a rim and a gate: visiting only the (grain, wall)
+    pairs marked at each list build gives bit for bit the trajectories, springs and contact
+    times of visiting every pair at every sub-step, and most pairs are left out."""
+    from sphdem.motion import LinearLift
+
+    def run(system_class):
+        rng = np.random.default_rng(3)
+        r = 0.5e-3
+        walls = PlaneWalls()
+        walls.add("floor", (0, 0, 0), (0, 0, 1))
+        walls.add("x-", (0, 0, 0), (1, 0, 0))
+        walls.add("rim", (0.01, 0, 0.004), (0, 0, 1), lo=(0.01, -np.inf, -np.inf))
+        walls.add("x+", (0.01, 0, 0), (-1, 0, 0), hi=(np.inf, np.inf, 0.004))
+        walls.add("gate", (0.006, 0, 0), (-1, 0, 0), lo=(-np.inf, -np.inf, 0.002),
+                  motion=LinearLift(height=4 * r, duration=0.002, start=0.0))
+        pos = np.column_stack([rng.uniform(0.001, 0.009, 120), np.zeros(120),
+                               rng.uniform(0.001, 0.012, 120)])
+        grains = random_packing(2, 120, rng)
+        grains = Grains.spheres(pos, grains.radius * 0.8, 2650.0)
+        grains.vel[:, 0] = rng.normal(0.0, 0.3, 120)
+        grains.vel[:, 2] = rng.normal(0.0, 0.3, 120)
+        system = system_class(grains, params(2, gx=3.0, gz=-9.81), walls, 2e-6, skin=0.1e-3)
+        system.run(3000)
+        return system
+
+    marked, every = run(GrainSystem), run(_EveryWallPair)
+    assert marked.contacts.builds > 10  # the candidates were marked again many times
+    assert marked.near_wall.mean() < 0.5
+    for a, b in ((marked.grains.pos, every.grains.pos), (marked.grains.vel, every.grains.vel),
+                 (marked.wall_shear, every.wall_shear),
+                 (marked.last_contact_duration, every.last_contact_duration)):
+        assert np.array_equal(a, b)
+    assert every.last_contact_duration.max() > 0.0  # wall contacts opened and closed

@@ -10,7 +10,8 @@ import math
 import numpy as np
 from numba import get_thread_id, njit, prange
 
-from ..neighbors import _cell_coordinate, minimum_image
+from ..neighbors import ADJACENT_CELLS, _cell_coordinate, adjacent_cell, minimum_image, \
+    separation
 from ..sph.kernels import SUPPORT, kernel_gradient_factor, kernel_value
 from ..sph.laws import laminar_viscosity_morris
 from ..state import BED_WALL, FLUID
@@ -113,9 +114,7 @@ def grain_fluid_fields(active, gpos, fpos, fvel, frho, fmass, fpressure, fviscos
                 if bed_at_rest and fkind[i] == BED_WALL:
                     s_bed += _weight(fpos[i], gpos[k], box, fmass[i] / frho[i], prm)
                 continue
-            d0 = minimum_image(fpos[i, 0] - gpos[k, 0], box[0])
-            d1 = minimum_image(fpos[i, 1] - gpos[k, 1], box[1])
-            d2 = minimum_image(fpos[i, 2] - gpos[k, 2], box[2])
+            d0, d1, d2 = separation(fpos, i, gpos, k, box)
             q = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) / h
             if q >= SUPPORT:
                 continue
@@ -176,9 +175,7 @@ def grain_fluid_fields(active, gpos, fpos, fvel, frho, fmass, fpressure, fviscos
             i = table[k, m]
             if fkind[i] != FLUID:
                 continue
-            r0 = minimum_image(gpos[k, 0] - fpos[i, 0], box[0])
-            r1 = minimum_image(gpos[k, 1] - fpos[i, 1], box[1])
-            r2 = minimum_image(gpos[k, 2] - fpos[i, 2], box[2])
+            r0, r1, r2 = separation(gpos, k, fpos, i, box)
             q = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2) / h
             f = kernel_gradient_factor(prm.kernel_id, q, prm.alpha_d, h)
             g = fmass[i] / frho[i] * (fpressure[i] - p_k) * f
@@ -202,9 +199,7 @@ def fluid_velocity_laplacian(pos, vel, ghost_vel, rho, mass, kind, table, counts
             rho_i = rho[i]
             for m in range(counts[i]):
                 j = table[i, m]
-                r0 = minimum_image(pos[i, 0] - pos[j, 0], box[0])
-                r1 = minimum_image(pos[i, 1] - pos[j, 1], box[1])
-                r2 = minimum_image(pos[i, 2] - pos[j, 2], box[2])
+                r0, r1, r2 = separation(pos, i, pos, j, box)
                 dist2 = r0 * r0 + r1 * r1 + r2 * r2
                 f = kernel_gradient_factor(prm.kernel_id, math.sqrt(dist2) / h, prm.alpha_d, h)
                 if f == 0.0:
@@ -247,36 +242,18 @@ def grain_solid_sums(gpos, fluid_side_volume, needed, order, cell_start, origin,
         cy = _cell_coordinate(gpos[k, 1], origin[1], cell_size, shape[1], box[1])
         cz = _cell_coordinate(gpos[k, 2], origin[2], cell_size, shape[2], box[2])
         total = 0.0
-        for dz in range(-1, 2):
-            kz = cz + dz
-            if box[2] > 0.0:
-                kz = kz % shape[2]
-            elif kz < 0 or kz >= shape[2]:
+        for offset in range(ADJACENT_CELLS):
+            cell = adjacent_cell(cx, cy, cz, offset, shape, box)
+            if cell < 0:
                 continue
-            for dy in range(-1, 2):
-                ky = cy + dy
-                if box[1] > 0.0:
-                    ky = ky % shape[1]
-                elif ky < 0 or ky >= shape[1]:
+            for s in range(cell_start[cell], cell_start[cell + 1]):
+                j = order[s]
+                if j == k:
                     continue
-                for dx in range(-1, 2):
-                    kx = cx + dx
-                    if box[0] > 0.0:
-                        kx = kx % shape[0]
-                    elif kx < 0 or kx >= shape[0]:
-                        continue
-                    cell = kx + shape[0] * (ky + shape[1] * kz)
-                    for s in range(cell_start[cell], cell_start[cell + 1]):
-                        j = order[s]
-                        if j == k:
-                            continue
-                        r0 = minimum_image(gpos[k, 0] - gpos[j, 0], box[0])
-                        r1 = minimum_image(gpos[k, 1] - gpos[j, 1], box[1])
-                        r2 = minimum_image(gpos[k, 2] - gpos[j, 2], box[2])
-                        q = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2) / h
-                        if q < SUPPORT:
-                            total += kernel_value(prm.kernel_id, q, prm.alpha_d) * \
-                                fluid_side_volume[j]
+                r0, r1, r2 = separation(gpos, k, gpos, j, box)
+                q = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2) / h
+                if q < SUPPORT:
+                    total += kernel_value(prm.kernel_id, q, prm.alpha_d) * fluid_side_volume[j]
         grain_sum[k] = total
 
 
@@ -372,9 +349,7 @@ def spread_reaction(active, gpos, force, fluid_side_scale, returns, fpos, frho, 
 
 @njit(cache=True, inline="always")
 def _distance(gpos, k, fpos, i, box):
-    r0 = minimum_image(gpos[k, 0] - fpos[i, 0], box[0])
-    r1 = minimum_image(gpos[k, 1] - fpos[i, 1], box[1])
-    r2 = minimum_image(gpos[k, 2] - fpos[i, 2], box[2])
+    r0, r1, r2 = separation(gpos, k, fpos, i, box)
     return math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
 
 

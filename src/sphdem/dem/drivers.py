@@ -9,7 +9,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from ..neighbors import minimum_image
+from ..neighbors import separation
 from ..state import FIXED_GRAIN
 from .contact import contact_force, contact_point_velocity, contact_torque, normal_dashpot, \
     rolling_resistance
@@ -24,9 +24,7 @@ def inverse_mass(mass, kind):
 @njit(cache=True, inline="always")
 def pair_separation(i, j, pos, box):
     """x_i - x_j, with the minimum image along periodic axes."""
-    return (minimum_image(pos[i, 0] - pos[j, 0], box[0]),
-            minimum_image(pos[i, 1] - pos[j, 1], box[1]),
-            minimum_image(pos[i, 2] - pos[j, 2], box[2]))
+    return separation(pos, i, pos, j, box)
 
 
 @njit(cache=True, inline="always")
@@ -158,30 +156,56 @@ def wall_overlaps(pos, radius, wall_point, wall_normal, wall_lo, wall_hi):
     return out
 
 
+@njit(cache=True, inline="always")
+def close_wall_contact(i, w, wall_shear, wall_contact_age, last_contact_duration):
+    """Grain i has left wall w: its contact time is recorded and its spring dropped."""
+    if wall_contact_age[i, w] > 0.0:
+        last_contact_duration[i] = wall_contact_age[i, w]
+    wall_contact_age[i, w] = 0.0
+    wall_shear[i, w, 0] = 0.0
+    wall_shear[i, w, 1] = 0.0
+    wall_shear[i, w, 2] = 0.0
+
+
+@njit(cache=True, parallel=True)
+def mark_wall_candidates(pos, radius, wall_point, wall_normal, wall_lo, wall_hi, wall_moves,
+                         margin, wall_shear, wall_contact_age, last_contact_duration, near):
+    """near[i, w]: grain i may touch wall w before the next Verlet build, because it lies within
+    `margin` of it (a grain moves less than half the skin between two builds) or because the
+    wall moves. Only those pairs are visited by wall_contact_forces; the others cannot be in
+    contact, and any history they still hold is closed here."""
+    for i in prange(pos.shape[0]):
+        for w in range(wall_point.shape[0]):
+            overlap = finite_plane_contact(pos[i, 0], pos[i, 1], pos[i, 2], radius[i] + margin,
+                                           wall_point[w], wall_normal[w], wall_lo[w],
+                                           wall_hi[w])[3]
+            near[i, w] = wall_moves[w] or overlap > 0.0
+            if not near[i, w]:
+                close_wall_contact(i, w, wall_shear, wall_contact_age, last_contact_duration)
+
+
 @njit(cache=True, parallel=True)
 def wall_contact_forces(pos, vel, omega, radius, mass, inertia, kind, wall_point, wall_normal,
-                        wall_velocity, wall_lo, wall_hi, wall_shear, wall_contact_age,
+                        wall_velocity, wall_lo, wall_hi, near_wall, wall_shear, wall_contact_age,
                         last_contact_duration, dt, prm, force, torque, energy, contacts,
                         sliding):
-    """Adds the contacts of every grain with the plane walls. A wall is the plane through
-    wall_point with the unit normal wall_normal (pointing into the grains' side), limited to the
-    box [wall_lo, wall_hi] (a gate, the rim of a pit), with its edges (finite_plane_contact)."""
+    """Adds the contacts of every grain with the plane walls it may touch (near_wall, from
+    mark_wall_candidates). A wall is the plane through wall_point with the unit normal
+    wall_normal (pointing into the grains' side), limited to the box [wall_lo, wall_hi] (a gate,
+    the rim of a pit), with its edges (finite_plane_contact)."""
     n_walls = wall_point.shape[0]
     for i in prange(pos.shape[0]):
         if kind[i] == FIXED_GRAIN:
             continue
         r_i = radius[i]
         for w in range(n_walls):
+            if not near_wall[i, w]:
+                continue
             nx, ny, nz, overlap = finite_plane_contact(
                 pos[i, 0], pos[i, 1], pos[i, 2], r_i, wall_point[w], wall_normal[w], wall_lo[w],
                 wall_hi[w])
             if overlap <= 0.0 or overlap >= 2.0 * r_i:
-                if wall_contact_age[i, w] > 0.0:
-                    last_contact_duration[i] = wall_contact_age[i, w]
-                wall_contact_age[i, w] = 0.0
-                wall_shear[i, w, 0] = 0.0
-                wall_shear[i, w, 1] = 0.0
-                wall_shear[i, w, 2] = 0.0
+                close_wall_contact(i, w, wall_shear, wall_contact_age, last_contact_duration)
                 continue
             wall_contact_age[i, w] += dt
             contacts[i] += 1

@@ -4,11 +4,15 @@ One sub-step (`substep`) is: first half-kick and drift -> move walls -> Verlet l
 is used up -> contact, wall and bond forces -> second half-kick. A grains-only case calls run()
 from step.py; the coupling will call it for the grain sub-steps of each fluid step.
 """
+import time
+
 import numpy as np
 
 from ..state import FIXED_GRAIN, Grains
+from ..timers import PhaseTimers
 from .contacts import ContactList
-from .drivers import bond_forces, grain_contact_forces, wall_contact_forces
+from .drivers import bond_forces, grain_contact_forces, mark_wall_candidates, \
+    wall_contact_forces
 from .integrator import first_half, second_half
 from .params import DemParams
 from .walls import PlaneWalls
@@ -47,6 +51,7 @@ class GrainSystem:
         self.builds_since_sort = 0
         self.wall_shear = np.zeros((n, len(walls), 3))
         self.wall_contact_age = np.zeros((n, len(walls)))
+        self.near_wall = np.ones((n, len(walls)), dtype=np.bool_)  # set at every list build
         self.last_contact_duration = np.zeros(n)
         self.bond_partner = np.full((n, 0), -1, dtype=np.int64)
         self.bond_length = np.zeros((n, 0))
@@ -60,6 +65,8 @@ class GrainSystem:
         self.max_speed = 0.0
         self.forces_current = False
         self.index_of_pid = np.zeros(0, dtype=np.int64)  # set by every re-sort
+        # sub-step phases: "grain list", "grain contacts", "grain walls", "grain integration"
+        self.timers = PhaseTimers()
 
     # ---- per-grain arrays that travel with the grains when they are re-sorted -------------
     def _per_grain(self):
@@ -76,10 +83,24 @@ class GrainSystem:
         RESORT_EVERY-th build (or when asked); in between, the list is built through the cell
         order without moving them, so that the coupling's lists, which follow the grains'
         indices, stay valid (a re-sort forces the fluid's lists to be rebuilt)."""
+        start = time.perf_counter()
         old_partners = self.contacts.partner_pids(self.grains.pid) \
             if len(self.contacts.counts) else None
         self._resort_and_build(old_partners, resort or self.resorts == 0
                                or self.builds_since_sort + 1 >= RESORT_EVERY)
+        self.mark_wall_candidates()
+        self.timers.add("grain list", time.perf_counter() - start)
+
+    def mark_wall_candidates(self) -> None:
+        """The (grain, wall) pairs that may touch before the next build (mark_wall_candidates)."""
+        g = self.grains
+        w = self.walls
+        self.near_wall = np.empty((len(g), len(w)), dtype=np.bool_)
+        moves = np.zeros(len(w), dtype=np.bool_)
+        moves[list(w.motions)] = True
+        mark_wall_candidates(g.pos, g.radius, w.point, w.normal, w.lo, w.hi, moves, self.skin,
+                             self.wall_shear, self.wall_contact_age, self.last_contact_duration,
+                             self.near_wall)
 
     def _resort_and_build(self, old_partners, resort: bool = True) -> np.ndarray:
         """Sort the grains (and every per-grain array) by cell when `resort`, rebuild the Verlet
@@ -147,23 +168,30 @@ class GrainSystem:
         g = self.grains
         prm = self.params
         c = self.contacts
+        start = time.perf_counter()
         grain_contact_forces(g.pos, g.vel, g.omega, g.radius, g.mass, g.inertia, g.kind,
                              g.external_force, c.table, c.counts, c.shear, c.active, self.box,
                              self.dt, prm,
                              g.force, g.torque, g.elastic_energy, self.contact_count,
                              self.sliding_count)
-        w = self.walls
-        if len(w):
-            wall_contact_forces(g.pos, g.vel, g.omega, g.radius, g.mass, g.inertia, g.kind,
-                                w.point, w.normal, w.velocity, w.lo, w.hi, self.wall_shear,
-                                self.wall_contact_age, self.last_contact_duration, self.dt, prm,
-                                g.force, g.torque, g.elastic_energy, self.contact_count,
-                                self.sliding_count)
         if self.bond_partner.shape[1]:
             bond_forces(g.pos, g.vel, g.omega, g.radius, g.mass, g.kind, self.index_of_pid,
                         self.bond_partner, self.bond_length, self.bond_intact, self.bond_shear,
                         self.box, self.dt, prm, g.force, g.torque, g.elastic_energy,
                         self.broken_tension)
+        contacts_done = time.perf_counter()
+        self.timers.add("grain contacts", contacts_done - start)
+        w = self.walls
+        if len(w):
+            if self.near_wall.shape != (len(g), len(w)):  # grains or walls changed since the build
+                self.mark_wall_candidates()
+            wall_contact_forces(g.pos, g.vel, g.omega, g.radius, g.mass, g.inertia, g.kind,
+                                w.point, w.normal, w.velocity, w.lo, w.hi, self.near_wall,
+                                self.wall_shear, self.wall_contact_age,
+                                self.last_contact_duration, self.dt, prm,
+                                g.force, g.torque, g.elastic_energy, self.contact_count,
+                                self.sliding_count)
+            self.timers.add("grain walls", time.perf_counter() - contacts_done)
         self.forces_current = True
 
     def prepare(self) -> None:
@@ -179,8 +207,10 @@ class GrainSystem:
         g = self.grains
         dt = self.dt
         kick = dt if fused else 0.5 * dt
+        start = time.perf_counter()
         self.max_speed = first_half(g.pos, g.vel, g.omega, g.mass, g.inertia, g.kind, g.force,
                                     g.torque, kick, dt, self.params, self.domain_lo, self.box)
+        self.timers.add("grain integration", time.perf_counter() - start)
         self.time += dt
         self.substeps += 1
         self.drift += dt * self.max_speed
@@ -201,8 +231,10 @@ class GrainSystem:
         for k in range(substeps):
             self._substep(fused=k > 0)
         g = self.grains
+        start = time.perf_counter()
         second_half(g.vel, g.omega, g.mass, g.inertia, g.kind, g.force, g.torque, self.dt,
                     self.params)
+        self.timers.add("grain integration", time.perf_counter() - start)
 
     def substep(self) -> None:
         self.run(1)
@@ -258,6 +290,7 @@ class GrainSystem:
         for name in ("force", "torque", "elastic_energy", "external_force"):
             setattr(self.grains, name, np.ascontiguousarray(arrays[name])[order])
         self.walls.move(self.time)
+        self.mark_wall_candidates()
         self.forces_current = True
 
     def scalars(self) -> dict:

@@ -5,7 +5,7 @@ laws of laws.py, kernels.py, eos.py and rheology.py. No physical constant is wri
 import numpy as np
 from numba import njit, prange
 
-from ..neighbors import minimum_image
+from ..neighbors import minimum_image, separation
 from ..state import FLUID
 from .eos import tait_density, tait_pressure
 from .kernels import kernel_gradient_factor, kernel_value
@@ -50,9 +50,7 @@ def wall_state(pos, vel, rho, pressure, kind, table, counts, box, wall_acc, prm,
             j = table[w, k]
             if kind[j] != FLUID:
                 continue
-            rx = minimum_image(pos[w, 0] - pos[j, 0], box[0])
-            ry = minimum_image(pos[w, 1] - pos[j, 1], box[1])
-            rz = minimum_image(pos[w, 2] - pos[j, 2], box[2])
+            rx, ry, rz = separation(pos, w, pos, j, box)
             q = np.sqrt(rx * rx + ry * ry + rz * rz) / h
             wk = kernel_value(prm.kernel_id, q, prm.alpha_d)
             if wk == 0.0:
@@ -100,9 +98,7 @@ def strain_rate_and_viscosity(pos, vel, ghost_vel, rho, mass, pressure, sediment
         g22 = 0.0
         for k in range(counts[i]):
             j = table[i, k]
-            rx = minimum_image(pos[i, 0] - pos[j, 0], box[0])
-            ry = minimum_image(pos[i, 1] - pos[j, 1], box[1])
-            rz = minimum_image(pos[i, 2] - pos[j, 2], box[2])
+            rx, ry, rz = separation(pos, i, pos, j, box)
             q = np.sqrt(rx * rx + ry * ry + rz * rz) / h
             f = kernel_gradient_factor(prm.kernel_id, q, prm.alpha_d, h)
             if f == 0.0:
@@ -170,9 +166,7 @@ def fluid_rates(pos, vel, ghost_vel, rho, mass, pressure, viscosity, stress, kin
         dr = 0.0
         for k in range(counts[i]):
             j = table[i, k]
-            rx = minimum_image(pos[i, 0] - pos[j, 0], box[0])
-            ry = minimum_image(pos[i, 1] - pos[j, 1], box[1])
-            rz = minimum_image(pos[i, 2] - pos[j, 2], box[2])
+            rx, ry, rz = separation(pos, i, pos, j, box)
             r2 = rx * rx + ry * ry + rz * rz
             q = np.sqrt(r2) / h
             f = kernel_gradient_factor(prm.kernel_id, q, prm.alpha_d, h)
