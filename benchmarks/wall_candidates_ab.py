@@ -17,19 +17,21 @@ def wall_pass(system, near, force, torque, energy):
     g, w = system.grains, system.walls
     counts = np.zeros(len(g), dtype=np.int32)
     sliding = np.zeros(len(g), dtype=np.int32)
-    start = time.perf_counter()
+    seconds = 0.0
     for _ in range(REPEATS):
         force[:] = 0.0
         torque[:] = 0.0
         energy[:] = 0.0
         counts[:] = 0
-        # copies: the springs must not advance from one repeat to the next
+        # copies, made before the clock starts: the springs must not advance between repeats
+        springs = (system.wall_shear.copy(), system.wall_contact_age.copy(),
+                   system.last_contact_duration.copy())
+        start = time.perf_counter()
         wall_contact_forces(g.pos, g.vel, g.omega, g.radius, g.mass, g.inertia, g.kind,
-                            w.point, w.normal, w.velocity, w.lo, w.hi, near,
-                            system.wall_shear.copy(), system.wall_contact_age.copy(),
-                            system.last_contact_duration.copy(), system.dt, system.params,
-                            force, torque, energy, counts, sliding)
-    return (time.perf_counter() - start) / REPEATS
+                            w.point, w.normal, w.velocity, w.lo, w.hi, near, *springs,
+                            system.dt, system.params, force, torque, energy, counts, sliding)
+        seconds += time.perf_counter() - start
+    return seconds / REPEATS
 
 
 if __name__ == "__main__":

@@ -11,10 +11,9 @@ issue 4: the coupling costs no more than the fluid step it belongs to.
 """
 import time
 from pathlib import Path
-import tomllib
 
 from .bench import format_phases, peak_bytes, phases_ms
-from .case.schema import case_from_dict, load_case
+from .case.schema import load_case
 from .io.checkpoint import read_checkpoint
 from .simulation import Simulation
 
@@ -36,8 +35,10 @@ def coupled_simulation(name, overrides, checkpoint=None) -> Simulation:
     """The case, or the state saved in `checkpoint` (a run's HDF5 checkpoint)."""
     if checkpoint is None:
         return Simulation(load_case(name, overrides + ["output.progress=false"]))
-    arrays, scalars, case_text = read_checkpoint(Path(checkpoint))
-    sim = Simulation(case_from_dict(tomllib.loads(case_text)))
+    from .runner import checkpoint_case
+
+    arrays, scalars, _ = read_checkpoint(Path(checkpoint))
+    sim = Simulation(checkpoint_case(Path(checkpoint), ["output.progress=false"]))
     sim.restore(arrays, scalars)
     return sim
 

@@ -14,7 +14,7 @@ def _cmd_run(args) -> int:
         case = load_case(args.case, args.set) if args.case else None
         out = Path(args.out or f"runs/{case.case.name if case else 'run'}")
         summary = run_case(case, out, overwrite=args.overwrite, restart=args.restart,
-                           progress=not args.quiet)
+                           progress=not args.quiet, overrides=args.set or [])
     except (CaseError, RunDirectoryError) as err:
         print(f"sphdem: {err}", file=sys.stderr)
         return 2

@@ -14,7 +14,7 @@ from .analysis.coupled_gauges import COUPLING_DIAGNOSTIC_NAMES, CoupledGauges, c
 from .analysis.flume_gauges import flume_summary, truncate_profiles
 from .analysis.grain_gauges import GRAIN_DIAGNOSTIC_NAMES, GrainGauges, grain_diagnostics
 from .analysis.references import MEASURED_SCOUR_DEPTH
-from .case.schema import Case, case_from_dict
+from .case.schema import Case, case_from_dict, load_case
 from .io.checkpoint import checkpoint_files, latest_valid_checkpoint, read_checkpoint, write_checkpoint
 from .io.series import SeriesWriter
 from .io.vtk import PvdSeries, write_points
@@ -48,6 +48,27 @@ def resolved_case_dict(case: Case, sim: Simulation) -> dict:
 #: keys that the resolved case.toml fills in when the user left them out
 DERIVED_KEYS = (("fluid", "sound_speed"), ("dem", "dt"), ("dem", "tangential_stiffness"),
                 ("coupling", "slab_thickness"))
+
+
+def checkpoint_case(path: Path, overrides=()) -> Case:
+    """The case saved in checkpoint `path`, with `overrides` (key=value) applied. The values that
+    the build derived (DERIVED_KEYS) and the user had left out are left out again, so that the
+    build derives them the same way and finds the same cached bed (a bed is cached by the case's
+    grain and DEM inputs, where an explicit dem.dt is another input than a derived one)."""
+    _, scalars, case_text = read_checkpoint(path)
+    data = tomllib.loads(case_text)
+    derived = str(scalars.get("derived_keys", ""))
+    for key in filter(None, derived.split(",")):
+        section, name = key.split(".")
+        if isinstance(data.get(section), dict):
+            data[section].pop(name, None)
+    return load_case(data, list(overrides))
+
+
+def derived_keys(case: Case) -> str:
+    """The DERIVED_KEYS that `case` leaves to the build, as 'section.key,...'."""
+    return ",".join(f"{section}.{key}" for section, key in DERIVED_KEYS
+                    if getattr(getattr(case, section, None), key, None) is None)
 
 
 #: sections that a restart may change (how long to run and what to write), not the physics
@@ -118,14 +139,17 @@ def write_state_vtk(out: Path, sim, tag: str, pvd: dict) -> None:
 class Runner:
     """Runs a Simulation into a run directory."""
 
-    def __init__(self, case: Case, out: Path, overwrite: bool = False, restart: bool = False,
-                 progress: bool | None = None):
+    def __init__(self, case: Case | None, out: Path, overwrite: bool = False,
+                 restart: bool = False, progress: bool | None = None, overrides=()):
+        """`case` None with `restart`: the checkpoint's case, with `overrides` applied."""
         self.out = Path(out)
         if restart:
             ckpt = latest_valid_checkpoint(self.out / "checkpoints")
             if ckpt is None:
                 raise RunDirectoryError(f"--restart: no complete checkpoint in '{self.out}/checkpoints'")
             arrays, scalars, case_text = read_checkpoint(ckpt)
+            if case is None:
+                case = checkpoint_case(ckpt, overrides)
             case = restart_case(case, case_from_dict(tomllib.loads(case_text)))
         prepare_directory(self.out, overwrite, restart)
         self.case = case
@@ -213,7 +237,7 @@ class Runner:
         sim = self.sim
         scalars = dict(sim.state_scalars(), output_index=self.output_index,
                        next_output=self.next_output, next_checkpoint=self.next_checkpoint,
-                       wall_seconds=self.wall_seconds())
+                       wall_seconds=self.wall_seconds(), derived_keys=derived_keys(self.case))
         path = self.out / "checkpoints" / f"checkpoint_{sim.step:09d}.h5"
         with sim.timers("output"):
             write_checkpoint(path, sim.state_arrays(), scalars, self.case_text)
@@ -335,6 +359,9 @@ def _main_thread() -> bool:
     return threading.current_thread() is threading.main_thread()
 
 
-def run_case(case: Case, out, overwrite=False, restart=False, progress=None) -> dict:
-    """Run a case into directory `out`; returns the summary."""
-    return Runner(case, Path(out), overwrite=overwrite, restart=restart, progress=progress).run()
+def run_case(case: Case | None, out, overwrite=False, restart=False, progress=None,
+             overrides=()) -> dict:
+    """Run a case into directory `out`; returns the summary. With `restart` and no case, the
+    run goes on with the checkpoint's case and `overrides` (key=value) applied to it."""
+    return Runner(case, Path(out), overwrite=overwrite, restart=restart, progress=progress,
+                  overrides=overrides).run()

@@ -201,6 +201,36 @@ def test_coupled_restart_matches_uninterrupted_run(tmp_path, name):
         np.testing.assert_array_equal(vb, va)
 
 
+def test_restart_without_the_case_takes_the_checkpoints_and_its_cached_bed(tmp_path,
+                                                                          monkeypatch):
+    """`sphdem run --out DIR --restart --set time.end=...`: no case is given, so the run goes on
+    with the checkpoint's case and the --set values. The values the first build derived (the
+    sound speed, the grain step) are derived again rather than read back as explicit inputs,
+    so the bed is the cached one (no second deposition) and the run equals an uninterrupted
+    one."""
+    import sphdem.case.grain_builders as builders
+    from sphdem.cli import main
+
+    name = "still-water-bed"
+    base = QUICK[name] + ["output.progress=false", "output.vtk=false",
+                          "time.checkpoint_interval=0.004", "time.output_interval=0.002"]
+    sphdem.run_case(sphdem.load_case(name, base + ["time.end=0.008"]), tmp_path / "full")
+    sphdem.run_case(sphdem.load_case(name, base + ["time.end=0.004"]), tmp_path / "split")
+
+    def no_second_deposition(*args, **kwargs):
+        raise AssertionError("the restart deposited the bed again")
+
+    monkeypatch.setattr(builders, "_rain", no_second_deposition)
+    monkeypatch.setattr(builders, "_rain_tiled", no_second_deposition)
+    assert main(["run", "--out", str(tmp_path / "split"), "--restart", "--quiet",
+                 "--set", "time.end=0.008"]) == 0
+    a, sa = _grain_state(tmp_path / "full")
+    b, sb = _grain_state(tmp_path / "split")
+    assert sa["step"] == sb["step"] > 100
+    for k in a:
+        np.testing.assert_array_equal(b[k], a[k])
+
+
 @pytest.mark.parametrize("name", ["hydrostatic", "column-collapse"])
 def test_report_makes_figures(run_case, name):
     from sphdem.report import make_report

@@ -13,9 +13,10 @@ from ..neighbors import cell_sort, fill_neighbor_table
 
 @njit(cache=True, parallel=True)
 def partner_ids(table, counts, pid, out):
+    """out[i, k] = the id of grain i's k-th partner, -1 past the row's count."""
     for i in prange(table.shape[0]):
-        for k in range(counts[i]):
-            out[i, k] = pid[table[i, k]]
+        for k in range(out.shape[1]):
+            out[i, k] = pid[table[i, k]] if k < counts[i] else -1
 
 
 @njit(cache=True, parallel=True)
@@ -28,6 +29,9 @@ def transfer_history(order, new_table, new_counts, new_pid, old_partner_pid, old
         for k in range(new_counts[i]):
             partner = new_pid[new_table[i, k]]
             new_active[i, k] = 0
+            new_shear[i, k, 0] = 0.0  # the buffers are reused: no entry keeps an older value
+            new_shear[i, k, 1] = 0.0
+            new_shear[i, k, 2] = 0.0
             if old_row < 0:
                 continue
             for m in range(old_counts[old_row]):
@@ -49,15 +53,36 @@ class ContactList:
         self.shear = np.zeros((0, capacity, 3))
         self.active = np.zeros((0, capacity), dtype=np.uint8)  # the spring holds a value
         self.builds = 0
+        # the arrays of the build before the last one, reused by the next build: mapping fresh
+        # memory for a 54,000-grain list costs more than the build's own loops (page faults)
+        self._spare = None
+        self._spare_partners = None
 
     @property
     def capacity(self) -> int:
         return self.table.shape[1]
 
-    def partner_pids(self, pid: np.ndarray) -> np.ndarray:
-        out = np.full(self.table.shape, -1, dtype=np.int64)
+    def partner_pids(self, pid: np.ndarray, scratch: bool = False) -> np.ndarray:
+        """Partner ids per row, -1 past each row's count. `scratch`: into a buffer that the
+        next scratch call overwrites (for a rebuild, which reads it at once)."""
+        spare = self._spare_partners
+        if scratch and spare is not None and spare.shape == self.table.shape:
+            out = spare
+        else:
+            out = np.empty(self.table.shape, dtype=np.int64)
+            if scratch:
+                self._spare_partners = out
         partner_ids(self.table, self.counts, pid, out)
         return out
+
+    def _buffers(self, n: int, capacity: int):
+        """(table, counts, shear, active) for a build: the spare set when it has the shape."""
+        spare = self._spare
+        self._spare = None
+        if spare is not None and spare[0].shape == (n, capacity):
+            return spare
+        return (np.empty((n, capacity), dtype=np.int32), np.empty(n, dtype=np.int32),
+                np.empty((n, capacity, 3)), np.empty((n, capacity), dtype=np.uint8))
 
     def sort_order(self, pos, cutoff, domain_lo, domain_hi, periodic, dim):
         """The cell grid and the permutation that sorts the grains by cell."""
@@ -75,19 +100,22 @@ class ContactList:
         old_shear = self.shear
         old_active = self.active
         while True:
-            table = np.zeros((n, capacity), dtype=np.int32)
-            counts = np.zeros(n, dtype=np.int32)
+            table, counts, shear, active = self._buffers(n, capacity)
+            # writes every count, and every table entry below it
             largest = fill_neighbor_table(pos, pos, sorted_identity, cell_start, grid.origin,
                                           grid.cell_size, grid.shape, grid.box_length, cutoff,
                                           True, table, counts)
             if largest <= capacity:
                 break
             capacity = int(largest * 1.25) + 2  # grow and rebuild: never truncate
-        shear = np.zeros((n, capacity, 3))
-        active = np.zeros((n, capacity), dtype=np.uint8)
         if old_partner_pid is not None and len(old_counts):
             transfer_history(order_from_old, table, counts, pid, old_partner_pid, old_counts,
                              old_shear, old_active, shear, active)
+        else:
+            shear[:] = 0.0
+            active[:] = 0
+        if len(old_counts) == n:
+            self._spare = (self.table, self.counts, self.shear, self.active)
         self.table, self.counts, self.shear, self.active = table, counts, shear, active
         self.builds += 1
 

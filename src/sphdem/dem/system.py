@@ -84,7 +84,7 @@ class GrainSystem:
         order without moving them, so that the coupling's lists, which follow the grains'
         indices, stay valid (a re-sort forces the fluid's lists to be rebuilt)."""
         start = time.perf_counter()
-        old_partners = self.contacts.partner_pids(self.grains.pid) \
+        old_partners = self.contacts.partner_pids(self.grains.pid, scratch=True) \
             if len(self.contacts.counts) else None
         self._resort_and_build(old_partners, resort or self.resorts == 0
                                or self.builds_since_sort + 1 >= RESORT_EVERY)
