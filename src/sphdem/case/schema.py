@@ -199,20 +199,14 @@ class Case(Section):
         if self.is_coupled:
             check_coupling(self)
         if isinstance(g, TankGeometry):
-            if g.tank_height is not None and g.tank_height < g.water_height:
-                raise ValueError(f"geometry.tank_height ({g.tank_height}) is below "
-                                 f"geometry.water_height ({g.water_height}): the tank does not "
-                                 "contain its water; raise tank_height")
+            _check_contains_water(g.tank_height, g.water_height, "water_height")
             _resolved(g.water_height, dx, "geometry.water_height")
             _resolved(g.tank_width, dx, "geometry.tank_width")
         elif isinstance(g, DamBreakGeometry):
             if g.column_width >= g.tank_length:
                 raise ValueError(f"geometry.column_width ({g.column_width}) must be smaller than "
                                  f"geometry.tank_length ({g.tank_length})")
-            if g.tank_height is not None and g.tank_height < g.column_height:
-                raise ValueError(f"geometry.tank_height ({g.tank_height}) is below "
-                                 f"geometry.column_height ({g.column_height}): the tank does not "
-                                 "contain its water; raise tank_height")
+            _check_contains_water(g.tank_height, g.column_height, "column_height")
             _resolved(g.column_width, dx, "geometry.column_width")
             _resolved(g.column_height, dx, "geometry.column_height")
         elif isinstance(g, ChannelGeometry):
@@ -273,6 +267,13 @@ def check_sound_speed(case: Case) -> None:
         raise ValueError(f"fluid.sound_speed = {c0:g} m/s is below {MACH_FACTOR:g} x the expected "
                          f"maximum speed {u:.3g} m/s: set it to at least {MACH_FACTOR * u:.3g} "
                          "m/s, or leave it out for the default")
+
+
+def _check_contains_water(tank_height, water_height, water_key: str) -> None:
+    if tank_height is not None and tank_height < water_height:
+        raise ValueError(f"geometry.tank_height ({tank_height}) is below geometry.{water_key} "
+                         f"({water_height}): the tank does not contain its water; raise "
+                         "tank_height")
 
 
 def _resolved(length: float, dx: float, key: str, minimum: int = 4) -> None:

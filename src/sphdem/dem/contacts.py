@@ -120,6 +120,7 @@ class ContactList:
         self.builds += 1
 
     def arrays(self, pid) -> dict:
-        """For checkpoints: partners by id and their springs."""
-        return {"partner_pid": self.partner_pids(pid), "counts": self.counts, "shear": self.shear,
-                "active": self.active}
+        """For checkpoints: partners by id and their springs (copies: the list's buffers are
+        reused by later builds)."""
+        return {"partner_pid": self.partner_pids(pid), "counts": self.counts.copy(),
+                "shear": self.shear.copy(), "active": self.active.copy()}
