@@ -112,7 +112,8 @@ def test_tangential_history_survives_rebuild_and_reorder():
     system.grains.vel[0, 2] = 1.0  # pid 3, the upper grain, moves up and pid 5 down: apart
     system.grains.vel[1, 2] = -1.0
     system.run(200)
-    assert not system.contacts.active.any()  # both springs dropped
+    c = system.contacts  # entries past a row's count mean nothing (the buffers are reused)
+    assert not any(c.active[i, :c.counts[i]].any() for i in range(len(c.counts)))  # dropped
 
 
 def test_2d_grains_stay_in_the_plane():

@@ -45,7 +45,9 @@ def transfer_history(order, new_table, new_counts, new_pid, old_partner_pid, old
 
 
 class ContactList:
-    """Fixed-width partner table that grows (never truncates) and its tangential springs."""
+    """Fixed-width partner table that grows (never truncates) and its tangential springs.
+    Only the entries below a row's count hold a partner and a spring; the ones past it are
+    left over from earlier builds (the arrays are reused) and are never read."""
 
     def __init__(self, capacity: int = 16):
         self.table = np.zeros((0, capacity), dtype=np.int32)
