@@ -5,6 +5,7 @@ import numpy as np
 from .case.builders import build_scene, empty_scene
 from .case.grain_builders import build_grain_scene
 from .case.schema import Case
+from .dem.checks import first_non_finite, first_outside
 from .neighbors import NeighborTable, cell_sort
 from .sph.eos import tait_stiffness
 from .sph.kernels import KERNEL_IDS, SUPPORT, kernel_normalisation
@@ -206,15 +207,13 @@ class Simulation:
         """Stop on a non-finite grain state or a grain outside the domain."""
         system = self.grains
         g = system.grains
-        bad = ~np.isfinite(g.pos).all(axis=1) | ~np.isfinite(g.vel).all(axis=1)
-        if bad.any():
-            i = int(np.flatnonzero(bad)[0])
+        i = first_non_finite(g.pos, g.vel)
+        if i >= 0:
             self.fail(f"non-finite value (NaN or inf) at grain {int(g.pid[i])}, t = "
                       f"{self.time:.6g} s, step {self.step}: the grain step dem.dt may be too "
                       "large for the contact stiffness")
-        out = ((g.pos < system.domain_lo) | (g.pos > system.domain_hi)).any(axis=1)
-        if out.any():
-            i = int(np.flatnonzero(out)[0])
+        i = first_outside(g.pos, system.domain_lo, system.domain_hi)
+        if i >= 0:
             self.fail(f"grain {int(g.pid[i])} escaped the domain at x = "
                       f"{g.pos[i].round(6).tolist()} (t = {self.time:.6g} s, step {self.step})")
 
