@@ -37,8 +37,8 @@ def coupled_simulation(name, overrides, checkpoint=None) -> Simulation:
         return Simulation(load_case(name, overrides + ["output.progress=false"]))
     from .runner import checkpoint_case
 
-    arrays, scalars, _ = read_checkpoint(Path(checkpoint))
-    sim = Simulation(checkpoint_case(Path(checkpoint), ["output.progress=false"]))
+    arrays, scalars, case_text = read_checkpoint(Path(checkpoint))
+    sim = Simulation(checkpoint_case(case_text, scalars, ["output.progress=false"]))
     sim.restore(arrays, scalars)
     return sim
 

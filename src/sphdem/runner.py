@@ -50,12 +50,12 @@ DERIVED_KEYS = (("fluid", "sound_speed"), ("dem", "dt"), ("dem", "tangential_sti
                 ("coupling", "slab_thickness"))
 
 
-def checkpoint_case(path: Path, overrides=()) -> Case:
-    """The case saved in checkpoint `path`, with `overrides` (key=value) applied. The values that
-    the build derived (DERIVED_KEYS) and the user had left out are left out again, so that the
-    build derives them the same way and finds the same cached bed (a bed is cached by the case's
-    grain and DEM inputs, where an explicit dem.dt is another input than a derived one)."""
-    _, scalars, case_text = read_checkpoint(path)
+def checkpoint_case(case_text: str, scalars: dict, overrides=()) -> Case:
+    """The case saved in a checkpoint (its case text and scalars, from read_checkpoint), with
+    `overrides` (key=value) applied. The values that the build derived (DERIVED_KEYS) and the
+    user had left out are left out again, so that the build derives them the same way and finds
+    the same cached bed (a bed is cached by the case's grain and DEM inputs, where an explicit
+    dem.dt is another input than a derived one)."""
     data = tomllib.loads(case_text)
     derived = str(scalars.get("derived_keys", ""))
     for key in filter(None, derived.split(",")):
@@ -149,7 +149,7 @@ class Runner:
                 raise RunDirectoryError(f"--restart: no complete checkpoint in '{self.out}/checkpoints'")
             arrays, scalars, case_text = read_checkpoint(ckpt)
             if case is None:
-                case = checkpoint_case(ckpt, overrides)
+                case = checkpoint_case(case_text, scalars, overrides)
             case = restart_case(case, case_from_dict(tomllib.loads(case_text)))
         prepare_directory(self.out, overwrite, restart)
         self.case = case

@@ -55,8 +55,9 @@ class ContactList:
         self.shear = np.zeros((0, capacity, 3))
         self.active = np.zeros((0, capacity), dtype=np.uint8)  # the spring holds a value
         self.builds = 0
-        # the arrays of the build before the last one, reused by the next build: mapping fresh
-        # memory for a 54,000-grain list costs more than the build's own loops (page faults)
+        # the arrays of the build before the last one, reused by the next build instead of
+        # mapping fresh memory (about 0.88x the build time of the wall jet's 54,000 grains,
+        # benchmarks/list_buffers_ab.py)
         self._spare = None
         self._spare_partners = None
 
