@@ -145,18 +145,20 @@ class Simulation:
         return max(speeds, default=0.0)
 
     def remove_outflow(self) -> None:
-        """Fluid beyond an outflow face is removed and counted; fluid beyond any other face of
-        the domain has escaped, which stops the run."""
+        """Fluid beyond an outflow face, or inside one of the scene's drains, is removed and
+        counted; fluid beyond any other face of the domain has escaped, which stops the run."""
         p = self.particles
         fluid = p.kind == FLUID
         leaving = np.zeros(len(p), dtype=bool)
+        for lo, hi in self.scene.drains:
+            leaving |= fluid & np.all((p.pos >= lo) & (p.pos <= hi), axis=1)
         axes = (0, 2) if self.dim == 2 else (0, 1, 2)
         for axis in axes:
             if self.periodic[axis]:
                 continue
             for side, beyond in ((-1, p.pos[:, axis] < self.domain_lo[axis]),
                                  (1, p.pos[:, axis] > self.domain_hi[axis])):
-                out = beyond & fluid
+                out = beyond & fluid & ~leaving
                 if not out.any():
                     continue
                 if FACES[(axis, side)] not in self.scene.outflow_faces:

@@ -136,3 +136,58 @@ def test_the_flumes_build_and_run_in_3d(run_case, name):
     # the grains fill the flume's width and stay inside its side walls
     assert y.min() > 0 and y.max() < case.geometry.tank_depth
     assert y.max() - y.min() > 0.5 * case.geometry.tank_depth
+
+
+def _water_at(scene, points):
+    """The scene's particles with fluid placed at `points` in place of its water."""
+    from sphdem.state import FLUID, SphParticles
+
+    parts = scene.particles
+    walls = parts.kind != FLUID
+    pts = np.asarray(points, float)
+    fluid = SphParticles.from_arrays(pts, np.zeros_like(pts), np.full(len(pts), 1000.0),
+                                     np.full(len(pts), parts.mass[0]), np.full(len(pts), FLUID))
+    kept = SphParticles.from_arrays(parts.pos[walls], parts.vel[walls], parts.rho[walls],
+                                    parts.mass[walls], parts.kind[walls])
+    kept.append(fluid)
+    return kept
+
+
+@pytest.mark.parametrize("preset", ["coarse", "paper"])
+def test_water_that_slips_under_the_tail_floor_is_outflow_not_an_escape(preset):
+    """Session 5's paper run stopped at 2.1 s: water fell past the tail floor's open end, slipped
+    under it, and left through the domain's floor. Water in the drains is outflow; water that
+    sinks elsewhere is still an escape."""
+    from types import SimpleNamespace
+
+    from sphdem.case.flume_builders import wall_jet_fluid
+    from sphdem.simulation import InstabilityError, Simulation
+    from sphdem.state import FLUID
+
+    case = sphdem.load_case("wall-jet", [f"case.preset={preset}"])
+    scene = wall_jet_fluid(case)
+    lay = FlumeLayout(case)
+    dx = case.sph.dx
+    # under the tail floor (where session 5's four particles were), the end column below the
+    # floor's top, the floor's top upstream of the end (stays), the water over the bed (stays)
+    points = [[0.5 * (lay.bed_end + lay.thick + lay.end_x), 0, lay.pit_floor - 0.9 * lay.thick],
+              [lay.end_x - 0.5 * dx, 0, -0.5 * lay.thick],
+              [lay.bed_end + lay.thick + dx, 0, 0.5 * dx],
+              [0.5 * (lay.bed_start + lay.bed_end), 0, 0.02]]
+    sim = SimpleNamespace(particles=_water_at(scene, points), scene=scene, dim=2,
+                          periodic=scene.periodic, domain_lo=scene.domain_lo,
+                          domain_hi=scene.domain_hi, outflow_mass=0.0, outflow_count=0,
+                          time=0.0, step=0)
+    sim.fail = lambda message: Simulation.fail(SimpleNamespace(on_failure=None), message)
+    mass = sim.particles.mass[sim.particles.kind == FLUID].sum()
+    Simulation.remove_outflow(sim)
+    assert sim.outflow_count == 2
+    left = sim.particles.pos[sim.particles.kind == FLUID]
+    np.testing.assert_allclose(left, np.asarray(points[2:], float))
+    assert sim.outflow_mass + sim.particles.mass[sim.particles.kind == FLUID].sum() == mass
+
+    # water that sank below the pit's floor under the bed has gone through a wall: it stops the run
+    sim.particles = _water_at(scene, [[0.5 * (lay.bed_start + lay.bed_end), 0,
+                                       lay.pit_floor - 1.1 * lay.thick]])
+    with pytest.raises(InstabilityError, match="escaped the domain through face z-"):
+        Simulation.remove_outflow(sim)

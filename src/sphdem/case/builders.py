@@ -25,6 +25,8 @@ class Scene:
     motions: dict = field(default_factory=dict)  # body index -> prescribed motion
     probes: dict = field(default_factory=dict)  # gauge name -> probe point
     body_force: np.ndarray = field(default_factory=lambda: np.zeros(3))  # added to gravity
+    # (lo, hi) boxes past an open end: fluid inside one has left the flume, counted as outflow
+    drains: list = field(default_factory=list)
 
 
 def _hydrostatic_fluid(pts, surface_z, case, sound_speed):

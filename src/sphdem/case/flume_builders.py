@@ -44,6 +44,17 @@ def _side_walls(case, lay: FlumeLayout, z_lo, z_hi):
                       fill_box((-t, lay.depth, z_lo), (lay.end_x, lay.depth + t, z_hi), dx, 3)])
 
 
+def _drains(lay: FlumeLayout) -> list:
+    """The open end's drains: the last wall_layers columns of the floor below its top, and for
+    the wall jet the hollow under the tail floor past the pit. Water there has gone over the
+    end's edge (it falls beside the floor's last column, or slips under it): it has left."""
+    t, far = lay.thick, np.inf
+    drains = [(np.array([lay.end_x - t, -far, -far]), np.array([far, far, 0.0]))]
+    if lay.pit_floor < 0.0:
+        drains.append((np.array([lay.bed_end + t, -far, -far]), np.array([far, far, -t])))
+    return drains
+
+
 def _flume_scene(case, lay, fluid, surface_z, walls, gate, motions, probes) -> Scene:
     g = case.geometry
     c0 = _c0(case, g.water_column)
@@ -53,7 +64,7 @@ def _flume_scene(case, lay, fluid, surface_z, walls, gate, motions, probes) -> S
     hi = np.array([lay.end_x, lay.depth + t if case.case.dim == 3 else 0.0,
                    g.flume_height * (1 + DOMAIN_HEADROOM)])
     return Scene(parts, lo, hi, np.zeros(3, bool), ["x+"], g.water_column, c0, motions,
-                 probes=probes)
+                 probes=probes, drains=_drains(lay))
 
 
 def wall_jet_fluid(case) -> Scene:
