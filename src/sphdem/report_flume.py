@@ -11,7 +11,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import meshio  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .analysis.flume_gauges import read_profiles, relative_error_norm  # noqa: E402
+from .analysis.flume_gauges import (HOLE_THRESHOLD_D50, read_profiles,  # noqa: E402
+                                    relative_error_norm, scour_series)
+from .case.flume_schema import ScourSection  # noqa: E402
 from .analysis.references import MEASURED_SCOUR_DEPTH  # noqa: E402
 from .io.vtk import PvdSeries  # noqa: E402
 from .report import _save  # noqa: E402
@@ -71,9 +73,24 @@ def _bed_start(case):
     return g["reservoir_length"] + thick + g["apron_length"]
 
 
+def smoothed_scour(run, case, s) -> dict:
+    """The scour gauges of a run written before the bed was smoothed (series.csv without
+    scour_depth_raw) read again from its profiles.csv with the case's window; others as they
+    are."""
+    if "scour_depth_raw" in s or not (run / "profiles.csv").exists():
+        return s
+    window = case.get("scour", {}).get("bed_smoothing_bins",
+                                       ScourSection().bed_smoothing_bins)
+    threshold = HOLE_THRESHOLD_D50 * case["grains"]["diameter"]
+    return scour_series(read_profiles(run / "profiles.csv"), window, threshold,
+                        _bed_start(case))
+
+
 def plot_scour(s, out, reference_depth=MEASURED_SCOUR_DEPTH):
     fig, ax = plt.subplots(figsize=(6, 3.5))
-    ax.plot(s["time"], np.asarray(s["scour_depth"]) / reference_depth)
+    ax.plot(s["time"], np.asarray(s["scour_depth_raw"]) / reference_depth, color="0.6",
+            lw=0.7, label="raw bed profile")
+    ax.plot(s["time"], np.asarray(s["scour_depth"]) / reference_depth, label="smoothed bed")
     ax.axhline(1.0, color="k", ls="--", lw=0.8, label=f"measured D_final = {reference_depth} m")
     ax.set_xlabel("time [s]")
     ax.set_ylabel("D / D_final")
@@ -143,7 +160,7 @@ def flume_figures(run: Path, case: dict, s: dict, out: Path, reference=None) -> 
         if result:
             (out / "error_norm.json").write_text(json.dumps(result, indent=2))
     if case["geometry"]["kind"] == "wall-jet":
-        figures += plot_scour(s, out)
+        figures += plot_scour(smoothed_scour(run, case, s), out)
     else:
         figures += [plot_gate_gauges(s, out), plot_flushed_ratio(s, summary, out)]
     if (run / "fluid.pvd").exists() and (run / "grains.pvd").exists():

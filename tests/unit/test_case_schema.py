@@ -16,6 +16,7 @@ from sphdem.case.schema import CaseError, load_case
     (["sph.dx=1e-6"], "sph.dx", "larger sph.dx"),
     (["fluid.rest_density=nan"], "fluid.rest_density", "finite"),
     (["case.dim=4"], "case.dim", "2 or 3"),
+    (["scour.bed_smoothing_bins=4"], "scour.bed_smoothing_bins", "use 3 or 5"),
 ])
 def test_errors_name_the_key(override, key, hint):
     with pytest.raises(CaseError) as err:

@@ -57,3 +57,37 @@ def test_profiles_after_the_restart_time_are_dropped(tmp_path):
     path.write_text("time,x,bed_z\n0,1,2\n0.5,1,2\n1.0,1,2\n")
     truncate_profiles(path, 0.5)
     assert path.read_text().splitlines() == ["time,x,bed_z", "0,1,2", "0.5,1,2"]
+
+
+def test_running_median_drops_a_one_bin_gap_and_keeps_a_wide_hole():
+    from sphdem.analysis.flume_gauges import running_median
+
+    depth = np.zeros(20)
+    depth[4] = 0.9e-3  # one grain missing from a bin: a one-bin spike
+    depth[10:13] = 0.02  # a hole 3 bins wide
+    smooth = running_median(depth, 5)
+    assert smooth[4] == 0.0
+    np.testing.assert_allclose(smooth[10:13], 0.02)
+    assert smooth[9] == 0.0 and smooth[13] == 0.0
+    np.testing.assert_array_equal(running_median(depth, 1), depth)
+    # at the ends the window is cut short: the end bin is the median of itself and its 2 inner
+    assert running_median(np.array([5.0, 1.0, 2.0, 9.0]), 5)[0] == 2.0
+
+
+def test_scour_series_reads_the_gauges_again_from_profiles():
+    from sphdem.analysis.flume_gauges import scour_series
+
+    x = np.arange(20) * 0.002 + 0.501
+    flat = np.zeros(20)
+    later = flat.copy()
+    later[5:9] = -0.01  # a hole 4 bins wide, 10 mm deep
+    later[15] = -0.03  # and a one-bin spike
+    profiles = {0.0: (x, flat), 0.5: (x, later)}
+    raw = scour_series(profiles, 1, 0.001, bed_start=0.5)
+    smooth = scour_series(profiles, 5, 0.001, bed_start=0.5)
+    assert raw["scour_depth"][1] == pytest.approx(0.03)
+    assert smooth["scour_depth"][1] == pytest.approx(0.01)
+    assert smooth["scour_depth_raw"][1] == pytest.approx(0.03)
+    assert smooth["hole_length"][1] == pytest.approx(4 * 0.002)
+    assert smooth["scour_x"][1] == pytest.approx(x[5] - 0.5)
+    assert smooth["scour_depth"][0] == 0.0 and list(smooth["time"]) == [0.0, 0.5]

@@ -18,7 +18,8 @@ HOLE_THRESHOLD_D50 = 1.0
 #: the gate gauges look this many smoothing lengths either side of their station
 GAUGE_HALF_WIDTH_H = 1.0
 
-WALL_JET_GAUGES = ["scour_depth", "hole_length", "depth_to_length", "scour_x"]
+WALL_JET_GAUGES = ["scour_depth", "hole_length", "depth_to_length", "scour_x",
+                   "scour_depth_raw"]
 FLUSHING_GAUGES = ["water_level_gate", "sediment_thickness_gate", "flushed_water_volume",
                    "flushed_sediment_volume", "flushed_ratio"]
 
@@ -39,6 +40,19 @@ def bed_profile(pos, radius, in_contact, edges, floor_z, y_edges=None) -> np.nda
     return column.mean(axis=1)
 
 
+def running_median(values, window: int) -> np.ndarray:
+    """Each bin's value replaced by the median over it and (window - 1) / 2 bins either side; at
+    the ends the window is cut short. A single-bin gap in the bed's top layer (one grain missing
+    from a bin 2 diameters wide reads as a pit one grain deep) does not survive a window of 3 or
+    more; a hole wider than half the window does."""
+    values = np.asarray(values, float)
+    half = window // 2
+    if half == 0 or len(values) == 0:
+        return values.copy()
+    return np.array([np.median(values[max(0, i - half):i + half + 1])
+                     for i in range(len(values))])
+
+
 def scour_hole(depth, centres, threshold):
     """(D, L, x of the deepest point) from the depth below the initial level per bin: D the
     largest depth, L the length of the run of bins deeper than `threshold` around it."""
@@ -54,6 +68,29 @@ def scour_hole(depth, centres, threshold):
         hi += 1
     width = centres[1] - centres[0] if len(centres) > 1 else 0.0
     return float(depth[deepest]), float((hi - lo + 1) * width), float(centres[deepest])
+
+
+def scour_gauges(raw_depth, centres, window: int, threshold, bed_start) -> dict:
+    """The wall jet's gauges from the depth below the initial bed per bin: D, L and the deepest
+    point's distance from the bed's upstream edge, read off the depth smoothed over `window`
+    bins, and D of the raw profile."""
+    d, length, x = scour_hole(running_median(raw_depth, window), centres, threshold)
+    return {"scour_depth": d, "hole_length": length,
+            "depth_to_length": d / length if length > 0 else 0.0,
+            "scour_x": x - bed_start,
+            "scour_depth_raw": max(float(np.max(raw_depth, initial=0.0)), 0.0)}
+
+
+def scour_series(profiles: dict, window: int, threshold, bed_start) -> dict:
+    """The wall jet's gauges at each time of a profiles.csv (as read_profiles gives it),
+    measured from its first profile: a finished run's scour read again with another window."""
+    times = sorted(profiles)
+    _, initial = profiles[times[0]]
+    rows = [scour_gauges(initial - profiles[t][1], profiles[t][0], window, threshold, bed_start)
+            for t in times]
+    out = {key: np.array([r[key] for r in rows]) for key in rows[0]}
+    out["time"] = np.array(times)
+    return out
 
 
 def level_at(pos, station, half_width, top_offset, floor_z=0.0) -> float:
@@ -104,6 +141,7 @@ class FlumeGauges:
             ny = max(1, int(round(self.lay.depth / width)))
             self.y_edges = np.linspace(0.0, self.lay.depth, ny + 1)
         self.slab = case.coupling.slab_thickness or self.d50
+        self.smoothing_bins = case.scour.bed_smoothing_bins
         self.initial = self.profile(sim)
 
     def names(self) -> list:
@@ -117,11 +155,9 @@ class FlumeGauges:
 
     def values(self, sim) -> dict:
         if self.kind == "wall-jet":
-            depth = self.initial - self.profile(sim)
-            d, length, x = scour_hole(depth, self.centres, HOLE_THRESHOLD_D50 * self.d50)
-            return {"scour_depth": d, "hole_length": length,
-                    "depth_to_length": d / length if length > 0 else 0.0,
-                    "scour_x": x - self.lay.bed_start}
+            return scour_gauges(self.initial - self.profile(sim), self.centres,
+                                self.smoothing_bins, HOLE_THRESHOLD_D50 * self.d50,
+                                self.lay.bed_start)
         return self._flushing(sim)
 
     def _flushing(self, sim) -> dict:

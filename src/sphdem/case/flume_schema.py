@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from pydantic import Field
+from pydantic import Field, field_validator
 
 from .schema_base import NonNegative, Positive, Section
 
@@ -19,6 +19,24 @@ class InflowSection(Section):
     alpha_s0: Annotated[float, Field(ge=0, le=0.05, allow_inf_nan=False)] = Field(
         0.0, description="initial sediment volume fraction of the reservoir water (0: clear "
                          "water; 0.001 is about a third of a layer of 0.85 mm grains)")
+
+
+class ScourSection(Section):
+    """How the wall jet's scour hole is read off the grains' bed profile (docs/model.md 6)."""
+
+    bed_smoothing_bins: Annotated[int, Field(ge=1, le=99)] = Field(
+        5, description="the depth below the initial bed is a running median over this many "
+                       "profile bins (each 2 largest diameters wide) before D, L and x are "
+                       "read; odd; 1 reads the raw profile, whose single-bin gaps read as "
+                       "spikes")
+
+    @field_validator("bed_smoothing_bins")
+    @classmethod
+    def _odd(cls, value: int) -> int:
+        if value % 2 == 0:
+            raise ValueError(f"must be odd so the window is centred on its bin (got {value}): "
+                             f"use {value - 1} or {value + 1}")
+        return value
 
 
 class WallJetGeometry(Section):

@@ -19,7 +19,7 @@ from .coupled_schema import (COUPLED_GEOMETRIES, COUPLED_KINDS, CouplingSection,
                              coupled_extent, coupled_grain_estimate, water_column)
 from .dem_schema import (DEM_GEOMETRIES, DEM_KINDS, BedSection, BondsSection, DemSection,
                          GrainsSection, check_dem, grain_count_estimate)
-from .flume_schema import InflowSection, WallJetGeometry
+from .flume_schema import InflowSection, ScourSection, WallJetGeometry
 from .schema_base import CaseError, Finite, NonNegative, Positive, Section
 
 
@@ -178,6 +178,7 @@ class Case(Section):
     bed: BedSection = BedSection()
     coupling: CouplingSection = CouplingSection()
     inflow: InflowSection = InflowSection()
+    scour: ScourSection = ScourSection()
 
     @model_validator(mode="after")
     def _consistent(self):

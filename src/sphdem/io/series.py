@@ -16,7 +16,8 @@ class SeriesWriter:
 
     def _rewrite(self, rows):
         with open(self.path, "w", newline="") as fh:
-            w = csv.DictWriter(fh, fieldnames=self.columns, extrasaction="ignore")
+            # rows of a run restarted by a version with more gauges: nan where none was written
+            w = csv.DictWriter(fh, fieldnames=self.columns, extrasaction="ignore", restval="nan")
             w.writeheader()
             for r in rows:
                 w.writerow(r)
