@@ -60,6 +60,30 @@ def advance_grains_only(sim) -> float:
     return count * system.dt
 
 
+def _integrate_fluid(sim, dt: float) -> None:
+    """The fluid over dt: one Verlet update, or the symplectic predictor, the rates at
+    t + dt/2 (the coupling's reaction held fixed) and the corrector."""
+    p = sim.particles
+    timers = sim.timers
+    if sim.case.time.scheme == "verlet":
+        with timers("integration"):
+            euler = sim.step % VERLET_EULER_PERIOD == 0
+            integrate_fluid(p.pos, p.vel, p.rho, p.vel_prev, p.rho_prev, p.acc, p.drho, p.kind,
+                            dt, euler, sim.domain_lo, sim.box)
+        return
+    start = (p.pos, p.vel, p.rho, p.pos_start, p.vel_prev, p.rho_prev)
+    with timers("integration"):
+        symplectic_predict(*start, p.acc, p.drho, p.kind, dt, sim.domain_lo, sim.box)
+    with timers("fluid rates"):
+        evaluate_rates(sim, sim.time + 0.5 * dt)
+    with timers("integration"):
+        if sim.coupling is not None:
+            p.acc += sim.coupling.fluid_acc  # the fluid forces stay fixed through the step
+        if not np.isfinite(p.acc).all():
+            sim.fail_non_finite()
+        symplectic_correct(*start, p.acc, p.drho, p.kind, dt, sim.domain_lo, sim.box)
+
+
 def advance(sim) -> float:
     """Advance `sim` by one fluid step (with its grain sub-steps); returns the step taken."""
     if not sim.case.has_fluid:
@@ -90,22 +114,7 @@ def advance(sim) -> float:
                      f"{sim.case.time.dt_floor:g} s), limited by the {limits.limiting} limit "
                      f"(max |a| = {a_max:.3g} m/s^2, max |u| = {v_max:.3g} m/s), "
                      f"at t = {sim.time:.6g} s, step {sim.step}")
-        if sim.case.time.scheme == "verlet":
-            euler = sim.step % VERLET_EULER_PERIOD == 0
-            integrate_fluid(p.pos, p.vel, p.rho, p.vel_prev, p.rho_prev, p.acc, p.drho, p.kind,
-                            dt, euler, sim.domain_lo, sim.box)
-        else:
-            args = (p.pos, p.vel, p.rho, p.pos_start, p.vel_prev, p.rho_prev)
-            symplectic_predict(*args, p.acc, p.drho, p.kind, dt, sim.domain_lo, sim.box)
-    if sim.case.time.scheme != "verlet":
-        with timers("fluid rates"):
-            evaluate_rates(sim, sim.time + 0.5 * dt)
-        with timers("integration"):
-            if coupling is not None:
-                p.acc += coupling.fluid_acc  # the fluid forces stay fixed through the step
-            if not np.isfinite(p.acc).all():
-                sim.fail_non_finite()
-            symplectic_correct(*args, p.acc, p.drho, p.kind, dt, sim.domain_lo, sim.box)
+    _integrate_fluid(sim, dt)
     if coupling is not None:
         with timers("grains"):
             sim.grains.dt = coupling.plan_substeps(dt)
