@@ -246,6 +246,8 @@ class Simulation:
         arrays = {"sph": self.particles.persistent_arrays()}
         if self.grains is not None:
             arrays["grains"] = self.grains.state_arrays()
+        if self.coupling is not None and self.coupling.hold is not None:
+            arrays["bed_hold"] = self.coupling.hold.state()
         return arrays
 
     def restore(self, arrays: dict, scalars: dict) -> None:
@@ -263,6 +265,8 @@ class Simulation:
         self.drift = np.inf
         if self.grains is not None:
             self.grains.restore(arrays["grains"], scalars)
+        if self.coupling is not None and self.coupling.hold is not None and "bed_hold" in arrays:
+            self.coupling.hold.restore(arrays["bed_hold"])
 
     @property
     def n_fluid(self) -> int:

@@ -103,6 +103,22 @@ def test_flushing_gate_gauges(flushing):
     assert fit["points"] >= 4 and 0.0 <= fit["r2"] <= 1.0
 
 
+def test_flushing_sand_far_from_the_gate_stays_in_its_layer(flushing):
+    """Session 5 found the coarse flushing's sand lifting itself 2-4 cm within 0.15 s far from
+    the gate, where the water barely moves: the bed surface the water stands on opened holes
+    wherever a grain had a contact on the Coulomb limit, the water fell into them and the
+    pressure waves this sent through the weakly compressible water lifted the sand. With the
+    flushing's coupling.bed_rest_rule = 'slow' and bed_hold_time = 0.1 s (docs/model.md) the
+    layer's far part stays put; with the old rule 72 grains stand above the layer at 0.5 s."""
+    case, summary, out = flushing
+    arrays, scalars, _ = read_checkpoint(latest_valid_checkpoint(out / "checkpoints"))
+    grains = arrays["grains"]
+    far = grains["pos"][:, 0] < 0.4 * case.geometry.reservoir_length
+    tops = grains["pos"][far, 2] + grains["radius"][far]
+    assert scalars["time"] >= 0.5 - 1e-9 and far.sum() > 100
+    assert tops.max() <= case.geometry.sediment_height + 0.5 * case.grains.diameter
+
+
 def test_report_makes_the_flume_figures(wall_jet, flushing):
     from sphdem.report import make_report as write_report
 

@@ -7,7 +7,7 @@ from typing import Annotated, Literal
 from pydantic import Field
 
 from .flume_schema import FLUME_GEOMETRIES, check_flume
-from .schema_base import Positive, Section
+from .schema_base import NonNegative, Positive, Section
 
 #: the unresolved coupling needs the fluid's support to hold several grains: h >= 2 d50
 MIN_H_OVER_D50 = 2.0
@@ -25,6 +25,16 @@ class CouplingSection(Section):
     viscous_term: bool = Field(False, description="V mu_mix lap(u), Eq. 34 (Morris Laplacian)")
     bed_boundary: bool = Field(
         True, description="resting bed grains are a fixed boundary for the fluid (MODEL.md 4.5)")
+    bed_rest_rule: Literal["no-sliding", "slow"] = Field(
+        "no-sliding", description="which grains make the bed surface the fluid stands on: "
+                                  "'no-sliding' (in contact, none on the Coulomb limit: the "
+                                  "complement of MODEL.md 4.4's mobilised grains) or 'slow' (in "
+                                  "contact and slower than bed_rest_speed; docs/model.md)")
+    bed_rest_speed: Positive = Field(
+        0.02, description="with bed_rest_rule = 'slow': grains slower than this [m/s] rest")
+    bed_hold_time: NonNegative = Field(
+        0.0, description="a column of the bed surface descends only once its resting grains "
+                         "have stood lower for this long [s]; rising is immediate (0: at once)")
     bed_shelter: bool = Field(
         True, description="the bed's boundary particles count as water at rest in the fluid "
                           "velocity at a grain (u_bar): grains inside the bed are sheltered from "

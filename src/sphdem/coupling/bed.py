@@ -115,3 +115,57 @@ def clear_of_fluid(points, fluid_pos, lattice: BedLattice) -> np.ndarray:
         return points
     occupied = lattice_cells(fluid_pos, lattice)
     return points[~np.isin(lattice_cells(points, lattice), occupied)]
+
+
+class SurfaceHold:
+    """The bed surface with a delay on descent: a column's top follows the resting grains up at
+    once, and down only once they have stood lower for `hold_time`. A bed shaken by a passing
+    wave (the weakly compressible water's acoustic ringing, the grains' own elastic waves) does
+    not open holes in the fluid's floor for the water to fall into; a bed that erodes is
+    followed `hold_time` late (docs/model.md)."""
+
+    def __init__(self, hold_time: float):
+        self.hold_time = hold_time
+        self.tops = {}  # column (ix, iy) -> the top the fluid sees
+        self.lower_since = {}  # column -> when the resting top first stood below it
+
+    def apply(self, surface: BedSurface, time: float) -> BedSurface:
+        columns, tops = surface.columns()
+        resting = {tuple(c): top for c, top in zip(columns.tolist(), tops)}
+        for column in set(resting) | set(self.tops):
+            now_top = resting.get(column, -np.inf)
+            if now_top >= self.tops.get(column, -np.inf):
+                self.tops[column] = now_top
+                self.lower_since.pop(column, None)
+            elif time - self.lower_since.setdefault(column, time) >= self.hold_time:
+                self.tops[column] = now_top
+                del self.lower_since[column]
+        self.tops = {c: top for c, top in self.tops.items() if np.isfinite(top)}
+        return dense_surface(self.tops, surface.lattice)
+
+    def state(self) -> dict:
+        """For checkpoints: (n, 2) columns, their tops and since-times (nan: not descending)."""
+        columns = sorted(self.tops)
+        return {"columns": np.array(columns, dtype=np.int64).reshape(-1, 2),
+                "tops": np.array([self.tops[c] for c in columns]),
+                "since": np.array([self.lower_since.get(c, np.nan) for c in columns])}
+
+    def restore(self, state: dict) -> None:
+        self.tops, self.lower_since = {}, {}
+        for column, top, since in zip(state["columns"].tolist(), state["tops"],
+                                      state["since"]):
+            self.tops[tuple(column)] = float(top)
+            if np.isfinite(since):
+                self.lower_since[tuple(column)] = float(since)
+
+
+def dense_surface(tops: dict, lattice: BedLattice) -> BedSurface:
+    """A BedSurface from {column (ix, iy): top}; -inf columns are empty."""
+    filled = [c for c, top in tops.items() if np.isfinite(top)]
+    if not filled:
+        return BedSurface(np.zeros(2, np.int64), np.full((0, 0), -np.inf), lattice)
+    index = np.array(filled, dtype=np.int64)
+    first = index.min(axis=0)
+    grid = np.full(tuple(index.max(axis=0) - first + 1), -np.inf)
+    grid[index[:, 0] - first[0], index[:, 1] - first[1]] = [tops[c] for c in filled]
+    return BedSurface(first, grid, lattice)

@@ -8,7 +8,7 @@ import numpy as np
 from ..neighbors import NeighborTable, cell_sort
 from ..sph.kernels import SUPPORT
 from ..state import BED_WALL, FLUID, FREE_GRAIN, SphParticles
-from .bed import BedLattice, bed_boundary_points, bed_surface, clear_of_fluid
+from .bed import BedLattice, SurfaceHold, bed_boundary_points, bed_surface, clear_of_fluid
 from .drivers import (fluid_velocity_laplacian, grain_fluid_fields, grain_fluid_forces,
                       grain_solid_sums, grain_volume_near_fluid, grains_near_fluid,
                       spread_reaction, suspended_fraction_field)
@@ -27,6 +27,7 @@ class Coupling:
         self.fluid_side_scale = 1.0 / self.slab if self.dim == 2 else 1.0
         self.bed_lattice = bed_lattice if section.bed_boundary else None
         self.surface = None  # of the resting grains, set with the bed boundary particles
+        self.hold = SurfaceHold(section.bed_hold_time) if section.bed_hold_time > 0 else None
         self.cutoff = sim.cutoff  # the fluid list's reach: 2h (1 + skin)
         self.table = NeighborTable(capacity=32)
         self.grain_step = sim.grains.dt  # the grain step of Eq. 35 with its safety factor
@@ -77,7 +78,8 @@ class Coupling:
         p = self.sim.particles
         p.remove(p.kind != BED_WALL)
         g = self.sim.grains.grains
-        self.surface = bed_surface(g.pos, g.radius, self.resting(), self.bed_lattice)
+        surface = bed_surface(g.pos, g.radius, self.in_bed(), self.bed_lattice)
+        self.surface = surface if self.hold is None else self.hold.apply(surface, self.sim.time)
         pts = clear_of_fluid(bed_boundary_points(self.surface), p.pos[p.kind == FLUID],
                              self.bed_lattice)
         if len(pts):
@@ -108,6 +110,19 @@ class Coupling:
         system = self.sim.grains
         free = system.grains.kind == FREE_GRAIN
         return ~free | ((system.contact_count > 0) & (system.sliding_count == 0))
+
+    def in_bed(self) -> np.ndarray:
+        """Grains that make the bed surface the fluid stands on (coupling.bed_rest_rule): the
+        resting ones, or fixed ones and free ones in contact and slower than bed_rest_speed.
+        About a fifth of a settled bed's grains have a contact on the Coulomb limit at any
+        moment (the flushing's sand layer), so 'no-sliding' opens and closes holes in a bed
+        that does not move; 'slow' does not (docs/model.md)."""
+        if self.section.bed_rest_rule == "no-sliding":
+            return self.resting()
+        system = self.sim.grains
+        free = system.grains.kind == FREE_GRAIN
+        slow = np.linalg.norm(system.grains.vel, axis=1) < self.section.bed_rest_speed
+        return ~free | ((system.contact_count > 0) & slow)
 
     def update_mobilised(self) -> None:
         """MODEL.md 4.4: a grain is mobilised when a fluid particle lies within 2h (exposed)
