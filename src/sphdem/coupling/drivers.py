@@ -23,6 +23,9 @@ FIT_PIVOT_TOLERANCE = 1e-9
 #: negligible for a grain well inside the water (it shifts the fitted gradient by ~0.3%), it
 #: holds the fit of a grain that sees only a few fluid particles at the edge of its support
 HYDROSTATIC_PRIOR_WEIGHT = 1e-3
+#: scatters from the grains run as this many chunks in parallel, each into its own partial
+#: sums (a fixed count, not the thread count, so that the sums do not depend on the threads)
+SCATTER_CHUNKS = 8
 
 
 @njit(cache=True)
@@ -94,11 +97,10 @@ def grain_fluid_fields(active, gpos, fpos, fvel, frho, fmass, fpressure, fviscos
     n_fit = dim + 1
     for n in prange(active.shape[0]):
         k = active[n]
-        work = scratch[get_thread_id()]
-        a = work[:4]
-        b = work[4]
-        a[:, :] = 0.0
-        b[:] = 0.0
+        # the fit's normal equations in scalars (registers, not the scratch rows); their
+        # (1, 1) entry and right-hand side's first entry are s_w and s_p
+        a_x = a_z = a_y = a_xx = a_xz = a_xy = a_zz = a_zy = a_yy = 0.0
+        b_x = b_z = b_y = 0.0
         s_w = 0.0
         svx = svy = svz = 0.0
         slx = sly = slz = 0.0
@@ -132,13 +134,24 @@ def grain_fluid_fields(active, gpos, fpos, fvel, frho, fmass, fpressure, fviscos
             saz += w * fpressure_acc[i, 2]
             s_rho += w * frho[i]
             s_mu += w * fviscosity[i]
-            s_p += w * fpressure[i]
+            w_p = w * fpressure[i]
+            s_p += w_p
             # the fit in units of h keeps the normal matrix well scaled
-            row = (1.0, d0 / h, d2 / h, d1 / h)
-            for r in range(n_fit):
-                b[r] += w * row[r] * fpressure[i]
-                for c in range(n_fit):
-                    a[r, c] += w * row[r] * row[c]
+            x = d0 / h
+            z = d2 / h
+            y = d1 / h
+            a_x += w * x
+            a_z += w * z
+            a_y += w * y
+            a_xx += w * x * x
+            a_xz += w * x * z
+            a_xy += w * x * y
+            a_zz += w * z * z
+            a_zy += w * z * y
+            a_yy += w * y * y
+            b_x += w_p * x
+            b_z += w_p * z
+            b_y += w_p * y
         fluid_neighbours[k] = found
         fluid_sum[k] = s_w
         for ax in range(3):
@@ -161,6 +174,23 @@ def grain_fluid_fields(active, gpos, fpos, fvel, frho, fmass, fpressure, fviscos
         pressure_acc_bar[k, 2] = saz / s_w
         rho_bar[k] = s_rho / s_w
         mu_bar[k] = s_mu / s_w
+        work = scratch[get_thread_id()]
+        a = work[:4]
+        b = work[4]
+        a[0, 0] = s_w
+        a[0, 1] = a[1, 0] = a_x
+        a[0, 2] = a[2, 0] = a_z
+        a[0, 3] = a[3, 0] = a_y
+        a[1, 1] = a_xx
+        a[1, 2] = a[2, 1] = a_xz
+        a[1, 3] = a[3, 1] = a_xy
+        a[2, 2] = a_zz
+        a[2, 3] = a[3, 2] = a_zy
+        a[3, 3] = a_yy
+        b[0] = s_p
+        b[1] = b_x
+        b[2] = b_z
+        b[3] = b_y
         gravity = (prm.gx, prm.gz, prm.gy)  # in the order of the fit's slots
         for slot in range(1, n_fit):
             a[slot, slot] += HYDROSTATIC_PRIOR_WEIGHT
@@ -353,23 +383,37 @@ def _distance(gpos, k, fpos, i, box):
     return math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def grain_volume_near_fluid(active, gpos, fluid_side_volume, mobilised, fpos, fkind, table,
                             counts, box, prm, all_volume, mobilised_volume):
     """Scatter: for every fluid particle, the volume of all grains and of the mobilised grains
-    whose centre lies within 2h (the numerator and part of the denominator of Eq. 17)."""
+    whose centre lies within 2h (the numerator and part of the denominator of Eq. 17). The
+    grains are split into SCATTER_CHUNKS runs, each scattered in parallel into its own
+    partial sums, which are then added in chunk order: the same sums whatever the thread
+    count."""
     reach = SUPPORT * prm.h
-    all_volume[:] = 0.0
-    mobilised_volume[:] = 0.0
-    for n in range(active.shape[0]):
-        k = active[n]
-        for m in range(counts[k]):
-            i = table[k, m]
-            if fkind[i] != FLUID or _distance(gpos, k, fpos, i, box) >= reach:
-                continue
-            all_volume[i] += fluid_side_volume[k]
-            if mobilised[k]:
-                mobilised_volume[i] += fluid_side_volume[k]
+    n_fluid = all_volume.shape[0]
+    partial = np.zeros((SCATTER_CHUNKS, 2, n_fluid))
+    n_active = active.shape[0]
+    for chunk in prange(SCATTER_CHUNKS):
+        for n in range(chunk * n_active // SCATTER_CHUNKS,
+                       (chunk + 1) * n_active // SCATTER_CHUNKS):
+            k = active[n]
+            for m in range(counts[k]):
+                i = table[k, m]
+                if fkind[i] != FLUID or _distance(gpos, k, fpos, i, box) >= reach:
+                    continue
+                partial[chunk, 0, i] += fluid_side_volume[k]
+                if mobilised[k]:
+                    partial[chunk, 1, i] += fluid_side_volume[k]
+    for i in prange(n_fluid):
+        total = 0.0
+        moving = 0.0
+        for chunk in range(SCATTER_CHUNKS):
+            total += partial[chunk, 0, i]
+            moving += partial[chunk, 1, i]
+        all_volume[i] = total
+        mobilised_volume[i] = moving
 
 
 @njit(cache=True, parallel=True)
