@@ -28,7 +28,7 @@ for meth in ["rebuild", "regenerate_bed", "update_mobilised", "returns_to_fluid"
 sim = coupled_simulation("wall-jet", [], sys.argv[1])
 for _ in range(5):
     sim.advance()
-spent.clear(); calls.clear(); sim.timers.seconds.clear()
+spent.clear(); calls.clear(); sim.timers.seconds.clear(); sim.grains.timers.seconds.clear()
 steps = int(sys.argv[2]) if len(sys.argv) > 2 else 100
 t = time.perf_counter()
 for _ in range(steps):
@@ -37,4 +37,5 @@ wall = time.perf_counter() - t
 print(f"{wall / steps * 1e3:.1f} ms/step; phases", {k: round(v / steps * 1e3, 2) for k, v in sim.timers.seconds.items()})
 for k, v in spent.most_common():
     print(f"{k:28s} {v / steps * 1e3:7.2f} ms/step  calls/step {calls[k] / steps:.2f}")
+print("grain phases", {k: round(v * 1e3, 2) for k, v in sim.grains.timers.per_step(steps).items()})
 print("active grains", len(sim.coupling.active), "porosity updates", sim.coupling.porosity_updates)
