@@ -264,6 +264,7 @@ def grain_solid_sums(gpos, fluid_side_volume, needed, order, cell_start, origin,
     itself is left out: a lone grain then sees eps = 1 and the drag reduces to the single-sphere
     law, and in a uniform suspension the sum estimates phi without a bias of W(0) V_k."""
     h = prm.h
+    reach2 = (SUPPORT * h) ** 2  # most candidates of the cell walk lie beyond 2h: no sqrt
     for k in prange(gpos.shape[0]):
         grain_sum[k] = 0.0
         if not needed[k]:
@@ -281,7 +282,10 @@ def grain_solid_sums(gpos, fluid_side_volume, needed, order, cell_start, origin,
                 if j == k:
                     continue
                 r0, r1, r2 = separation(gpos, k, gpos, j, box)
-                q = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2) / h
+                r2_sum = r0 * r0 + r1 * r1 + r2 * r2
+                if r2_sum >= reach2:
+                    continue
+                q = math.sqrt(r2_sum) / h
                 if q < SUPPORT:
                     total += kernel_value(prm.kernel_id, q, prm.alpha_d) * fluid_side_volume[j]
         grain_sum[k] = total
