@@ -176,14 +176,22 @@ def test_coupled_cases_run_in_3d(run_case, name):
     assert "grain_substeps" in read_series_columns(out / "series.csv")
 
 
-@pytest.mark.parametrize("name", ["still-water-bed", "hindered-settling"])
-def test_coupled_restart_matches_uninterrupted_run(tmp_path, name):
+#: the bed surface's hold carried through the checkpoint: with a rest speed no grain keeps,
+#: columns are waiting to descend when the checkpoint is written
+HELD_BED = ["coupling.bed_rest_rule=\"slow\"", "coupling.bed_rest_speed=1e-9",
+            "coupling.bed_hold_time=0.003"]
+
+
+@pytest.mark.parametrize("name,extra", [("still-water-bed", []), ("hindered-settling", []),
+                                        ("still-water-bed", HELD_BED)],
+                         ids=["still-water-bed", "hindered-settling", "still-water-bed-held"])
+def test_coupled_restart_matches_uninterrupted_run(tmp_path, name, extra):
     """Water and grains stopped and restarted: grains (springs and fluid forces included),
-    fluid and the bed boundary come back from the checkpoint. The split run stops where the
-    full run writes a checkpoint (and rebuilds its lists as a restart would), so both runs
-    agree to the last bit."""
-    base = QUICK[name] + ["output.progress=false", "output.vtk=false",
-                          "time.checkpoint_interval=0.004", "time.output_interval=0.002"]
+    fluid and the bed boundary (and its hold) come back from the checkpoint. The split run
+    stops where the full run writes a checkpoint (and rebuilds its lists as a restart would),
+    so both runs agree to the last bit."""
+    base = QUICK[name] + extra + ["output.progress=false", "output.vtk=false",
+                                  "time.checkpoint_interval=0.004", "time.output_interval=0.002"]
     full = sphdem.load_case(name, base + ["time.end=0.008"])
     sphdem.run_case(full, tmp_path / "full")
     half = sphdem.load_case(name, base + ["time.end=0.004"])
