@@ -10,7 +10,7 @@ import time
 
 import numpy as np
 
-from sphdem.bench_dem import CASES, floor_only, tiled_bed  # noqa: F401
+from sphdem.bench_dem import CASES, tiled_bed
 from sphdem.case.grain_builders import grain_system
 from sphdem.dem import _ab_old_drivers as old
 from sphdem.dem import drivers as new

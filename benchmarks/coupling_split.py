@@ -2,40 +2,61 @@
 
     python benchmarks/coupling_split.py RUN/checkpoints/checkpoint_N.h5 [STEPS]
 
-Every coupling driver and Coupling method is wrapped in a timer; the fluid step's phases come
-from the simulation's own timers. A/B: run it on two checkouts in the same window."""
-import sys, time, collections
-import numpy as np
-import sphdem.coupling.coupler as cp
+Every coupling driver and Coupling method listed below is wrapped in a timer; the fluid step's
+phases and the grain sub-steps' phases come from the simulation's own timers. A/B: run it on
+two checkouts in the same window."""
+import collections
+import sys
+import time
+
+import sphdem.coupling.coupler as coupler
 from sphdem.bench_coupled import coupled_simulation
-spent = collections.Counter(); calls = collections.Counter()
-def wrap(mod, name):
-    f = getattr(mod, name)
-    def timed(*a, **k):
-        t = time.perf_counter(); r = f(*a, **k); spent[name] += time.perf_counter() - t; calls[name] += 1; return r
-    setattr(mod, name, timed)
-for n in ["fluid_velocity_laplacian", "grain_fluid_fields", "grain_solid_sums", "grain_fluid_forces",
-          "spread_reaction", "grain_volume_near_fluid", "suspended_fraction_field", "grains_near_fluid",
-          "cell_sort", "bed_surface", "bed_boundary_points", "clear_of_fluid"]:
-    wrap(cp, n)
-for meth in ["rebuild", "regenerate_bed", "update_mobilised", "returns_to_fluid"]:
-    f = getattr(cp.Coupling, meth)
-    def make(f, meth):
-        def timed(self, *a, **k):
-            t = time.perf_counter(); r = f(self, *a, **k); spent["M." + meth] += time.perf_counter() - t; calls["M." + meth] += 1; return r
-        return timed
-    setattr(cp.Coupling, meth, make(f, meth))
-sim = coupled_simulation("wall-jet", [], sys.argv[1])
-for _ in range(5):
-    sim.advance()
-spent.clear(); calls.clear(); sim.timers.seconds.clear(); sim.grains.timers.seconds.clear()
-steps = int(sys.argv[2]) if len(sys.argv) > 2 else 100
-t = time.perf_counter()
-for _ in range(steps):
-    sim.advance()
-wall = time.perf_counter() - t
-print(f"{wall / steps * 1e3:.1f} ms/step; phases", {k: round(v / steps * 1e3, 2) for k, v in sim.timers.seconds.items()})
-for k, v in spent.most_common():
-    print(f"{k:28s} {v / steps * 1e3:7.2f} ms/step  calls/step {calls[k] / steps:.2f}")
-print("grain phases", {k: round(v * 1e3, 2) for k, v in sim.grains.timers.per_step(steps).items()})
-print("active grains", len(sim.coupling.active), "porosity updates", sim.coupling.porosity_updates)
+
+DRIVERS = ["fluid_velocity_laplacian", "grain_fluid_fields", "grain_solid_sums",
+           "grain_fluid_forces", "spread_reaction", "grain_volume_near_fluid",
+           "suspended_fraction_field", "grains_near_fluid", "cell_sort", "bed_surface",
+           "bed_boundary_points", "clear_of_fluid"]
+METHODS = ["rebuild", "regenerate_bed", "update_mobilised", "returns_to_fluid"]
+#: fluid steps taken before the timing starts (compilation, the first lists)
+WARM_UP_STEPS = 5
+
+spent = collections.Counter()
+calls = collections.Counter()
+
+
+def timed(function, label):
+    """`function` with its time and calls added to spent[label], calls[label]."""
+    def wrapper(*args, **kwargs):
+        start = time.perf_counter()
+        result = function(*args, **kwargs)
+        spent[label] += time.perf_counter() - start
+        calls[label] += 1
+        return result
+    return wrapper
+
+
+if __name__ == "__main__":
+    for name in DRIVERS:
+        setattr(coupler, name, timed(getattr(coupler, name), name))
+    for name in METHODS:
+        setattr(coupler.Coupling, name, timed(getattr(coupler.Coupling, name), "M." + name))
+    sim = coupled_simulation("wall-jet", [], sys.argv[1])
+    for _ in range(WARM_UP_STEPS):
+        sim.advance()
+    spent.clear()
+    calls.clear()
+    sim.timers.seconds.clear()
+    sim.grains.timers.seconds.clear()
+    steps = int(sys.argv[2]) if len(sys.argv) > 2 else 100
+    start = time.perf_counter()
+    for _ in range(steps):
+        sim.advance()
+    wall = time.perf_counter() - start
+    print(f"{wall / steps * 1e3:.1f} ms/step; phases",
+          {k: round(v * 1e3, 2) for k, v in sim.timers.per_step(steps).items()})
+    for label, seconds in spent.most_common():
+        print(f"{label:28s} {seconds / steps * 1e3:7.2f} ms/step  "
+              f"calls/step {calls[label] / steps:.2f}")
+    print("grain phases", {k: round(v * 1e3, 2) for k, v in sim.grains.timers.per_step(steps).items()})
+    print("active grains", len(sim.coupling.active), "porosity updates",
+          sim.coupling.porosity_updates)

@@ -160,12 +160,11 @@ class SurfaceHold:
 
 
 def dense_surface(tops: dict, lattice: BedLattice) -> BedSurface:
-    """A BedSurface from {column (ix, iy): top}; -inf columns are empty."""
-    filled = [c for c, top in tops.items() if np.isfinite(top)]
-    if not filled:
+    """A BedSurface from {column (ix, iy): finite top}; columns not in `tops` are empty."""
+    if not tops:
         return BedSurface(np.zeros(2, np.int64), np.full((0, 0), -np.inf), lattice)
-    index = np.array(filled, dtype=np.int64)
+    index = np.array(list(tops), dtype=np.int64)
     first = index.min(axis=0)
     grid = np.full(tuple(index.max(axis=0) - first + 1), -np.inf)
-    grid[index[:, 0] - first[0], index[:, 1] - first[1]] = [tops[c] for c in filled]
+    grid[index[:, 0] - first[0], index[:, 1] - first[1]] = list(tops.values())
     return BedSurface(first, grid, lattice)
