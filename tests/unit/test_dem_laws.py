@@ -65,10 +65,17 @@ def test_contact_detection_equals_brute_force(dim):
     system = GrainSystem(grains, params(dim), PlaneWalls(), 1e-7, skin=0.2e-3)
     system.prepare()
     g = system.grains
-    # the Verlet list holds exactly the pairs closer than the list cutoff
-    listed = {(i, int(system.contacts.table[i, k])) for i in range(len(g))
-              for k in range(system.contacts.counts[i])}
-    assert listed == brute_force_pairs(g.pos, system.cutoff, np.zeros(3))
+    # the (half) Verlet list holds exactly the pairs closer than the list cutoff, each once
+    c = system.contacts
+    listed = [(i, int(c.table[i, k])) for i in range(len(g)) for k in range(c.counts[i])]
+    assert len({frozenset(pair) for pair in listed}) == len(listed)
+    both_ways = set(listed) | {(j, i) for i, j in listed}
+    assert both_ways == brute_force_pairs(g.pos, system.cutoff, np.zeros(3))
+    # a row names partners only in its own slab or the next (the race-free colouring)
+    slab_of = c.slabs.slab_of
+    following = (slab_of + 1) % c.slabs.count if c.slabs.wrap else slab_of + 1
+    assert c.slabs.count > 2
+    assert all(slab_of[j] in (slab_of[i], following[i]) for i, j in listed)
     # and the force loop touches exactly the overlapping pairs
     d = np.linalg.norm(g.pos[:, None] - g.pos[None], axis=-1)
     overlap = (d < g.radius[:, None] + g.radius[None]) & ~np.eye(len(g), dtype=bool)
@@ -88,9 +95,10 @@ def test_tangential_history_survives_rebuild_and_reorder():
     system.prepare()
     system.run(5)
     assert list(system.grains.pid) == [5, 3, 9]
-    shear = {int(system.grains.pid[i]): system.contacts.shear[i, 0].copy() for i in range(2)}
+    pid = system.grains.pid
+    shear = {a: system.contacts.spring(pid, a, b)[0] for a, b in ((5, 3), (3, 5))}
     assert np.linalg.norm(shear[5]) > 0
-    np.testing.assert_array_equal(shear[5], -shear[3])  # exactly antisymmetric
+    np.testing.assert_array_equal(shear[5], -shear[3])  # one spring, seen from either side
     # reorder by hand to the reverse order and rebuild: the springs must follow the ids
     system.grains.reorder(np.array([2, 1, 0]))
     for name in system._per_grain():
@@ -103,7 +111,8 @@ def test_tangential_history_survives_rebuild_and_reorder():
     system.grains.reorder(order)
     system.contacts.build(system.grains.pos, system.grains.pid, grid, cell_start, system.cutoff,
                           identity_rows[order], old_partners)
-    after = {int(system.grains.pid[i]): system.contacts.shear[i, 0] for i in range(2)}
+    pid = system.grains.pid
+    after = {a: system.contacts.spring(pid, a, b)[0] for a, b in ((5, 3), (3, 5))}
     assert list(system.grains.pid) == [3, 5, 9]
     for pid in (3, 5):
         np.testing.assert_array_equal(after[pid], shear[pid])
@@ -259,3 +268,124 @@ def test_wall_candidates_give_the_forces_of_every_pair():
                  (marked.last_contact_duration, every.last_contact_duration)):
         assert np.array_equal(a, b)
     assert every.last_contact_duration.max() > 0.0  # wall contacts opened and closed
+
+
+def full_list_oracle(system):
+    """Force, torque, energy and contact count of every free grain, summed over the ordered
+    pairs (i, j) of a brute-force search, each evaluated from i's side with a fresh spring (the
+    full-list form the half list replaced)."""
+    from sphdem.dem.contact import contact_force, contact_torque, rolling_resistance
+    from sphdem.dem.drivers import pair_slip_velocity
+    g, prm = system.grains, system.params
+    n = len(g)
+    out = {"force": np.zeros((n, 3)), "torque": np.zeros((n, 3)), "energy": np.zeros(n),
+           "contacts": np.zeros(n, dtype=int)}
+    fixed = g.kind == 1
+    inv = np.where(fixed, 0.0, 1.0 / g.mass)
+    period = np.where(system.box > 0, system.box, 1.0)
+    for i in np.flatnonzero(~fixed):
+        sep = g.pos[i] - g.pos
+        sep -= system.box * np.round(sep / period)
+        dists = np.linalg.norm(sep, axis=1)
+        for j in np.flatnonzero((dists < g.radius[i] + g.radius) & (np.arange(n) != i)):
+            dist = float(dists[j])
+            reach = g.radius[i] + g.radius[j]
+            nx, ny, nz = sep[j] / dist
+            rv = pair_slip_velocity(i, j, nx, ny, nz, g.vel, g.omega, g.radius)
+            cf = contact_force(nx, ny, nz, reach - dist, *rv, 0.0, 0.0, 0.0, system.dt,
+                               1.0 / (inv[i] + inv[j]), prm)
+            fn = cf[6]
+            out["force"][i] += cf[:3]
+            out["torque"][i] += contact_torque(g.radius[i], nx, ny, nz, cf[0] - fn * nx,
+                                               cf[1] - fn * ny, cf[2] - fn * nz)
+            out["torque"][i] += rolling_resistance(*(g.omega[i] - g.omega[j]), fn,
+                                                   g.radius[i] * g.radius[j] / reach,
+                                                   g.inertia[i], system.dt, prm)
+            out["energy"][i] += cf[7] if fixed[j] else 0.5 * cf[7]
+            out["contacts"][i] += 1
+    return out
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("extra", [0.5, 1.5])
+def test_half_list_forces_equal_the_full_pair_sum(dim, extra):
+    """The half list (each pair once, +F and -F, slabs in two colours around a periodic axis)
+    gives every grain the same force, torque, energy and contact count as the sum over all
+    ordered pairs. Two lengths of the periodic axis give an even and an odd cell count (the
+    odd one joins its last cell to slab 0)."""
+    rng = np.random.default_rng(11)
+    radius, spread, skin = 0.5e-3, 0.3, 0.2e-3
+    cutoff = 2.0 * radius * (1 + spread) + skin  # at most: the list's cells are at least this
+    periods = (12 if dim == 2 else 6) + extra
+    extent = np.array([periods * cutoff, cutoff * (3 if dim == 3 else 0), cutoff * 4])
+    spacing = 2.2 * radius  # the density of random_packing: contacts, but not too many
+    n = int(np.prod(extent[extent > 0]) / spacing ** dim)
+    pos = rng.uniform(0.0, 1.0, (n, 3)) * extent
+    grains = Grains.spheres(pos, radius * rng.uniform(1 - spread, 1 + spread, n), 2650.0)
+    grains.vel[:] = rng.normal(0.0, 0.05, grains.vel.shape)
+    grains.omega[:] = rng.normal(0.0, 50.0, grains.omega.shape)
+    if dim == 2:
+        grains.vel[:, 1] = 0.0
+        grains.omega[:, [0, 2]] = 0.0
+    grains.kind[rng.random(len(grains)) < 0.1] = 1  # some fixed grains
+    lo = np.zeros(3)
+    hi = np.array([extent[0], 1.0, 1.0])
+    system = GrainSystem(grains, params(dim, rolling_friction=0.05), PlaneWalls(), 1e-7,
+                         skin=skin, domain_lo=lo, domain_hi=hi,
+                         periodic=np.array([True, False, False]))
+    system.prepare()
+    assert system.contacts.slabs.wrap and system.contacts.slabs.count >= 4
+    expected = full_list_oracle(system)
+    g = system.grains
+    assert expected["contacts"].sum() > len(g)  # dense enough to test something
+    np.testing.assert_array_equal(system.contact_count, expected["contacts"])
+    scale_f = np.abs(expected["force"]).max()
+    scale_t = np.abs(expected["torque"]).max()
+    np.testing.assert_allclose(g.force, expected["force"], rtol=0, atol=1e-12 * scale_f)
+    np.testing.assert_allclose(g.torque, expected["torque"], rtol=0, atol=1e-12 * scale_t)
+    np.testing.assert_allclose(g.elastic_energy, expected["energy"], rtol=1e-12, atol=0)
+
+
+def test_a_full_list_checkpoint_restarts_with_its_springs():
+    """Checkpoints written before the half list hold every pair twice (a row per grain, the
+    two springs negatives of each other). Restored, each pair keeps its spring."""
+    rng = np.random.default_rng(5)
+    grains = random_packing(3, 300, rng)
+    grains.vel[:] = rng.normal(0.0, 0.02, grains.vel.shape)
+    system = GrainSystem(grains, params(3, friction=10.0), PlaneWalls(), 1e-7, skin=0.2e-3)
+    system.run(30)
+    arrays = system.state_arrays()
+    pid, counts = arrays["pid"], arrays["contact_counts"]
+    index = {int(p): i for i, p in enumerate(pid)}
+    rows = [[] for _ in pid]
+    for i in range(len(pid)):
+        for k in range(counts[i]):
+            entry = (arrays["contact_partner_pid"][i, k], arrays["contact_shear"][i, k],
+                     arrays["contact_active"][i, k])
+            rows[i].append(entry)
+            j = index[int(entry[0])]
+            rows[j].append((pid[i], -entry[1], entry[2]))
+    width = max(len(r) for r in rows)
+    full = dict(arrays, contact_counts=np.array([len(r) for r in rows], dtype=np.int32),
+                contact_partner_pid=np.full((len(pid), width), -1, dtype=np.int64),
+                contact_shear=np.zeros((len(pid), width, 3)),
+                contact_active=np.zeros((len(pid), width), dtype=np.uint8))
+    for i, row in enumerate(rows):
+        for k, (partner, spring, active) in enumerate(row):
+            full["contact_partner_pid"][i, k] = partner
+            full["contact_shear"][i, k] = spring
+            full["contact_active"][i, k] = active
+    restored = GrainSystem(Grains.from_persistent(full), params(3, friction=10.0), PlaneWalls(),
+                           1e-7, skin=0.2e-3)
+    restored.restore(full, system.scalars())
+    springs = 0
+    for i in range(len(pid)):
+        for k in range(counts[i]):
+            a, b = int(pid[i]), int(arrays["contact_partner_pid"][i, k])
+            before, was_active = system.contacts.spring(system.grains.pid, a, b)
+            after, is_active = restored.contacts.spring(restored.grains.pid, a, b)
+            assert is_active == was_active
+            if was_active:  # an inactive entry's spring is never read (and not kept)
+                np.testing.assert_array_equal(after, before)
+                springs += np.any(before != 0)
+    assert springs > 50

@@ -85,8 +85,10 @@ def contact_torque(radius, nx, ny, nz, fx, fy, fz):
 @njit(cache=True, inline="always")
 def rolling_resistance(wx, wy, wz, normal_force, radius_eff, inertia, dt, prm):
     """Torque opposing the relative spin w = w_i - w_j (zero when rolling friction is off)."""
+    if prm.rolling_friction <= 0.0:
+        return 0.0, 0.0, 0.0
     spin = math.sqrt(wx * wx + wy * wy + wz * wz)
-    if prm.rolling_friction <= 0.0 or spin <= 0.0:
+    if spin <= 0.0:
         return 0.0, 0.0, 0.0
     m = rolling_torque(prm.rolling_friction, radius_eff, normal_force, spin, inertia, dt)
     return -m * wx / spin, -m * wy / spin, -m * wz / spin

@@ -1,14 +1,96 @@
-"""The grains' Verlet list and the tangential history that lives on it.
+"""The grains' Verlet list (a half list) and the tangential history that lives on it.
 
-Each grain has a row of partners within R_i + R_j + skin (found with the shared cell list), and
-a tangential spring per partner. When the list is rebuilt (and the grains re-sorted by cell) the
-springs of contacts that persist are carried over by the partners' stable ids, so no history is
-lost; a spring is zeroed by the force loop as soon as its contact opens.
+Each pair of grains within R_i + R_j + skin is listed once, in the row of one of its two grains
+(found with the shared cell list), with one tangential spring. Which row holds it follows the
+slabs of `slab_layout`: the force loop visits the slabs in two colours, and a row only names
+partners in its own slab or the next one, so two slabs of one colour never write the same grain
+(no atomics, and each pair is evaluated once instead of twice).
+
+When the list is rebuilt (and the grains re-sorted by cell) the springs of contacts that persist
+are carried over by the partners' stable ids, from whichever row held them before (the holder
+may change with the slabs; the spring is then negated), so no history is lost; a spring is
+zeroed by the force loop as soon as its contact opens.
 """
+from dataclasses import dataclass
+
 import numpy as np
 from numba import njit, prange
 
-from ..neighbors import cell_sort, fill_neighbor_table
+from ..neighbors import _cell_coordinate, cell_sort, counting_sort, fill_neighbor_table
+
+#: the fewest slabs around a periodic axis that two colours can share without a race (an even
+#: count of at least 4: with 2 the next slab is also the previous one)
+MIN_PERIODIC_SLABS = 4
+
+
+@dataclass
+class SlabLayout:
+    """Slabs one cell (>= the list cutoff) thick across `axis`; the grains of slab s are
+    grains[start[s]:start[s + 1]] (in cell order). `wrap`: the last slab's next is slab 0."""
+    slab_of: np.ndarray
+    grains: np.ndarray
+    start: np.ndarray
+    wrap: bool
+
+    @property
+    def count(self) -> int:
+        return len(self.start) - 1
+
+
+def slab_layout(pos, grid, cell_order) -> SlabLayout:
+    """The slabs across the axis with the most cells; cell_order: the grains' indices sorted by
+    cell. Along a periodic axis with an odd cell count the last cell joins slab 0 (the count
+    must be even for two colours); a periodic axis with fewer than MIN_PERIODIC_SLABS slabs
+    gives one slab, which the force loop then takes on one thread. The grains are re-sorted in
+    memory in the layout's order (`grains`), so that a slab is a contiguous block: visiting the
+    slabs in the order of the cells instead (other slabs in between) was 1.4x slower on one
+    thread (3D bed, 44k grains)."""
+    counts = [int(grid.shape[a]) - (int(grid.shape[a]) % 2 if grid.box_length[a] > 0 else 0)
+              for a in range(3)]
+    axis = int(np.argmax(counts))
+    periodic = grid.box_length[axis] > 0.0
+    n_slabs = counts[axis]
+    if periodic and n_slabs < MIN_PERIODIC_SLABS:
+        n_slabs = 1
+    slab_of = np.empty(len(pos), dtype=np.int32)
+    slab_indices(pos, axis, grid.origin[axis], grid.cell_size, int(grid.shape[axis]),
+                 grid.box_length[axis], max(n_slabs, 1), slab_of)
+    order, start = counting_sort(slab_of[cell_order].astype(np.int64), max(n_slabs, 1))
+    return SlabLayout(slab_of, cell_order[order], start, bool(periodic and n_slabs > 1))
+
+
+@njit(cache=True, parallel=True)
+def slab_indices(pos, axis, origin, cell_size, n_cells, periodic_length, n_slabs, out):
+    """out[i] = the slab of grain i: its cell coordinate along `axis`, modulo n_slabs."""
+    for i in prange(pos.shape[0]):
+        cell = _cell_coordinate(pos[i, axis], origin, cell_size, n_cells, periodic_length)
+        out[i] = cell % n_slabs
+
+
+@njit(cache=True, parallel=True)
+def keep_half(full_table, full_counts, slab_of, n_slabs, wrap, table, counts):
+    """Row i of the half list keeps the partners j of its full row in the next slab, or in
+    its own slab with j > i: every pair once. Writes at most table.shape[1] entries per row
+    and the true count; returns the largest count (the caller grows the table past it)."""
+    width = table.shape[1]
+    for i in prange(full_table.shape[0]):
+        own = slab_of[i]
+        following = own + 1
+        if wrap and following == n_slabs:
+            following = 0
+        kept = 0
+        for k in range(full_counts[i]):
+            j = full_table[i, k]
+            other = slab_of[j]
+            if other == following or (other == own and j > i):
+                if kept < width:
+                    table[i, kept] = j
+                kept += 1
+        counts[i] = kept
+    largest = 0
+    for i in range(counts.shape[0]):
+        largest = max(largest, counts[i])
+    return largest
 
 
 @njit(cache=True, parallel=True)
@@ -19,73 +101,107 @@ def partner_ids(table, counts, pid, out):
             out[i, k] = pid[table[i, k]] if k < counts[i] else -1
 
 
+@njit(cache=True, inline="always")
+def _copy_spring(old_shear, old_row, m, sign, new_shear, i, k):
+    new_shear[i, k, 0] = sign * old_shear[old_row, m, 0]
+    new_shear[i, k, 1] = sign * old_shear[old_row, m, 1]
+    new_shear[i, k, 2] = sign * old_shear[old_row, m, 2]
+
+
 @njit(cache=True, parallel=True)
 def transfer_history(order, new_table, new_counts, new_pid, old_partner_pid, old_counts,
                      old_shear, old_active, new_shear, new_active):
-    """new_shear[i, k] = the old spring of the same pair, found by partner id (inactive if new).
-    order[i] is the old index of the grain now at i."""
+    """new_shear[i, k] = the old spring of the same pair, found by partner id in i's old row,
+    or else in the partner's old row (negated: that row saw the pair from the other side);
+    inactive if neither held it. order[i] is the old row of the grain now at i (-1: none)."""
     for i in prange(new_table.shape[0]):
         old_row = order[i]
         for k in range(new_counts[i]):
-            partner = new_pid[new_table[i, k]]
+            j = new_table[i, k]
             new_active[i, k] = 0
             new_shear[i, k, 0] = 0.0  # the buffers are reused: no entry keeps an older value
             new_shear[i, k, 1] = 0.0
             new_shear[i, k, 2] = 0.0
             if old_row < 0:
                 continue
+            partner = new_pid[j]
+            found = False
             for m in range(old_counts[old_row]):
                 if old_partner_pid[old_row, m] == partner:
+                    found = True
                     if old_active[old_row, m]:
                         new_active[i, k] = 1
-                        new_shear[i, k, 0] = old_shear[old_row, m, 0]
-                        new_shear[i, k, 1] = old_shear[old_row, m, 1]
-                        new_shear[i, k, 2] = old_shear[old_row, m, 2]
+                        _copy_spring(old_shear, old_row, m, 1.0, new_shear, i, k)
+                    break
+            partner_row = order[j]
+            if found or partner_row < 0:
+                continue
+            for m in range(old_counts[partner_row]):
+                if old_partner_pid[partner_row, m] == new_pid[i]:
+                    if old_active[partner_row, m]:
+                        new_active[i, k] = 1
+                        _copy_spring(old_shear, partner_row, m, -1.0, new_shear, i, k)
                     break
 
 
 class ContactList:
-    """Fixed-width partner table that grows (never truncates) and its tangential springs.
+    """Fixed-width half partner table that grows (never truncates) and its tangential springs.
     Only the entries below a row's count hold a partner and a spring; the ones past it are
     left over from earlier builds (the arrays are reused) and are never read."""
 
-    def __init__(self, capacity: int = 16):
+    def __init__(self, capacity: int = 8):
         self.table = np.zeros((0, capacity), dtype=np.int32)
         self.counts = np.zeros(0, dtype=np.int32)
         self.shear = np.zeros((0, capacity, 3))
         self.active = np.zeros((0, capacity), dtype=np.uint8)  # the spring holds a value
+        self.slabs = None  # SlabLayout of the last build
         self.builds = 0
-        # the arrays of the build before the last one, reused by the next build instead of
-        # mapping fresh memory (about 0.88x the build time of the wall jet's 54,000 grains,
-        # benchmarks/list_buffers_ab.py)
-        self._spare = None
-        self._spare_partners = None
+        self.full_width = 2 * capacity  # of the full rows the half rows are taken from
+        self._full = None  # the full rows' scratch table and counts, kept between builds
 
     @property
     def capacity(self) -> int:
         return self.table.shape[1]
 
-    def partner_pids(self, pid: np.ndarray, scratch: bool = False) -> np.ndarray:
-        """Partner ids per row, -1 past each row's count. `scratch`: into a buffer that the
-        next scratch call overwrites (for a rebuild, which reads it at once)."""
-        spare = self._spare_partners
-        if scratch and spare is not None and spare.shape == self.table.shape:
-            out = spare
-        else:
-            out = np.empty(self.table.shape, dtype=np.int64)
-            if scratch:
-                self._spare_partners = out
+    def partner_pids(self, pid: np.ndarray) -> np.ndarray:
+        """Partner ids per row, -1 past each row's count."""
+        out = np.empty(self.table.shape, dtype=np.int64)
         partner_ids(self.table, self.counts, pid, out)
         return out
 
-    def _buffers(self, n: int, capacity: int):
-        """(table, counts, shear, active) for a build: the spare set when it has the shape."""
-        spare = self._spare
-        self._spare = None
-        if spare is not None and spare[0].shape == (n, capacity):
-            return spare
+    def spring(self, pid: np.ndarray, a: int, b: int):
+        """The spring of the pair of grain ids (a, b) as seen from a (zeros if not listed), and
+        whether it is active (an inactive entry's spring means nothing)."""
+        index = {int(p): i for i, p in enumerate(pid)}
+        for row, other, sign in ((index[a], b, 1.0), (index[b], a, -1.0)):
+            for k in range(self.counts[row]):
+                if pid[self.table[row, k]] == other:
+                    return sign * self.shear[row, k].copy(), bool(self.active[row, k])
+        return np.zeros(3), False
+
+    @staticmethod
+    def _buffers(n: int, capacity: int):
+        """(table, counts, shear, active) for a build. Fresh arrays: keeping the last build's
+        for reuse (0.88x the build time of the wall jet's 54,000 grains with the full list,
+        measured in session 6) doubled the springs' memory between builds."""
         return (np.empty((n, capacity), dtype=np.int32), np.empty(n, dtype=np.int32),
                 np.empty((n, capacity, 3)), np.empty((n, capacity), dtype=np.uint8))
+
+    def _full_rows(self, pos, grid, cell_start, cutoff, cell_order):
+        """Every grain's partners (both directions) into the scratch table, grown to fit."""
+        n = len(pos)
+        while True:
+            if self._full is None or self._full[0].shape != (n, self.full_width):
+                self._full = (np.empty((n, self.full_width), dtype=np.int32),
+                              np.empty(n, dtype=np.int32))
+            table, counts = self._full
+            # writes every count, and every table entry below it
+            largest = fill_neighbor_table(pos, pos, cell_order, cell_start, grid.origin,
+                                          grid.cell_size, grid.shape, grid.box_length, cutoff,
+                                          True, table, counts)
+            if largest <= self.full_width:
+                return table, counts
+            self.full_width = int(largest * 1.25) + 2  # grow and rebuild: never truncate
 
     def sort_order(self, pos, cutoff, domain_lo, domain_hi, periodic, dim):
         """The cell grid and the permutation that sorts the grains by cell."""
@@ -98,28 +214,29 @@ class ContactList:
         cell_order: the grain indices sorted by cell (default: the grains are sorted)."""
         n = len(pos)
         capacity = self.capacity
-        sorted_identity = np.arange(n, dtype=np.int64) if cell_order is None else cell_order
+        cell_order = np.arange(n, dtype=np.int64) if cell_order is None else cell_order
         old_counts = self.counts
         old_shear = self.shear
         old_active = self.active
+        full_table, full_counts = self._full_rows(pos, grid, cell_start, cutoff, cell_order)
+        slabs = slab_layout(pos, grid, cell_order)
         while True:
             table, counts, shear, active = self._buffers(n, capacity)
-            # writes every count, and every table entry below it
-            largest = fill_neighbor_table(pos, pos, sorted_identity, cell_start, grid.origin,
-                                          grid.cell_size, grid.shape, grid.box_length, cutoff,
-                                          True, table, counts)
+            largest = keep_half(full_table, full_counts, slabs.slab_of, slabs.count, slabs.wrap,
+                                table, counts)
             if largest <= capacity:
                 break
-            capacity = int(largest * 1.25) + 2  # grow and rebuild: never truncate
+            # a regrow repeats only keep_half (the full rows are there): grow to fit, and
+            # a little more, since every entry of the width costs its spring's memory
+            capacity = largest + 1
         if old_partner_pid is not None and len(old_counts):
             transfer_history(order_from_old, table, counts, pid, old_partner_pid, old_counts,
                              old_shear, old_active, shear, active)
         else:
             shear[:] = 0.0
             active[:] = 0
-        if len(old_counts) == n:
-            self._spare = (self.table, self.counts, self.shear, self.active)
         self.table, self.counts, self.shear, self.active = table, counts, shear, active
+        self.slabs = slabs
         self.builds += 1
 
     def arrays(self, pid) -> dict:

@@ -1,8 +1,8 @@
 """Loops over grains and their contacts (the laws are in laws.py and contact.py).
 
-Contacts use a full Verlet list: every grain holds its own row of partners and its own tangential
-history, so each row is written by one thread only (no atomics). The pair (i, j) and (j, i) then
-see exactly negated inputs and keep exactly negated histories.
+Contacts use a half Verlet list: each pair is listed, and its tangential history kept, once; the
+force loop adds +F to one grain and -F to the other, race-free because it visits the list's
+slabs in two colours (contacts.py). Walls and bonds keep a row per grain.
 """
 import math
 
@@ -39,24 +39,16 @@ def pair_slip_velocity(i, j, nx, ny, nz, vel, omega, radius):
 
 
 @njit(cache=True, parallel=True)
-def grain_contact_forces(pos, vel, omega, radius, mass, inertia, kind, external_force, table,
-                         counts, shear, active, box, dt, prm, force, torque, energy, contacts,
-                         sliding):
-    """Body forces (gravity, external, the builder's damping of translation and spin) plus every
-    grain-grain contact. active[i, k] marks the list entries whose spring holds a value: the
-    springs of entries that do not touch are never read (the list is mostly such entries).
-    Overwrites force, torque, energy, contacts and sliding (the count of contacts on the
-    Coulomb limit); fixed grains get zero."""
+def body_forces(pos, vel, omega, mass, inertia, kind, external_force, prm, force, torque, energy,
+                contacts, sliding):
+    """Overwrites force and torque with the body forces (gravity, external, the builder's
+    damping of translation and spin) and zeroes energy, contacts and sliding, before the
+    contact passes add to them; fixed grains get zero."""
     for i in prange(pos.shape[0]):
         fx = fy = fz = 0.0
         tx = ty = tz = 0.0
-        e_i = 0.0
-        touching = 0
-        slipping = 0
         if kind[i] != FIXED_GRAIN:
             m_i = mass[i]
-            inv_i = 1.0 / m_i
-            r_i = radius[i]
             fx = m_i * (prm.gx - prm.global_damping * vel[i, 0]) + external_force[i, 0]
             fy = m_i * (prm.gy - prm.global_damping * vel[i, 1]) + external_force[i, 1]
             fz = m_i * (prm.gz - prm.global_damping * vel[i, 2]) + external_force[i, 2]
@@ -64,8 +56,55 @@ def grain_contact_forces(pos, vel, omega, radius, mass, inertia, kind, external_
             tx = -damp_spin * omega[i, 0]
             ty = -damp_spin * omega[i, 1]
             tz = -damp_spin * omega[i, 2]
+        force[i, 0] = fx
+        force[i, 1] = fy
+        force[i, 2] = fz
+        torque[i, 0] = tx
+        torque[i, 1] = ty
+        torque[i, 2] = tz
+        energy[i] = 0.0
+        contacts[i] = 0
+        sliding[i] = 0
+
+
+@njit(cache=True, inline="always")
+def energy_shares(e_pair, fixed_i, fixed_j):
+    """The pair's elastic energy split between its grains: half each, all of it to the free one
+    when the other is fixed (a fixed grain stores no energy of its own)."""
+    if fixed_j:
+        return e_pair, 0.0
+    if fixed_i:
+        return 0.0, e_pair
+    return 0.5 * e_pair, 0.5 * e_pair
+
+
+@njit(cache=True, parallel=True)
+def grain_contact_pass(colour, slab_grains, slab_start, pos, vel, omega, radius, mass, inertia,
+                       kind, table, counts, shear, active, box, dt, prm, force, torque, energy,
+                       contacts, sliding):
+    """Adds every grain-grain contact of the slabs of one colour (slab = colour + 2q) to both
+    grains of the pair: +F to the row's grain i, -F to its partner j (which lies in i's slab or
+    the next, so two slabs of one colour never write one grain). active[i, k] marks the list
+    entries whose spring holds a value: the springs of entries that do not touch are never
+    read (the list is mostly such entries)."""
+    n_slabs = slab_start.shape[0] - 1
+    for q in prange((n_slabs - colour + 1) // 2):
+        slab = colour + 2 * q
+        for a in range(slab_start[slab], slab_start[slab + 1]):
+            i = slab_grains[a]
+            fixed_i = kind[i] == FIXED_GRAIN
+            inv_i = inverse_mass(mass[i], kind[i])
+            r_i = radius[i]
+            fx = fy = fz = 0.0
+            tx = ty = tz = 0.0
+            e_i = 0.0
+            touching = 0
+            slipping = 0
             for k in range(counts[i]):
                 j = table[i, k]
+                fixed_j = kind[j] == FIXED_GRAIN
+                if fixed_i and fixed_j:
+                    continue
                 dx, dy, dz = pair_separation(i, j, pos, box)
                 reach = r_i + radius[j]
                 dist2 = dx * dx + dy * dy + dz * dz
@@ -79,7 +118,6 @@ def grain_contact_forces(pos, vel, omega, radius, mass, inertia, kind, external_
                     shear[i, k, 0] = 0.0
                     shear[i, k, 1] = 0.0
                     shear[i, k, 2] = 0.0
-                touching += 1
                 nx = dx / dist
                 ny = dy / dist
                 nz = dz / dist
@@ -92,31 +130,65 @@ def grain_contact_forces(pos, vel, omega, radius, mass, inertia, kind, external_
                 shear[i, k, 0] = sx
                 shear[i, k, 1] = sy
                 shear[i, k, 2] = sz
-                slipping += slides
-                fx += cfx
-                fy += cfy
-                fz += cfz
-                fnx = fn * nx
-                fny = fn * ny
-                fnz = fn * nz
-                ctx, cty, ctz = contact_torque(r_i, nx, ny, nz, cfx - fnx, cfy - fny, cfz - fnz)
-                rtx, rty, rtz = rolling_resistance(
-                    omega[i, 0] - omega[j, 0], omega[i, 1] - omega[j, 1],
-                    omega[i, 2] - omega[j, 2], fn, r_i * r_j / (r_i + r_j), inertia[i], dt, prm)
-                tx += ctx + rtx
-                ty += cty + rty
-                tz += ctz + rtz
-                # a fixed partner stores no energy of its own: this grain holds all of it
-                e_i += e_pair if kind[j] == FIXED_GRAIN else 0.5 * e_pair
-        force[i, 0] = fx
-        force[i, 1] = fy
-        force[i, 2] = fz
-        torque[i, 0] = tx
-        torque[i, 1] = ty
-        torque[i, 2] = tz
-        energy[i] = e_i
-        contacts[i] = touching
-        sliding[i] = slipping
+                # the tangential part, whose lever arm turns both grains the same way
+                ftx = cfx - fn * nx
+                fty = cfy - fn * ny
+                ftz = cfz - fn * nz
+                e_share_i, e_share_j = energy_shares(e_pair, fixed_i, fixed_j)
+                rolling_radius = r_i * r_j / (r_i + r_j)
+                if not fixed_i:
+                    touching += 1
+                    slipping += slides
+                    fx += cfx
+                    fy += cfy
+                    fz += cfz
+                    ctx, cty, ctz = contact_torque(r_i, nx, ny, nz, ftx, fty, ftz)
+                    rtx, rty, rtz = rolling_resistance(
+                        omega[i, 0] - omega[j, 0], omega[i, 1] - omega[j, 1],
+                        omega[i, 2] - omega[j, 2], fn, rolling_radius, inertia[i], dt, prm)
+                    tx += ctx + rtx
+                    ty += cty + rty
+                    tz += ctz + rtz
+                    e_i += e_share_i
+                if not fixed_j:
+                    # j sees the normal -n and the force -F: (-R_j (-n)) x (-F_t) = -R_j n x F_t
+                    ctx, cty, ctz = contact_torque(r_j, nx, ny, nz, ftx, fty, ftz)
+                    rtx, rty, rtz = rolling_resistance(
+                        omega[j, 0] - omega[i, 0], omega[j, 1] - omega[i, 1],
+                        omega[j, 2] - omega[i, 2], fn, rolling_radius, inertia[j], dt, prm)
+                    force[j, 0] -= cfx
+                    force[j, 1] -= cfy
+                    force[j, 2] -= cfz
+                    torque[j, 0] += ctx + rtx
+                    torque[j, 1] += cty + rty
+                    torque[j, 2] += ctz + rtz
+                    energy[j] += e_share_j
+                    contacts[j] += 1
+                    sliding[j] += slides
+            if not fixed_i:
+                force[i, 0] += fx
+                force[i, 1] += fy
+                force[i, 2] += fz
+                torque[i, 0] += tx
+                torque[i, 1] += ty
+                torque[i, 2] += tz
+                energy[i] += e_i
+                contacts[i] += touching
+                sliding[i] += slipping
+
+
+def grain_contact_forces(pos, vel, omega, radius, mass, inertia, kind, external_force, contact_list,
+                         box, dt, prm, force, torque, energy, contacts, sliding):
+    """Body forces plus every grain-grain contact of the half list: the slabs of colour 0, then
+    those of colour 1 (contacts.py). Overwrites force, torque, energy, contacts and sliding (the
+    count of contacts on the Coulomb limit); fixed grains get zero."""
+    body_forces(pos, vel, omega, mass, inertia, kind, external_force, prm, force, torque, energy,
+                contacts, sliding)
+    c = contact_list
+    for colour in (0, 1):
+        grain_contact_pass(colour, c.slabs.grains, c.slabs.start, pos, vel, omega, radius, mass,
+                           inertia, kind, c.table, c.counts, c.shear, c.active, box, dt, prm,
+                           force, torque, energy, contacts, sliding)
 
 
 @njit(cache=True, inline="always")

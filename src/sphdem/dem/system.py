@@ -10,15 +10,15 @@ import numpy as np
 
 from ..state import FIXED_GRAIN, Grains
 from ..timers import PhaseTimers
-from .contacts import ContactList
+from .contacts import ContactList, slab_layout
 from .drivers import bond_forces, grain_contact_forces, mark_wall_candidates, \
     wall_contact_forces
 from .integrator import first_half, second_half
 from .params import DemParams
 from .walls import PlaneWalls
 
-#: first width of the contact table (it grows when a grain has more partners)
-INITIAL_WIDTH = {2: 8, 3: 16}
+#: first width of the (half) contact table (it grows when a grain has more partners)
+INITIAL_WIDTH = {2: 4, 3: 8}
 #: the grains are re-sorted in memory at every this-many-th Verlet-list build (docs/performance.md)
 RESORT_EVERY = 16
 #: per-grain state saved in checkpoints besides the grains' own arrays
@@ -79,12 +79,12 @@ class GrainSystem:
         return 2.0 * float(self.grains.radius.max()) + self.skin
 
     def rebuild(self, resort: bool = False) -> None:
-        """A new Verlet list. The grains are re-sorted in memory by cell at every
+        """A new Verlet list. The grains are re-sorted in memory by slab and cell at every
         RESORT_EVERY-th build (or when asked); in between, the list is built through the cell
         order without moving them, so that the coupling's lists, which follow the grains'
         indices, stay valid (a re-sort forces the fluid's lists to be rebuilt)."""
         start = time.perf_counter()
-        old_partners = self.contacts.partner_pids(self.grains.pid, scratch=True) \
+        old_partners = self.contacts.partner_pids(self.grains.pid) \
             if len(self.contacts.counts) else None
         self._resort_and_build(old_partners, resort or self.resorts == 0
                                or self.builds_since_sort + 1 >= RESORT_EVERY)
@@ -103,24 +103,28 @@ class GrainSystem:
                              self.near_wall)
 
     def _resort_and_build(self, old_partners, resort: bool = True) -> np.ndarray:
-        """Sort the grains (and every per-grain array) by cell when `resort`, rebuild the Verlet
-        list and carry the springs over from old_partners (partner ids per old row); returns the
-        permutation (the identity when the grains stayed in place)."""
+        """Sort the grains (and every per-grain array) by slab and cell when `resort`, rebuild
+        the Verlet list and carry the springs over from old_partners (partner ids per old
+        row); returns the permutation (the identity when the grains stayed in place)."""
         g = self.grains
-        grid, order, cell_start = self.contacts.sort_order(
+        grid, cell_order, cell_start = self.contacts.sort_order(
             g.pos, self.cutoff, self.domain_lo, self.domain_hi, self.periodic, self.dim)
         if resort:
+            # slab by slab, by cell within a slab: the order the contact passes visit them
+            order = slab_layout(g.pos, grid, cell_order).grains
             g.reorder(order)
             self.resorts += 1
             self.builds_since_sort = 0
             for name in self._per_grain():
                 setattr(self, name, np.ascontiguousarray(getattr(self, name)[order]))
-            lookup = np.arange(len(g), dtype=np.int64)
+            new_index = np.empty_like(order)
+            new_index[order] = np.arange(len(g), dtype=np.int64)
+            cell_order = new_index[cell_order]
         else:
             self.builds_since_sort += 1
-            lookup, order = order, np.arange(len(g), dtype=np.int64)
+            order = np.arange(len(g), dtype=np.int64)
         self.contacts.build(g.pos, g.pid, grid, cell_start, self.cutoff, order, old_partners,
-                            lookup)
+                            cell_order)
         self.drift = 0.0
         # bonds name partners by id; ids only move here, so the lookup is built here, not per step
         self.index_of_pid = np.full(int(g.pid.max()) + 1 if len(g) else 0, -1, dtype=np.int64)
@@ -136,11 +140,12 @@ class GrainSystem:
         n = len(g)
         rows = [[] for _ in range(n)]
         for i in range(n):
-            for k in range(self.contacts.counts[i]):
+            for k in range(self.contacts.counts[i]):  # the half list: each pair once
                 j = self.contacts.table[i, k]
                 dist = float(np.linalg.norm(g.pos[i] - g.pos[j]))
                 if dist - g.radius[i] - g.radius[j] < tolerance:
                     rows[i].append((int(g.pid[j]), dist))
+                    rows[j].append((int(g.pid[i]), dist))
         width = max((len(r) for r in rows), default=0)
         self.bond_partner = np.full((n, width), -1, dtype=np.int64)
         self.bond_length = np.zeros((n, width))
@@ -170,10 +175,8 @@ class GrainSystem:
         c = self.contacts
         start = time.perf_counter()
         grain_contact_forces(g.pos, g.vel, g.omega, g.radius, g.mass, g.inertia, g.kind,
-                             g.external_force, c.table, c.counts, c.shear, c.active, self.box,
-                             self.dt, prm,
-                             g.force, g.torque, g.elastic_energy, self.contact_count,
-                             self.sliding_count)
+                             g.external_force, c, self.box, self.dt, prm, g.force, g.torque,
+                             g.elastic_energy, self.contact_count, self.sliding_count)
         if self.bond_partner.shape[1]:
             bond_forces(g.pos, g.vel, g.omega, g.radius, g.mass, g.kind, self.index_of_pid,
                         self.bond_partner, self.bond_length, self.bond_intact, self.bond_shear,
@@ -281,7 +284,7 @@ class GrainSystem:
         self.bonds_created = int(scalars.get("bonds_created", 0))
         self.time = float(scalars.get("grain_time", 0.0))
         self.substeps = int(scalars.get("grain_substeps", 0))
-        self.contacts = ContactList(max(1, arrays["contact_shear"].shape[1]))
+        self.contacts = ContactList(INITIAL_WIDTH[self.dim])
         self.contacts.counts = np.ascontiguousarray(arrays["contact_counts"])
         self.contacts.shear = np.ascontiguousarray(arrays["contact_shear"])
         self.contacts.active = np.ascontiguousarray(arrays["contact_active"])
