@@ -37,6 +37,15 @@ def write_results(results: list, path: Path) -> None:
     Path(path).write_text(json.dumps(results, indent=1))
 
 
+def merged_results(results: list, path: Path) -> list:
+    """The results saved at `path` with each (suite, label) measured again replaced by its new
+    result (new cases added): one suite re-run keeps the others' figures."""
+    path = Path(path)
+    saved = json.loads(path.read_text()) if path.exists() else []
+    fresh = {(r["suite"], r["label"]) for r in results}
+    return [r for r in saved if (r["suite"], r["label"]) not in fresh] + list(results)
+
+
 def plot_scaling(results: list, path: Path) -> Path:
     import matplotlib
 

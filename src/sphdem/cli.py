@@ -54,7 +54,7 @@ def _cmd_report(args) -> int:
 
 
 def _cmd_bench(args) -> int:
-    from .bench_plot import plot_scaling, write_results
+    from .bench_plot import merged_results, plot_scaling, write_results
 
     results = []
     if args.suite in ("sph", "all"):
@@ -71,6 +71,8 @@ def _cmd_bench(args) -> int:
         results += run_coupled_benchmarks(quick=args.quick, only=args.only,
                                           checkpoint=args.checkpoint)
     if args.json:
+        if args.merge:
+            results = merged_results(results, Path(args.json))
         write_results(results, Path(args.json))
         print(f"results: {args.json}")
     if args.plot:
@@ -124,6 +126,9 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--only", help="run only the cases whose label contains this")
     bench.add_argument("--json", help="write every result to this JSON file")
     bench.add_argument("--plot", help="write the plot of the cost against N to this PNG file")
+    bench.add_argument("--merge", action="store_true",
+                       help="with --json: keep the file's other results, replace the cases run "
+                       "again (the plot then shows them all)")
     bench.add_argument("--checkpoint", help="coupled suite: time the wall jet from this "
                        "checkpoint of a wall-jet run (the eroding bed)")
     bench.set_defaults(func=_cmd_bench)

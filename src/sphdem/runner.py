@@ -299,6 +299,7 @@ class Runner:
             summary.update({
                 "n_fluid": sim.n_fluid, "n_boundary": n - sim.n_fluid,
                 "outflow_count": sim.outflow_count, "outflow_mass": sim.outflow_mass,
+                "fluid_wall_corrections": sim.fluid_wall_corrections,
                 "particle_steps_per_second": n * (steps - self.start_step)
                 / max(time.perf_counter() - self.start_wall, 1e-9),
                 "neighbour_rebuilds": sim.rebuilds, "sound_speed": sim.sound_speed,

@@ -9,6 +9,7 @@ from .dem.checks import first_non_finite, first_outside
 from .neighbors import NeighborTable, cell_sort
 from .sph.eos import tait_stiffness
 from .sph.kernels import KERNEL_IDS, SUPPORT, kernel_normalisation
+from .sph.wall_guard import keep_fluid_out_of_walls
 from .sph.params import (DIFFUSION_FORMS, STRESS, VISCOUS_OPERATORS, YIELD_MODELS, RheologyParams,
                          SphParams)
 from .state import FLUID
@@ -59,6 +60,8 @@ class Simulation:
         self.drift = np.inf  # forces the first build
         self.outflow_mass = 0.0
         self.outflow_count = 0
+        self.fluid_wall_corrections = 0  # by the wall guard (guard_walls), over the run
+        self._guard_flags = np.zeros(0, dtype=np.uint8)
         self.rebuilds = 0
         self.timers = PhaseTimers()
         fluid = self.particles.kind == FLUID
@@ -174,6 +177,20 @@ class Simulation:
             self.wall_acc = np.zeros((len(p), 3))
             self.drift = np.inf  # indices changed: rebuild before the next step
 
+    def guard_walls(self) -> None:
+        """The water's wall guard (sph/wall_guard.py) on the solid faces of the grains' walls
+        (the flume's floors and end walls), as deep as the boundary layers."""
+        walls = self.grains.walls if self.grains is not None else None
+        if walls is None or not self.case.sph.wall_guard or not walls.solid.any():
+            return
+        p = self.particles
+        if len(self._guard_flags) != len(p):
+            self._guard_flags = np.zeros(len(p), dtype=np.uint8)
+        depth = self.case.sph.wall_layers * self.case.sph.dx
+        self.fluid_wall_corrections += keep_fluid_out_of_walls(
+            p.pos, p.vel, p.kind, walls.point, walls.normal, walls.velocity, walls.lo, walls.hi,
+            walls.solid, depth, self._guard_flags)
+
     # ---- stepping and failures ----------------------------------------------------------
     def advance(self) -> float:
         return advance(self)
@@ -237,7 +254,8 @@ class Simulation:
 
     def state_scalars(self) -> dict:
         scalars = {"time": self.time, "step": self.step, "last_dt": self.last_dt,
-                   "outflow_mass": self.outflow_mass, "outflow_count": self.outflow_count}
+                   "outflow_mass": self.outflow_mass, "outflow_count": self.outflow_count,
+                   "fluid_wall_corrections": self.fluid_wall_corrections}
         if self.grains is not None:
             scalars.update(self.grains.scalars())
         return scalars
@@ -262,6 +280,7 @@ class Simulation:
         self.last_dt = float(scalars["last_dt"])
         self.outflow_mass = float(scalars["outflow_mass"])
         self.outflow_count = int(scalars["outflow_count"])
+        self.fluid_wall_corrections = int(scalars.get("fluid_wall_corrections", 0))
         self.drift = np.inf
         if self.grains is not None:
             self.grains.restore(arrays["grains"], scalars)

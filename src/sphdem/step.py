@@ -115,6 +115,8 @@ def advance(sim) -> float:
                      f"(max |a| = {a_max:.3g} m/s^2, max |u| = {v_max:.3g} m/s), "
                      f"at t = {sim.time:.6g} s, step {sim.step}")
     _integrate_fluid(sim, dt)
+    with timers("integration"):
+        sim.guard_walls()
     if coupling is not None:
         with timers("grains"):
             sim.grains.dt = coupling.plan_substeps(dt)

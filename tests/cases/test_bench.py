@@ -4,8 +4,8 @@ summary must be computed from the results as documented."""
 import json
 
 from sphdem.bench import run_benchmarks
-from sphdem.bench_plot import cost_per_particle_step, linearity, plot_scaling, scaling_series, \
-    write_results
+from sphdem.bench_plot import cost_per_particle_step, linearity, merged_results, plot_scaling, \
+    scaling_series, write_results
 
 
 def test_quick_fluid_benchmark_reports_every_phase(tmp_path):
@@ -36,3 +36,16 @@ def test_scaling_plot_is_written(tmp_path):
     results = [{"suite": "sph", "dim": 2, "label": f"dam-break-2d-{n}", "n": n, "steps": 1,
                 "wall": n * 1e-6} for n in (100, 1600)]
     assert plot_scaling(results, tmp_path / "scaling.png").stat().st_size > 1000
+
+
+def test_a_suite_run_again_replaces_only_its_own_results(tmp_path):
+    path = tmp_path / "bench.json"
+    old = [{"suite": "sph", "label": "dam-break-2d-25k", "rate": 1.0},
+           {"suite": "dem", "label": "bed-2d-50k", "rate": 2.0}]
+    write_results(old, path)
+    new = [{"suite": "dem", "label": "bed-2d-50k", "rate": 3.0},
+           {"suite": "dem", "label": "bed-3d-11k", "rate": 4.0}]
+    merged = merged_results(new, path)
+    assert {(r["label"], r["rate"]) for r in merged} == {
+        ("dam-break-2d-25k", 1.0), ("bed-2d-50k", 3.0), ("bed-3d-11k", 4.0)}
+    assert merged_results(new, tmp_path / "absent.json") == new

@@ -231,3 +231,31 @@ def test_the_gate_stations_read_from_the_outputs_match_the_runs_own_gauges(flush
         case.geometry.sediment_height + case.geometry.water_depth, abs=case.sph.dx)
     downstream = np.asarray(stations[0.1]["water_level"])
     assert downstream[0] == 0.0 and downstream.max() > 0.0
+
+
+def test_the_wall_guard_puts_water_pressed_into_the_floor_back(flushing):
+    """sph.wall_guard in a flume step: a water particle put inside the reservoir floor's
+    boundary layers, moving down at the speed of session 7's sinking particles, is back on the
+    floor after one fluid step and counted; with the guard off it is still inside the floor."""
+    from sphdem.simulation import Simulation
+    from sphdem.state import FLUID
+
+    dx = flushing[0].sph.dx
+    heights = {}
+    for guard in ("true", "false"):
+        sim = Simulation(sphdem.load_case("reservoir-flushing",
+                                          FLUSHING + [f"sph.wall_guard={guard}"]))
+        p = sim.particles
+        fluid = np.flatnonzero(p.kind == FLUID)
+        i = fluid[np.argmin(p.pos[fluid, 2])]
+        pid = int(p.pid[i])
+        p.pos[i, 2] = -0.5 * dx
+        p.vel[i] = [0.0, 0.0, -0.13]
+        sim.advance()
+        at = np.flatnonzero(sim.particles.pid == pid)[0]
+        heights[guard] = (float(sim.particles.pos[at, 2]), float(sim.particles.vel[at, 2]),
+                          sim.fluid_wall_corrections)
+    z, vz, count = heights["true"]
+    assert z >= 0.0 and vz >= 0.0 and count == 1
+    z_off, _, count_off = heights["false"]
+    assert z_off < 0.0 and count_off == 0

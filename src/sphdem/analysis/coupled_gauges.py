@@ -9,7 +9,7 @@ from .gauges import probe_pressure
 FLUME_KINDS = ("wall-jet", "reservoir-flushing")
 
 COUPLING_DIAGNOSTIC_NAMES = ["dt_fluid", "dt_grain", "grain_substeps", "mobilised_grains",
-                             "exposed_grains", "max_sediment_fraction"]
+                             "exposed_grains", "max_sediment_fraction", "fluid_wall_corrections"]
 
 
 def coupling_diagnostics(sim) -> dict:
@@ -18,7 +18,8 @@ def coupling_diagnostics(sim) -> dict:
     fluid = p.kind == FLUID
     return {"dt_fluid": sim.last_dt, "dt_grain": sim.grains.dt, "grain_substeps": c.substeps,
             "mobilised_grains": int(c.mobilised.sum()), "exposed_grains": int(c.exposed.sum()),
-            "max_sediment_fraction": float(p.sediment_fraction[fluid].max(initial=0.0))}
+            "max_sediment_fraction": float(p.sediment_fraction[fluid].max(initial=0.0)),
+            "fluid_wall_corrections": sim.fluid_wall_corrections}
 
 
 class CoupledGauges:

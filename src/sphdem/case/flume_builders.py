@@ -112,23 +112,27 @@ def _flume_walls(case, lay: FlumeLayout, gate: bool) -> PlaneWalls:
     kept for the walls that continue it, so the bed's wall springs carry over."""
     g = case.geometry
     walls = PlaneWalls()
+    # solid=True: the face of a solid, which the water's guard keeps it out of (not the gate,
+    # a thin plate with water on both sides, nor the trap, which the water passes)
     if isinstance(g, WallJetGeometry):
-        walls.add("floor", (0, 0, lay.pit_floor), (0, 0, 1))  # the pit's floor
-        walls.add("x-", (lay.bed_start, 0, 0), (1, 0, 0), hi=(np.inf, np.inf, 0.0))
-        walls.add("x+", (lay.bed_end, 0, 0), (-1, 0, 0), hi=(np.inf, np.inf, 0.0))
-        walls.add("reservoir-floor", (0, 0, 0), (0, 0, 1), hi=(lay.bed_start, np.inf, np.inf))
-        walls.add("tail-floor", (0, 0, 0), (0, 0, 1), lo=(lay.bed_end, -np.inf, -np.inf))
-        walls.add("back", (0, 0, 0), (1, 0, 0))
+        walls.add("floor", (0, 0, lay.pit_floor), (0, 0, 1), solid=True)  # the pit's floor
+        walls.add("x-", (lay.bed_start, 0, 0), (1, 0, 0), hi=(np.inf, np.inf, 0.0), solid=True)
+        walls.add("x+", (lay.bed_end, 0, 0), (-1, 0, 0), hi=(np.inf, np.inf, 0.0), solid=True)
+        walls.add("reservoir-floor", (0, 0, 0), (0, 0, 1), hi=(lay.bed_start, np.inf, np.inf),
+                  solid=True)
+        walls.add("tail-floor", (0, 0, 0), (0, 0, 1), lo=(lay.bed_end, -np.inf, -np.inf),
+                  solid=True)
+        walls.add("back", (0, 0, 0), (1, 0, 0), solid=True)
         if gate:
             walls.add("gate", (lay.gate_x, 0, 0), (-1, 0, 0), lo=(-np.inf, -np.inf, 0.0),
                       motion=LinearLift(g.gate_lift_height, g.gate_lift_duration))
     else:
-        walls.add("floor", (0, 0, 0), (0, 0, 1))
-        walls.add("x-", (0, 0, 0), (1, 0, 0))
+        walls.add("floor", (0, 0, 0), (0, 0, 1), solid=True)
+        walls.add("x-", (0, 0, 0), (1, 0, 0), solid=True)
     walls.add("trap", (lay.end_x, 0, 0), (-1, 0, 0))  # a sediment trap: the water passes
     if case.case.dim == 3:
-        walls.add("y-", (0, 0, 0), (0, 1, 0))
-        walls.add("y+", (0, lay.depth, 0), (0, -1, 0))
+        walls.add("y-", (0, 0, 0), (0, 1, 0), solid=True)
+        walls.add("y+", (0, lay.depth, 0), (0, -1, 0), solid=True)
     return walls
 
 

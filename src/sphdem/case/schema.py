@@ -65,6 +65,10 @@ class SphSection(Section):
     wall_layers: Annotated[int, Field(ge=1, le=10)] = Field(
         3, description="layers of boundary particles")
     skin: NonNegative = Field(0.1, description="Verlet-list skin as a fraction of the support 2h")
+    wall_guard: bool = Field(
+        True, description="put water found behind a solid wall face (a floor) back on the face "
+        "and stop its motion into it; counted in series.csv (fluid_wall_corrections). Acts on "
+        "the flume's walls only")
 
     @field_validator("h_factor")
     @classmethod

@@ -15,6 +15,8 @@ class PlaneWalls:
     hi_ref: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     names: list = field(default_factory=list)
     motions: dict = field(default_factory=dict)  # wall index -> motion with offset(t), velocity(t)
+    # the wall is the face of a solid (a floor, not a gate or a trap): no water behind it
+    solid: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.bool_))
 
     def __post_init__(self):
         self.point = self.point_ref.copy()
@@ -22,7 +24,7 @@ class PlaneWalls:
         self.hi = self.hi_ref.copy()
         self.velocity = np.zeros_like(self.point_ref)
 
-    def add(self, name, point, normal, lo=None, hi=None, motion=None):
+    def add(self, name, point, normal, lo=None, hi=None, motion=None, solid=False):
         normal = np.asarray(normal, float)
         normal = normal / np.linalg.norm(normal)
         lo = np.full(3, -np.inf) if lo is None else np.asarray(lo, float)
@@ -33,6 +35,7 @@ class PlaneWalls:
         self.hi_ref = np.vstack([self.hi_ref, hi])
         if motion is not None:
             self.motions[len(self.names)] = motion
+        self.solid = np.append(self.solid, bool(solid))
         self.names.append(name)
         self.__post_init__()
 
@@ -41,6 +44,7 @@ class PlaneWalls:
         moved = {keep.index(i): m for i, m in self.motions.items() if i in keep}
         self.point_ref, self.normal = self.point_ref[keep], self.normal[keep]
         self.lo_ref, self.hi_ref = self.lo_ref[keep], self.hi_ref[keep]
+        self.solid = self.solid[keep]
         self.names = [self.names[i] for i in keep]
         self.motions = moved
         self.__post_init__()

@@ -1,0 +1,62 @@
+"""A guard that keeps water out of the solid behind the flume's walls.
+
+sphdem's walls hold the water back with boundary particles whose pressure is extrapolated from
+the water (Adami et al. 2012). That force only grows with the water's density next to the wall;
+water pressed onto a floor by something other than its own pressure (the reaction of grains
+that rest on it, in the reservoir flushing at the paper preset) can slip through the boundary
+layers, and a run then stops with a particle escaped. The guard is the kinematic condition of
+an impermeable wall, applied after each fluid step: a water particle found behind the face of a
+solid wall (within `depth` of it, where the solid is) is put back on the face, and its velocity
+relative to the wall loses the part that points into the wall. A valid run never triggers it:
+each correction is counted (`fluid_wall_corrections` in series.csv), so that a run that needs
+it says so. docs/model.md, "Walls of the water".
+"""
+from numba import njit, prange
+
+from ..state import FLUID
+
+
+@njit(cache=True, inline="always")
+def behind_solid_face(px, py, pz, point, normal, lo, hi, depth):
+    """The signed distance of a point in front of a wall face (< 0 behind it), and whether
+    the point lies in the solid: behind the face by less than `depth`, within the face's box."""
+    gap = (px - point[0]) * normal[0] + (py - point[1]) * normal[1] + (pz - point[2]) * normal[2]
+    if gap >= 0.0 or gap <= -depth:
+        return gap, False
+    cx = px - gap * normal[0]
+    cy = py - gap * normal[1]
+    cz = pz - gap * normal[2]
+    inside = lo[0] <= cx <= hi[0] and lo[1] <= cy <= hi[1] and lo[2] <= cz <= hi[2]
+    return gap, inside
+
+
+@njit(cache=True, parallel=True)
+def keep_fluid_out_of_walls(pos, vel, kind, wall_point, wall_normal, wall_velocity, wall_lo,
+                            wall_hi, solid, depth, corrected):
+    """For every fluid particle and every solid wall (solid[w]): a particle behind the face is
+    moved onto it, and its normal velocity relative to the wall, if it points into the wall, is
+    set to zero. corrected[i] = 1 where particle i was moved; returns their count."""
+    for i in prange(pos.shape[0]):
+        corrected[i] = 0
+        if kind[i] != FLUID:
+            continue
+        for w in range(wall_point.shape[0]):
+            if not solid[w]:
+                continue
+            gap, inside = behind_solid_face(pos[i, 0], pos[i, 1], pos[i, 2], wall_point[w],
+                                            wall_normal[w], wall_lo[w], wall_hi[w], depth)
+            if not inside:
+                continue
+            corrected[i] = 1
+            for a in range(3):
+                pos[i, a] -= gap * wall_normal[w, a]
+            approach = 0.0
+            for a in range(3):
+                approach += (vel[i, a] - wall_velocity[w, a]) * wall_normal[w, a]
+            if approach < 0.0:
+                for a in range(3):
+                    vel[i, a] -= approach * wall_normal[w, a]
+    count = 0
+    for i in range(pos.shape[0]):
+        count += corrected[i]
+    return count

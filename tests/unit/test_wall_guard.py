@@ -1,0 +1,62 @@
+"""The water's wall guard (sph/wall_guard.py) against its definition, particle by particle."""
+import numpy as np
+
+from sphdem.dem.walls import PlaneWalls
+from sphdem.sph.wall_guard import keep_fluid_out_of_walls
+from sphdem.state import FLUID
+
+DEPTH = 0.015
+
+
+def guard(pos, vel, kind, walls):
+    pos, vel = np.array(pos, float), np.array(vel, float)
+    flags = np.zeros(len(pos), dtype=np.uint8)
+    count = keep_fluid_out_of_walls(pos, vel, np.array(kind, dtype=np.int8), walls.point,
+                                    walls.normal, walls.velocity, walls.lo, walls.hi,
+                                    walls.solid, DEPTH, flags)
+    return pos, vel, flags, count
+
+
+def flume_walls():
+    walls = PlaneWalls()
+    walls.add("floor", (0, 0, 0), (0, 0, 1), hi=(1.0, np.inf, np.inf), solid=True)
+    walls.add("gate", (0.5, 0, 0), (-1, 0, 0))  # not solid: water on both sides
+    return walls
+
+
+def test_water_behind_a_floor_is_put_back_and_stops_moving_into_it():
+    pos, vel, flags, count = guard([[0.2, 0, -0.004]], [[0.3, 0, -0.13]], [FLUID], flume_walls())
+    assert count == 1 and flags[0] == 1
+    np.testing.assert_allclose(pos[0], [0.2, 0, 0.0], atol=1e-15)
+    np.testing.assert_allclose(vel[0], [0.3, 0, 0.0])  # the tangential motion is kept
+
+
+def test_water_leaving_the_floor_keeps_its_velocity():
+    _, vel, _, count = guard([[0.2, 0, -0.004]], [[0.0, 0, 0.05]], [FLUID], flume_walls())
+    assert count == 1
+    np.testing.assert_allclose(vel[0], [0.0, 0, 0.05])
+
+
+def test_what_the_guard_leaves_alone():
+    boundary_kind = 1
+    pos_in = [[0.2, 0, 0.003],      # in front of the floor
+              [0.2, 0, -0.02],      # deeper than the guard's depth: escaped, left to the check
+              [1.2, 0, -0.004],     # behind the floor's plane but beyond its box
+              [0.2, 0, -0.004],     # a boundary particle
+              [0.52, 0, 0.05]]      # behind the gate, which is not solid
+    kinds = [FLUID, FLUID, FLUID, boundary_kind, FLUID]
+    vel_in = np.full((5, 3), -0.1)
+    pos, vel, flags, count = guard(pos_in, vel_in, kinds, flume_walls())
+    assert count == 0 and not flags.any()
+    np.testing.assert_array_equal(pos, pos_in)
+    np.testing.assert_array_equal(vel, vel_in)
+
+
+def test_a_moving_wall_stops_the_motion_relative_to_it():
+    walls = PlaneWalls()
+    walls.add("piston", (0, 0, 0), (1, 0, 0), solid=True)
+    walls.velocity[0] = [0.2, 0, 0]
+    pos, vel, _, count = guard([[-0.001, 0, 0.1]], [[0.05, 0, 0.0]], [FLUID], walls)
+    assert count == 1
+    np.testing.assert_allclose(pos[0], [0.0, 0, 0.1], atol=1e-15)
+    np.testing.assert_allclose(vel[0], [0.2, 0, 0.0])  # moves with the piston
