@@ -14,6 +14,7 @@ from ..state import FIXED_GRAIN
 from .contact import contact_force, contact_point_velocity, contact_torque, normal_dashpot, \
     rolling_resistance
 from .laws import bond_breaks, effective_mass
+from .walls import inside_box, plane_projection
 
 
 @njit(cache=True, inline="always")
@@ -201,11 +202,8 @@ def finite_plane_contact(px, py, pz, radius, point, normal, lo, hi):
     sphere at a corner of two limited walls (the sand pit's rim) met the second wall only once
     its projection entered that wall's box, already overlapping by most of its radius, and was
     shot out at metres per second. A return overlap <= 0 means no contact."""
-    gap = (px - point[0]) * normal[0] + (py - point[1]) * normal[1] + (pz - point[2]) * normal[2]
-    cx = px - gap * normal[0]
-    cy = py - gap * normal[1]
-    cz = pz - gap * normal[2]
-    if lo[0] <= cx <= hi[0] and lo[1] <= cy <= hi[1] and lo[2] <= cz <= hi[2]:
+    gap, cx, cy, cz = plane_projection(px, py, pz, point, normal)
+    if inside_box(cx, cy, cz, lo, hi):
         return normal[0], normal[1], normal[2], radius - gap
     dx = px - min(max(cx, lo[0]), hi[0])
     dy = py - min(max(cy, lo[1]), hi[1])

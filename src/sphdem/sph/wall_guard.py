@@ -13,6 +13,7 @@ it says so. docs/model.md, "Walls of the water".
 """
 from numba import njit, prange
 
+from ..dem.walls import inside_box, plane_projection
 from ..state import FLUID
 
 
@@ -20,14 +21,8 @@ from ..state import FLUID
 def behind_solid_face(px, py, pz, point, normal, lo, hi, depth):
     """The signed distance of a point in front of a wall face (< 0 behind it), and whether
     the point lies in the solid: behind the face by less than `depth`, within the face's box."""
-    gap = (px - point[0]) * normal[0] + (py - point[1]) * normal[1] + (pz - point[2]) * normal[2]
-    if gap >= 0.0 or gap <= -depth:
-        return gap, False
-    cx = px - gap * normal[0]
-    cy = py - gap * normal[1]
-    cz = pz - gap * normal[2]
-    inside = lo[0] <= cx <= hi[0] and lo[1] <= cy <= hi[1] and lo[2] <= cz <= hi[2]
-    return gap, inside
+    gap, cx, cy, cz = plane_projection(px, py, pz, point, normal)
+    return gap, -depth < gap < 0.0 and inside_box(cx, cy, cz, lo, hi)
 
 
 @njit(cache=True, parallel=True)
