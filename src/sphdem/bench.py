@@ -70,29 +70,37 @@ def count_pairs(sim) -> int:
     return total
 
 
-def array_bytes(root, depth: int = 3) -> int:
-    """The bytes of every NumPy array reachable from `root` through attributes, dicts, lists and
-    tuples, `depth` levels down, each array counted once: the solver's persistent state."""
+def reachable_arrays(root, depth: int = 3):
+    """(path, array) for every NumPy array reachable from `root` through attributes, dicts,
+    lists and tuples, `depth` levels down, each object visited once."""
     seen = set()
-    total = 0
-    level = [root]
+    level = [("", root)]
     for _ in range(depth + 1):
         following = []
-        for obj in level:
+        for path, obj in level:
             if id(obj) in seen:
                 continue
             seen.add(id(obj))
             if isinstance(obj, np.ndarray):
-                total += obj.nbytes if obj.base is None else 0  # views share their base's bytes
+                yield path, obj
                 continue
             if isinstance(obj, dict):
-                following += list(obj.values())
+                items = obj.items()
             elif isinstance(obj, (list, tuple)):
-                following += list(obj)
+                items = enumerate(obj)
             elif hasattr(obj, "__dict__"):
-                following += list(vars(obj).values())
+                items = vars(obj).items()
+            else:
+                continue
+            following += [(f"{path}.{key}", value) for key, value in items]
         level = following
-    return total
+
+
+def array_bytes(root, depth: int = 3) -> int:
+    """The bytes of every NumPy array reachable from `root` (reachable_arrays), each counted
+    once: the solver's persistent state."""
+    # views share their base's bytes
+    return sum(a.nbytes for _, a in reachable_arrays(root, depth) if a.base is None)
 
 
 def peak_bytes(root, advance, calls: int = 3) -> int:
