@@ -50,7 +50,7 @@ def settling(dim, label):
         g = sim.grains.grains
         t.append(sim.time)
         v.append(-g.vel[0, 2])
-        s.append(sim.coupling.u_bar[0, 2] - g.vel[0, 2])
+        s.append(sim.coupling.per_grain("u_bar")[0, 2] - g.vel[0, 2])
     t = np.array(t)
     late = t >= settle * relax  # the window the test averages over
     return dict(t=t, speed=np.array(v), slip=np.array(s), u_t=u_t, re=1000.0 * u_t * d / mu,
@@ -95,8 +95,9 @@ def suspension(phi):
         mean_v.append(-g.vel[free, 2].mean())
         if sim.time >= 0.01:
             buoyancy = c.buoyancy[free, 2] / (g.volume[free] * G)  # as the grains feel it
-            samples.append(((c.u_bar[free, 2] - g.vel[free, 2]).mean(), c.porosity[free].mean(),
-                            c.mu_bar[free].mean(), buoyancy.mean()))
+            u_bar, mu_bar = c.per_grain("u_bar"), c.per_grain("mu_bar")
+            samples.append(((u_bar[free, 2] - g.vel[free, 2]).mean(), c.porosity[free].mean(),
+                            mu_bar[free].mean(), buoyancy.mean()))
     slip, eps, mu, rho_b = np.mean(samples, axis=0)
     predicted = closure_slip(eps, rho_b, mu, 0.3e-3, 2650.0)
     # the mixture's weight: rho_f + phi (rho_s - rho_f) with the displaced water taken off the

@@ -206,7 +206,7 @@ def test_a_limited_wall_has_an_edge():
     corner meets the second wall without a jump in overlap."""
     import numpy as np
 
-    from sphdem.dem.drivers import finite_plane_contact
+    from sphdem.dem.wall_contacts import finite_plane_contact
 
     point = np.zeros(3)
     normal = np.array([0.0, 0.0, 1.0])
@@ -228,10 +228,12 @@ def test_a_limited_wall_has_an_edge():
 
 
 class _EveryWallPair(GrainSystem):
-    """The oracle: every grain visits every wall at every sub-step (no candidate pairs)."""
+    """The oracle: every grain visits every wall at every sub-step (a margin wider than the
+    box: every pair is a candidate, every grain holds a row of wall springs)."""
 
     def mark_wall_candidates(self):
-        self.near_wall = np.ones((len(self.grains), len(self.walls)), dtype=np.bool_)
+        self.wall_contacts.mark(self.grains.pos, self.grains.radius, self.walls, 1.0,
+                                self.last_contact_duration)
 
 
 def test_wall_candidates_give_the_forces_of_every_pair():
@@ -262,7 +264,9 @@ def test_wall_candidates_give_the_forces_of_every_pair():
 
     marked, every = run(GrainSystem), run(_EveryWallPair)
     assert marked.contacts.builds > 10  # the candidates were marked again many times
-    assert marked.near_wall.mean() < 0.5
+    assert marked.wall_contacts.marked_fraction < 0.5
+    assert len(marked.wall_contacts.shear) < len(marked.grains)  # rows only near a wall
+    assert every.wall_contacts.marked_fraction == 1.0
     for a, b in ((marked.grains.pos, every.grains.pos), (marked.grains.vel, every.grains.vel),
                  (marked.wall_shear, every.wall_shear),
                  (marked.last_contact_duration, every.last_contact_duration)):

@@ -73,7 +73,7 @@ def _settle(dim, label):
     slips, speeds = [], []
     while sim.time < end:
         sim.advance()
-        slips.append(sim.coupling.u_bar[0, 2] - g.vel[0, 2])
+        slips.append(sim.coupling.per_grain("u_bar")[0, 2] - g.vel[0, 2])
         speeds.append(-g.vel[0, 2])
     return sim, u_t, float(np.mean(slips)), float(np.mean(speeds)), WATER * u_t * d / mu
 
@@ -219,8 +219,9 @@ def measure_suspension(phi, start=0.01, end=0.04):
         sim.advance()
         free = (sim.grains.contact_count == 0) & (g.pos[:, 2] > 0.1 * 0.024)
         buoyancy = c.buoyancy[free, 2] / (g.volume[free] * GRAVITY)  # what the grains get
-        samples.append(((c.u_bar[free, 2] - g.vel[free, 2]).mean(), c.porosity[free].mean(),
-                        c.mu_bar[free].mean(), buoyancy.mean(), (-g.vel[free, 2]).mean()))
+        u_bar, mu_bar = c.per_grain("u_bar"), c.per_grain("mu_bar")
+        samples.append(((u_bar[free, 2] - g.vel[free, 2]).mean(), c.porosity[free].mean(),
+                        mu_bar[free].mean(), buoyancy.mean(), (-g.vel[free, 2]).mean()))
     slip, eps, mu, rho_b, speed = np.mean(samples, axis=0)
     return dict(slip=slip, porosity=eps, viscosity=mu, buoyancy_density=rho_b, speed=speed)
 

@@ -44,12 +44,13 @@ class CoupledGauges:
         free = g.kind == FREE_GRAIN
         if self.kind == "settling-grain":
             return {"grain_z": float(g.pos[0, 2]), "grain_vz": float(g.vel[0, 2]),
-                    "grain_slip_vz": float(g.vel[0, 2] - c.u_bar[0, 2]),
+                    "grain_slip_vz": float(g.vel[0, 2] - c.per_grain("u_bar")[0, 2]),
                     "grain_porosity": float(c.porosity[0])}
         if self.kind == "hindered-settling":
+            u_bar = c.per_grain("u_bar")
             return {"mean_grain_vz": float(g.vel[free, 2].mean()),
-                    "mean_fluid_vz_at_grains": float(c.u_bar[free, 2].mean()),
-                    "mean_slip_vz": float((g.vel[free, 2] - c.u_bar[free, 2]).mean()),
+                    "mean_fluid_vz_at_grains": float(u_bar[free, 2].mean()),
+                    "mean_slip_vz": float((g.vel[free, 2] - u_bar[free, 2]).mean()),
                     "mean_porosity": float(c.porosity[free].mean())}
         if self.kind == "still-water-bed":
             p = sim.particles

@@ -3,7 +3,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..dem.drivers import wall_overlaps
+from ..dem.wall_contacts import wall_overlaps
 from ..dem.laws import critical_time_step, restitution_damping_factor
 from ..dem.packing import (POROSITY_RANGE, SettledBed, cache_key, draw_radii, fill_height,
                            load_cached, porosity, settle, start_lattice, store_cached,

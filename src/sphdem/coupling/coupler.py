@@ -5,7 +5,7 @@ import math
 import numba
 import numpy as np
 
-from ..neighbors import NeighborTable, cell_sort
+from ..neighbors import NeighborTable, cell_sort, fill_neighbor_table
 from ..sph.kernels import SUPPORT
 from ..state import BED_WALL, FLUID, FREE_GRAIN, SphParticles
 from .bed import BedLattice, SurfaceHold, bed_boundary_points, bed_surface, clear_of_fluid
@@ -17,6 +17,9 @@ from .porosity_lattice import lattice_grain_sums
 
 
 BUOYANCY_MODES = {"fit": BUOYANCY_FIT, "water": BUOYANCY_WATER, "auto": BUOYANCY_AUTO}
+#: the fields from the fluid, held for the grains of Coupling.active only
+ACTIVE_FIELDS = ("fluid_sum", "u_bar", "rho_bar", "mu_bar", "grad_p", "laplacian_u",
+                 "pressure_acc", "fluid_neighbours")
 
 
 class Coupling:
@@ -51,22 +54,31 @@ class Coupling:
         self.exposed = np.zeros(n, dtype=bool)
         self.fluid_acc = np.zeros((len(sim.particles), 3))
         self.fluid_laplacian = np.zeros((len(sim.particles), 3))
-        self._allocate(n)
+        self._allocate(n, 0)
 
-    def _allocate(self, n):
+    def _allocate(self, n, n_active):
+        """Zeros: the forces and the porosity per grain; the fields from the fluid per grain of
+        `active` (ACTIVE_FIELDS: row m is grain active[m], per_grain() spreads them out)."""
         self.force = np.zeros((n, 3))
         self.buoyancy = np.zeros((n, 3))  # its buoyancy part (Eq. 33), for the diagnostics
         self.porosity = np.ones(n)
         self.slip = np.zeros(n)
-        self.fluid_sum = np.zeros(n)
         self.grain_sum = np.zeros(n)
-        self.u_bar = np.zeros((n, 3))
-        self.rho_bar = np.zeros(n)
-        self.mu_bar = np.zeros(n)
-        self.grad_p = np.zeros((n, 3))
-        self.laplacian_u = np.zeros((n, 3))
-        self.pressure_acc = np.zeros((n, 3))
-        self.fluid_neighbours = np.zeros(n, dtype=np.int64)
+        self.fluid_sum = np.zeros(n_active)
+        self.u_bar = np.zeros((n_active, 3))
+        self.rho_bar = np.zeros(n_active)
+        self.mu_bar = np.zeros(n_active)
+        self.grad_p = np.zeros((n_active, 3))
+        self.laplacian_u = np.zeros((n_active, 3))
+        self.pressure_acc = np.zeros((n_active, 3))
+        self.fluid_neighbours = np.zeros(n_active, dtype=np.int32)
+
+    def per_grain(self, name: str) -> np.ndarray:
+        """One of ACTIVE_FIELDS with a row for every grain (zeros out of the fluid's reach)."""
+        field = getattr(self, name)
+        out = np.zeros((len(self.near_fluid),) + field.shape[1:], dtype=field.dtype)
+        out[self.active] = field
+        return out
 
     # ---- lists ----------------------------------------------------------------------------
     def stale(self) -> bool:
@@ -95,16 +107,33 @@ class Coupling:
             p.append(new)
 
     def rebuild(self, grid, cell_start) -> None:
-        """Grain->fluid list on the fluid's cell grid (just built, identity order)."""
+        """Grain->fluid list on the fluid's cell grid (just built, identity order), one row for
+        each grain with a fluid particle within the fluid list's reach."""
         p = self.sim.particles
         g = self.sim.grains.grains
         identity = np.arange(len(p), dtype=np.int64)
-        self.table.build(g.pos, p.pos, grid, identity, cell_start, self.cutoff, exclude_self=False)
+        # rows only for the grains with fluid in reach (a quarter of the wall jet's bed): a
+        # counting pass finds those with any particle in reach, their rows are filled, and the
+        # rows without a fluid particle are dropped
+        in_reach = np.zeros(len(g), dtype=np.int32)
+        fill_neighbor_table(g.pos, p.pos, identity, cell_start, grid.origin, grid.cell_size,
+                            grid.shape, grid.box_length, self.cutoff, False,
+                            np.zeros((len(g), 0), dtype=np.int32), in_reach)
+        candidates = np.flatnonzero(in_reach)
+        del in_reach
+        self.table.table = np.zeros((0, self.table.capacity), dtype=np.int32)  # free the old rows
+        self.table.build(g.pos[candidates], p.pos, grid, identity, cell_start, self.cutoff,
+                         exclude_self=False)
+        keep = grains_near_fluid(self.table.table, self.table.counts, p.kind)
+        if not keep.all():
+            self.table.table = self.table.table[keep]
+            self.table.counts = self.table.counts[keep]
+        self.active = candidates[keep]  # the only grains the coupling loops visit; row n of
+        self.near_fluid = np.zeros(len(g), dtype=bool)  # the table is grain active[n]
+        self.near_fluid[self.active] = True
         self.sim.grains.travel = 0.0
         self.built_at_resort = self.sim.grains.resorts
-        self._allocate(len(g))  # zeros for the grains out of the fluid's reach
-        self.near_fluid = grains_near_fluid(self.table.table, self.table.counts, p.kind)
-        self.active = np.flatnonzero(self.near_fluid)  # the only grains the coupling loops visit
+        self._allocate(len(g), len(self.active))
         self.volume = g.volume
         self.volume_fs = fluid_side_volume(self.volume, self.slab, self.dim)
         self.porosity_due = True
@@ -156,7 +185,8 @@ class Coupling:
                            self.fluid_sum, self.u_bar, self.rho_bar, self.mu_bar, self.grad_p,
                            self.laplacian_u, self.pressure_acc, self.fluid_neighbours,
                            self.fit_scratch, self.section.bed_shelter)
-        self.exposed = self.fluid_neighbours > 0
+        self.exposed = np.zeros(len(g), dtype=bool)
+        self.exposed[self.active] = self.fluid_neighbours > 0
         volume_fs = self.volume_fs
         if self._porosity_stale():
             self._grain_sums(volume_fs)

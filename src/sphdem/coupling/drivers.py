@@ -79,8 +79,8 @@ def grain_fluid_fields(active, gpos, fpos, fvel, frho, fmass, fpressure, fviscos
                        fpressure_acc, fkind, table, counts, box, prm, dim, fluid_sum, u_bar,
                        rho_bar, mu_bar, grad_p, laplacian_u, pressure_acc_bar, fluid_neighbours,
                        scratch, bed_at_rest):
-    """At each grain k of `active` (the others keep zeros), from the fluid particles i within 2h
-    (weights W_ki V_i, V_i = m_i/rho_i):
+    """At each grain k = active[n], into row n of the fields, from the fluid particles i within
+    2h (weights W_ki V_i, V_i = m_i/rho_i; row n of table/counts lists them, with boundary ones):
     sum_i W_ki V_i, the averaged velocity u_bar (Eq. 30), density and mixed viscosity, the
     pressure gradient of a weighted linear least-squares fit P ~ P_k + G.(x_i - x_k) (exact for a
     linear field, also where the support is cut by the bed or a free surface), and the Shepard
@@ -111,8 +111,8 @@ def grain_fluid_fields(active, gpos, fpos, fvel, frho, fmass, fpressure, fviscos
         s_p = 0.0
         found = 0
         s_bed = 0.0
-        for m in range(counts[k]):
-            i = table[k, m]
+        for m in range(counts[n]):
+            i = table[n, m]
             if fkind[i] != FLUID:
                 if bed_at_rest and fkind[i] == BED_WALL:
                     s_bed += _weight(fpos[i], gpos[k], box, fmass[i] / frho[i], prm)
@@ -153,28 +153,28 @@ def grain_fluid_fields(active, gpos, fpos, fvel, frho, fmass, fpressure, fviscos
             b_x += w_p * x
             b_z += w_p * z
             b_y += w_p * y
-        fluid_neighbours[k] = found
-        fluid_sum[k] = s_w
+        fluid_neighbours[n] = found
+        fluid_sum[n] = s_w
         for ax in range(3):
-            grad_p[k, ax] = 0.0
-            laplacian_u[k, ax] = 0.0
-            pressure_acc_bar[k, ax] = 0.0
-            u_bar[k, ax] = 0.0
-        rho_bar[k] = 0.0
-        mu_bar[k] = 0.0
+            grad_p[n, ax] = 0.0
+            laplacian_u[n, ax] = 0.0
+            pressure_acc_bar[n, ax] = 0.0
+            u_bar[n, ax] = 0.0
+        rho_bar[n] = 0.0
+        mu_bar[n] = 0.0
         if s_w <= 0.0:
             continue
-        u_bar[k, 0] = svx / (s_w + s_bed)
-        u_bar[k, 1] = svy / (s_w + s_bed)
-        u_bar[k, 2] = svz / (s_w + s_bed)
-        laplacian_u[k, 0] = slx / s_w
-        laplacian_u[k, 1] = sly / s_w
-        laplacian_u[k, 2] = slz / s_w
-        pressure_acc_bar[k, 0] = sax / s_w
-        pressure_acc_bar[k, 1] = say / s_w
-        pressure_acc_bar[k, 2] = saz / s_w
-        rho_bar[k] = s_rho / s_w
-        mu_bar[k] = s_mu / s_w
+        u_bar[n, 0] = svx / (s_w + s_bed)
+        u_bar[n, 1] = svy / (s_w + s_bed)
+        u_bar[n, 2] = svz / (s_w + s_bed)
+        laplacian_u[n, 0] = slx / s_w
+        laplacian_u[n, 1] = sly / s_w
+        laplacian_u[n, 2] = slz / s_w
+        pressure_acc_bar[n, 0] = sax / s_w
+        pressure_acc_bar[n, 1] = say / s_w
+        pressure_acc_bar[n, 2] = saz / s_w
+        rho_bar[n] = s_rho / s_w
+        mu_bar[n] = s_mu / s_w
         work = scratch[get_thread_id()]
         a = work[:4]
         b = work[4]
@@ -195,24 +195,24 @@ def grain_fluid_fields(active, gpos, fpos, fvel, frho, fmass, fpressure, fviscos
         gravity = (prm.gx, prm.gz, prm.gy)  # in the order of the fit's slots
         for slot in range(1, n_fit):
             a[slot, slot] += HYDROSTATIC_PRIOR_WEIGHT
-            b[slot] += HYDROSTATIC_PRIOR_WEIGHT * rho_bar[k] * gravity[slot - 1] * h
+            b[slot] += HYDROSTATIC_PRIOR_WEIGHT * rho_bar[n] * gravity[slot - 1] * h
         fitted = found >= n_fit and _solve_in_place(a, b, n_fit)
         if fitted:
             for slot in range(1, n_fit):
-                grad_p[k, axes[slot - 1]] = b[slot] / h
+                grad_p[n, axes[slot - 1]] = b[slot] / h
             continue
         p_k = s_p / s_w  # too few or collinear neighbours: the plain difference form
-        for m in range(counts[k]):
-            i = table[k, m]
+        for m in range(counts[n]):
+            i = table[n, m]
             if fkind[i] != FLUID:
                 continue
             r0, r1, r2 = separation(gpos, k, fpos, i, box)
             q = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2) / h
             f = kernel_gradient_factor(prm.kernel_id, q, prm.alpha_d, h)
             g = fmass[i] / frho[i] * (fpressure[i] - p_k) * f
-            grad_p[k, 0] -= g * r0
-            grad_p[k, 1] -= g * r1
-            grad_p[k, 2] -= g * r2
+            grad_p[n, 0] -= g * r0
+            grad_p[n, 1] -= g * r1
+            grad_p[n, 2] -= g * r2
 
 
 @njit(cache=True, parallel=True)
@@ -247,7 +247,8 @@ def fluid_velocity_laplacian(pos, vel, ghost_vel, rho, mass, kind, table, counts
 
 @njit(cache=True, parallel=True)
 def grains_near_fluid(table, counts, fkind):
-    """True for the grains whose list holds a fluid particle (within 2h plus the skin)."""
+    """True for the rows of the grain->fluid table that hold a fluid particle (within 2h plus
+    the skin)."""
     near = np.zeros(counts.shape[0], dtype=np.bool_)
     for k in prange(counts.shape[0]):
         for m in range(counts[k]):
@@ -304,7 +305,8 @@ def grain_fluid_forces(active, gvel, gradius, gvolume, gmass, fluid_sum, grain_s
     -grad P / rho averaged at the grain, or a blend of the two by how full of water the
     support is (buoyancy_mode, laws.water_gradient_share),
     F_v = V_k mu_mix lap(u) (Eq. 34, switchable). No fluid in the support: no fluid force
-    (grains outside `active` keep zero). Fixed grains get theirs too (the force on an
+    (grains outside `active` keep zero). The fields from the fluid (fluid_sum to laplacian_u)
+    have one row per active grain: row n is grain active[n]. Fixed grains get theirs too (the force on an
     obstacle); they just do not move. porosity[k], slip_speed[k] (= |u_bar - u_k|) and
     buoyancy_force[k] are kept for the outputs; returns the shortest drag relaxation time,
     min(rho_s, rho_f) / zeta, for the step."""
@@ -317,33 +319,33 @@ def grain_fluid_forces(active, gvel, gradius, gvolume, gmass, fluid_sum, grain_s
         eps = local_porosity(grain_sum[k], porosity_floor)
         porosity[k] = eps
         slip_speed[k] = 0.0
-        if fluid_sum[k] <= 0.0:
+        if fluid_sum[n] <= 0.0:
             continue
         volume = gvolume[k]
-        sx = u_bar[k, 0] - gvel[k, 0]
-        sy = u_bar[k, 1] - gvel[k, 1]
-        sz = u_bar[k, 2] - gvel[k, 2]
+        sx = u_bar[n, 0] - gvel[k, 0]
+        sy = u_bar[n, 1] - gvel[k, 1]
+        sz = u_bar[n, 2] - gvel[k, 2]
         slip = math.sqrt(sx * sx + sy * sy + sz * sz)
         slip_speed[k] = slip
         if use_drag:
-            zeta = gidaspow_exchange(eps, slip, 2.0 * gradius[k], rho_bar[k], mu_bar[k])
+            zeta = gidaspow_exchange(eps, slip, 2.0 * gradius[k], rho_bar[n], mu_bar[n])
             force[k, 0] += volume * zeta * sx
             force[k, 1] += volume * zeta * sy
             force[k, 2] += volume * zeta * sz
-            lighter = min(gmass[k] / volume, rho_bar[k])
+            lighter = min(gmass[k] / volume, rho_bar[n])
             shortest = min(shortest, drag_relaxation_time(lighter, zeta))
         if use_buoyancy:
-            share = water_gradient_share(buoyancy_mode, fluid_sum[k])
-            incompressible = (1.0 - share) * volume * rest_density / rho_bar[k]
+            share = water_gradient_share(buoyancy_mode, fluid_sum[n])
+            incompressible = (1.0 - share) * volume * rest_density / rho_bar[n]
             displaced = share * volume * rest_density
             for ax in range(3):
-                buoyancy = displaced * pressure_acc_bar[k, ax] - incompressible * grad_p[k, ax]
+                buoyancy = displaced * pressure_acc_bar[n, ax] - incompressible * grad_p[n, ax]
                 buoyancy_force[k, ax] = buoyancy
                 force[k, ax] += buoyancy
         if use_viscous:
-            force[k, 0] += volume * mu_bar[k] * laplacian_u[k, 0]
-            force[k, 1] += volume * mu_bar[k] * laplacian_u[k, 1]
-            force[k, 2] += volume * mu_bar[k] * laplacian_u[k, 2]
+            force[k, 0] += volume * mu_bar[n] * laplacian_u[n, 0]
+            force[k, 1] += volume * mu_bar[n] * laplacian_u[n, 1]
+            force[k, 2] += volume * mu_bar[n] * laplacian_u[n, 2]
     return shortest
 
 
@@ -351,7 +353,8 @@ def grain_fluid_forces(active, gvel, gradius, gvolume, gmass, fluid_sum, grain_s
 def spread_reaction(active, gpos, force, gvolume, displaced_weight, fluid_side_scale, returns,
                     fpos, frho, fmass, fkind, table, counts, box, prm, fluid_acc):
     """Newton's third law (MODEL.md 4.6): fluid particle i receives -F_k W_ki V_i / sum W V of
-    each grain k with returns[k] (in 2D the force is per unit depth: fluid_side_scale = 1/t).
+    each grain k = active[n] (its neighbours in row n of table) with returns[k] (in 2D the
+    force is per unit depth: fluid_side_scale = 1/t).
     With `displaced_weight`, the water the grain displaces is taken off the water's weight:
     the fluid receives -(F_k + rho0 V_k g) instead (docs/model.md). Serial: grains scatter into
     shared fluid rows. fluid_acc is overwritten."""
@@ -366,8 +369,8 @@ def spread_reaction(active, gpos, force, gvolume, displaced_weight, fluid_side_s
             fx, fy, fz = displaced_water_relief(fx, fy, fz, prm.rest_density, gvolume[k],
                                                 prm.gx, prm.gy, prm.gz)
         s_w = 0.0
-        for m in range(counts[k]):
-            i = table[k, m]
+        for m in range(counts[n]):
+            i = table[n, m]
             if fkind[i] != FLUID:
                 continue
             q = _distance(gpos, k, fpos, i, box) / h
@@ -375,8 +378,8 @@ def spread_reaction(active, gpos, force, gvolume, displaced_weight, fluid_side_s
                 s_w += kernel_value(prm.kernel_id, q, prm.alpha_d) * fmass[i] / frho[i]
         if s_w <= 0.0:
             continue
-        for m in range(counts[k]):
-            i = table[k, m]
+        for m in range(counts[n]):
+            i = table[n, m]
             if fkind[i] != FLUID:
                 continue
             q = _distance(gpos, k, fpos, i, box) / h
@@ -399,7 +402,7 @@ def _distance(gpos, k, fpos, i, box):
 def grain_volume_near_fluid(active, gpos, fluid_side_volume, mobilised, fpos, fkind, table,
                             counts, box, prm, all_volume, mobilised_volume):
     """Scatter: for every fluid particle, the volume of all grains and of the mobilised grains
-    whose centre lies within 2h (the numerator and part of the denominator of Eq. 17). The
+    (k = active[n], neighbours in row n of table) whose centre lies within 2h (the numerator and part of the denominator of Eq. 17). The
     grains are split into SCATTER_CHUNKS runs, each scattered in parallel into its own
     partial sums, which are then added in chunk order: the same sums whatever the thread
     count."""
@@ -411,8 +414,8 @@ def grain_volume_near_fluid(active, gpos, fluid_side_volume, mobilised, fpos, fk
         for n in range(chunk * n_active // SCATTER_CHUNKS,
                        (chunk + 1) * n_active // SCATTER_CHUNKS):
             k = active[n]
-            for m in range(counts[k]):
-                i = table[k, m]
+            for m in range(counts[n]):
+                i = table[n, m]
                 if fkind[i] != FLUID or _distance(gpos, k, fpos, i, box) >= reach:
                     continue
                 partial[chunk, 0, i] += fluid_side_volume[k]

@@ -164,8 +164,9 @@ class ContactList:
         return self.table.shape[1]
 
     def partner_pids(self, pid: np.ndarray) -> np.ndarray:
-        """Partner ids per row, -1 past each row's count."""
-        out = np.empty(self.table.shape, dtype=np.int64)
+        """Partner ids per row, -1 past each row's count (int32: they are taken at every build,
+        next to both lists' springs, and count in the step's peak memory)."""
+        out = np.empty(self.table.shape, dtype=np.int32)
         partner_ids(self.table, self.counts, pid, out)
         return out
 
@@ -218,6 +219,7 @@ class ContactList:
         old_counts = self.counts
         old_shear = self.shear
         old_active = self.active
+        self.table = np.empty((0, capacity), dtype=np.int32)  # the old partners are not read
         full_table, full_counts = self._full_rows(pos, grid, cell_start, cutoff, cell_order)
         slabs = slab_layout(pos, grid, cell_order)
         while True:

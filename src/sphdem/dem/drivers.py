@@ -2,7 +2,8 @@
 
 Contacts use a half Verlet list: each pair is listed, and its tangential history kept, once; the
 force loop adds +F to one grain and -F to the other, race-free because it visits the list's
-slabs in two colours (contacts.py). Walls and bonds keep a row per grain.
+slabs in two colours (contacts.py). Bonds keep a row per grain; the walls' contacts are in
+wall_contacts.py.
 """
 import math
 
@@ -14,7 +15,6 @@ from ..state import FIXED_GRAIN
 from .contact import contact_force, contact_point_velocity, contact_torque, normal_dashpot, \
     rolling_resistance
 from .laws import bond_breaks, effective_mass
-from .walls import inside_box, plane_projection
 
 
 @njit(cache=True, inline="always")
@@ -190,117 +190,6 @@ def grain_contact_forces(pos, vel, omega, radius, mass, inertia, kind, external_
         grain_contact_pass(colour, c.slabs.grains, c.slabs.start, pos, vel, omega, radius, mass,
                            inertia, kind, c.table, c.counts, c.shear, c.active, box, dt, prm,
                            force, torque, energy, contacts, sliding)
-
-
-@njit(cache=True, inline="always")
-def finite_plane_contact(px, py, pz, radius, point, normal, lo, hi):
-    """(normal, overlap) of a sphere at p against a plane wall through `point` with the unit
-    `normal` (towards the grains), limited to the box [lo, hi]. Where the sphere's projection on
-    the plane lies in the box, the contact is planar: overlap = radius - gap. Beyond the box it
-    touches the wall's edge: the nearest point q of the limited plane (the projection clipped
-    to the box), normal (p - q) / |p - q|, overlap = radius - |p - q|. Without the edge, a
-    sphere at a corner of two limited walls (the sand pit's rim) met the second wall only once
-    its projection entered that wall's box, already overlapping by most of its radius, and was
-    shot out at metres per second. A return overlap <= 0 means no contact."""
-    gap, cx, cy, cz = plane_projection(px, py, pz, point, normal)
-    if inside_box(cx, cy, cz, lo, hi):
-        return normal[0], normal[1], normal[2], radius - gap
-    dx = px - min(max(cx, lo[0]), hi[0])
-    dy = py - min(max(cy, lo[1]), hi[1])
-    dz = pz - min(max(cz, lo[2]), hi[2])
-    dist = math.sqrt(dx * dx + dy * dy + dz * dz)
-    if dist == 0.0 or dist >= radius:
-        return normal[0], normal[1], normal[2], 0.0
-    return dx / dist, dy / dist, dz / dist, radius - dist
-
-
-@njit(cache=True)
-def wall_overlaps(pos, radius, wall_point, wall_normal, wall_lo, wall_hi):
-    """The overlap of every grain with every wall (finite_plane_contact), shape (n, walls)."""
-    out = np.zeros((pos.shape[0], wall_point.shape[0]))
-    for i in range(pos.shape[0]):
-        for w in range(wall_point.shape[0]):
-            out[i, w] = finite_plane_contact(pos[i, 0], pos[i, 1], pos[i, 2], radius[i],
-                                             wall_point[w], wall_normal[w], wall_lo[w],
-                                             wall_hi[w])[3]
-    return out
-
-
-@njit(cache=True, inline="always")
-def close_wall_contact(i, w, wall_shear, wall_contact_age, last_contact_duration):
-    """Grain i has left wall w: its contact time is recorded and its spring dropped."""
-    if wall_contact_age[i, w] > 0.0:
-        last_contact_duration[i] = wall_contact_age[i, w]
-    wall_contact_age[i, w] = 0.0
-    wall_shear[i, w, 0] = 0.0
-    wall_shear[i, w, 1] = 0.0
-    wall_shear[i, w, 2] = 0.0
-
-
-@njit(cache=True, parallel=True)
-def mark_wall_candidates(pos, radius, wall_point, wall_normal, wall_lo, wall_hi, wall_moves,
-                         margin, wall_shear, wall_contact_age, last_contact_duration, near):
-    """near[i, w]: grain i may touch wall w before the next Verlet build, because it lies within
-    `margin` of it (a grain moves less than half the skin between two builds) or because the
-    wall moves. Only those pairs are visited by wall_contact_forces; the others cannot be in
-    contact, and any history they still hold is closed here."""
-    for i in prange(pos.shape[0]):
-        for w in range(wall_point.shape[0]):
-            overlap = finite_plane_contact(pos[i, 0], pos[i, 1], pos[i, 2], radius[i] + margin,
-                                           wall_point[w], wall_normal[w], wall_lo[w],
-                                           wall_hi[w])[3]
-            near[i, w] = wall_moves[w] or overlap > 0.0
-            if not near[i, w]:
-                close_wall_contact(i, w, wall_shear, wall_contact_age, last_contact_duration)
-
-
-@njit(cache=True, parallel=True)
-def wall_contact_forces(pos, vel, omega, radius, mass, inertia, kind, wall_point, wall_normal,
-                        wall_velocity, wall_lo, wall_hi, near_wall, wall_shear, wall_contact_age,
-                        last_contact_duration, dt, prm, force, torque, energy, contacts,
-                        sliding):
-    """Adds the contacts of every grain with the plane walls it may touch (near_wall, from
-    mark_wall_candidates). A wall is the plane through wall_point with the unit normal
-    wall_normal (pointing into the grains' side), limited to the box [wall_lo, wall_hi] (a gate,
-    the rim of a pit), with its edges (finite_plane_contact)."""
-    n_walls = wall_point.shape[0]
-    for i in prange(pos.shape[0]):
-        if kind[i] == FIXED_GRAIN:
-            continue
-        r_i = radius[i]
-        for w in range(n_walls):
-            if not near_wall[i, w]:
-                continue
-            nx, ny, nz, overlap = finite_plane_contact(
-                pos[i, 0], pos[i, 1], pos[i, 2], r_i, wall_point[w], wall_normal[w], wall_lo[w],
-                wall_hi[w])
-            if overlap <= 0.0 or overlap >= 2.0 * r_i:
-                close_wall_contact(i, w, wall_shear, wall_contact_age, last_contact_duration)
-                continue
-            wall_contact_age[i, w] += dt
-            contacts[i] += 1
-            rvx, rvy, rvz = contact_point_velocity(
-                nx, ny, nz, vel[i, 0] - wall_velocity[w, 0], vel[i, 1] - wall_velocity[w, 1],
-                vel[i, 2] - wall_velocity[w, 2], r_i * omega[i, 0], r_i * omega[i, 1],
-                r_i * omega[i, 2])
-            cfx, cfy, cfz, sx, sy, sz, fn, e_pair, slides = contact_force(
-                nx, ny, nz, overlap, rvx, rvy, rvz, wall_shear[i, w, 0], wall_shear[i, w, 1],
-                wall_shear[i, w, 2], dt, mass[i], prm)
-            wall_shear[i, w, 0] = sx
-            wall_shear[i, w, 1] = sy
-            wall_shear[i, w, 2] = sz
-            sliding[i] += slides
-            force[i, 0] += cfx
-            force[i, 1] += cfy
-            force[i, 2] += cfz
-            ctx, cty, ctz = contact_torque(r_i, nx, ny, nz, cfx - fn * nx, cfy - fn * ny,
-                                           cfz - fn * nz)
-            rtx, rty, rtz = rolling_resistance(omega[i, 0], omega[i, 1], omega[i, 2], fn, r_i,
-                                               inertia[i], dt, prm)
-            torque[i, 0] += ctx + rtx
-            torque[i, 1] += cty + rty
-            torque[i, 2] += ctz + rtz
-            energy[i] += e_pair
 
 
 @njit(cache=True, parallel=True)

@@ -11,8 +11,8 @@ import numpy as np
 from ..state import FIXED_GRAIN, Grains
 from ..timers import PhaseTimers
 from .contacts import ContactList, slab_layout
-from .drivers import bond_forces, grain_contact_forces, mark_wall_candidates, \
-    wall_contact_forces
+from .drivers import bond_forces, grain_contact_forces
+from .wall_contacts import WallContacts, wall_contact_forces
 from .integrator import first_half, second_half
 from .params import DemParams
 from .walls import PlaneWalls
@@ -25,6 +25,8 @@ RESORT_EVERY = 16
 SAVED_PER_GRAIN = ("contact_count", "sliding_count", "wall_shear", "wall_contact_age",
                    "last_contact_duration", "bond_partner",
                    "bond_length", "bond_intact", "bond_shear")
+#: saved densely (one spring per grain and wall), held by WallContacts for the grains near a wall
+WALL_HISTORY = ("wall_shear", "wall_contact_age")
 
 
 class GrainSystem:
@@ -49,9 +51,7 @@ class GrainSystem:
         self.travel = 0.0  # largest distance a grain may have moved since the coupling's lists
         self.resorts = 0  # grain indices change at each re-sort; the coupling's lists follow
         self.builds_since_sort = 0
-        self.wall_shear = np.zeros((n, len(walls), 3))
-        self.wall_contact_age = np.zeros((n, len(walls)))
-        self.near_wall = np.ones((n, len(walls)), dtype=np.bool_)  # set at every list build
+        self.wall_contacts = WallContacts(n, len(walls))  # marked at every list build
         self.last_contact_duration = np.zeros(n)
         self.bond_partner = np.full((n, 0), -1, dtype=np.int64)
         self.bond_length = np.zeros((n, 0))
@@ -64,14 +64,13 @@ class GrainSystem:
         self.drift = np.inf
         self.max_speed = 0.0
         self.forces_current = False
-        self.index_of_pid = np.zeros(0, dtype=np.int64)  # set by every re-sort
+        self.index_of_pid = np.zeros(0, dtype=np.int32)  # set by every re-sort
         # sub-step phases: "grain list", "grain contacts", "grain walls", "grain integration"
         self.timers = PhaseTimers()
 
     # ---- per-grain arrays that travel with the grains when they are re-sorted -------------
     def _per_grain(self):
-        return ("contact_count", "sliding_count", "wall_shear", "wall_contact_age",
-                "last_contact_duration",
+        return ("contact_count", "sliding_count", "last_contact_duration",
                 "bond_partner", "bond_length", "bond_intact", "bond_shear", "broken_tension")
 
     @property
@@ -92,15 +91,22 @@ class GrainSystem:
         self.timers.add("grain list", time.perf_counter() - start)
 
     def mark_wall_candidates(self) -> None:
-        """The (grain, wall) pairs that may touch before the next build (mark_wall_candidates)."""
+        """The (grain, wall) pairs that may touch before the walls are marked again: those
+        within the skin (wall_contacts.py)."""
         g = self.grains
         w = self.walls
-        self.near_wall = np.empty((len(g), len(w)), dtype=np.bool_)
-        moves = np.zeros(len(w), dtype=np.bool_)
-        moves[list(w.motions)] = True
-        mark_wall_candidates(g.pos, g.radius, w.point, w.normal, w.lo, w.hi, moves, self.skin,
-                             self.wall_shear, self.wall_contact_age, self.last_contact_duration,
-                             self.near_wall)
+        if self.wall_contacts.n_walls != len(w) or len(self.wall_contacts.row) != len(g):
+            self.wall_contacts = WallContacts(len(g), len(w))  # grains or walls were replaced
+        self.wall_contacts.mark(g.pos, g.radius, w, self.skin, self.last_contact_duration)
+
+    @property
+    def wall_shear(self) -> np.ndarray:
+        """The wall springs, one per grain and wall (a copy; wall_contacts holds them)."""
+        return self.wall_contacts.dense()[0]
+
+    @property
+    def wall_contact_age(self) -> np.ndarray:
+        return self.wall_contacts.dense()[1]
 
     def _resort_and_build(self, old_partners, resort: bool = True) -> np.ndarray:
         """Sort the grains (and every per-grain array) by slab and cell when `resort`, rebuild
@@ -117,6 +123,7 @@ class GrainSystem:
             self.builds_since_sort = 0
             for name in self._per_grain():
                 setattr(self, name, np.ascontiguousarray(getattr(self, name)[order]))
+            self.wall_contacts.reorder(order)
             new_index = np.empty_like(order)
             new_index[order] = np.arange(len(g), dtype=np.int64)
             cell_order = new_index[cell_order]
@@ -127,7 +134,7 @@ class GrainSystem:
                             cell_order)
         self.drift = 0.0
         # bonds name partners by id; ids only move here, so the lookup is built here, not per step
-        self.index_of_pid = np.full(int(g.pid.max()) + 1 if len(g) else 0, -1, dtype=np.int64)
+        self.index_of_pid = np.full(int(g.pid.max()) + 1 if len(g) else 0, -1, dtype=np.int32)
         self.index_of_pid[g.pid] = np.arange(len(g))
         return order
 
@@ -186,12 +193,13 @@ class GrainSystem:
         self.timers.add("grain contacts", contacts_done - start)
         w = self.walls
         if len(w):
-            if self.near_wall.shape != (len(g), len(w)):  # grains or walls changed since the build
+            wc = self.wall_contacts
+            if wc.n_walls != len(w) or len(wc.row) != len(g):  # changed since the marking
                 self.mark_wall_candidates()
+                wc = self.wall_contacts
             wall_contact_forces(g.pos, g.vel, g.omega, g.radius, g.mass, g.inertia, g.kind,
-                                w.point, w.normal, w.velocity, w.lo, w.hi, self.near_wall,
-                                self.wall_shear, self.wall_contact_age,
-                                self.last_contact_duration, self.dt, prm,
+                                w.point, w.normal, w.velocity, w.lo, w.hi, wc.row, wc.near,
+                                wc.shear, wc.age, self.last_contact_duration, self.dt, prm,
                                 g.force, g.torque, g.elastic_energy, self.contact_count,
                                 self.sliding_count)
             self.timers.add("grain walls", time.perf_counter() - contacts_done)
@@ -218,9 +226,12 @@ class GrainSystem:
         self.substeps += 1
         self.drift += dt * self.max_speed
         self.travel += dt * self.max_speed
+        self.wall_contacts.grain_travel += dt * self.max_speed
         if 2.0 * self.drift >= self.skin:
             self.rebuild()
         self.walls.move(self.time)
+        if self.wall_contacts.stale(self.walls, self.skin):  # a moving wall closes in
+            self.mark_wall_candidates()
         self.compute_forces()
 
     def run(self, substeps: int) -> None:
@@ -278,8 +289,11 @@ class GrainSystem:
         """Continue from state_arrays(): grains, springs (by partner id) and bonds."""
         self.grains = Grains.from_persistent(arrays)
         for name in SAVED_PER_GRAIN:
-            setattr(self, name, np.ascontiguousarray(arrays[name]))
+            if name not in WALL_HISTORY:
+                setattr(self, name, np.ascontiguousarray(arrays[name]))
         n = len(self.grains)
+        self.wall_contacts = WallContacts(n, len(self.walls))
+        self.wall_contacts.set_dense(arrays["wall_shear"], arrays["wall_contact_age"])
         self.broken_tension = np.zeros(n)
         self.bonds_created = int(scalars.get("bonds_created", 0))
         self.time = float(scalars.get("grain_time", 0.0))
