@@ -4,7 +4,8 @@ A grain has a row of wall springs only while it lies near a wall: at each Verlet
 again whenever a moving wall (the gate) could have closed the gap, every grain is tested against
 every wall with the skin as margin. The grains within it get a row (spring, contact age and a
 near flag per wall); the others hold none (row -1), and the contacts they had are closed. In the
-wall jet's bed about 1 grain in 60 has a row, so the springs take a few bytes per grain instead
+wall jet's bed about 1 grain in 100 has a row (488 marked pairs among 54,249 grains
+and 7 walls, session 5), so the springs take a few bytes per grain instead
 of 7 walls x 4 doubles. Only the flagged (grain, wall) pairs are visited by the force loop.
 
 Between two markings no contact can be missed: a grain travels at most `grain_travel` and a wall
