@@ -54,6 +54,19 @@ if __name__ == "__main__":
               f"{1e3 * float(row['flushed_water_volume']):.2f} | "
               f"{1e6 * float(row['flushed_sediment_volume']):.0f} | {ratio_text} | "
               f"{row.get('fluid_wall_corrections', '-')} |")
+    # "settles after about 1 s", as numbers: the trend and scatter of the thickness at the gate
+    # before and after 1 s (least-squares slopes)
+    import numpy as np
+    t = np.array([float(r["time"]) for r in series])
+    thickness = np.array([float(r["sediment_thickness_gate"]) for r in series])
+    for lo, hi in ((0.0, 1.0), (1.0, t[-1] + 1e-9), (2.0, t[-1] + 1e-9)):
+        pick = (t >= lo) & (t <= hi)
+        if pick.sum() >= 3:
+            slope = np.polyfit(t[pick], thickness[pick], 1)[0]
+            print(f"sediment at the gate, {lo:.1f}-{min(hi, t[-1]):.2f} s: slope "
+                  f"{1e3 * slope:+.1f} mm/s, mean {1e3 * thickness[pick].mean():.1f} mm, "
+                  f"std {1e3 * thickness[pick].std():.1f} mm, "
+                  f"range {1e3 * thickness[pick].min():.1f}-{1e3 * thickness[pick].max():.1f} mm")
     last = series[-1]
     print(f"\nlast row: t = {float(last['time']):.4f} s, step {last['step']}, "
           f"wall {float(last['wall_time']):.0f} s, outflow {last['outflow_count']} of "
