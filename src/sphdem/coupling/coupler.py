@@ -75,6 +75,9 @@ class Coupling:
 
     def per_grain(self, name: str) -> np.ndarray:
         """One of ACTIVE_FIELDS with a row for every grain (zeros out of the fluid's reach)."""
+        if name not in ACTIVE_FIELDS:
+            raise KeyError(f"{name!r} is not a field held per active grain: one of "
+                           f"{', '.join(ACTIVE_FIELDS)}")
         field = getattr(self, name)
         out = np.zeros((len(self.near_fluid),) + field.shape[1:], dtype=field.dtype)
         out[self.active] = field

@@ -306,8 +306,8 @@ def grain_fluid_forces(active, gvel, gradius, gvolume, gmass, fluid_sum, grain_s
     support is (buoyancy_mode, laws.water_gradient_share),
     F_v = V_k mu_mix lap(u) (Eq. 34, switchable). No fluid in the support: no fluid force
     (grains outside `active` keep zero). The fields from the fluid (fluid_sum to laplacian_u)
-    have one row per active grain: row n is grain active[n]. Fixed grains get theirs too (the force on an
-    obstacle); they just do not move. porosity[k], slip_speed[k] (= |u_bar - u_k|) and
+    have one row per active grain: row n is grain active[n]. Fixed grains get theirs too (the
+    force on an obstacle); they just do not move. porosity[k], slip_speed[k] (= |u_bar - u_k|) and
     buoyancy_force[k] are kept for the outputs; returns the shortest drag relaxation time,
     min(rho_s, rho_f) / zeta, for the step."""
     shortest = math.inf
@@ -402,10 +402,10 @@ def _distance(gpos, k, fpos, i, box):
 def grain_volume_near_fluid(active, gpos, fluid_side_volume, mobilised, fpos, fkind, table,
                             counts, box, prm, all_volume, mobilised_volume):
     """Scatter: for every fluid particle, the volume of all grains and of the mobilised grains
-    (k = active[n], neighbours in row n of table) whose centre lies within 2h (the numerator and part of the denominator of Eq. 17). The
-    grains are split into SCATTER_CHUNKS runs, each scattered in parallel into its own
-    partial sums, which are then added in chunk order: the same sums whatever the thread
-    count."""
+    (k = active[n], neighbours in row n of table) whose centre lies within 2h (the numerator
+    and part of the denominator of Eq. 17). The grains are split into SCATTER_CHUNKS runs, each
+    scattered in parallel into its own partial sums, which are then added in chunk order: the
+    same sums whatever the thread count."""
     reach = SUPPORT * prm.h
     n_fluid = all_volume.shape[0]
     partial = np.zeros((SCATTER_CHUNKS, 2, n_fluid))

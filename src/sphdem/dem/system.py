@@ -95,7 +95,7 @@ class GrainSystem:
         within the skin (wall_contacts.py)."""
         g = self.grains
         w = self.walls
-        if self.wall_contacts.n_walls != len(w) or len(self.wall_contacts.row) != len(g):
+        if not self.wall_contacts.fits(len(g), len(w)):
             self.wall_contacts = WallContacts(len(g), len(w))  # grains or walls were replaced
         self.wall_contacts.mark(g.pos, g.radius, w, self.skin, self.last_contact_duration)
 
@@ -193,10 +193,9 @@ class GrainSystem:
         self.timers.add("grain contacts", contacts_done - start)
         w = self.walls
         if len(w):
-            wc = self.wall_contacts
-            if wc.n_walls != len(w) or len(wc.row) != len(g):  # changed since the marking
+            if not self.wall_contacts.fits(len(g), len(w)):  # changed since the marking
                 self.mark_wall_candidates()
-                wc = self.wall_contacts
+            wc = self.wall_contacts
             wall_contact_forces(g.pos, g.vel, g.omega, g.radius, g.mass, g.inertia, g.kind,
                                 w.point, w.normal, w.velocity, w.lo, w.hi, wc.row, wc.near,
                                 wc.shear, wc.age, self.last_contact_duration, self.dt, prm,
@@ -281,8 +280,10 @@ class GrainSystem:
         out = dict(g.persistent_arrays(), force=g.force, torque=g.torque,
                    elastic_energy=g.elastic_energy, external_force=g.external_force)
         out.update({f"contact_{k}": v for k, v in self.contacts.arrays(g.pid).items()})
+        out["wall_shear"], out["wall_contact_age"] = self.wall_contacts.dense()
         for name in SAVED_PER_GRAIN:
-            out[name] = getattr(self, name)
+            if name not in WALL_HISTORY:
+                out[name] = getattr(self, name)
         return out
 
     def restore(self, arrays: dict, scalars: dict) -> None:

@@ -179,6 +179,10 @@ class WallContacts:
         self.wall_point_at_mark = np.zeros((0, 3))
         self.markings = 0
 
+    def fits(self, n_grains: int, n_walls: int) -> bool:
+        """Made for this many grains and walls (not for grains or walls since replaced)."""
+        return self.n_walls == n_walls and len(self.row) == n_grains
+
     def mark(self, pos, radius, walls, margin: float, last_contact_duration) -> None:
         """Rows for the grains within `margin` of a wall, with the springs they held."""
         near_count = np.zeros(len(pos), dtype=np.int32)
