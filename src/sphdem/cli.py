@@ -1,4 +1,4 @@
-"""Command line: sphdem run | cases | report | sweep | bench."""
+"""Command line: sphdem run | cases | keys | report | sweep | bench."""
 import argparse
 import sys
 from pathlib import Path
@@ -37,6 +37,24 @@ def _cmd_cases(args) -> int:
     for name in builtin_case_names():
         data = read_toml(name)
         print(f"{name:24s} {data.get('case', {}).get('description', '')}")
+    return 0
+
+
+def _cmd_keys(args) -> int:
+    from .case.keys import key_rows
+    from .case.schema import Case
+
+    try:
+        rows = key_rows(Case, args.section)
+    except KeyError as err:
+        print(f"sphdem keys: {err.args[0]}", file=sys.stderr)
+        return 2
+    width = max(len(r.key) for r in rows)
+    for r in rows:
+        unit = f" [{r.unit}]" if r.unit else ""
+        print(f"{r.key:{width}s}  {r.kind_of_value}{unit}, default {r.default}")
+        if r.description:
+            print(f"{'':{width}s}    {r.description}")
     return 0
 
 
@@ -116,6 +134,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.set_defaults(func=_cmd_run)
     cases = sub.add_parser("cases", help="list the built-in cases")
     cases.set_defaults(func=_cmd_cases)
+    keys = sub.add_parser("keys", help="every case key with its unit, default and meaning")
+    keys.add_argument("section", nargs="?", help="only this section, e.g. sph or coupling")
+    keys.set_defaults(func=_cmd_keys)
     report = sub.add_parser("report", help="plot the results of a run directory")
     report.add_argument("dir")
     report.add_argument("--reference", help="measured profile CSV (x,z) to compare against")

@@ -20,6 +20,7 @@ from .io.checkpoint import checkpoint_files, latest_valid_checkpoint, read_check
 from .io.series import SeriesWriter
 from .io.vtk import PvdSeries, write_points
 from .progress import Progress
+from .provenance import code_commit, provenance
 from .simulation import Simulation
 from .state import FLUID
 from .step import InstabilityError
@@ -198,6 +199,7 @@ class Runner:
         self.next_output = 0.0
         self.next_checkpoint = case.time.checkpoint_interval
         self.wall_before = 0.0
+        self.run_commits = []  # the commits that computed this run, oldest first
         sets = (("fluid", "boundary") if case.has_fluid else ()) + \
             (("grains",) if self.sim.grains is not None else ())
         self.pvd = {s: PvdSeries(self.out / f"{s}.pvd") for s in sets}
@@ -208,15 +210,21 @@ class Runner:
             self.next_output = float(scalars["next_output"])
             self.next_checkpoint = float(scalars["next_checkpoint"])
             self.wall_before = float(scalars["wall_seconds"])
+            self.run_commits = [c for c in str(scalars.get("run_commits", "unknown")).split(",")
+                                if c]
             resume_step = self.sim.step
             truncate_profiles(self.out / "profiles.csv", self.sim.time)
             for s in self.pvd:
                 self.pvd[s] = PvdSeries.read(self.out / f"{s}.pvd")
                 self.pvd[s].truncate(self.sim.time)
+        if code_commit() not in self.run_commits:
+            self.run_commits.append(code_commit())
         self.series = SeriesWriter(self.out / "series.csv", self.columns, resume_step)
         self.show_progress = case.output.progress if progress is None else progress
         self.start_wall = time.perf_counter()
         self.start_step = self.sim.step
+        self.start_grain_substeps = self.sim.grains.substeps if self.sim.grains is not None \
+            else 0
         self.status = "running"
         self.message = ""
 
@@ -264,7 +272,8 @@ class Runner:
         sim = self.sim
         scalars = dict(sim.state_scalars(), output_index=self.output_index,
                        next_output=self.next_output, next_checkpoint=self.next_checkpoint,
-                       wall_seconds=self.wall_seconds(), derived_keys=derived_keys(self.case))
+                       wall_seconds=self.wall_seconds(), derived_keys=derived_keys(self.case),
+                       run_commits=",".join(self.run_commits))
         path = self.out / "checkpoints" / f"checkpoint_{sim.step:09d}.h5"
         with sim.timers("output"):
             write_checkpoint(path, sim.state_arrays(), scalars, self.case_text)
@@ -291,6 +300,7 @@ class Runner:
         n = len(sim.particles)
         summary = {
             "case": self.case.case.name, "status": self.status, "message": self.message,
+            "code": {**provenance(), "run_commits": self.run_commits},
             "dim": sim.dim, "time": sim.time, "steps": steps,
             "wall_seconds": wall, "phase_seconds": sim.timers.as_dict(),
             "final": {**diagnostics(sim), **self.gauges()},
@@ -310,9 +320,9 @@ class Runner:
                 "n_grains": len(grains.grains),
                 "grain_dt": sim.coupling.grain_step if sim.coupling is not None else grains.dt,
                 "grain_substeps": grains.substeps, "contact_list_builds": grains.contacts.builds,
-                "grain_steps_per_second": len(grains.grains) * (steps - self.start_step)
-                / max(time.perf_counter() - self.start_wall, 1e-9) if not self.case.has_fluid
-                else None,
+                "grain_steps_per_second": len(grains.grains)
+                * (grains.substeps - self.start_grain_substeps)
+                / max(time.perf_counter() - self.start_wall, 1e-9),
                 "grains": {k: v for k, v in sim.grain_scene.info.items()}})
         if sim.coupling is not None:
             c = sim.coupling
@@ -346,7 +356,8 @@ class Runner:
         self._interrupted = False
         previous = signal.signal(signal.SIGINT, self._stop_requested) \
             if _main_thread() else None
-        progress = Progress(case.time.end, enabled=self.show_progress, start_time=sim.time)
+        progress = Progress(case.time.end, enabled=self.show_progress, start_time=sim.time,
+                            log_path=self.out / "progress.log")
         try:
             if sim.step == 0:
                 sim.move_boundaries(0.0)

@@ -3,6 +3,7 @@ import json
 import subprocess
 import sys
 
+import h5py
 import meshio
 import numpy as np
 import pytest
@@ -10,6 +11,7 @@ import pytest
 import sphdem
 from sphdem.io.checkpoint import latest_valid_checkpoint, read_checkpoint
 from sphdem.io.series import read_series_columns
+from sphdem.provenance import code_commit
 from sphdem.io.vtk import PvdSeries
 
 
@@ -33,7 +35,13 @@ def test_every_builtin_case_runs_a_few_steps(run_case, name):
     sets = (["fluid", "boundary"] if case.has_fluid else []) + (["grains"] if case.has_grains else [])
     for f in ["case.toml", "series.csv", "summary.json"] + [f"{s}.pvd" for s in sets]:
         assert (out / f).exists(), f
-    assert latest_valid_checkpoint(out / "checkpoints") is not None
+    checkpoint = latest_valid_checkpoint(out / "checkpoints")
+    assert checkpoint is not None
+    # the result and the checkpoint name the code that made them
+    assert summary["code"]["commit"] == code_commit() and summary["code"]["version"]
+    assert summary["code"]["run_commits"] == [code_commit()]
+    with h5py.File(checkpoint) as f:
+        assert f.attrs["sphdem_commit"] == code_commit()
     # the resolved case re-loads and gives the same case
     again = sphdem.load_case(str(out / "case.toml"))
     assert again.sph.dx == case.sph.dx
@@ -46,6 +54,10 @@ def test_every_builtin_case_runs_a_few_steps(run_case, name):
         assert "velocity" in mesh.point_data and "pressure" in mesh.point_data
     if case.has_grains:
         assert again.dem.dt == pytest.approx(summary["grain_dt"])
+        # every grain sub-step of the run is counted: a fluid step carries several
+        assert summary["grain_steps_per_second"] == pytest.approx(
+            summary["n_grains"] * summary["grain_substeps"]
+            / summary["wall_seconds"], rel=0.5)
         mesh = meshio.read(out / PvdSeries.read(out / "grains.pvd").entries[-1][1])
         assert len(mesh.points) == summary["n_grains"]
         assert {"velocity", "angular_velocity", "radius"} <= set(mesh.point_data)

@@ -58,3 +58,61 @@ def test_coupled_h_below_two_d50_is_refused_with_a_value():
 def test_short_periodic_box_is_refused_before_the_run():
     with pytest.raises(CaseError, match=r"geometry.box_width = 0.004 is periodic"):
         load_case("hindered-settling", ["geometry.box_width=0.004", "sph.dx=0.0006"])
+
+
+@pytest.mark.parametrize("override,suggested", [
+    (["sph.dxx=0.01"], "'sph.dx'"),
+    (["geometry.tank_widht=0.3"], "'geometry.tank_width'"),
+    (["sphh.dx=0.01"], "'sph'"),
+    (["coupling.dragg=true"], "'coupling.drag'"),
+])
+def test_a_misspelt_key_gets_did_you_mean_and_the_keys_command(override, suggested):
+    with pytest.raises(CaseError) as err:
+        load_case("settling-grain" if override[0].startswith("coupling") else "hydrostatic",
+                  override)
+    text = str(err.value)
+    assert f"did you mean {suggested}" in text, text
+    section = override[0].split(".")[0]
+    assert (f"`sphdem keys {section}`" in text) or (f"`sphdem keys`" in text), text
+
+
+def test_a_key_unlike_any_other_gets_no_suggestion():
+    with pytest.raises(CaseError) as err:
+        load_case("hydrostatic", ["sph.zzzqqq=1"])
+    assert "did you mean" not in str(err.value) and "`sphdem keys sph`" in str(err.value)
+
+
+def test_keys_lists_every_key_with_its_default_unit_and_description():
+    """`sphdem keys` walks the schema: every field of every section (each geometry kind too)
+    appears once, with the field's own default, and every key has a description."""
+    from sphdem.case.keys import key_rows
+    from sphdem.case.schema import Case, SphSection
+
+    rows = key_rows(Case)
+    assert all(r.description for r in rows), [r.key for r in rows if not r.description]
+    by_key = {r.key: r for r in rows}
+    assert len(by_key) == len(rows)
+    for name, field in SphSection.model_fields.items():
+        row = by_key[f"sph.{name}"]
+        assert row.default in (repr(field.default), str(field.default).lower(), str(field.default))
+    assert by_key["sph.dx"].unit == "m"
+    from sphdem.case.keys import section_variants
+
+    for kind, variant in section_variants(Case, "geometry").items():
+        for name in variant.model_fields:
+            assert name == "kind" or f"geometry.{name} ({kind})" in by_key, (kind, name)
+    with pytest.raises(KeyError, match="one of case, geometry"):
+        key_rows(Case, "nosuch")
+
+
+def test_keys_command_prints_a_section():
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-m", "sphdem.cli", "keys", "time"],
+                          capture_output=True, text=True, check=True)
+    assert "time.end" in done.stdout and "[s]" in done.stdout and "time.dx" not in done.stdout
+    assert "sph.dx" not in done.stdout
+    bad = subprocess.run([sys.executable, "-m", "sphdem.cli", "keys", "tyme"],
+                         capture_output=True, text=True)
+    assert bad.returncode == 2 and "unknown section 'tyme'" in bad.stderr

@@ -19,6 +19,7 @@ from .coupled_schema import (COUPLED_GEOMETRIES, COUPLED_KINDS, CouplingSection,
                              coupled_extent, coupled_grain_estimate, water_column)
 from .dem_schema import (DEM_GEOMETRIES, DEM_KINDS, BedSection, BondsSection, DemSection,
                          GrainsSection, check_dem, grain_count_estimate)
+from .keys import did_you_mean
 from .flume_schema import InflowSection, ScourSection, WallJetGeometry
 from .schema_base import CaseError, Finite, NonNegative, Positive, Section
 
@@ -36,7 +37,8 @@ MAX_CFL = 0.5
 class CaseInfo(Section):
     name: str = Field("case", min_length=1, description="name of the case")
     dim: Literal[2, 3] = Field(2, description="spatial dimension (2D runs in the x-z plane)")
-    description: str = ""
+    description: str = Field(
+        "", description="one line on what the case is (shown by `sphdem cases`)")
     preset: str | None = Field(
         None, description="a named set of values from the case file's [presets.NAME] table, "
                           "applied under the --set overrides (e.g. coarse, paper, fine)")
@@ -56,8 +58,10 @@ class FluidSection(Section):
 class SphSection(Section):
     dx: Positive = Field(0.01, description="initial particle spacing L0 [m]")
     h_factor: Positive = Field(1.3, description="h = h_factor * dx, in (1, 1.5]")
-    kernel: Literal["cubic", "wendland"] = "cubic"
-    density_diffusion: Literal["fourtakas", "molteni", "none"] = "fourtakas"
+    kernel: Literal["cubic", "wendland"] = Field(
+        "cubic", description="smoothing kernel W: the cubic spline or the Wendland C2")
+    density_diffusion: Literal["fourtakas", "molteni", "none"] = Field(
+        "fourtakas", description="density-diffusion term of the continuity equation (delta-SPH)")
     delta: NonNegative = Field(0.1, description="density-diffusion coefficient")
     artificial_viscosity: NonNegative = Field(0.0, description="Monaghan alpha")
     viscous_operator: Literal["morris", "stress", "none"] = Field(
@@ -82,7 +86,8 @@ class SphSection(Section):
 
 
 class RheologySection(Section):
-    model: Literal["newtonian", "bingham"] = "newtonian"
+    model: Literal["newtonian", "bingham"] = Field(
+        "newtonian", description="Newtonian, or the regularised Bingham fluid of Eqs. 14-15")
     yield_stress_model: Literal["constant", "mohr-coulomb"] = Field(
         "mohr-coulomb", description="how tau_y is set when model = bingham")
     yield_stress: NonNegative = Field(0.0, description="tau_y for the constant model [Pa]")
@@ -115,23 +120,25 @@ class TimeSection(Section):
 
 
 class OutputSection(Section):
-    vtk: bool = True
-    progress: bool = True
+    vtk: bool = Field(
+        True, description="write VTK files (vtk/*.vtu and the .pvd index) at each output")
+    progress: bool = Field(
+        True, description="show progress (a live bar on a terminal, log lines otherwise)")
 
 
 class Gravity(Section):
-    x: Finite = 0.0
-    y: Finite = 0.0
-    z: Finite = -9.81
+    x: Finite = Field(0.0, description="gravity along x [m/s^2]")
+    y: Finite = Field(0.0, description="gravity along y (3D) [m/s^2]")
+    z: Finite = Field(-9.81, description="gravity along z, upward positive [m/s^2]")
 
 
 class TankGeometry(Section):
     """A rectangular tank open at the top, filled with still water."""
 
     kind: Literal["hydrostatic"] = "hydrostatic"
-    tank_width: Positive = 0.3
+    tank_width: Positive = Field(0.3, description="inner width of the tank along x [m]")
     tank_depth: Positive = Field(0.1, description="extent along y (3D only) [m]")
-    water_height: Positive = 0.3
+    water_height: Positive = Field(0.3, description="depth of the still water [m]")
     tank_height: Positive | None = Field(None, description="default: 1.2 x water_height")
 
 
@@ -139,9 +146,9 @@ class DamBreakGeometry(Section):
     """A water column at the back (x = 0) of a closed tank, released at t = 0."""
 
     kind: Literal["dam-break"] = "dam-break"
-    column_width: Positive = 1.0
-    column_height: Positive = 2.0
-    tank_length: Positive = 4.0
+    column_width: Positive = Field(1.0, description="width of the water column along x [m]")
+    column_height: Positive = Field(2.0, description="height of the water column [m]")
+    tank_length: Positive = Field(4.0, description="inner length of the tank along x [m]")
     tank_height: Positive | None = Field(None, description="default: 1.2 x column_height")
     tank_depth: Positive = Field(0.1, description="extent along y (3D only) [m]")
     gate: bool = Field(False, description="hold the column behind a gate at x = column_width")
@@ -156,7 +163,7 @@ class ChannelGeometry(Section):
     driven by a body force along x."""
 
     kind: Literal["channel"] = "channel"
-    half_width: Positive = 0.5
+    half_width: Positive = Field(0.5, description="half the distance d between the walls [m]")
     length: Positive | None = Field(None, description="periodic length; default 16 dx")
     depth: Positive | None = Field(None, description="periodic extent along y in 3D; default 16 dx")
     body_force: Positive = Field(1.0, description="driving acceleration F along x [m/s^2]")
@@ -321,12 +328,19 @@ def format_validation_error(err: ValidationError) -> str:
     lines = []
     for e in err.errors():
         loc = list(e["loc"])
+        full_loc = tuple(loc)
         if len(loc) > 2 and loc[0] == "geometry":
             loc.pop(1)  # the union's tag (the geometry kind) is not a key the user wrote
         key = ".".join(str(p) for p in loc)
         msg = e["msg"].removeprefix("Value error, ")
         if e["type"] == "extra_forbidden":
-            msg = "unknown key (check the spelling; `sphdem cases --schema` lists the keys)"
+            msg = "unknown key"
+            close = did_you_mean(Case, full_loc)
+            if close:
+                prefix = "".join(f"{p}." for p in loc[:-1])
+                msg += " (did you mean " + " or ".join(f"'{prefix}{c}'" for c in close) + "?)"
+            section = f" {full_loc[0]}" if len(full_loc) > 1 else ""
+            msg += f"; `sphdem keys{section}` lists the keys"
         elif e["type"] == "missing":
             msg = "required key is missing"
         elif e["type"] == "model_type":

@@ -6,6 +6,8 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from ..provenance import provenance
+
 FORMAT_VERSION = 1
 
 
@@ -15,6 +17,8 @@ def write_checkpoint(path: Path, arrays: dict, scalars: dict, case_toml: str) ->
     with h5py.File(tmp, "w") as f:
         f.attrs["format_version"] = FORMAT_VERSION
         f.attrs["case_toml"] = case_toml
+        for key, value in provenance().items():  # the code that wrote it
+            f.attrs[f"sphdem_{key}"] = value
         grp = f.create_group("scalars")
         for k, v in scalars.items():
             grp.attrs[k] = v
