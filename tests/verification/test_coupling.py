@@ -27,7 +27,8 @@ def schiller_naumann_terminal_velocity(d, mu, rho_s, rho_f=WATER, g=GRAVITY):
     return 0.5 * (lo + hi)
 
 
-def settling_case(dim, d, mu, dx, width, end, density=2650.0, h_factor=1.3, fall=0.0):
+def settling_case(dim, d, mu, dx, width, end, density=2650.0, h_factor=1.3, fall=0.0,
+                  drag="gidaspow"):
     """A tank `width` wide (rounded to whole particle spacings, so the water is symmetric), deep
     enough for the grain to fall `fall` and stay 6 h above the floor and 4 h under the surface."""
     width = round(width / dx) * dx
@@ -40,7 +41,7 @@ def settling_case(dim, d, mu, dx, width, end, density=2650.0, h_factor=1.3, fall
                      "release_height": release},
         "grains": {"diameter": d, "density": density}, "fluid": {"viscosity": mu},
         "sph": {"dx": dx, "h_factor": h_factor, "viscous_operator": "morris"},
-        "time": {"end": end}})
+        "coupling": {"drag": drag}, "time": {"end": end}})
 
 
 def run_until(sim, end):
@@ -55,19 +56,21 @@ SETTLING = {"Re0.5": (0.1e-3, 1.3e-3), "Re10": (0.4e-3, 2.0e-3), "Re100": (0.85e
 SPACING = {"Re0.5": (5.0, 5.0), "Re10": (3.0, 3.0), "Re100": (3.0, 2.0)}
 
 
-def _settle(dim, label):
+def _settle(dim, label, drag="gidaspow", u_t=None):
     """Release the grain, wait until it has settled (6 relaxation times for linear drag, which
     approaches u_t as 1 - exp(-t/tau); 4 for quadratic drag, as tanh(t/tau)), then average its
     slip and speed over the next 4 (2) relaxation times: the pressure noise of the weakly
     compressible water shakes a grain this light by about +/-2% from step to step."""
     d, mu = SETTLING[label]
-    u_t = schiller_naumann_terminal_velocity(d, mu, 2650.0)
+    if u_t is None:
+        u_t = schiller_naumann_terminal_velocity(d, mu, 2650.0)
     relax = u_t / (GRAVITY * 1650.0 / 2650.0)  # the time to reach u_t at the initial acceleration
     settle, window = (6.0, 4.0) if WATER * u_t * d / mu < 50 else (4.0, 2.0)
     spacing = SPACING[label][dim - 2] * d
     width = max(30 * d, 12 * spacing) if dim == 2 else 10 * spacing
     end = (settle + window) * relax
-    sim = Simulation(settling_case(dim, d, mu, spacing, width, 1.0, fall=u_t * end))
+    sim = Simulation(settling_case(dim, d, mu, spacing, width, 1.0, fall=u_t * end,
+                                   drag=drag))
     run_until(sim, settle * relax)
     g = sim.grains.grains
     slips, speeds = [], []
@@ -86,6 +89,25 @@ def test_terminal_velocity_2d(label):
     water along (docs/validation.md)."""
     sim, u_t, slip, speed, reynolds = _settle(2, label)
     assert slip == pytest.approx(u_t, rel=0.03), (label, reynolds, slip, u_t, speed)
+
+
+@pytest.mark.parametrize("drag", ["di-felice", "beetstra"])
+def test_each_drag_closure_settles_a_lone_grain_at_its_own_terminal_velocity(drag):
+    """The seam: with coupling.drag = di-felice or beetstra the force loop runs that closure.
+    A lone grain (eps = 1) at Re about 10 reaches the slip where the closure's drag carries its
+    submerged weight, (rho_s - rho_f) g = zeta(1, u) u, within 3% (2D). The closures' lone-grain
+    speeds differ from Schiller-Naumann's by more than that (Di Felice -7.9%, Beetstra +5.1%
+    here), so running Gidaspow's law instead fails the test."""
+    from sphdem.analysis.references import _bisect
+    from sphdem.coupling.drag import drag_law
+
+    d, mu = SETTLING["Re10"]
+    law = drag_law(drag)
+    u_t = _bisect(lambda u: GRAVITY * 1650.0 - law(1.0, u, d, WATER, mu) * u, 0.0, 10.0)
+    gidaspow_u_t = schiller_naumann_terminal_velocity(d, mu, 2650.0)
+    sim, _, slip, speed, reynolds = _settle(2, "Re10", drag=drag, u_t=u_t)
+    assert slip == pytest.approx(u_t, rel=0.03), (drag, reynolds, slip, u_t, gidaspow_u_t)
+    assert abs(slip / gidaspow_u_t - 1.0) > 0.03, (drag, slip, gidaspow_u_t)
 
 
 @pytest.mark.slow

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from pydantic import Field
+from pydantic import Field, field_validator
 
 from .flume_schema import FLUME_GEOMETRIES, check_flume
 from .schema_base import NonNegative, Positive, Section
@@ -14,9 +14,22 @@ MIN_H_OVER_D50 = 2.0
 
 
 class CouplingSection(Section):
+    @field_validator("drag", mode="before")
+    @classmethod
+    def _drag_was_a_switch(cls, value):
+        """Case files and checkpoints before the drag closures wrote `drag = true/false`."""
+        if value is True:
+            return "gidaspow"
+        if value is False:
+            return "none"
+        return value
+
     slab_thickness: Positive | None = Field(
         None, description="2D: the slab a grain monolayer fills, t [m]; default d50 (MODEL.md 3)")
-    drag: bool = Field(True, description="Gidaspow drag, Eqs. 28-32")
+    drag: Literal["gidaspow", "di-felice", "beetstra", "none"] = Field(
+        "gidaspow", description="drag closure: 'gidaspow' (Ergun / Wen-Yu, the paper's Eqs. "
+                                "28-32), 'di-felice' (Di Felice 1994), 'beetstra' (Beetstra et "
+                                "al. 2007), or 'none' (docs/model.md)")
     buoyancy: bool = Field(True, description="-V grad P, Eq. 33")
     buoyancy_gradient: Literal["auto", "fit", "water"] = Field(
         "auto", description="grad P for Eq. 33: 'fit', a linear least-squares fit of P (exact "

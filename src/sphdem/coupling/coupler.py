@@ -12,6 +12,7 @@ from .bed import BedLattice, SurfaceHold, bed_boundary_points, bed_surface, clea
 from .drivers import (fluid_velocity_laplacian, grain_fluid_fields, grain_fluid_forces,
                       grain_solid_sums, grain_volume_near_fluid, grains_near_fluid,
                       spread_reaction, suspended_fraction_field)
+from .drag import drag_law
 from .laws import BUOYANCY_AUTO, BUOYANCY_FIT, BUOYANCY_WATER, fluid_side_volume
 from .porosity_lattice import lattice_grain_sums
 
@@ -48,6 +49,7 @@ class Coupling:
         # padded so that two threads never share a cache line
         self.fit_scratch = np.zeros((numba.config.NUMBA_NUM_THREADS, 16, 4))
         self.drag_relaxation = math.inf
+        self.drag_exchange = drag_law(section.drag)  # the force loop is compiled for it
         self.built_at_resort = -1
         n = len(grains)
         self.mobilised = np.zeros(n, dtype=bool)
@@ -197,7 +199,7 @@ class Coupling:
         self.drag_relaxation = grain_fluid_forces(
             self.active, g.vel, g.radius, self.volume, g.mass, self.fluid_sum, self.grain_sum,
             self.u_bar, self.rho_bar, self.mu_bar, self.grad_p, self.pressure_acc,
-            self.laplacian_u, s.drag, s.buoyancy, BUOYANCY_MODES[s.buoyancy_gradient],
+            self.laplacian_u, self.drag_exchange, s.buoyancy, BUOYANCY_MODES[s.buoyancy_gradient],
             s.viscous_term, s.porosity_floor, prm.rest_density, self.porosity, self.slip,
             self.buoyancy, self.force)
         self.update_mobilised()

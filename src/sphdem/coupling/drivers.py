@@ -15,8 +15,8 @@ from ..neighbors import ADJACENT_CELLS, _cell_coordinate, adjacent_cell, minimum
 from ..sph.kernels import SUPPORT, kernel_gradient_factor, kernel_value
 from ..sph.laws import laminar_viscosity_morris
 from ..state import BED_WALL, FLUID
-from .laws import (displaced_water_relief, drag_relaxation_time, gidaspow_exchange,
-                   local_porosity, suspended_fraction, water_gradient_share)
+from .laws import (displaced_water_relief, drag_relaxation_time, local_porosity,
+                   suspended_fraction, water_gradient_share)
 
 #: a pivot below this share of the largest one makes the linear pressure fit singular
 FIT_PIVOT_TOLERANCE = 1e-9
@@ -295,10 +295,11 @@ def grain_solid_sums(gpos, fluid_side_volume, needed, order, cell_start, origin,
 
 @njit(cache=True, parallel=True)
 def grain_fluid_forces(active, gvel, gradius, gvolume, gmass, fluid_sum, grain_sum, u_bar,
-                       rho_bar, mu_bar, grad_p, pressure_acc_bar, laplacian_u, use_drag,
+                       rho_bar, mu_bar, grad_p, pressure_acc_bar, laplacian_u, drag_exchange,
                        use_buoyancy, buoyancy_mode, use_viscous, porosity_floor,
                        rest_density, porosity, slip_speed, buoyancy_force, force):
-    """F_k = F_d + F_b (+ the viscous term): F_d = V_k zeta (u_bar - u_k) (Eqs. 28-32),
+    """F_k = F_d + F_b (+ the viscous term): F_d = V_k zeta (u_bar - u_k), zeta by the drag
+    closure `drag_exchange` (a law of drag.py; Gidaspow's is Eqs. 28-32),
     F_b = -V_k (rho0 / rho_bar) grad P (Eq. 33 without the share of the weakly compressible
     water's artificial compression, which would lift a grain as dense as water: docs/model.md),
     grad P / rho_bar from the linear fit, from the water's own pressure acceleration
@@ -327,13 +328,12 @@ def grain_fluid_forces(active, gvel, gradius, gvolume, gmass, fluid_sum, grain_s
         sz = u_bar[n, 2] - gvel[k, 2]
         slip = math.sqrt(sx * sx + sy * sy + sz * sz)
         slip_speed[k] = slip
-        if use_drag:
-            zeta = gidaspow_exchange(eps, slip, 2.0 * gradius[k], rho_bar[n], mu_bar[n])
-            force[k, 0] += volume * zeta * sx
-            force[k, 1] += volume * zeta * sy
-            force[k, 2] += volume * zeta * sz
-            lighter = min(gmass[k] / volume, rho_bar[n])
-            shortest = min(shortest, drag_relaxation_time(lighter, zeta))
+        zeta = drag_exchange(eps, slip, 2.0 * gradius[k], rho_bar[n], mu_bar[n])
+        force[k, 0] += volume * zeta * sx
+        force[k, 1] += volume * zeta * sy
+        force[k, 2] += volume * zeta * sz
+        lighter = min(gmass[k] / volume, rho_bar[n])
+        shortest = min(shortest, drag_relaxation_time(lighter, zeta))
         if use_buoyancy:
             share = water_gradient_share(buoyancy_mode, fluid_sum[n])
             incompressible = (1.0 - share) * volume * rest_density / rho_bar[n]
