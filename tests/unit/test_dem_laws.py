@@ -278,7 +278,7 @@ def full_list_oracle(system):
     """Force, torque, energy and contact count of every free grain, summed over the ordered
     pairs (i, j) of a brute-force search, each evaluated from i's side with a fresh spring (the
     full-list form the half list replaced)."""
-    from sphdem.dem.contact import contact_force, contact_torque, rolling_resistance
+    from sphdem.dem.contact import contact_torque, rolling_resistance
     from sphdem.dem.drivers import pair_slip_velocity
     g, prm = system.grains, system.params
     n = len(g)
@@ -296,8 +296,9 @@ def full_list_oracle(system):
             reach = g.radius[i] + g.radius[j]
             nx, ny, nz = sep[j] / dist
             rv = pair_slip_velocity(i, j, nx, ny, nz, g.vel, g.omega, g.radius)
-            cf = contact_force(nx, ny, nz, reach - dist, *rv, 0.0, 0.0, 0.0, system.dt,
-                               1.0 / (inv[i] + inv[j]), prm)
+            cf = system.contact_law(nx, ny, nz, reach - dist, *rv, 0.0, 0.0, 0.0, system.dt,
+                                    1.0 / (inv[i] + inv[j]),
+                                    g.radius[i] * g.radius[j] / reach, False, prm)
             fn = cf[6]
             out["force"][i] += cf[:3]
             out["torque"][i] += contact_torque(g.radius[i], nx, ny, nz, cf[0] - fn * nx,
@@ -310,9 +311,14 @@ def full_list_oracle(system):
     return out
 
 
+HERTZ = dict(contact_modulus=5.5e7, contact_shear_modulus=2.1e7, wall_contact_modulus=1.1e8,
+             wall_contact_shear_modulus=4.2e7, hertz_damping=0.48)
+
+
 @pytest.mark.parametrize("dim", [2, 3])
 @pytest.mark.parametrize("extra", [0.5, 1.5])
-def test_half_list_forces_equal_the_full_pair_sum(dim, extra):
+@pytest.mark.parametrize("law", ["linear", "hertz-mindlin"])
+def test_half_list_forces_equal_the_full_pair_sum(dim, extra, law):
     """The half list (each pair once, +F and -F, slabs in two colours around a periodic axis)
     gives every grain the same force, torque, energy and contact count as the sum over all
     ordered pairs. Two lengths of the periodic axis give an even and an odd cell count (the
@@ -334,9 +340,12 @@ def test_half_list_forces_equal_the_full_pair_sum(dim, extra):
     grains.kind[rng.random(len(grains)) < 0.1] = 1  # some fixed grains
     lo = np.zeros(3)
     hi = np.array([extent[0], 1.0, 1.0])
-    system = GrainSystem(grains, params(dim, rolling_friction=0.05), PlaneWalls(), 1e-7,
-                         skin=skin, domain_lo=lo, domain_hi=hi,
-                         periodic=np.array([True, False, False]))
+    from sphdem.dem.contact import CONTACT_LAWS
+
+    extra_params = HERTZ if law == "hertz-mindlin" else {}
+    system = GrainSystem(grains, params(dim, rolling_friction=0.05, **extra_params), PlaneWalls(),
+                         1e-7, skin=skin, domain_lo=lo, domain_hi=hi,
+                         periodic=np.array([True, False, False]), contact_law=CONTACT_LAWS[law])
     system.prepare()
     assert system.contacts.slabs.wrap and system.contacts.slabs.count >= 4
     expected = full_list_oracle(system)

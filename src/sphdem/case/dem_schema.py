@@ -38,7 +38,26 @@ class BondsSection(Section):
     tolerance: NonNegative = Field(0.01, description="largest gap still bonded, in d50")
 
 
+#: the keys of the Hertz-Mindlin law only (left out of a linear bed's cache key, which they
+#: do not shape)
+HERTZ_KEYS = ("contact", "youngs_modulus", "poisson_ratio", "wall_youngs_modulus",
+              "wall_poisson_ratio")
+Poisson = Annotated[float, Field(gt=-1, lt=0.5, allow_inf_nan=False)]
+
+
 class DemSection(Section):
+    contact: Literal["linear", "hertz-mindlin"] = Field(
+        "linear", description="contact law: 'linear' spring-dashpot (Eqs. 22-23, K^n and K^s) or "
+                              "'hertz-mindlin' (from youngs_modulus and poisson_ratio; "
+                              "docs/model.md)")
+    youngs_modulus: Positive = Field(
+        100.0e6, description="hertz-mindlin: the grains' Young's modulus E [Pa] (Table 1)")
+    poisson_ratio: Poisson = Field(
+        0.3, description="hertz-mindlin: the grains' Poisson ratio nu (Table 1)")
+    wall_youngs_modulus: Positive = Field(
+        200.0e9, description="hertz-mindlin: the walls' Young's modulus [Pa] (Table 1)")
+    wall_poisson_ratio: Poisson = Field(
+        0.25, description="hertz-mindlin: the walls' Poisson ratio (Table 1)")
     normal_stiffness: Positive = Field(1.0e3, description="K^n of Eq. 22 [N/m] (Table 1)")
     tangential_stiffness: Positive | None = Field(
         None, description="K^s of Eq. 23 [N/m]; default: K^n (Table 1)")
@@ -52,8 +71,10 @@ class DemSection(Section):
     limit_damping: bool = Field(False, description="never let the normal force pull (clamp at 0)")
     rotation: bool = Field(True, description="integrate the spin (Eq. 20); false locks it")
     dt_factor: Annotated[float, Field(gt=0, le=1)] = Field(
-        0.05, description="dt = dt_factor x the critical step of Eq. 35 (0.05 gives t_c/50)")
-    dt: Positive | None = Field(None, description="a fixed grain step [s]; refused above Eq. 35")
+        0.05, description="dt = dt_factor x the critical step of the contact law: Eq. 35 for "
+                          "'linear' (0.05 gives t_c/50), the Rayleigh step for 'hertz-mindlin'")
+    dt: Positive | None = Field(
+        None, description="a fixed grain step [s]; refused above the critical step")
     skin: Positive = Field(0.15, description="Verlet-list skin, in d50 (docs/performance.md)")
     substeps_per_call: Annotated[int, Field(ge=1, le=10000)] = Field(
         20, description="grain sub-steps per step of a grains-only run (output granularity)")
@@ -143,17 +164,31 @@ def grain_count_estimate(geometry, grains: GrainsSection, dim: int) -> float:
     return count
 
 
-def check_dem(case) -> None:
-    """Choices that cannot run, with the key to change: a grain step above the critical one."""
+def critical_grain_step(dem, radius: float, density: float) -> tuple[float, str]:
+    """The critical step of the contact law for a grain of this radius, and its name: Eq. 35
+    for the linear law, the Rayleigh step for Hertz-Mindlin."""
+    from ..dem.hertz import rayleigh_time_step
     from ..dem.laws import critical_time_step, sphere_mass
 
+    if dem.contact == "hertz-mindlin":
+        return (rayleigh_time_step(radius, density, dem.youngs_modulus, dem.poisson_ratio),
+                "the Rayleigh time (Li, Xu & Thornton 2005)")
+    return critical_time_step(sphere_mass(radius, density), dem.normal_stiffness), "Eq. 35"
+
+
+def check_dem(case) -> None:
+    """Choices that cannot run, with the key to change: a grain step above the critical one;
+    the linear law's fixed dashpot with Hertz-Mindlin."""
     g, dem = case.grains, case.dem
-    lightest = sphere_mass(0.5 * g.smallest_diameter, g.density)
-    critical = critical_time_step(lightest, dem.normal_stiffness)
+    critical, name = critical_grain_step(dem, 0.5 * g.smallest_diameter, g.density)
     if dem.dt is not None and dem.dt > critical:
-        raise ValueError(f"dem.dt = {dem.dt:g} s is above the critical step of Eq. 35, "
+        raise ValueError(f"dem.dt = {dem.dt:g} s is above the critical step of {name}, "
                          f"{critical:.3g} s, for the lightest grain: lower dem.dt (or leave it "
                          "out to use dem.dt_factor)")
+    if dem.contact == "hertz-mindlin" and dem.normal_damping not in (None, 0.0):
+        raise ValueError(f"dem.normal_damping = {dem.normal_damping} is a constant dashpot of "
+                         "the linear law: with dem.contact = 'hertz-mindlin' set "
+                         "dem.restitution instead (or normal_damping = 0 for no damping)")
     if isinstance(case.geometry, (ColumnCollapseGeometry, BedGeometry)):
         geo = case.geometry
         size = (geo.column_width, geo.column_height) if isinstance(geo, ColumnCollapseGeometry) \

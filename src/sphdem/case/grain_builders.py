@@ -4,7 +4,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..dem.wall_contacts import wall_overlaps
-from ..dem.laws import critical_time_step, restitution_damping_factor
+from ..dem.contact import CONTACT_LAWS
+from ..dem.hertz import effective_modulus, effective_shear_modulus, hertz_damping_factor
+from ..dem.laws import restitution_damping_factor
 from ..dem.packing import (POROSITY_RANGE, SettledBed, cache_key, draw_radii, fill_height,
                            load_cached, porosity, settle, start_lattice, store_cached,
                            unstable_grains)
@@ -12,7 +14,8 @@ from ..dem.params import DemParams
 from ..dem.system import GrainSystem
 from ..dem.walls import PlaneWalls
 from ..state import Grains
-from .dem_schema import BedGeometry, ColumnCollapseGeometry, GrainImpactGeometry, InclineGeometry
+from .dem_schema import (HERTZ_KEYS, BedGeometry, ColumnCollapseGeometry, GrainImpactGeometry,
+                         InclineGeometry, critical_grain_step)
 from .schema_base import CaseError
 
 #: grains-only domains: how far past the walls a grain may go before it counts as escaped,
@@ -30,11 +33,27 @@ class GrainScene:
     info: dict = field(default_factory=dict)  # porosity, cache use, ...
 
 
+def hertz_params(dem) -> dict:
+    """The Hertz-Mindlin entries of DemParams (zero for the linear law): E* and G* of two
+    grains and of a grain and a wall, and the damping alpha from the restitution (0 with
+    normal_damping = 0)."""
+    if dem.contact != "hertz-mindlin":
+        return {}
+    grain = (dem.youngs_modulus, dem.poisson_ratio)
+    wall = (dem.wall_youngs_modulus, dem.wall_poisson_ratio)
+    elastic = dem.normal_damping == 0.0
+    return dict(contact_modulus=effective_modulus(*grain, *grain),
+                contact_shear_modulus=effective_shear_modulus(*grain, *grain),
+                wall_contact_modulus=effective_modulus(*grain, *wall),
+                wall_contact_shear_modulus=effective_shear_modulus(*grain, *wall),
+                hertz_damping=0.0 if elastic else hertz_damping_factor(dem.restitution))
+
+
 def dem_params(case, global_damping: float = 0.0) -> DemParams:
     dem = case.dem
     g = case.gravity
     b = case.bonds
-    return DemParams(
+    return DemParams(**hertz_params(dem),
         normal_stiffness=dem.normal_stiffness,
         tangential_stiffness=dem.resolved_tangential_stiffness(),
         damping_factor=restitution_damping_factor(dem.restitution),
@@ -52,8 +71,10 @@ def grain_time_step(case, grains: Grains) -> float:
     lightest free grain."""
     if case.dem.dt is not None:
         return case.dem.dt
-    lightest = float(grains.mass.min()) if len(grains) else 1.0
-    return case.dem.dt_factor * critical_time_step(lightest, case.dem.normal_stiffness)
+    # the lightest grain is the smallest: the linear law's Eq. 35 and the Rayleigh step both
+    # grow with the radius at one density
+    smallest = float(grains.radius.min()) if len(grains) else 0.5 * case.grains.diameter
+    return case.dem.dt_factor * critical_grain_step(case.dem, smallest, case.grains.density)[0]
 
 
 def box_walls(lo, hi, dim: int, names=("floor", "x-", "x+", "y-", "y+")) -> PlaneWalls:
@@ -81,7 +102,13 @@ def grain_system(case, grains, walls, lo, hi, global_damping=0.0, periodic=None)
         lo[1] = hi[1] = 0.0
     return GrainSystem(grains, dem_params(case, global_damping), walls,
                        grain_time_step(case, grains), case.dem.skin * case.grains.diameter, lo, hi,
-                       periodic)
+                       periodic, contact_law=CONTACT_LAWS[case.dem.contact])
+
+
+def _dem_key(dem) -> dict:
+    """The DEM keys that shape a bed: a linear bed's key leaves the Hertz keys out, so that the
+    beds cached before the Hertz-Mindlin law keep their keys."""
+    return dem.model_dump(exclude=set(HERTZ_KEYS) if dem.contact == "linear" else None)
 
 
 def deposit_bed(case, lo, hi, walls: PlaneWalls, periodic=None) -> SettledBed:
@@ -94,7 +121,7 @@ def deposit_bed(case, lo, hi, walls: PlaneWalls, periodic=None) -> SettledBed:
     periodic = [False, False, False] if periodic is None else [bool(p) for p in periodic]
     key = cache_key({"dim": dim, "lo": list(lo), "hi": list(hi), "walls": walls.names,
                      "periodic": periodic,
-                     "grains": gr.model_dump(), "dem": case.dem.model_dump(),
+                     "grains": gr.model_dump(), "dem": _dem_key(case.dem),
                      "bed": bed.model_dump(exclude={"cache"}), "gravity": case.gravity.model_dump()})
     if bed.cache:
         cached = load_cached(key)

@@ -1,37 +1,36 @@
-"""One contact, composed of its separate parts: normal spring-dashpot (Eq. 22), tangential
-spring with history and the Coulomb cap (Eq. 23), and optional rolling resistance.
+"""One contact, composed of its separate parts: a normal law (elastic force and dashpot), the
+tangential spring with history and the Coulomb cap (Eq. 23), and optional rolling resistance.
 
-The same function serves grain-grain, grain-fixed-grain and grain-wall contacts; the caller
+Two contact laws share one signature, so a loop takes either (CONTACT_LAWS, `dem.contact`):
+- `linear_spring_dashpot`: the paper's Eqs. 22-23, constant K^n and K^s;
+- `hertz_mindlin`: Hertz's normal force and Mindlin's no-slip tangential stiffness, both growing
+  with the overlap, with Tsuji's damping (hertz.py).
+Both take the pair's m* and R* and whether the other body is a wall (which picks E*, G*).
+The same functions serve grain-grain, grain-fixed-grain and grain-wall contacts; the caller
 supplies the geometry (normal, overlap) and the kinematics of the contact.
 """
 import math
 
 from numba import njit
 
+from .hertz import (hertz_damping_coefficient, hertz_elastic_energy, hertz_normal_force,
+                    mindlin_tangential_stiffness)
 from .laws import coulomb_scale, dashpot_coefficient, rolling_torque, spring_dashpot_force
 
 
 @njit(cache=True, inline="always")
 def normal_dashpot(mass_eff, prm):
+    """eta^n of the linear law: given, or beta sqrt(m* K^n) from the restitution."""
     if prm.fixed_dashpot >= 0.0:
         return prm.fixed_dashpot
     return dashpot_coefficient(prm.damping_factor, mass_eff, prm.normal_stiffness)
 
 
 @njit(cache=True, inline="always")
-def contact_force(nx, ny, nz, overlap, rvx, rvy, rvz, sx, sy, sz, dt, mass_eff, prm):
-    """Force on grain i from one contact, and the updated tangential spring.
-
-    n: unit normal from j to i; rv: velocity of i's contact point relative to j's;
-    s: the tangential spring elongation carried from the last step (history).
-    Returns (fx, fy, fz, sx, sy, sz, normal_force, elastic_energy, sliding), sliding = 1 when
-    the tangential force sits on the Coulomb limit (the yielding state of MODEL.md 4.4)."""
-    vn = rvx * nx + rvy * ny + rvz * nz
-    dashpot = normal_dashpot(mass_eff, prm)
-    fn = spring_dashpot_force(prm.normal_stiffness, dashpot, overlap, -vn)
-    if prm.limit_damping and fn < 0.0:
-        fn = 0.0
-    # tangential relative velocity and the spring, rotated into the current tangent plane
+def tangential_spring(nx, ny, nz, rvx, rvy, rvz, vn, sx, sy, sz, dt, kt, gt, fn, friction):
+    """The tangential force -k_t s - eta_t v_t capped at mu |F_n| (Eq. 23), with the spring s
+    rotated into the current tangent plane and stretched by v_t dt; while sliding, the spring
+    holds just the capped force. Returns (ftx, fty, ftz, sx, sy, sz, sliding)."""
     tvx = rvx - vn * nx
     tvy = rvy - vn * ny
     tvz = rvz - vn * nz
@@ -42,27 +41,74 @@ def contact_force(nx, ny, nz, overlap, rvx, rvy, rvz, sx, sy, sz, dt, mass_eff, 
     sx += tvx * dt
     sy += tvy * dt
     sz += tvz * dt
-    kt = prm.tangential_stiffness
-    gt = prm.tangential_damping_ratio * dashpot
     ftx = -kt * sx - gt * tvx
     fty = -kt * sy - gt * tvy
     ftz = -kt * sz - gt * tvz
-    ft = math.sqrt(ftx * ftx + fty * fty + ftz * ftz)
-    scale = coulomb_scale(ft, fn, prm.friction)
-    sliding = 1 if scale < 1.0 else 0
-    if scale < 1.0:
-        # sliding: the force sits on the Coulomb limit and the spring holds just that force
-        ftx *= scale
-        fty *= scale
-        ftz *= scale
-        if kt > 0.0:
-            sx = -(ftx + gt * tvx) / kt
-            sy = -(fty + gt * tvy) / kt
-            sz = -(ftz + gt * tvz) / kt
-    energy = 0.5 * prm.normal_stiffness * overlap * overlap
+    scale = coulomb_scale(math.sqrt(ftx * ftx + fty * fty + ftz * ftz), fn, friction)
+    if scale >= 1.0:
+        return ftx, fty, ftz, sx, sy, sz, 0
+    ftx *= scale
+    fty *= scale
+    ftz *= scale
     if kt > 0.0:
-        energy += 0.5 * kt * (sx * sx + sy * sy + sz * sz)
+        sx = -(ftx + gt * tvx) / kt
+        sy = -(fty + gt * tvy) / kt
+        sz = -(ftz + gt * tvz) / kt
+    return ftx, fty, ftz, sx, sy, sz, 1
+
+
+@njit(cache=True, inline="always")
+def linear_spring_dashpot(nx, ny, nz, overlap, rvx, rvy, rvz, sx, sy, sz, dt, mass_eff,
+                          radius_eff, against_wall, prm):
+    """Force on grain i from one contact by the paper's linear law, F^n = K^n delta + eta^n
+    d(delta)/dt (Eq. 22) and the tangential spring K^s (Eq. 23); R* and the wall flag do not
+    enter it.
+
+    n: unit normal from j to i; rv: velocity of i's contact point relative to j's;
+    s: the tangential spring elongation carried from the last step (history).
+    Returns (fx, fy, fz, sx, sy, sz, normal_force, elastic_energy, sliding), sliding = 1 when
+    the tangential force sits on the Coulomb limit (the yielding state of MODEL.md 4.4)."""
+    vn = rvx * nx + rvy * ny + rvz * nz
+    dashpot = normal_dashpot(mass_eff, prm)
+    fn = spring_dashpot_force(prm.normal_stiffness, dashpot, overlap, -vn)
+    if prm.limit_damping and fn < 0.0:
+        fn = 0.0
+    kt = prm.tangential_stiffness
+    ftx, fty, ftz, sx, sy, sz, sliding = tangential_spring(
+        nx, ny, nz, rvx, rvy, rvz, vn, sx, sy, sz, dt, kt,
+        prm.tangential_damping_ratio * dashpot, fn, prm.friction)
+    energy = 0.5 * prm.normal_stiffness * overlap * overlap
+    energy += 0.5 * kt * (sx * sx + sy * sy + sz * sz)
     return (fn * nx + ftx, fn * ny + fty, fn * nz + ftz, sx, sy, sz, fn, energy, sliding)
+
+
+@njit(cache=True, inline="always")
+def hertz_mindlin(nx, ny, nz, overlap, rvx, rvy, rvz, sx, sy, sz, dt, mass_eff, radius_eff,
+                  against_wall, prm):
+    """Force on grain i from one contact by Hertz-Mindlin: F^n = (4/3) E* sqrt(R*) delta^(3/2)
+    + eta d(delta)/dt with eta = alpha sqrt(m* K) delta^(1/4) (Tsuji et al. 1992), and the
+    tangential spring k_t = 8 G* sqrt(R* delta) (Mindlin 1949) with eta_t =
+    tangential_damping_ratio x eta, capped by Coulomb. Arguments and returns as
+    linear_spring_dashpot's; E*, G* are the wall's pair when against_wall."""
+    vn = rvx * nx + rvy * ny + rvz * nz
+    modulus = prm.wall_contact_modulus if against_wall else prm.contact_modulus
+    shear = prm.wall_contact_shear_modulus if against_wall else prm.contact_shear_modulus
+    elastic = hertz_normal_force(modulus, radius_eff, overlap)
+    dashpot = hertz_damping_coefficient(prm.hertz_damping, mass_eff, modulus, radius_eff,
+                                        overlap)
+    fn = elastic - dashpot * vn
+    if prm.limit_damping and fn < 0.0:
+        fn = 0.0
+    kt = mindlin_tangential_stiffness(shear, radius_eff, overlap)
+    ftx, fty, ftz, sx, sy, sz, sliding = tangential_spring(
+        nx, ny, nz, rvx, rvy, rvz, vn, sx, sy, sz, dt, kt,
+        prm.tangential_damping_ratio * dashpot, fn, prm.friction)
+    energy = hertz_elastic_energy(elastic, overlap) + 0.5 * kt * (sx * sx + sy * sy + sz * sz)
+    return (fn * nx + ftx, fn * ny + fty, fn * nz + ftz, sx, sy, sz, fn, energy, sliding)
+
+
+#: dem.contact -> its law (the schema's Literal lists the same names; a test holds them equal)
+CONTACT_LAWS = {"linear": linear_spring_dashpot, "hertz-mindlin": hertz_mindlin}
 
 
 @njit(cache=True, inline="always")

@@ -12,7 +12,7 @@ from numba import njit, prange
 
 from ..neighbors import separation
 from ..state import FIXED_GRAIN
-from .contact import contact_force, contact_point_velocity, contact_torque, normal_dashpot, \
+from .contact import contact_point_velocity, contact_torque, normal_dashpot, \
     rolling_resistance
 from .laws import bond_breaks, effective_mass
 
@@ -81,11 +81,12 @@ def energy_shares(e_pair, fixed_i, fixed_j):
 
 @njit(cache=True, parallel=True)
 def grain_contact_pass(colour, slab_grains, slab_start, pos, vel, omega, radius, mass, inertia,
-                       kind, table, counts, shear, active, box, dt, prm, force, torque, energy,
-                       contacts, sliding):
+                       kind, table, counts, shear, active, box, dt, prm, contact_law, force,
+                       torque, energy, contacts, sliding):
     """Adds every grain-grain contact of the slabs of one colour (slab = colour + 2q) to both
     grains of the pair: +F to the row's grain i, -F to its partner j (which lies in i's slab or
-    the next, so two slabs of one colour never write one grain). active[i, k] marks the list
+    the next, so two slabs of one colour never write one grain), F by `contact_law` (one of
+    contact.CONTACT_LAWS: the loop is compiled for it). active[i, k] marks the list
     entries whose spring holds a value: the springs of entries that do not touch are never
     read (the list is mostly such entries)."""
     n_slabs = slab_start.shape[0] - 1
@@ -125,9 +126,10 @@ def grain_contact_pass(colour, slab_grains, slab_start, pos, vel, omega, radius,
                 r_j = radius[j]
                 rvx, rvy, rvz = pair_slip_velocity(i, j, nx, ny, nz, vel, omega, radius)
                 m_eff = effective_mass(inv_i, inverse_mass(mass[j], kind[j]))
-                cfx, cfy, cfz, sx, sy, sz, fn, e_pair, slides = contact_force(
+                rolling_radius = r_i * r_j / (r_i + r_j)  # R*
+                cfx, cfy, cfz, sx, sy, sz, fn, e_pair, slides = contact_law(
                     nx, ny, nz, overlap, rvx, rvy, rvz, shear[i, k, 0], shear[i, k, 1],
-                    shear[i, k, 2], dt, m_eff, prm)
+                    shear[i, k, 2], dt, m_eff, rolling_radius, False, prm)
                 shear[i, k, 0] = sx
                 shear[i, k, 1] = sy
                 shear[i, k, 2] = sz
@@ -136,7 +138,6 @@ def grain_contact_pass(colour, slab_grains, slab_start, pos, vel, omega, radius,
                 fty = cfy - fn * ny
                 ftz = cfz - fn * nz
                 e_share_i, e_share_j = energy_shares(e_pair, fixed_i, fixed_j)
-                rolling_radius = r_i * r_j / (r_i + r_j)
                 if not fixed_i:
                     touching += 1
                     slipping += slides
@@ -179,7 +180,7 @@ def grain_contact_pass(colour, slab_grains, slab_start, pos, vel, omega, radius,
 
 
 def grain_contact_forces(pos, vel, omega, radius, mass, inertia, kind, external_force, contact_list,
-                         box, dt, prm, force, torque, energy, contacts, sliding):
+                         box, dt, prm, contact_law, force, torque, energy, contacts, sliding):
     """Body forces plus every grain-grain contact of the half list: the slabs of colour 0, then
     those of colour 1 (contacts.py). Overwrites force, torque, energy, contacts and sliding (the
     count of contacts on the Coulomb limit); fixed grains get zero."""
@@ -189,7 +190,7 @@ def grain_contact_forces(pos, vel, omega, radius, mass, inertia, kind, external_
     for colour in (0, 1):
         grain_contact_pass(colour, c.slabs.grains, c.slabs.start, pos, vel, omega, radius, mass,
                            inertia, kind, c.table, c.counts, c.shear, c.active, box, dt, prm,
-                           force, torque, energy, contacts, sliding)
+                           contact_law, force, torque, energy, contacts, sliding)
 
 
 @njit(cache=True, parallel=True)

@@ -16,4 +16,8 @@ DemParams = namedtuple("DemParams", [
     "global_damping",  # c of a force -c m v [1/s]; only the bed builder uses it
     "bond_normal_stiffness", "bond_shear_stiffness",  # [N/m]
     "bond_normal_strength", "bond_shear_strength",  # [N]
-])
+    # dem.contact = "hertz-mindlin" (hertz.py); zero for the linear law
+    "contact_modulus", "contact_shear_modulus",  # E*, G* of two grains [Pa]
+    "wall_contact_modulus", "wall_contact_shear_modulus",  # E*, G* of a grain and a wall [Pa]
+    "hertz_damping",  # alpha of the Tsuji damping, from the restitution
+], defaults=(0.0, 0.0, 0.0, 0.0, 0.0))

@@ -14,6 +14,7 @@ from .contacts import ContactList, slab_layout
 from .drivers import bond_forces, grain_contact_forces
 from .wall_contacts import WallContacts, wall_contact_forces
 from .integrator import first_half, second_half
+from .contact import linear_spring_dashpot
 from .params import DemParams
 from .walls import PlaneWalls
 
@@ -31,9 +32,13 @@ WALL_HISTORY = ("wall_shear", "wall_contact_age")
 
 class GrainSystem:
     def __init__(self, grains: Grains, params: DemParams, walls: PlaneWalls, dt: float,
-                 skin: float, domain_lo=None, domain_hi=None, periodic=None):
+                 skin: float, domain_lo=None, domain_hi=None, periodic=None,
+                 contact_law=linear_spring_dashpot):
+        """contact_law: one of contact.CONTACT_LAWS (`dem.contact`); the loops are compiled
+        for it."""
         self.grains = grains
         self.params = params
+        self.contact_law = contact_law
         self.walls = walls
         self.dt = float(dt)
         self.skin = float(skin)
@@ -182,7 +187,8 @@ class GrainSystem:
         c = self.contacts
         start = time.perf_counter()
         grain_contact_forces(g.pos, g.vel, g.omega, g.radius, g.mass, g.inertia, g.kind,
-                             g.external_force, c, self.box, self.dt, prm, g.force, g.torque,
+                             g.external_force, c, self.box, self.dt, prm, self.contact_law,
+                             g.force, g.torque,
                              g.elastic_energy, self.contact_count, self.sliding_count)
         if self.bond_partner.shape[1]:
             bond_forces(g.pos, g.vel, g.omega, g.radius, g.mass, g.kind, self.index_of_pid,
@@ -199,7 +205,7 @@ class GrainSystem:
             wall_contact_forces(g.pos, g.vel, g.omega, g.radius, g.mass, g.inertia, g.kind,
                                 w.point, w.normal, w.velocity, w.lo, w.hi, wc.row, wc.near,
                                 wc.shear, wc.age, self.last_contact_duration, self.dt, prm,
-                                g.force, g.torque, g.elastic_energy, self.contact_count,
+                                self.contact_law, g.force, g.torque, g.elastic_energy, self.contact_count,
                                 self.sliding_count)
             self.timers.add("grain walls", time.perf_counter() - contacts_done)
         self.forces_current = True

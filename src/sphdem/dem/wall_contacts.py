@@ -19,7 +19,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..state import FIXED_GRAIN
-from .contact import contact_force, contact_point_velocity, contact_torque, rolling_resistance
+from .contact import contact_point_velocity, contact_torque, rolling_resistance
 from .walls import inside_box, plane_projection
 
 #: the row of a grain near no wall
@@ -118,9 +118,10 @@ def close_wall_contact(i, row, w, wall_shear, wall_contact_age, last_contact_dur
 @njit(cache=True, parallel=True)
 def wall_contact_forces(pos, vel, omega, radius, mass, inertia, kind, wall_point, wall_normal,
                         wall_velocity, wall_lo, wall_hi, wall_row, near_wall, wall_shear,
-                        wall_contact_age, last_contact_duration, dt, prm, force, torque, energy,
-                        contacts, sliding):
-    """Adds the contacts of every grain with the plane walls it may touch (its row of
+                        wall_contact_age, last_contact_duration, dt, prm, contact_law, force,
+                        torque, energy, contacts, sliding):
+    """Adds the contacts (by `contact_law`, R* = R_i) of every grain with the plane walls it
+    may touch (its row of
     near_wall, from carry_wall_springs). A wall is the plane through wall_point with the unit
     normal wall_normal (pointing into the grains' side), limited to the box [wall_lo, wall_hi]
     (a gate, the rim of a pit), with its edges (finite_plane_contact)."""
@@ -145,9 +146,9 @@ def wall_contact_forces(pos, vel, omega, radius, mass, inertia, kind, wall_point
                 nx, ny, nz, vel[i, 0] - wall_velocity[w, 0], vel[i, 1] - wall_velocity[w, 1],
                 vel[i, 2] - wall_velocity[w, 2], r_i * omega[i, 0], r_i * omega[i, 1],
                 r_i * omega[i, 2])
-            cfx, cfy, cfz, sx, sy, sz, fn, e_pair, slides = contact_force(
+            cfx, cfy, cfz, sx, sy, sz, fn, e_pair, slides = contact_law(
                 nx, ny, nz, overlap, rvx, rvy, rvz, wall_shear[row, w, 0], wall_shear[row, w, 1],
-                wall_shear[row, w, 2], dt, mass[i], prm)
+                wall_shear[row, w, 2], dt, mass[i], r_i, True, prm)
             wall_shear[row, w, 0] = sx
             wall_shear[row, w, 1] = sy
             wall_shear[row, w, 2] = sz
