@@ -33,3 +33,18 @@ def _bed_cache(tmp_path_factory):
         os.environ.pop("SPHDEM_CACHE_DIR", None)
     else:
         os.environ["SPHDEM_CACHE_DIR"] = old
+
+
+@pytest.fixture
+def figures_seen():
+    """{file name: plotting.figure_contents} of every figure saved while the test runs."""
+    from sphdem.plotting import FIGURE_OBSERVERS, figure_contents
+
+    seen = {}
+
+    def observe(fig, path):
+        seen[path.name] = figure_contents(fig)
+
+    FIGURE_OBSERVERS.append(observe)
+    yield seen
+    FIGURE_OBSERVERS.remove(observe)

@@ -47,10 +47,7 @@ def merged_results(results: list, path: Path) -> list:
 
 
 def plot_scaling(results: list, path: Path) -> Path:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from .plotting import plt, save_figure  # matplotlib is loaded only for a figure
 
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
     for label, points in scaling_series(results).items():
@@ -63,7 +60,4 @@ def plot_scaling(results: list, path: Path) -> Path:
     ax.set_title("sphdem bench: cost against N (2 threads)")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return Path(path)
+    return save_figure(fig, path)

@@ -7,7 +7,7 @@ import numpy as np
 @dataclass
 class LinearLift:
     """A body lifted along +z by `height` at constant speed over `duration`, from `start`:
-    offset(t) = height * clip((t - start) / duration, 0, 1) (MODEL.md 1: 0.05 m in 0.05 s)."""
+    offset(t) = height * clip((t - start) / duration, 0, 1) (docs/paper_model.md 1: 0.05 m in 0.05 s)."""
 
     height: float
     duration: float

@@ -15,13 +15,7 @@ from .analysis.references import (bingham_channel_velocity, front_error_vs_marti
                                   martin_moyce_1952, poiseuille_velocity)
 from .io.series import read_series_columns  # noqa: E402
 from .io.vtk import PvdSeries  # noqa: E402
-
-
-def _save(fig, path):
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+from .plotting import save_figure  # noqa: E402
 
 
 def plot_series(s, out):
@@ -36,7 +30,7 @@ def plot_series(s, out):
     axes[2].semilogy(s["time"], np.maximum(s["dt"], 1e-300))
     axes[2].set_ylabel("dt [s]")
     axes[2].set_xlabel("time [s]")
-    return _save(fig, out / "series.png")
+    return save_figure(fig, out / "series.png")
 
 
 def plot_dam_break(s, case, out):
@@ -53,7 +47,7 @@ def plot_dam_break(s, case, out):
     ax.set_xlim(0, max(3.5, ref[ref[:, 0] <= np.max(s["time"]) * np.sqrt(2 * g / a), 0].max(initial=0)))
     ax.set_ylim(1, None)
     ax.legend()
-    return _save(fig, out / "front.png")
+    return save_figure(fig, out / "front.png")
 
 
 def plot_profile(run, case, out):
@@ -72,7 +66,7 @@ def plot_profile(run, case, out):
     ax.set_xlabel("u [m/s]")
     ax.set_ylabel("z [m]")
     ax.legend()
-    return _save(fig, out / "profile.png")
+    return save_figure(fig, out / "profile.png")
 
 
 def last_frame(run, set_name):
@@ -99,7 +93,7 @@ def plot_snapshot(run, out):
     fig.colorbar(sc, ax=ax, label="speed [m/s]")
     ax.set_aspect("equal")
     ax.set_title(f"t = {t:.3f} s")
-    return _save(fig, out / "snapshot.png")
+    return save_figure(fig, out / "snapshot.png")
 
 
 GRAIN_GAUGE_PLOTS = {"grain-impact": ("grain_vz", "grain vertical velocity [m/s]"),
@@ -122,7 +116,7 @@ def plot_grain_series(s, kind, out):
     axes[2].plot(s["time"], s[key])
     axes[2].set_ylabel(label)
     axes[2].set_xlabel("time [s]")
-    return _save(fig, out / "grain_series.png")
+    return save_figure(fig, out / "grain_series.png")
 
 
 def plot_grain_snapshot(run, out):
@@ -139,7 +133,7 @@ def plot_grain_snapshot(run, out):
     fig.colorbar(circles, ax=ax, label="speed [m/s]")
     ax.set_aspect("equal")
     ax.set_title(f"grains (x-z), t = {t:.3f} s")
-    return _save(fig, out / "grain_snapshot.png")
+    return save_figure(fig, out / "grain_snapshot.png")
 
 
 def make_report(run: Path, reference=None) -> list[Path]:

@@ -17,7 +17,7 @@ from .analysis.flume_gauges import (GAUGE_HALF_WIDTH_H, HOLE_THRESHOLD_D50,  # n
 from .case.flume_schema import ScourSection  # noqa: E402
 from .analysis.references import MEASURED_SCOUR_DEPTH  # noqa: E402
 from .io.vtk import PvdSeries  # noqa: E402
-from .report import _save  # noqa: E402
+from .plotting import save_figure  # noqa: E402
 
 #: bed profiles drawn (evenly spread over the run) and snapshot times
 PROFILE_CURVES = 6
@@ -66,7 +66,7 @@ def plot_bed_profiles(run, case, out, reference=None):
     ax.set_ylabel("bed surface z [m]")
     ax.set_title(title)
     ax.legend(fontsize=7, ncol=2)
-    return _save(fig, out / "bed_profiles.png"), result
+    return save_figure(fig, out / "bed_profiles.png"), result
 
 
 def _bed_start(case):
@@ -99,12 +99,12 @@ def plot_scour(s, out, reference_depth=MEASURED_SCOUR_DEPTH):
     ax.set_xlabel("time [s]")
     ax.set_ylabel("D / D_final")
     ax.legend()
-    first = _save(fig, out / "scour_depth.png")
+    first = save_figure(fig, out / "scour_depth.png")
     fig, ax = plt.subplots(figsize=(6, 3.5))
     ax.plot(s["time"], s["depth_to_length"])
     ax.set_xlabel("time [s]")
     ax.set_ylabel("D / L (scour hole depth / length)")
-    return [first, _save(fig, out / "depth_to_length.png")]
+    return [first, save_figure(fig, out / "depth_to_length.png")]
 
 
 def plot_gate_gauges(s, out):
@@ -114,7 +114,7 @@ def plot_gate_gauges(s, out):
     ax.set_xlabel("time [s]")
     ax.set_ylabel("at the gate [m]")
     ax.legend()
-    return _save(fig, out / "gate_gauges.png")
+    return save_figure(fig, out / "gate_gauges.png")
 
 
 def plot_flushed_ratio(s, summary, out):
@@ -128,7 +128,7 @@ def plot_flushed_ratio(s, summary, out):
     ax.set_xlabel("time [s]")
     ax.set_ylabel("flushed water / sediment volume")
     ax.legend()
-    return _save(fig, out / "flushed_ratio.png")
+    return save_figure(fig, out / "flushed_ratio.png")
 
 
 def station_gauges(run, case, offsets=STATION_OFFSETS) -> dict:
@@ -176,7 +176,7 @@ def plot_station_gauges(stations, out):
     bottom.set_xlabel("time [s]")
     top.legend(fontsize=8)
     (out / "gate_stations.csv").write_text("\n".join(lines) + "\n")
-    return _save(fig, out / "gate_stations.png")
+    return save_figure(fig, out / "gate_stations.png")
 
 
 def station_facts(stations) -> dict:
@@ -213,7 +213,7 @@ def plot_flume_snapshots(run, out):
         ax.set_aspect("equal")
         ax.set_title(f"t = {t:.2f} s", fontsize=9)
         fig.colorbar(sc, ax=ax, label="water speed [m/s]")
-    return _save(fig, out / "flume_snapshots.png")
+    return save_figure(fig, out / "flume_snapshots.png")
 
 
 def flume_figures(run: Path, case: dict, s: dict, out: Path, reference=None) -> list:

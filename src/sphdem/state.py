@@ -11,7 +11,7 @@ import numpy as np
 FLUID = 0
 WALL = 1  # fixed boundary particle
 MOVING_WALL = 2  # boundary particle with a prescribed motion (a gate)
-BED_WALL = 3  # boundary particle standing for the resting grains of a bed (MODEL.md 4.5)
+BED_WALL = 3  # boundary particle standing for the resting grains of a bed (docs/paper_model.md 4.5)
 
 
 @dataclass
@@ -119,7 +119,7 @@ FIXED_GRAIN = 1  # infinite mass: a boundary sphere (still, or moving with a pre
 @dataclass
 class Grains:
     """DEM spheres. In 2D the centres move in the x-z plane and rotate about y only, but masses
-    and inertias stay those of spheres (MODEL.md 3)."""
+    and inertias stay those of spheres (docs/paper_model.md 3)."""
 
     pos: np.ndarray
     vel: np.ndarray

@@ -225,10 +225,7 @@ def write_table(rows: list[dict], out: Path) -> None:
 def plot_sweep(sweep_dir: Path) -> list[Path]:
     """The sweep's figure: peak scour depth against alpha_s0 (the paper's Fig. 16), one curve
     per mu0."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from .plotting import plt, save_figure  # matplotlib is loaded only for a figure
 
     with (sweep_dir / "sweep.csv").open() as fh:
         rows = [r for r in csv.DictReader(fh) if r.get("scour_depth_peak")]
@@ -242,8 +239,4 @@ def plot_sweep(sweep_dir: Path) -> list[Path]:
     ax.set_xlabel("initial sediment volume fraction alpha_s0")
     ax.set_ylabel("peak scour depth [m]")
     ax.legend()
-    fig.tight_layout()
-    path = out / "peak_scour_vs_alpha.png"
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return [path]
+    return [save_figure(fig, out / "peak_scour_vs_alpha.png")]

@@ -1,4 +1,4 @@
-"""Step limits of the fluid (paper Sec. 2.5, Eqs. 36-37, plus the viscous limit of MODEL.md 2)."""
+"""Step limits of the fluid (paper Sec. 2.5, Eqs. 36-37, plus the viscous limit of docs/paper_model.md 2)."""
 import math
 from dataclasses import dataclass
 
@@ -48,7 +48,7 @@ def fluid_step_limits(h: float, cfl: float, max_acc: float, max_speed: float,
     """dt_f = min(CFL sqrt(h/|a|max), CFL h / max(c0, 10|u|max), 0.125 h^2/nu_max).
 
     The viscous limit carries its own safety coefficient (Morris 1997), so CFL does not
-    multiply it again (a choice against MODEL.md 5, written up in docs/model.md)."""
+    multiply it again (a choice against docs/paper_model.md 5, written up in docs/model.md)."""
     force = cfl * math.sqrt(h / max_acc) if max_acc > 0 else math.inf
     acoustic = cfl * h / max(sound_speed, SPEED_RULE_FACTOR * max_speed)
     viscous = (VISCOUS_COEFFICIENT * h * h / max_kinematic_viscosity

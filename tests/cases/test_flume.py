@@ -18,6 +18,11 @@ def read_series_columns(path) -> dict:
 
 
 WALL_JET = ["case.preset=coarse", "time.end=0.4", "time.checkpoint_interval=0.2"]
+#: the coarse wall jet's own scour depth at t = 0.4 s, 25.9 mm (peak 28.4 mm at 0.30 s; commit
+#: of this line, docs/validation.md "The coarse presets"), and the tolerance the test allows it:
+#: the coarse grains are 3.5 times the sand, so the measured 20 mm at 3 s is no reference here
+COARSE_SCOUR_AT_0_4 = 0.0259
+COARSE_SCOUR_TOLERANCE = 0.2
 FLUSHING = ["case.preset=coarse", "time.end=0.5", "time.checkpoint_interval=0.25"]
 
 
@@ -68,6 +73,8 @@ def test_wall_jet_scours_the_bed_once_the_jet_reaches_it(wall_jet):
     assert (cols["hole_length"][reached] > 0).all()
     final = summary["wall_jet"]
     assert final["scour_depth_final"] == pytest.approx(cols["scour_depth"][-1])
+    assert final["scour_depth_final"] == pytest.approx(COARSE_SCOUR_AT_0_4,
+                                                       rel=COARSE_SCOUR_TOLERANCE)
     assert final["measured_depth_final"] == 0.02
 
 
@@ -99,8 +106,18 @@ def test_flushing_gate_gauges(flushing):
     # the released water drops at the gate; sand and water pass it
     assert cols["water_level_gate"][-1] < 0.8 * cols["water_level_gate"][0]
     assert cols["flushed_sediment_volume"][-1] > 0 and cols["flushed_water_volume"][-1] > 0
+    # the summary's quadratic fit is the least-squares parabola through series.csv's flushed
+    # ratio (solved here by the normal equations), with its R^2
     fit = summary["reservoir_flushing"]["flushed_ratio_fit"]
-    assert fit["points"] >= 4 and 0.0 <= fit["r2"] <= 1.0
+    t, ratio = cols["time"], cols["flushed_ratio"]
+    ok = np.isfinite(ratio)
+    design = np.column_stack([t[ok] ** 2, t[ok], np.ones(ok.sum())])
+    coef = np.linalg.solve(design.T @ design, design.T @ ratio[ok])
+    residual = ratio[ok] - design @ coef
+    r2 = 1.0 - (residual @ residual) / ((ratio[ok] - ratio[ok].mean()) ** 2).sum()
+    assert fit["points"] == ok.sum() >= 4
+    np.testing.assert_allclose([fit["a"], fit["b"], fit["c"], fit["r2"]], [*coef, r2],
+                               rtol=1e-6, atol=1e-9)
 
 
 def test_flushing_sand_far_from_the_gate_stays_in_its_layer(flushing):
@@ -119,16 +136,31 @@ def test_flushing_sand_far_from_the_gate_stays_in_its_layer(flushing):
     assert tops.max() <= case.geometry.sediment_height + 0.5 * case.grains.diameter
 
 
-def test_report_makes_the_flume_figures(wall_jet, flushing):
+def test_report_makes_the_flume_figures(wall_jet, flushing, figures_seen):
+    """The figures show the runs' gauges: the scour curve is series.csv's depth over the
+    measured D_final, the gate gauges are its columns, the flushed ratio's fit line is the
+    summary's parabola."""
+    from sphdem.analysis.references import MEASURED_SCOUR_DEPTH
     from sphdem.report import make_report as write_report
 
-    for _, _, out in (wall_jet, flushing):
-        figures = write_report(out)
-        assert figures and all(f.exists() and f.stat().st_size > 1000 for f in figures)
     names = {f.name for f in write_report(wall_jet[2])}
     assert {"bed_profiles.png", "scour_depth.png", "depth_to_length.png"} <= names
+    cols = read_series_columns(wall_jet[2] / "series.csv")
+    scour = figures_seen["scour_depth.png"][0]
+    assert scour["ylabel"] == "D / D_final"
+    smoothed = {label: (x, y) for label, x, y in scour["lines"]}["smoothed bed"]
+    np.testing.assert_array_equal(smoothed[0], cols["time"])
+    np.testing.assert_allclose(smoothed[1], cols["scour_depth"] / MEASURED_SCOUR_DEPTH,
+                               rtol=1e-12)
     names = {f.name for f in write_report(flushing[2])}
     assert {"gate_gauges.png", "flushed_ratio.png", "gate_stations.png"} <= names
+    cols = read_series_columns(flushing[2] / "series.csv")
+    gauges = {label: y for label, _, y in figures_seen["gate_gauges.png"][0]["lines"]}
+    np.testing.assert_array_equal(gauges["water level"], cols["water_level_gate"])
+    np.testing.assert_array_equal(gauges["sediment thickness"], cols["sediment_thickness_gate"])
+    fit = flushing[1]["reservoir_flushing"]["flushed_ratio_fit"]
+    _, x, y = figures_seen["flushed_ratio.png"][0]["lines"][1]
+    np.testing.assert_allclose(y, np.polyval([fit["a"], fit["b"], fit["c"]], x), rtol=1e-12)
     assert json.loads((wall_jet[2] / "summary.json").read_text())["status"] == "completed"
 
 

@@ -252,15 +252,33 @@ def test_restart_without_the_case_takes_the_checkpoints_and_its_cached_bed(tmp_p
 
 
 @pytest.mark.parametrize("name", ["hydrostatic", "column-collapse"])
-def test_report_makes_figures(run_case, name):
-    from sphdem.report import make_report
+def test_report_makes_figures(run_case, name, figures_seen):
+    """The figures show the run's own series and its last state: the plotted lines are the
+    columns of series.csv, the snapshot has one marker per particle of the last output."""
+    from sphdem.report import GRAIN_GAUGE_PLOTS, make_report
 
-    _, out = run_case(name, "time.max_steps=40", *QUICK.get(name, []))
+    summary, out = run_case(name, "time.max_steps=100", "time.output_interval=1e-6",
+                            *QUICK.get(name, []))
     figures = make_report(out)
+    series = {k: np.asarray(v) for k, v in read_series_columns(out / "series.csv").items()}
+    assert len(series["time"]) > 3
     expected = {"series.png", "snapshot.png"} if name == "hydrostatic" else \
         {"grain_series.png", "grain_snapshot.png"}
-    assert expected <= {f.name for f in figures}
-    assert all(f.stat().st_size > 1000 for f in figures)
+    assert expected <= {f.name for f in figures} <= set(figures_seen)
+    if name == "hydrostatic":
+        speed_axes = figures_seen["series.png"][1]
+        assert speed_axes["ylabel"].startswith("max speed")
+        _, t, v = speed_axes["lines"][0]
+        np.testing.assert_array_equal(t, series["time"])
+        np.testing.assert_array_equal(v, series["max_speed"])
+        snapshot = figures_seen["snapshot.png"][0]
+        assert len(snapshot["points"][0]) == summary["n_fluid"]
+    else:
+        key, label = GRAIN_GAUGE_PLOTS[name]
+        gauge_axes = figures_seen["grain_series.png"][2]
+        assert gauge_axes["ylabel"] == label
+        np.testing.assert_array_equal(gauge_axes["lines"][0][2], series[key])
+        assert figures_seen["grain_snapshot.png"][0]["shapes"][0] == summary["n_grains"]
 
 
 def test_a_restart_may_switch_how_the_porosity_is_summed_but_not_the_physics(tmp_path):

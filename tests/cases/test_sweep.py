@@ -1,6 +1,7 @@
 """`sphdem sweep`: a grid of three coarse wall-jet runs on a local Dask cluster; the table; a
 second call skips the completed runs; a bad sweep is refused before any run starts."""
 import csv
+import json
 
 import pytest
 
@@ -30,7 +31,11 @@ def test_a_sweep_of_three_runs_on_dask_and_its_resume(tmp_path):
     with (tmp_path / "out" / "sweep.csv").open() as fh:
         table = list(csv.DictReader(fh))
     assert [float(r["alpha_s0"]) for r in table] == [0.0, 0.002, 0.004]
-    assert all(float(r["scour_depth_peak"]) >= 0.0 for r in table)
+    # the table is the runs' own figures, run by run (a sweep that mixed up its runs fails)
+    for row, run in zip(table, sweep.runs):
+        summary = json.loads((tmp_path / "out" / run.name / "summary.json").read_text())
+        assert float(row["scour_depth_peak"]) == pytest.approx(
+            summary["wall_jet"]["scour_depth_peak"], rel=1e-9, abs=1e-12)
     assert "| run | alpha_s0 | mu0 |" in (tmp_path / "out" / "sweep.md").read_text()
     # the inflow layer is there: more grains with more sediment
     grains = [int(next(csv.DictReader((tmp_path / "out" / r.name / "series.csv").open()))

@@ -7,7 +7,6 @@ fuzz_outcomes.json in the test's directory; docs/robustness.md reports them.
 """
 import copy
 import json
-import math
 import random
 import re
 import signal
@@ -154,47 +153,83 @@ def _alarm(*_):
     raise Hang()
 
 
-def test_fuzzed_cases_run_or_name_the_key(tmp_path, capsys):
-    rng = random.Random(FUZZ_SEED)
+#: a valid mutation runs this many steps (grains-only: blocks of dem.substeps_per_call
+#: sub-steps), through several outputs and a checkpoint, so that a mutation that breaks the
+#: physics a few steps in (a NaN, a leak, an escape) shows as a guard's stop or a traceback
+VALID_STEPS = 20
+RUN_SETTINGS = [f"time.max_steps={VALID_STEPS}", "output.progress=false", "output.vtk=false"]
+
+
+def fuzz(tmp_path, count, seed=FUZZ_SEED):
+    """Run `count` seeded mutations; returns (outcomes, problems): the count of each outcome
+    and the label of every mutation that ended in a traceback, a hang, an unnamed error or a
+    guard's stop without the time in its message."""
+    rng = random.Random(seed)
     names = sphdem.builtin_case_names()
     outcomes = Counter()
+    problems = []
     previous = signal.signal(signal.SIGALRM, _alarm)
     try:
-        for index in range(FUZZ_COUNT):
+        for index in range(count):
             name = rng.choice(names)
             data = base_case(name)
             done = [mutate(rng, data) for _ in range(rng.choice([1, 1, 2, 3]))]
             label = f"#{index} {name}: {'; '.join(done)}"
             signal.alarm(HANG_SECONDS)
             try:
-                case = sphdem.load_case(data, ["time.max_steps=2", "output.progress=false",
-                                               "output.vtk=false"])
-                Runner(case, tmp_path / f"m{index}").run()
-                outcomes["valid run"] += 1
+                case = sphdem.load_case(data, RUN_SETTINGS)
+                summary = Runner(case, tmp_path / f"m{index}").run()
+                ran = summary["steps"] > 0 and summary["status"] in (
+                    "completed", "stopped at time.max_steps")
+                outcomes["valid run" if ran else "run without a result"] += 1
+                if not ran:
+                    problems.append(f"{label}: status {summary['status']}")
             except CaseError as err:
-                assert NAMED_KEY.search(str(err)), f"{label}: error names no key: {err}"
-                assert "Traceback" not in str(err)
-                outcomes["named error"] += 1
+                named = NAMED_KEY.search(str(err)) and "Traceback" not in str(err)
+                outcomes["named error" if named else "unnamed error"] += 1
+                if not named:
+                    problems.append(f"{label}: error names no key: {err}")
             except InstabilityError as err:
                 # a valid case that the run's guards stopped, with particle, place and time
-                assert "t = " in str(err), f"{label}: {err}"
                 outcomes["stopped by a guard"] += 1
-            except RunDirectoryError as err:
-                pytest.fail(f"{label}: run directory error {err}")
+                if "t = " not in str(err):
+                    problems.append(f"{label}: a guard's stop without the time: {err}")
             except Hang:
-                pytest.fail(f"{label}: no result within {HANG_SECONDS} s (a hang)")
-            except Exception as err:  # noqa: BLE001 - any other exception is a traceback
-                pytest.fail(f"{label}: traceback {type(err).__name__}: {err}")
+                outcomes["hang"] += 1
+                problems.append(f"{label}: no result within {HANG_SECONDS} s (a hang)")
+            except Exception as err:  # noqa: BLE001 - anything else is a traceback to the user
+                outcomes["traceback"] += 1
+                problems.append(f"{label}: traceback {type(err).__name__}: {err}")
             finally:
                 signal.alarm(0)
     finally:
         signal.signal(signal.SIGALRM, previous)
-    outcomes["mutations"] = FUZZ_COUNT
-    outcomes["tracebacks"] = 0
+    return outcomes, problems
+
+
+def test_fuzzed_cases_run_or_name_the_key(tmp_path, capsys):
+    outcomes, problems = fuzz(tmp_path, FUZZ_COUNT)
     (tmp_path / "fuzz_outcomes.json").write_text(json.dumps(outcomes, indent=2))
     with capsys.disabled():
-        print(f"\nfuzz: {dict(outcomes)}")
-    assert sum(v for k, v in outcomes.items() if k not in ("mutations", "tracebacks")) \
-        == FUZZ_COUNT
+        print(f"\nfuzz: {FUZZ_COUNT} mutations, {dict(outcomes)}")
+    assert not problems, "\n".join(problems)
+    assert sum(outcomes.values()) == FUZZ_COUNT
     assert outcomes["valid run"] > 0.1 * FUZZ_COUNT and outcomes["named error"] > 0.3 * FUZZ_COUNT
-    assert not math.isnan(FUZZ_SEED)
+
+
+def test_the_fuzz_counts_a_traceback_and_a_run_without_a_result(tmp_path, monkeypatch):
+    """The harness itself: an exception from inside a run is counted as a traceback and named,
+    not passed as a valid run or lost."""
+    real_run = Runner.run
+    calls = Counter()
+
+    def flaky_run(self):
+        calls["runs"] += 1
+        if calls["runs"] == 1:
+            raise KeyError("injected")
+        return real_run(self)
+
+    monkeypatch.setattr(Runner, "run", flaky_run)
+    outcomes, problems = fuzz(tmp_path, 12)
+    assert outcomes["traceback"] == 1 and any("KeyError" in p for p in problems)
+    assert sum(outcomes.values()) == 12

@@ -15,7 +15,7 @@ WATER = 1000.0
 
 def schiller_naumann_terminal_velocity(d, mu, rho_s, rho_f=WATER, g=GRAVITY):
     """Solve (rho_s - rho_f) g pi d^3/6 = 1/2 rho_f Cd(Re) pi d^2/4 u^2 by bisection, with
-    Cd = 24/Re (1 + 0.15 Re^0.687) (Re <= 1000) or 0.42 (ANALYTIC.md)."""
+    Cd = 24/Re (1 + 0.15 Re^0.687) (Re <= 1000) or 0.42 (docs/analytic.md)."""
     def excess(u):
         re = rho_f * u * d / mu
         cd = 24.0 / re * (1.0 + 0.15 * re**0.687) if re <= 1000.0 else 0.42
@@ -295,7 +295,7 @@ def test_still_water_over_a_bed_for_one_second(tmp_path):
 
 @pytest.mark.slow
 def test_water_released_onto_a_bed_runs_over_it_and_erodes_it(tmp_path):
-    """MODEL.md 4.5, second half: a 4 cm column released over the bed runs across it (its front
+    """docs/paper_model.md 4.5, second half: a 4 cm column released over the bed runs across it (its front
     moves faster than a quarter of the Ritter speed 2 sqrt(g H) on this rough, no-slip bed)
     instead of draining into it, and it erodes the bed (grains displaced by more than d50,
     mobilised grains, a suspended fraction in the water)."""

@@ -1,4 +1,4 @@
-"""Gauges of the flume cases (MODEL.md 6): the bed surface from the grains, the scour hole
+"""Gauges of the flume cases (docs/paper_model.md 6): the bed surface from the grains, the scour hole
 (depth, length, position) for the wall jet; the water level, sediment thickness and flushed
 volumes at the gate for the reservoir flushing. Each function takes arrays, so that the report
 can apply it to saved states too."""

@@ -1,4 +1,5 @@
-"""Analytic solutions and measured data the fluid is verified against (shared/reference)."""
+"""Analytic solutions and measured data the tests verify against (docs/analytic.md; the measured
+data in sphdem/data)."""
 from importlib import resources
 
 import numpy as np
@@ -27,7 +28,7 @@ def poiseuille_velocity(z, half_width, body_force, kinematic_viscosity):
 
 
 def bingham_channel_velocity(z, half_width, pressure_gradient, plastic_viscosity, yield_stress):
-    """Bingham plug flow between plates (ANALYTIC.md): plug |z| <= y0 = tau_y / G moves at
+    """Bingham plug flow between plates (docs/analytic.md): plug |z| <= y0 = tau_y / G moves at
     G (d - y0)^2 / (2 mu_p); outside, u = [G (d^2 - z^2)/2 - tau_y (d - |z|)] / mu_p."""
     z = np.abs(np.asarray(z))
     d, G, mu, ty = half_width, pressure_gradient, plastic_viscosity, yield_stress
@@ -43,7 +44,7 @@ def relative_l2(numerical, exact) -> float:
 
 def lube_runout_ratio(aspect: float) -> float:
     """Lube et al. (2005), quasi-2D collapse: (L_inf - L0)/L0 = 1.2 a for a < 1.8 and
-    1.9 a^(2/3) for a > 2.8 (ANALYTIC.md); between the two the curves are joined linearly."""
+    1.9 a^(2/3) for a > 2.8 (docs/analytic.md); between the two the curves are joined linearly."""
     if aspect < 1.8:
         return 1.2 * aspect
     if aspect > 2.8:
@@ -62,7 +63,7 @@ def _bisect(excess, lo, hi, iterations=200):
 
 def terminal_velocity(diameter, viscosity, grain_density, fluid_density=1000.0, gravity=9.81):
     """Terminal velocity of a lone sphere: (rho_s - rho_f) g pi d^3/6 = 1/2 rho_f Cd pi d^2/4 u^2
-    with the Schiller-Naumann Cd of coupling/laws.py (ANALYTIC.md)."""
+    with the Schiller-Naumann Cd of coupling/laws.py (docs/analytic.md)."""
     from ..coupling.laws import drag_coefficient
 
     def excess(u):
@@ -73,7 +74,7 @@ def terminal_velocity(diameter, viscosity, grain_density, fluid_density=1000.0, 
 
 
 def richardson_zaki_exponent(reynolds):
-    """n of u = u_t (1 - phi)^n, from the single-particle Re at terminal velocity (ANALYTIC.md)."""
+    """n of u = u_t (1 - phi)^n, from the single-particle Re at terminal velocity (docs/analytic.md)."""
     if reynolds < 0.2:
         return 4.65
     if reynolds < 1.0:

@@ -1,4 +1,4 @@
-"""The case sections of the fluid-grain coupling (MODEL.md 4) and the geometries of the coupled
+"""The case sections of the fluid-grain coupling (docs/paper_model.md 4) and the geometries of the coupled
 verification cases. SI units."""
 from __future__ import annotations
 
@@ -25,7 +25,7 @@ class CouplingSection(Section):
         return value
 
     slab_thickness: Positive | None = Field(
-        None, description="2D: the slab a grain monolayer fills, t [m]; default d50 (MODEL.md 3)")
+        None, description="2D: the slab a grain monolayer fills, t [m]; default d50 (docs/paper_model.md 3)")
     drag: Literal["gidaspow", "di-felice", "beetstra", "none"] = Field(
         "gidaspow", description="drag closure: 'gidaspow' (Ergun / Wen-Yu, the paper's Eqs. "
                                 "28-32), 'di-felice' (Di Felice 1994), 'beetstra' (Beetstra et "
@@ -40,11 +40,11 @@ class CouplingSection(Section):
                             "support is cut (docs/model.md)")
     viscous_term: bool = Field(False, description="V mu_mix lap(u), Eq. 34 (Morris Laplacian)")
     bed_boundary: bool = Field(
-        True, description="resting bed grains are a fixed boundary for the fluid (MODEL.md 4.5)")
+        True, description="resting bed grains are a fixed boundary for the fluid (docs/paper_model.md 4.5)")
     bed_rest_rule: Literal["no-sliding", "slow"] = Field(
         "no-sliding", description="which grains make the bed surface the fluid stands on: "
                                   "'no-sliding' (in contact, none on the Coulomb limit: the "
-                                  "complement of MODEL.md 4.4's mobilised grains) or 'slow' (in "
+                                  "complement of docs/paper_model.md 4.4's mobilised grains) or 'slow' (in "
                                   "contact and slower than bed_rest_speed; docs/model.md)")
     bed_rest_speed: Positive = Field(
         0.02, description="with bed_rest_rule = 'slow': grains slower than this [m/s] rest")

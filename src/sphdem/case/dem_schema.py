@@ -1,5 +1,5 @@
 """The case sections of the grains: material, contact law, bonds, bed building, and the
-geometries of the DEM-only cases. Units are SI; every default is the paper's Table 1 or MODEL.md 3
+geometries of the DEM-only cases. Units are SI; every default is the paper's Table 1 or docs/paper_model.md 3
 unless its description says otherwise."""
 from __future__ import annotations
 
@@ -61,7 +61,7 @@ class DemSection(Section):
     normal_stiffness: Positive = Field(1.0e3, description="K^n of Eq. 22 [N/m] (Table 1)")
     tangential_stiffness: Positive | None = Field(
         None, description="K^s of Eq. 23 [N/m]; default: K^n (Table 1)")
-    restitution: Fraction = Field(0.5, description="e, sets the normal dashpot (MODEL.md 3)")
+    restitution: Fraction = Field(0.5, description="e, sets the normal dashpot (docs/paper_model.md 3)")
     normal_damping: NonNegative | None = Field(
         None, description="eta^n [N s/m] given directly; overrides restitution (Table 1: 0)")
     tangential_damping_ratio: NonNegative = Field(

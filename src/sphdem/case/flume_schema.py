@@ -1,4 +1,4 @@
-"""The flume of the paper's experiments (MODEL.md 6; Khanpour et al. 2016): a reservoir behind a
+"""The flume of the paper's experiments (docs/paper_model.md 6; Khanpour et al. 2016): a reservoir behind a
 gate at x = reservoir_length, with the downstream floor at the reservoir floor's level (z = 0)
 and an open end where the water leaves (counted as outflow) and a sediment trap (a wall for the
 grains only) keeps the sand. SI units. docs/cases.md gives every dimension the paper leaves

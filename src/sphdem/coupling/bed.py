@@ -1,4 +1,4 @@
-"""The bed as the fluid sees it (MODEL.md 4.5): the grains that rest in the bed (not mobilised)
+"""The bed as the fluid sees it (docs/paper_model.md 4.5): the grains that rest in the bed (not mobilised)
 are part of the fixed boundary. The fluid meets them as boundary particles on its own lattice,
 `wall_layers` deep under the bed surface, regenerated from the grains at every neighbour-list
 rebuild, so that the boundary follows the bed as it erodes or grows."""

@@ -164,7 +164,7 @@ class Coupling:
         return ~free | ((system.contact_count > 0) & slow)
 
     def update_mobilised(self) -> None:
-        """MODEL.md 4.4: a grain is mobilised when a fluid particle lies within 2h (exposed)
+        """docs/paper_model.md 4.4: a grain is mobilised when a fluid particle lies within 2h (exposed)
         and it is free or yielding: no contact, or a contact on the Coulomb limit."""
         self.mobilised = self.exposed & ~self.resting()
 
@@ -247,7 +247,7 @@ class Coupling:
         self.porosity_updates += 1
 
     def returns_to_fluid(self) -> np.ndarray:
-        """Grains whose fluid force the fluid receives back (MODEL.md 4.6): the free, exposed
+        """Grains whose fluid force the fluid receives back (docs/paper_model.md 4.6): the free, exposed
         ones. Fixed grains are part of the fixed boundary, and so (with the bed boundary) are
         grains whose centre lies under the surface of the resting grains, inside what the
         fluid sees as solid (4.5): their reaction goes to the boundary. Only grains in the
@@ -278,7 +278,7 @@ class Coupling:
         return self.section.drag_step_factor * self.drag_relaxation
 
     def plan_substeps(self, fluid_dt: float) -> float:
-        """n = ceil(dt_f / dt_s) grain sub-steps of dt_f / n per fluid step (MODEL.md 5); when the
+        """n = ceil(dt_f / dt_s) grain sub-steps of dt_f / n per fluid step (docs/paper_model.md 5); when the
         grain step is the larger one, the grains take the fluid step (n = 1)."""
         self.substeps = max(1, math.ceil(fluid_dt / self.grain_step * (1.0 - 1e-12)))
         return fluid_dt / self.substeps

@@ -352,7 +352,7 @@ def grain_fluid_forces(active, gvel, gradius, gvolume, gmass, fluid_sum, grain_s
 @njit(cache=True)
 def spread_reaction(active, gpos, force, gvolume, displaced_weight, fluid_side_scale, returns,
                     fpos, frho, fmass, fkind, table, counts, box, prm, fluid_acc):
-    """Newton's third law (MODEL.md 4.6): fluid particle i receives -F_k W_ki V_i / sum W V of
+    """Newton's third law (docs/paper_model.md 4.6): fluid particle i receives -F_k W_ki V_i / sum W V of
     each grain k = active[n] (its neighbours in row n of table) with returns[k] (in 2D the
     force is per unit depth: fluid_side_scale = 1/t).
     With `displaced_weight`, the water the grain displaces is taken off the water's weight:

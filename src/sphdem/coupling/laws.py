@@ -1,4 +1,4 @@
-"""Laws of the fluid-grain coupling, one scalar function each (MODEL.md 4, paper Eqs. 16-17,
+"""Laws of the fluid-grain coupling, one scalar function each (docs/paper_model.md 4, paper Eqs. 16-17,
 28-34). Porosity means the void fraction throughout."""
 import math
 
@@ -27,7 +27,7 @@ BUOYANCY_FIT, BUOYANCY_WATER, BUOYANCY_AUTO = 0, 1, 2
 @njit(cache=True, inline="always")
 def schiller_naumann_factor(reynolds):
     """1 + 0.15 Re^0.687 (Schiller & Naumann 1933). The paper prints 0.681; 0.687 is the
-    published exponent (MODEL.md 4.2)."""
+    published exponent (docs/paper_model.md 4.2)."""
     return 1.0 + 0.15 * reynolds**0.687
 
 
@@ -93,7 +93,7 @@ def gidaspow_exchange(porosity, slip_speed, diameter, density, viscosity):
 def local_porosity(grain_sum, floor):
     """eps_k = 1 - sum_{l != k} W_kl V_l, the void fraction around grain k (Eq. 30 read as the
     void fraction; docs/model.md says why the grain sum is taken against the kernel's full
-    volume rather than against the fluid sum of MODEL.md 4.1). Kept at least `floor`."""
+    volume rather than against the fluid sum of docs/paper_model.md 4.1). Kept at least `floor`."""
     return max(1.0 - grain_sum, floor)
 
 
@@ -109,7 +109,7 @@ def drag_relaxation_time(density, exchange):
 @njit(cache=True, inline="always")
 def suspended_fraction(mobilised_volume, total_volume):
     """alpha_s,i = sum of V_k over mobilised grains within 2h / sum of V over every particle
-    within 2h (Eq. 17, MODEL.md 4.4)."""
+    within 2h (Eq. 17, docs/paper_model.md 4.4)."""
     if total_volume <= 0.0:
         return 0.0
     return mobilised_volume / total_volume
@@ -117,7 +117,7 @@ def suspended_fraction(mobilised_volume, total_volume):
 
 def fluid_side_volume(grain_volume: float, slab_thickness: float, dim: int) -> float:
     """The volume a grain stands for in fluid sums: V_k in 3D, V_k / t per unit depth in 2D
-    (a monolayer in a slab of thickness t, MODEL.md 3)."""
+    (a monolayer in a slab of thickness t, docs/paper_model.md 3)."""
     return grain_volume / slab_thickness if dim == 2 else grain_volume
 
 

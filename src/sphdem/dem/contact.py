@@ -67,7 +67,7 @@ def linear_spring_dashpot(nx, ny, nz, overlap, rvx, rvy, rvz, sx, sy, sz, dt, ma
     n: unit normal from j to i; rv: velocity of i's contact point relative to j's;
     s: the tangential spring elongation carried from the last step (history).
     Returns (fx, fy, fz, sx, sy, sz, normal_force, elastic_energy, sliding), sliding = 1 when
-    the tangential force sits on the Coulomb limit (the yielding state of MODEL.md 4.4)."""
+    the tangential force sits on the Coulomb limit (the yielding state of docs/paper_model.md 4.4)."""
     vn = rvx * nx + rvy * ny + rvz * nz
     dashpot = normal_dashpot(mass_eff, prm)
     fn = spring_dashpot_force(prm.normal_stiffness, dashpot, overlap, -vn)

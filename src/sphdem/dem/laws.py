@@ -35,7 +35,7 @@ def effective_mass(inverse_mass_i, inverse_mass_j):
 @njit(cache=True, inline="always")
 def restitution_damping_factor(restitution):
     """beta(e) = -2 ln(e) / sqrt(pi^2 + ln(e)^2), so that gamma = beta sqrt(m* k) gives the
-    linear spring-dashpot a coefficient of restitution e (ANALYTIC.md, Grains)."""
+    linear spring-dashpot a coefficient of restitution e (docs/analytic.md, Grains)."""
     log_e = math.log(restitution)
     return -2.0 * log_e / math.sqrt(math.pi**2 + log_e**2)
 

@@ -74,7 +74,7 @@ def fill_height(target_height: float, spacing: float, d50: float, dim: int) -> f
 def porosity(grains: Grains, lo, hi, dim: int, d50: float) -> float:
     """1 - (volume of the grains whose centres lie in the window) / (window volume), in a window
     POROSITY_MARGIN d50 inside the region [lo, hi]. In 2D the window is a slab d50 thick
-    (MODEL.md 3: a grain stands for V_k / t per unit depth, t = d50)."""
+    (docs/paper_model.md 3: a grain stands for V_k / t per unit depth, t = d50)."""
     margin = POROSITY_MARGIN * d50
     wlo = np.asarray(lo, float) + margin
     whi = np.asarray(hi, float) - margin

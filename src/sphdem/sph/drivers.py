@@ -80,7 +80,7 @@ def wall_state(pos, vel, rho, pressure, kind, table, counts, box, wall_acc, prm,
 def strain_rate_and_viscosity(pos, vel, ghost_vel, rho, mass, pressure, sediment_fraction, kind,
                               table, counts, box, prm, rhe, shear_rate, viscosity, stress):
     """Strain rate (Eq. 13), shear rate (Eq. 14), effective viscosity (Eq. 15 with the yield
-    stress of MODEL.md 2), mixed viscosity (Eq. 16) and viscous stress tau = 2 mu e (Eq. 8), for
+    stress of docs/paper_model.md 2), mixed viscosity (Eq. 16) and viscous stress tau = 2 mu e (Eq. 8), for
     fluid and boundary particles (the boundary uses its ghost velocity)."""
     h = prm.h
     for i in prange(pos.shape[0]):

@@ -29,5 +29,5 @@ def tait_stiffness(sound_speed: float, rest_density: float, exponent: float) -> 
 
 def default_sound_speed(gravity: float, water_height: float, velocity_scale: float = 0.0) -> float:
     """c0 = 10 max(sqrt(2 g H), u_ref): the paper's rule c0 >= 10 u_max (Eq. 18 text), with the
-    free-fall speed of the highest water column as the expected maximum (MODEL.md 1)."""
+    free-fall speed of the highest water column as the expected maximum (docs/paper_model.md 1)."""
     return 10.0 * max(math.sqrt(2.0 * abs(gravity) * water_height), velocity_scale)

@@ -1,4 +1,4 @@
-"""Rheology of the water-sediment mixture (paper Eqs. 8, 14, 15, 16; MODEL.md section 2)."""
+"""Rheology of the water-sediment mixture (paper Eqs. 8, 14, 15, 16; docs/paper_model.md section 2)."""
 import math
 
 from numba import njit
@@ -23,7 +23,7 @@ def papanastasiou_viscosity(shear_rate, yield_stress, plastic_viscosity, regular
 
 @njit(cache=True)
 def mohr_coulomb_yield_stress(sediment_fraction, pressure, cohesion, friction_coefficient):
-    """Yield stress of the mixture (MODEL.md 2):
+    """Yield stress of the mixture (docs/paper_model.md 2):
     tau_y = min(1, alpha_s / 0.3) (c + max(P, 0) tan(phi)), tan(phi) = the grains' friction.
     Clear water (alpha_s = 0) has no yield stress and is Newtonian.
     """
