@@ -8,7 +8,7 @@ import cProfile
 import pstats
 import sys
 
-from sphdem.bench_coupled import PAPER
+from sphdem.app.bench_coupled import PAPER
 from sphdem.case.schema import load_case
 from sphdem.simulation import Simulation
 

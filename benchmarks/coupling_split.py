@@ -12,7 +12,7 @@ import sys
 import time
 
 import sphdem.coupling.coupler as coupler
-from sphdem.bench_coupled import coupled_simulation
+from sphdem.app.bench_coupled import coupled_simulation
 
 DRIVERS = ["fluid_velocity_laplacian", "grain_fluid_fields", "grain_solid_sums",
            "lattice_grain_sums",

@@ -10,7 +10,7 @@ import tracemalloc
 from collections import defaultdict
 
 from sphdem import step as step_module
-from sphdem.bench_coupled import coupled_simulation
+from sphdem.app.bench_coupled import coupled_simulation
 
 peaks = defaultdict(int)
 stack = []  # [name, held on entry, largest peak seen in the nested calls]

@@ -7,8 +7,8 @@ wall-jet checkpoint.
 """
 import sys
 
-from sphdem.bench import reachable_arrays
-from sphdem.bench_coupled import coupled_simulation
+from sphdem.app.bench import reachable_arrays
+from sphdem.app.bench_coupled import coupled_simulation
 
 if __name__ == "__main__":
     sim = coupled_simulation("wall-jet", [], sys.argv[1])

@@ -15,7 +15,7 @@ import numpy as np
 from sphdem.analysis.flume_gauges import HOLE_THRESHOLD_D50, read_profiles, scour_series
 from sphdem.analysis.references import MEASURED_SCOUR_DEPTH
 from sphdem.io.series import read_series_columns
-from sphdem.report_flume import _bed_start, smoothed_scour
+from sphdem.app.report_flume import _bed_start, smoothed_scour
 
 if __name__ == "__main__":
     run = Path(sys.argv[1])

@@ -12,7 +12,7 @@ rounds=${4:-2}
 for round in $(seq "$rounds"); do
   for tree in "$old" "$new"; do
     echo "== $tree (round $round)"
-    PYTHONPATH="$tree" python -c "import sys; from sphdem.cli import main; sys.exit(main())" \
+    PYTHONPATH="$tree" python -c "import sys; from sphdem.app.cli import main; sys.exit(main())" \
       bench $args
   done
 done

@@ -21,7 +21,7 @@ def timed_run(args, cache_dir, out_dir) -> float:
     if cache_dir:
         env["NUMBA_CACHE_DIR"] = cache_dir
     start = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "sphdem.cli", "run", *args, "--out", out_dir,
+    subprocess.run([sys.executable, "-m", "sphdem.app.cli", "run", *args, "--out", out_dir,
                     "--overwrite", "--quiet"], env=env, check=True, stdout=subprocess.DEVNULL)
     return time.perf_counter() - start
 

@@ -38,7 +38,7 @@ def _bed_cache(tmp_path_factory):
 @pytest.fixture
 def figures_seen():
     """{file name: plotting.figure_contents} of every figure saved while the test runs."""
-    from sphdem.plotting import FIGURE_OBSERVERS, figure_contents
+    from sphdem.app.plotting import FIGURE_OBSERVERS, figure_contents
 
     seen = {}
 

@@ -62,7 +62,7 @@ def make_grid(pos: np.ndarray, cell_size: float, domain_lo: np.ndarray, domain_h
 
 
 @njit(cache=True)
-def _cell_coordinate(x, origin, cell_size, n, periodic_length):
+def cell_coordinate(x, origin, cell_size, n, periodic_length):
     c = int(np.floor((x - origin) / cell_size))
     if periodic_length > 0.0:
         c = c % n
@@ -105,9 +105,9 @@ def cell_ids(pos, origin, cell_size, shape, box_length):
     n = pos.shape[0]
     ids = np.empty(n, dtype=np.int64)
     for i in range(n):
-        cx = _cell_coordinate(pos[i, 0], origin[0], cell_size, shape[0], box_length[0])
-        cy = _cell_coordinate(pos[i, 1], origin[1], cell_size, shape[1], box_length[1])
-        cz = _cell_coordinate(pos[i, 2], origin[2], cell_size, shape[2], box_length[2])
+        cx = cell_coordinate(pos[i, 0], origin[0], cell_size, shape[0], box_length[0])
+        cy = cell_coordinate(pos[i, 1], origin[1], cell_size, shape[1], box_length[1])
+        cz = cell_coordinate(pos[i, 2], origin[2], cell_size, shape[2], box_length[2])
         ids[i] = cx + shape[0] * (cy + shape[1] * cz)
     return ids
 
@@ -176,9 +176,9 @@ def fill_neighbor_table(query_pos, target_pos, order, cell_start, origin, cell_s
         xi = query_pos[i, 0]
         yi = query_pos[i, 1]
         zi = query_pos[i, 2]
-        cx = _cell_coordinate(xi, origin[0], cell_size, shape[0], box_length[0])
-        cy = _cell_coordinate(yi, origin[1], cell_size, shape[1], box_length[1])
-        cz = _cell_coordinate(zi, origin[2], cell_size, shape[2], box_length[2])
+        cx = cell_coordinate(xi, origin[0], cell_size, shape[0], box_length[0])
+        cy = cell_coordinate(yi, origin[1], cell_size, shape[1], box_length[1])
+        cz = cell_coordinate(zi, origin[2], cell_size, shape[2], box_length[2])
         found = 0
         for offset in range(ADJACENT_CELLS):
             cell = adjacent_cell(cx, cy, cz, offset, shape, box_length)

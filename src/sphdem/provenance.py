@@ -9,7 +9,7 @@ from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 
-from . import __version__
+from .version import VERSION
 
 #: the file setup.py writes into a built package
 BUILD_COMMIT_FILE = "_build_commit.txt"
@@ -57,4 +57,4 @@ def code_commit() -> str:
 
 def provenance() -> dict:
     """{'version': package version, 'commit': git commit (see code_commit)}."""
-    return {"version": __version__, "commit": code_commit()}
+    return {"version": VERSION, "commit": code_commit()}

@@ -2,8 +2,8 @@
 The order of a step is in step.py; outputs and the run loop in runner.py."""
 import numpy as np
 
-from .case.builders import build_scene, empty_scene
-from .case.grain_builders import build_grain_scene
+from .case.builders import empty_scene
+from .case.registry import build_grain_scene, build_scene
 from .case.schema import Case
 from .dem.checks import first_non_finite, first_outside
 from .neighbors import NeighborTable, cell_sort

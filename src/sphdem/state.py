@@ -4,14 +4,36 @@ SPH particles (fluid and boundary) live in one set so that one cell list serves 
 relation; `kind` tells them apart. Positions and velocities are (N, 3) float64 in 2D as in 3D
 (2D runs in the x-z plane with y = 0).
 """
+import math
 from dataclasses import dataclass, field, fields
 
 import numpy as np
+from numba import njit
 
 FLUID = 0
 WALL = 1  # fixed boundary particle
 MOVING_WALL = 2  # boundary particle with a prescribed motion (a gate)
 BED_WALL = 3  # boundary particle standing for the resting grains of a bed (docs/paper_model.md 4.5)
+
+
+# ---- a grain's volume, mass and inertia (the state holds them per grain) ----------------
+@njit(cache=True, inline="always")
+def sphere_volume(radius):
+    """V = (4/3) pi R^3."""
+    return (4.0 / 3.0) * math.pi * radius**3
+
+
+@njit(cache=True, inline="always")
+def sphere_mass(radius, density):
+    """m = rho_s V."""
+    return density * sphere_volume(radius)
+
+
+@njit(cache=True, inline="always")
+def sphere_inertia(mass, radius):
+    """Moment of inertia of a solid sphere, I = m d^2 / 10 = (2/5) m R^2 (paper Eq. 20)."""
+    return 0.4 * mass * radius**2
+
 
 
 @dataclass
@@ -146,8 +168,6 @@ class Grains:
 
     @classmethod
     def spheres(cls, pos, radius, density, kind=None, vel=None, omega=None):
-        from .dem.laws import sphere_inertia, sphere_mass
-
         n = len(pos)
         radius = np.ascontiguousarray(radius, dtype=np.float64)
         mass = sphere_mass(radius, density)
@@ -163,8 +183,6 @@ class Grains:
 
     @property
     def volume(self) -> np.ndarray:
-        from .dem.laws import sphere_volume
-
         return sphere_volume(self.radius)
 
     def reorder(self, order: np.ndarray) -> None:

@@ -3,8 +3,8 @@ docs/performance.md). A quick fluid case must report every phase of a step, and 
 summary must be computed from the results as documented."""
 import json
 
-from sphdem.bench import run_benchmarks
-from sphdem.bench_plot import cost_per_particle_step, linearity, merged_results, plot_scaling, \
+from sphdem.app.bench import run_benchmarks
+from sphdem.app.bench_plot import cost_per_particle_step, linearity, merged_results, plot_scaling, \
     scaling_series, write_results
 
 

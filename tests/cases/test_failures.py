@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import sphdem
-from sphdem import cli
+from sphdem.app import cli
 from sphdem.io.checkpoint import latest_valid_checkpoint, read_checkpoint
 from sphdem.runner import Runner
 from sphdem.simulation import Simulation
@@ -94,7 +94,7 @@ def test_kill_9_then_restart_equals_an_uninterrupted_run(tmp_path):
 
     settings = ["--set", "sph.dx=0.05", "--set", "time.end=0.6", "--set",
                 "time.checkpoint_interval=0.05", "--set", "output.vtk=false", "--quiet"]
-    exe = [sys.executable, "-m", "sphdem.cli", "run", "dam-break"]
+    exe = [sys.executable, "-m", "sphdem.app.cli", "run", "dam-break"]
     killed = tmp_path / "killed"
     proc = subprocess.Popen(exe + ["--out", str(killed)] + settings)
     deadline = time.time() + 120
@@ -104,7 +104,7 @@ def test_kill_9_then_restart_equals_an_uninterrupted_run(tmp_path):
     proc.wait()
     assert proc.returncode == -signal.SIGKILL
     assert not (killed / "summary.json").exists()  # it died before finishing
-    restarted = subprocess.run([sys.executable, "-m", "sphdem.cli", "run", "--out", str(killed),
+    restarted = subprocess.run([sys.executable, "-m", "sphdem.app.cli", "run", "--out", str(killed),
                                 "--restart", "--quiet"], capture_output=True, text=True)
     assert restarted.returncode == 0, restarted.stderr
     full = tmp_path / "full"
@@ -132,7 +132,7 @@ def test_ctrl_c_writes_a_checkpoint_and_stops_cleanly(tmp_path):
     from sphdem.io.checkpoint import checkpoint_files
 
     out = tmp_path / "interrupted"
-    proc = subprocess.Popen([sys.executable, "-m", "sphdem.cli", "run", "dam-break", "--out",
+    proc = subprocess.Popen([sys.executable, "-m", "sphdem.app.cli", "run", "dam-break", "--out",
                              str(out), "--quiet", "--set", "sph.dx=0.05", "--set", "time.end=5",
                              "--set", "time.checkpoint_interval=0.05", "--set", "output.vtk=false"],
                             stderr=subprocess.PIPE, text=True)

@@ -9,7 +9,7 @@ import pytest
 
 import sphdem
 from sphdem.analysis.flume_gauges import HOLE_THRESHOLD_D50
-from sphdem.case.flume_builders import FlumeLayout
+from sphdem.case.flume_layout import FlumeLayout
 from sphdem.io.checkpoint import latest_valid_checkpoint, read_checkpoint
 from sphdem.io.series import read_series_columns as _read_columns
 
@@ -141,7 +141,7 @@ def test_report_makes_the_flume_figures(wall_jet, flushing, figures_seen):
     measured D_final, the gate gauges are its columns, the flushed ratio's fit line is the
     summary's parabola."""
     from sphdem.analysis.references import MEASURED_SCOUR_DEPTH
-    from sphdem.report import make_report as write_report
+    from sphdem.app.report import make_report as write_report
 
     names = {f.name for f in write_report(wall_jet[2])}
     assert {"bed_profiles.png", "scour_depth.png", "depth_to_length.png"} <= names
@@ -247,7 +247,7 @@ def test_the_gate_stations_read_from_the_outputs_match_the_runs_own_gauges(flush
     downstream the water arrives later than at the gate."""
     import tomllib
 
-    from sphdem.report_flume import station_gauges
+    from sphdem.app.report_flume import station_gauges
 
     case, _, out = flushing
     resolved = tomllib.loads((out / "case.toml").read_text())

@@ -122,7 +122,7 @@ def test_restart_matches_uninterrupted_run(tmp_path, scheme):
 
 
 def test_cli_run_cases_and_errors(tmp_path):
-    exe = [sys.executable, "-m", "sphdem.cli"]
+    exe = [sys.executable, "-m", "sphdem.app.cli"]
     listing = subprocess.run(exe + ["cases"], capture_output=True, text=True, check=True).stdout
     for name in sphdem.builtin_case_names():
         assert name in listing
@@ -229,7 +229,7 @@ def test_restart_without_the_case_takes_the_checkpoints_and_its_cached_bed(tmp_p
     so the bed is the cached one (no second deposition) and the run equals an uninterrupted
     one."""
     import sphdem.case.grain_builders as builders
-    from sphdem.cli import main
+    from sphdem.app.cli import main
 
     name = "still-water-bed"
     base = QUICK[name] + ["output.progress=false", "output.vtk=false",
@@ -255,7 +255,7 @@ def test_restart_without_the_case_takes_the_checkpoints_and_its_cached_bed(tmp_p
 def test_report_makes_figures(run_case, name, figures_seen):
     """The figures show the run's own series and its last state: the plotted lines are the
     columns of series.csv, the snapshot has one marker per particle of the last output."""
-    from sphdem.report import GRAIN_GAUGE_PLOTS, make_report
+    from sphdem.app.report import GRAIN_GAUGE_PLOTS, make_report
 
     summary, out = run_case(name, "time.max_steps=100", "time.output_interval=1e-6",
                             *QUICK.get(name, []))
@@ -285,7 +285,7 @@ def test_a_restart_may_switch_how_the_porosity_is_summed_but_not_the_physics(tmp
     """`--set coupling.porosity_sum="lattice"` on a restart goes on with the lattice sums (a
     method, not a model: the grains end within 1e-3 d50 of the uninterrupted pair-sum run);
     a physics key changed on a restart is refused, by name."""
-    from sphdem.cli import main
+    from sphdem.app.cli import main
     from sphdem.runner import RunDirectoryError
 
     name = "still-water-bed"

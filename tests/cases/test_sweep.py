@@ -6,7 +6,7 @@ import json
 import pytest
 
 from sphdem.case.schema import CaseError
-from sphdem.sweep import read_sweep, run_sweep
+from sphdem.app.sweep import read_sweep, run_sweep
 
 SWEEP = """
 [sweep]

@@ -36,7 +36,8 @@ def test_builtin_cases_validate():
 
 
 def test_grain_step_above_the_critical_step_is_refused():
-    from sphdem.dem.laws import critical_time_step, sphere_mass
+    from sphdem.dem.laws import critical_time_step
+    from sphdem.state import sphere_mass
 
     critical = critical_time_step(sphere_mass(0.5 * 0.85e-3, 2650.0), 1000.0)
     sphdem.load_case("grain-impact", [f"dem.dt={0.9 * critical}"])
@@ -109,10 +110,10 @@ def test_keys_command_prints_a_section():
     import subprocess
     import sys
 
-    done = subprocess.run([sys.executable, "-m", "sphdem.cli", "keys", "time"],
+    done = subprocess.run([sys.executable, "-m", "sphdem.app.cli", "keys", "time"],
                           capture_output=True, text=True, check=True)
     assert "time.end" in done.stdout and "[s]" in done.stdout and "time.dx" not in done.stdout
     assert "sph.dx" not in done.stdout
-    bad = subprocess.run([sys.executable, "-m", "sphdem.cli", "keys", "tyme"],
+    bad = subprocess.run([sys.executable, "-m", "sphdem.app.cli", "keys", "tyme"],
                          capture_output=True, text=True)
     assert bad.returncode == 2 and "unknown section 'tyme'" in bad.stderr

@@ -5,13 +5,13 @@ import numpy as np
 import pytest
 
 from sphdem.dem.laws import (analytic_restitution, contact_duration, coulomb_scale,
-                             critical_time_step, dashpot_coefficient, restitution_damping_factor,
-                             sphere_inertia, sphere_mass)
+                             critical_time_step, dashpot_coefficient,
+                             restitution_damping_factor)
 from sphdem.dem.params import DemParams
 from sphdem.dem.system import GrainSystem
 from sphdem.dem.walls import PlaneWalls
 from sphdem.neighbors import brute_force_pairs
-from sphdem.state import Grains
+from sphdem.state import Grains, sphere_inertia, sphere_mass
 
 
 def params(dim=3, **kw):

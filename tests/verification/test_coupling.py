@@ -1,5 +1,6 @@
 """Verification of the fluid-grain coupling (issue 4): each test asserts a number against an
 analytic solution or a conservation law."""
+import functools
 import math
 
 import numpy as np
@@ -228,6 +229,7 @@ def closure_slip(porosity, buoyancy_density, viscosity, d, rho_s, rho_f=WATER, g
     return 0.5 * (lo + hi)
 
 
+@functools.lru_cache(maxsize=None)  # one run per phi serves the closure and the external law
 def measure_suspension(phi, start=0.01, end=0.04):
     """Time averages over the grains that are free (no contact) and above the floor layer:
     slip, porosity, mixed viscosity at the grains and the buoyancy density F_b / (V g), the
@@ -264,6 +266,23 @@ def test_hindered_settling_meets_the_closure_balance(phi):
     # (rho_s - rho_f): the displaced water is not counted twice (docs/model.md)
     mixture = WATER + (1.0 - m["porosity"]) * (2650.0 - WATER)
     assert m["buoyancy_density"] == pytest.approx(mixture, rel=0.02), (m, mixture)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("phi", [0.05, 0.15, pytest.param(0.3, marks=pytest.mark.xfail(
+    strict=True, reason="Gidaspow's Ergun branch settles the phi = 0.3 suspension 33% slower "
+    "than Richardson-Zaki (measured -32.7%); issue 18's bar 3"))])
+def test_hindered_settling_speed_against_richardson_zaki(phi):
+    """The external law: the grains' mean settling speed in the closed box (the zero-volume-flux
+    frame) is Richardson & Zaki's u_t (1 - phi)^n within 10%, u_t of Schiller-Naumann and n from
+    its Re (4.4 Re^-0.1 at Re_t = 13). Measured: -2.5% at phi = 0.05, -4.7% at 0.15."""
+    from sphdem.analysis.references import richardson_zaki_exponent
+
+    d, mu = 0.3e-3, 1e-3
+    u_t = schiller_naumann_terminal_velocity(d, mu, 2650.0)
+    n = richardson_zaki_exponent(WATER * u_t * d / mu)
+    m = measure_suspension(phi)
+    assert m["speed"] == pytest.approx(u_t * (1.0 - phi) ** n, rel=0.10), (m, u_t, n)
 
 
 @pytest.mark.slow

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 import sphdem
-from sphdem.case.grain_builders import build_grain_scene, dem_params
+from sphdem.case.grain_builders import dem_params
+from sphdem.case.registry import build_grain_scene
 from sphdem.dem.laws import contact_duration, dashpot_coefficient, restitution_damping_factor
 from sphdem.dem.packing import POROSITY_RANGE
 from sphdem.dem.system import GrainSystem

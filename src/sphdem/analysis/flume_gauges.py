@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..case.flume_builders import FlumeLayout
+from ..case.flume_layout import FlumeLayout
 from ..coupling.laws import fluid_side_volume
 from ..state import FLUID
 

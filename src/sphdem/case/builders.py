@@ -29,7 +29,7 @@ class Scene:
     drains: list = field(default_factory=list)
 
 
-def _hydrostatic_fluid(pts, surface_z, case, sound_speed):
+def hydrostatic_fluid(pts, surface_z, case, sound_speed):
     rho0 = case.fluid.rest_density
     b = tait_stiffness(sound_speed, rho0, case.fluid.eos_exponent)
     g = abs(case.gravity.z)
@@ -37,7 +37,7 @@ def _hydrostatic_fluid(pts, surface_z, case, sound_speed):
     return np.array([tait_density(pi, rho0, b, case.fluid.eos_exponent, 0.0) for pi in p])
 
 
-def _assemble(case, fluid_pts, fluid_rho, walls, moving=None):
+def assemble_scene(case, fluid_pts, fluid_rho, walls, moving=None):
     """walls: array of fixed boundary points; moving: array of gate points (or None)."""
     dim = case.case.dim
     dx = case.sph.dx
@@ -52,7 +52,7 @@ def _assemble(case, fluid_pts, fluid_rho, walls, moving=None):
     return SphParticles.from_arrays(pos, np.zeros_like(pos), rho, mass, kind, body)
 
 
-def _c0(case, height, velocity_scale=0.0):
+def case_sound_speed(case, height, velocity_scale=0.0):
     if case.fluid.sound_speed is not None:
         return case.fluid.sound_speed
     return default_sound_speed(case.gravity.z if case.gravity.z else 9.81, height, velocity_scale)
@@ -72,10 +72,10 @@ def tank_scene(case: Case, width, depth, water_bottom, water_top, tank_height,
     dim, dx = case.case.dim, case.sph.dx
     thick = case.sph.wall_layers * dx
     depth = depth if dim == 3 else 0.0
-    c0 = _c0(case, water_top - water_bottom)
+    c0 = case_sound_speed(case, water_top - water_bottom)
     fluid = fill_box((0, 0, water_bottom), (water_length or width, depth, water_top), dx, dim)
     walls = shell((0, 0, 0), (width, depth, tank_height), thick, dx, dim)
-    parts = _assemble(case, fluid, _hydrostatic_fluid(fluid, water_top, case, c0), walls)
+    parts = assemble_scene(case, fluid, hydrostatic_fluid(fluid, water_top, case, c0), walls)
     lo = np.array([-thick, -thick if dim == 3 else 0.0, -thick])
     hi = np.array([width + thick, depth + thick if dim == 3 else 0.0,
                    tank_height * (1 + DOMAIN_HEADROOM)])
@@ -90,12 +90,12 @@ def closed_periodic_box(case: Case, width, depth, height, walls=True) -> Scene:
     dim, dx = case.case.dim, case.sph.dx
     thick = case.sph.wall_layers * dx
     depth = depth if dim == 3 else 0.0
-    c0 = _c0(case, height)
+    c0 = case_sound_speed(case, height)
     fluid = fill_box((0, 0, 0), (width, depth, height), dx, dim)
     if walls:
         boundary = np.vstack([fill_box((0, 0, -thick), (width, depth, 0.0), dx, dim),
                               fill_box((0, 0, height), (width, depth, height + thick), dx, dim)])
-        rho = _hydrostatic_fluid(fluid, height, case, c0)
+        rho = hydrostatic_fluid(fluid, height, case, c0)
         lo = np.array([0.0, 0.0, -thick - dx])
         hi = np.array([width, depth, height + thick + dx])
     else:
@@ -103,7 +103,7 @@ def closed_periodic_box(case: Case, width, depth, height, walls=True) -> Scene:
         rho = np.full(len(fluid), case.fluid.rest_density)
         lo = np.zeros(3)
         hi = np.array([width, depth, height])
-    parts = _assemble(case, fluid, rho, boundary)
+    parts = assemble_scene(case, fluid, rho, boundary)
     periodic = np.array([True, dim == 3, not walls])
     return Scene(parts, lo, hi, periodic, [], height, c0)
 
@@ -114,7 +114,7 @@ def build_dam_break(case: Case) -> Scene:
     thick = case.sph.wall_layers * dx
     depth = g.tank_depth if dim == 3 else 0.0
     tank_h = g.tank_height or 1.2 * g.column_height
-    c0 = _c0(case, g.column_height)
+    c0 = case_sound_speed(case, g.column_height)
     fluid = fill_box((0, 0, 0), (g.column_width, depth, g.column_height), dx, dim)
     walls = shell((0, 0, 0), (g.tank_length, depth, tank_h), thick, dx, dim)
     outflow = []
@@ -126,7 +126,7 @@ def build_dam_break(case: Case) -> Scene:
     if g.gate:
         gate = fill_box((g.column_width, 0, 0), (g.column_width + thick, depth, tank_h), dx, dim)
         motions[0] = LinearLift(g.gate_lift_height, g.gate_lift_duration)
-    parts = _assemble(case, fluid, _hydrostatic_fluid(fluid, g.column_height, case, c0), walls, gate)
+    parts = assemble_scene(case, fluid, hydrostatic_fluid(fluid, g.column_height, case, c0), walls, gate)
     lo = np.array([-thick, -thick if dim == 3 else 0.0, -thick])
     hi = np.array([g.tank_length + (0 if g.open_end else thick),
                    depth + thick if dim == 3 else 0.0, tank_h * (1 + DOMAIN_HEADROOM)])
@@ -147,23 +147,12 @@ def build_channel(case: Case) -> Scene:
     walls = np.vstack([fill_box((0, 0, -d - thick), (length, depth, -d), dx, dim),
                        fill_box((0, 0, d), (length, depth, d + thick), dx, dim)])
     rho = np.full(len(fluid), case.fluid.rest_density)
-    parts = _assemble(case, fluid, rho, walls)
+    parts = assemble_scene(case, fluid, rho, walls)
     periodic = np.array([True, dim == 3, False])
     lo = np.array([0.0, 0.0, -d - thick - dx])
     hi = np.array([length, depth, d + thick + dx])
     return Scene(parts, lo, hi, periodic, [], 2 * d, c0,
                  body_force=np.array([g.body_force, 0.0, 0.0]))
-
-
-BUILDERS = {"hydrostatic": build_tank, "dam-break": build_dam_break, "channel": build_channel}
-
-
-def build_scene(case: Case) -> Scene:
-    if case.is_coupled:
-        from .coupled_builders import FLUID_BUILDERS
-
-        return FLUID_BUILDERS[case.geometry.kind](case)
-    return BUILDERS[case.geometry.kind](case)
 
 
 def empty_scene() -> Scene:

@@ -6,8 +6,8 @@ from ..dem.walls import PlaneWalls
 from ..state import Grains
 from .builders import closed_periodic_box, tank_scene
 from .coupled_schema import HinderedSettlingGeometry, SettlingGrainGeometry, StillWaterBedGeometry
-from .flume_builders import flume_grains, flushing_fluid, wall_jet_fluid
-from .grain_builders import GrainScene, _bed_info, _restored, box_walls, deposit_bed, grain_system
+from .grain_builders import (GrainScene, bed_info, box_walls, deposit_bed, grain_system,
+                             restored_system)
 from .schema_base import CaseError
 
 #: suspension lattice spacing in grain diameters: room to jitter without overlaps
@@ -101,15 +101,8 @@ def still_bed_grains(case) -> GrainScene:
     hi = np.array([g.tank_width, depth, g.bed_height])
     bed = deposit_bed(case, lo, hi, box_walls(lo, hi, dim))
     run_hi = np.array([g.tank_width, depth, g.bed_height + 1.2 * g.water_depth])
-    system = _restored(case, bed, box_walls(lo, run_hi, dim), lo, run_hi)
-    info = _bed_info(bed, dim)
+    system = restored_system(case, bed, box_walls(lo, run_hi, dim), lo, run_hi)
+    info = bed_info(bed, dim)
     info["bed_top"] = g.bed_height
     return GrainScene(system, info)
 
-
-FLUID_BUILDERS = {"settling-grain": settling_fluid, "hindered-settling": hindered_fluid,
-                  "still-water-bed": still_bed_fluid, "wall-jet": wall_jet_fluid,
-                  "reservoir-flushing": flushing_fluid}
-GRAIN_BUILDERS = {"settling-grain": settling_grains, "hindered-settling": hindered_grains,
-                  "still-water-bed": still_bed_grains, "wall-jet": flume_grains,
-                  "reservoir-flushing": flume_grains}

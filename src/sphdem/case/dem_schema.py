@@ -168,7 +168,8 @@ def critical_grain_step(dem, radius: float, density: float) -> tuple[float, str]
     """The critical step of the contact law for a grain of this radius, and its name: Eq. 35
     for the linear law, the Rayleigh step for Hertz-Mindlin."""
     from ..dem.hertz import rayleigh_time_step
-    from ..dem.laws import critical_time_step, sphere_mass
+    from ..dem.laws import critical_time_step
+    from ..state import sphere_mass
 
     if dem.contact == "hertz-mindlin":
         return (rayleigh_time_step(radius, density, dem.youngs_modulus, dem.poisson_ratio),

@@ -7,32 +7,15 @@ from ..dem.packing import draw_radii
 from ..dem.walls import PlaneWalls
 from ..motion import LinearLift
 from ..state import Grains
-from .builders import DOMAIN_HEADROOM, Scene, _assemble, _c0, _hydrostatic_fluid
+from .builders import (DOMAIN_HEADROOM, Scene, assemble_scene, case_sound_speed,
+                       hydrostatic_fluid)
+from .flume_layout import FlumeLayout
 from .flume_schema import ReservoirFlushingGeometry, WallJetGeometry
-from .grain_builders import GrainScene, _bed_info, box_walls, deposit_bed, grain_system
+from .grain_builders import GrainScene, bed_info, box_walls, deposit_bed, grain_system
 from .lattice import fill_box
 
 #: inflow grains sit on a row lattice this many largest diameters apart (room, no overlap)
 INFLOW_SPACING = 1.05
-
-
-class FlumeLayout:
-    """The x stations of a flume, in one place for the fluid, the grains and the gauges."""
-
-    def __init__(self, case):
-        g = case.geometry
-        self.thick = case.sph.wall_layers * case.sph.dx
-        self.depth = g.tank_depth if case.case.dim == 3 else 0.0
-        self.gate_x = g.reservoir_length  # the gate's upstream face
-        if isinstance(g, WallJetGeometry):
-            self.bed_start = g.reservoir_length + self.thick + g.apron_length
-            self.bed_end = self.bed_start + g.bed_length
-            self.end_x = self.bed_end + g.tail_length
-            self.pit_floor = -g.bed_height
-        else:
-            self.bed_start, self.bed_end = 0.0, g.reservoir_length
-            self.end_x = g.reservoir_length + g.downstream_length
-            self.pit_floor = 0.0
 
 
 def _side_walls(case, lay: FlumeLayout, z_lo, z_hi):
@@ -57,8 +40,8 @@ def _drains(lay: FlumeLayout) -> list:
 
 def _flume_scene(case, lay, fluid, surface_z, walls, gate, motions, probes) -> Scene:
     g = case.geometry
-    c0 = _c0(case, g.water_column)
-    parts = _assemble(case, fluid, _hydrostatic_fluid(fluid, surface_z, case, c0), walls, gate)
+    c0 = case_sound_speed(case, g.water_column)
+    parts = assemble_scene(case, fluid, hydrostatic_fluid(fluid, surface_z, case, c0), walls, gate)
     t = lay.thick
     lo = np.array([-t, -t if case.case.dim == 3 else 0.0, lay.pit_floor - t])
     hi = np.array([lay.end_x, lay.depth + t if case.case.dim == 3 else 0.0,
@@ -228,7 +211,7 @@ def flume_grains(case) -> GrainScene:
     system.restore(state, {})
     if set(box.names) - set(walls.names) or inflow is not None:
         system.forces_current = False  # a wall is gone (the gate), or new grains: recompute
-    info = _bed_info(bed, dim)
+    info = bed_info(bed, dim)
     info.update(bed_top=top, bed_floor=lay.pit_floor, bed_x_range=[lay.bed_start, lay.bed_end],
                 inflow_grains=0 if inflow is None else len(inflow))
     return GrainScene(system, info)

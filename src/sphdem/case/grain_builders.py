@@ -267,38 +267,20 @@ def _settled_scene(case, lo, hi, run_hi) -> GrainScene:
     dim = case.case.dim
     bed = deposit_bed(case, lo, hi, box_walls(lo, hi, dim))
     walls = box_walls(lo, run_hi, dim)
-    return GrainScene(_restored(case, bed, walls, lo, run_hi), _bed_info(bed, dim))
+    return GrainScene(restored_system(case, bed, walls, lo, run_hi), bed_info(bed, dim))
 
 
-def _restored(case, bed: SettledBed, walls, lo, hi) -> GrainSystem:
+def restored_system(case, bed: SettledBed, walls, lo, hi) -> GrainSystem:
     """A system holding the settled bed with its contact springs, at time 0."""
     system = grain_system(case, bed.grains, walls, lo, hi)
     system.restore(bed.state, {})
     return system
 
 
-def _bed_info(bed: SettledBed, dim: int) -> dict:
+def bed_info(bed: SettledBed, dim: int) -> dict:
     return {"porosity": bed.porosity, "porosity_range": list(POROSITY_RANGE[dim]),
             "settle_time": bed.settle_time, "bed_from_cache": bed.from_cache,
             "bed_cache": bed.cache_path, "n_grains": len(bed.grains)}
-
-
-GRAIN_BUILDERS = {"grain-impact": build_grain_impact, "incline": build_incline,
-                  "column-collapse": build_column_collapse, "bed": build_bed}
-
-
-def build_grain_scene(case) -> GrainScene:
-    if case.is_coupled:
-        from .coupled_builders import GRAIN_BUILDERS as COUPLED
-
-        scene = COUPLED[case.geometry.kind](case)
-    else:
-        scene = GRAIN_BUILDERS[case.geometry.kind](case)
-    check_wall_overlaps(scene.system)
-    if case.bonds.enabled:
-        scene.info["bonds_created"] = scene.system.create_bonds(
-            case.bonds.tolerance * case.grains.diameter)
-    return scene
 
 
 def check_wall_overlaps(system, tolerance: float = WALL_OVERLAP_TOLERANCE) -> None:

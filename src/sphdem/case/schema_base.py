@@ -3,13 +3,11 @@ from typing import Annotated
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from ..errors import CaseError  # noqa: F401 - the schema's error, raised by every case module
+
 Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
 Finite = Annotated[float, Field(allow_inf_nan=False)]
-
-
-class CaseError(ValueError):
-    """A case that cannot run, with a message that names the key and the fix."""
 
 
 class Section(BaseModel):

@@ -10,7 +10,7 @@ import math
 import numpy as np
 from numba import get_thread_id, njit, prange
 
-from ..neighbors import ADJACENT_CELLS, _cell_coordinate, adjacent_cell, minimum_image, \
+from ..neighbors import ADJACENT_CELLS, cell_coordinate, adjacent_cell, minimum_image, \
     separation
 from ..sph.kernels import SUPPORT, kernel_gradient_factor, kernel_value
 from ..sph.laws import laminar_viscosity_morris
@@ -271,9 +271,9 @@ def grain_solid_sums(gpos, fluid_side_volume, needed, order, cell_start, origin,
         grain_sum[k] = 0.0
         if not needed[k]:
             continue
-        cx = _cell_coordinate(gpos[k, 0], origin[0], cell_size, shape[0], box[0])
-        cy = _cell_coordinate(gpos[k, 1], origin[1], cell_size, shape[1], box[1])
-        cz = _cell_coordinate(gpos[k, 2], origin[2], cell_size, shape[2], box[2])
+        cx = cell_coordinate(gpos[k, 0], origin[0], cell_size, shape[0], box[0])
+        cy = cell_coordinate(gpos[k, 1], origin[1], cell_size, shape[1], box[1])
+        cz = cell_coordinate(gpos[k, 2], origin[2], cell_size, shape[2], box[2])
         total = 0.0
         for offset in range(ADJACENT_CELLS):
             cell = adjacent_cell(cx, cy, cz, offset, shape, box)

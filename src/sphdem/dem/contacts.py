@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
-from ..neighbors import _cell_coordinate, cell_sort, counting_sort, fill_neighbor_table
+from ..neighbors import cell_coordinate, cell_sort, counting_sort, fill_neighbor_table
 
 #: the fewest slabs around a periodic axis that two colours can share without a race (an even
 #: count of at least 4: with 2 the next slab is also the previous one)
@@ -63,7 +63,7 @@ def slab_layout(pos, grid, cell_order) -> SlabLayout:
 def slab_indices(pos, axis, origin, cell_size, n_cells, periodic_length, n_slabs, out):
     """out[i] = the slab of grain i: its cell coordinate along `axis`, modulo n_slabs."""
     for i in prange(pos.shape[0]):
-        cell = _cell_coordinate(pos[i, axis], origin, cell_size, n_cells, periodic_length)
+        cell = cell_coordinate(pos[i, axis], origin, cell_size, n_cells, periodic_length)
         out[i] = cell % n_slabs
 
 

@@ -9,24 +9,6 @@ from numba import njit
 
 
 @njit(cache=True, inline="always")
-def sphere_volume(radius):
-    """V = (4/3) pi R^3."""
-    return (4.0 / 3.0) * math.pi * radius**3
-
-
-@njit(cache=True, inline="always")
-def sphere_mass(radius, density):
-    """m = rho_s V."""
-    return density * sphere_volume(radius)
-
-
-@njit(cache=True, inline="always")
-def sphere_inertia(mass, radius):
-    """Moment of inertia of a solid sphere, I = m d^2 / 10 = (2/5) m R^2 (paper Eq. 20)."""
-    return 0.4 * mass * radius**2
-
-
-@njit(cache=True, inline="always")
 def effective_mass(inverse_mass_i, inverse_mass_j):
     """m* = 1 / (1/m_i + 1/m_j); a fixed body has inverse mass 0."""
     return 1.0 / (inverse_mass_i + inverse_mass_j)

@@ -12,6 +12,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from ..errors import CaseError
 from ..progress import LOG_INTERVAL
 from ..state import Grains
 
@@ -114,8 +115,6 @@ def settle(system, rest_speed: float, max_time: float, hold_time: float = 0.0,
         if ignore_unstable:
             speeds = speeds[~unstable_grains(system)[system.free()]]
         if not np.isfinite(speeds).all():
-            from ..case.schema_base import CaseError
-
             raise CaseError("the bed deposition produced non-finite grain speeds: the grain "
                             "step is too large for the contacts; lower dem.dt_factor")
         if speeds.max(initial=0.0) >= rest_speed:

@@ -20,7 +20,7 @@ from numba import njit, prange
 
 from ..state import FIXED_GRAIN
 from .contact import contact_point_velocity, contact_torque, rolling_resistance
-from .walls import inside_box, plane_projection
+from ..geometry import inside_box, plane_projection
 
 #: the row of a grain near no wall
 NO_ROW = -1

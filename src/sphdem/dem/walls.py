@@ -2,21 +2,6 @@
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import njit
-
-
-@njit(cache=True, inline="always")
-def plane_projection(px, py, pz, point, normal):
-    """(gap, c): the signed distance of p in front of the plane through `point` with the unit
-    `normal` (< 0 behind it), and the foot c = p - gap n of p on the plane."""
-    gap = (px - point[0]) * normal[0] + (py - point[1]) * normal[1] + (pz - point[2]) * normal[2]
-    return gap, px - gap * normal[0], py - gap * normal[1], pz - gap * normal[2]
-
-
-@njit(cache=True, inline="always")
-def inside_box(cx, cy, cz, lo, hi):
-    """Whether c lies in the box [lo, hi] (a limited wall's extent)."""
-    return lo[0] <= cx <= hi[0] and lo[1] <= cy <= hi[1] and lo[2] <= cz <= hi[2]
 
 
 @dataclass

@@ -13,7 +13,7 @@ it says so. docs/model.md, "Walls of the water".
 """
 from numba import njit, prange
 
-from ..dem.walls import inside_box, plane_projection
+from ..geometry import inside_box, plane_projection
 from ..state import FLUID
 
 

@@ -3,12 +3,12 @@ import argparse
 import sys
 from pathlib import Path
 
-from .case.schema import CaseError, builtin_case_names, load_case, read_toml
+from ..case.schema import CaseError, builtin_case_names, load_case, read_toml
 
 
 def _cmd_run(args) -> int:
-    from .runner import RunDirectoryError, run_case
-    from .step import InstabilityError
+    from ..runner import RunDirectoryError, run_case
+    from ..step import InstabilityError
 
     try:
         case = load_case(args.case, args.set) if args.case else None
@@ -41,8 +41,8 @@ def _cmd_cases(args) -> int:
 
 
 def _cmd_keys(args) -> int:
-    from .case.keys import key_rows
-    from .case.schema import Case
+    from ..case.keys import key_rows
+    from ..case.schema import Case
 
     try:
         rows = key_rows(Case, args.section)

@@ -10,10 +10,10 @@ import time
 import numpy as np
 
 from .bench import format_phases, peak_bytes, phases_ms
-from .case.grain_builders import deposit_bed, grain_system
-from .case.schema import load_case
-from .dem.walls import PlaneWalls
-from .state import Grains
+from ..case.grain_builders import deposit_bed, grain_system
+from ..case.schema import load_case
+from ..dem.walls import PlaneWalls
+from ..state import Grains
 
 SETTINGS = ["grains.diameter=1e-3", "grains.diameter_spread=0.1", "dem.normal_stiffness=1000",
             "dem.restitution=0.5", "dem.friction=0.6", "dem.dt_factor=0.05"]

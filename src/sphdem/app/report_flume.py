@@ -11,12 +11,12 @@ import matplotlib.pyplot as plt  # noqa: E402
 import meshio  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .analysis.flume_gauges import (GAUGE_HALF_WIDTH_H, HOLE_THRESHOLD_D50,  # noqa: E402
+from ..analysis.flume_gauges import (GAUGE_HALF_WIDTH_H, HOLE_THRESHOLD_D50,  # noqa: E402
                                     level_at, read_profiles, relative_error_norm,
                                     scour_series, settling_time)
-from .case.flume_schema import ScourSection  # noqa: E402
-from .analysis.references import MEASURED_SCOUR_DEPTH  # noqa: E402
-from .io.vtk import PvdSeries  # noqa: E402
+from ..case.flume_schema import ScourSection  # noqa: E402
+from ..analysis.references import MEASURED_SCOUR_DEPTH  # noqa: E402
+from ..io.vtk import PvdSeries  # noqa: E402
 from .plotting import save_figure  # noqa: E402
 
 #: bed profiles drawn (evenly spread over the run) and snapshot times

@@ -13,9 +13,9 @@ import time
 from pathlib import Path
 
 from .bench import format_phases, peak_bytes, phases_ms
-from .case.schema import load_case
-from .io.checkpoint import read_checkpoint
-from .simulation import Simulation
+from ..case.schema import load_case
+from ..io.checkpoint import read_checkpoint
+from ..simulation import Simulation
 
 STILL_WATER_PAPER = ["geometry.tank_width=0.12", "geometry.bed_height=0.085",
                      "geometry.water_depth=0.15", "sph.dx=0.005", "grains.diameter=0.85e-3",
@@ -36,7 +36,7 @@ def coupled_simulation(name, overrides, checkpoint=None) -> Simulation:
     `overrides` applied (on a checkpoint, only those a restart accepts make sense)."""
     if checkpoint is None:
         return Simulation(load_case(name, overrides + ["output.progress=false"]))
-    from .runner import checkpoint_case
+    from ..runner import checkpoint_case
 
     arrays, scalars, case_text = read_checkpoint(Path(checkpoint))
     sim = Simulation(checkpoint_case(case_text, scalars,

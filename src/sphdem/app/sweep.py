@@ -27,7 +27,7 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .case.schema import CaseError, load_case
+from ..case.schema import CaseError, load_case
 
 #: the columns of the table: (heading, where it comes from in the run's summary)
 TABLE_COLUMNS = [("alpha_s0", "inflow.alpha_s0"), ("mu0", "fluid.viscosity")]
@@ -120,8 +120,8 @@ def run_one(case: str, overrides: list, out: str, threads: int) -> dict:
     """One run of the sweep (on a Dask worker): skipped when already complete."""
     import numba
 
-    from .io.checkpoint import latest_valid_checkpoint
-    from .runner import run_case
+    from ..io.checkpoint import latest_valid_checkpoint
+    from ..runner import run_case
 
     summary_path = Path(out) / "summary.json"
     if summary_path.exists():
@@ -189,8 +189,8 @@ def table_row(run: SweepRun, summary, error, run_dir: Path, reference) -> dict:
 
 def profile_error_norm(run_dir: Path, reference) -> float:
     """Eq. 38 for the run's last bed profile against the measured one."""
-    from .analysis.flume_gauges import read_profiles, relative_error_norm
-    from .case.flume_builders import FlumeLayout
+    from ..analysis.flume_gauges import read_profiles, relative_error_norm
+    from ..case.flume_layout import FlumeLayout
     from .report_flume import read_reference_profile
 
     case = load_case(str(run_dir / "case.toml"))

@@ -13,12 +13,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .case.schema import load_case
-from .io.checkpoint import write_checkpoint
-from .io.vtk import PvdSeries
-from .simulation import Simulation
-from .sph.kernels import SUPPORT
-from .state import FLUID
+from ..case.schema import load_case
+from ..io.checkpoint import write_checkpoint
+from ..io.vtk import PvdSeries
+from ..simulation import Simulation
+from ..sph.kernels import SUPPORT
+from ..state import FLUID
 
 #: the reference case of issue 2 (DualSPHysics' 2D dam-break validation settings)
 REFERENCE = ["geometry.column_width=1.0", "geometry.column_height=2.0", "geometry.tank_length=4.0",
@@ -118,7 +118,7 @@ def peak_bytes(root, advance, calls: int = 3) -> int:
 def output_seconds(sim) -> float:
     """The time to write one output of `sim` (its VTK files and a checkpoint), in a scratch
     directory."""
-    from .runner import write_state_vtk
+    from ..runner import write_state_vtk
 
     with tempfile.TemporaryDirectory() as scratch:
         out = Path(scratch)

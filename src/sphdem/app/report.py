@@ -11,10 +11,10 @@ import numpy as np  # noqa: E402
 from matplotlib.collections import PatchCollection  # noqa: E402
 from matplotlib.patches import Circle  # noqa: E402
 
-from .analysis.references import (bingham_channel_velocity, front_error_vs_martin_moyce,  # noqa: E402
+from ..analysis.references import (bingham_channel_velocity, front_error_vs_martin_moyce,  # noqa: E402
                                   martin_moyce_1952, poiseuille_velocity)
-from .io.series import read_series_columns  # noqa: E402
-from .io.vtk import PvdSeries  # noqa: E402
+from ..io.series import read_series_columns  # noqa: E402
+from ..io.vtk import PvdSeries  # noqa: E402
 from .plotting import save_figure  # noqa: E402
 
 

@@ -1,0 +1,1 @@
+"""The application on top of the solver: the command line, reports, sweeps, benchmarks."""
