@@ -12,7 +12,9 @@ rounds=${4:-2}
 for round in $(seq "$rounds"); do
   for tree in "$old" "$new"; do
     echo "== $tree (round $round)"
-    PYTHONPATH="$tree" python -c "import sys; from sphdem.app.cli import main; sys.exit(main())" \
-      bench $args
+    # the command line moved to sphdem.app.cli in session 10; older trees have sphdem.cli
+    PYTHONPATH="$tree" python -c "import sys, importlib, importlib.util as u; \
+cli = importlib.import_module('sphdem.app.cli' if u.find_spec('sphdem.app') else 'sphdem.cli'); \
+sys.exit(cli.main())" bench $args
   done
 done

@@ -8,6 +8,7 @@ The neighbour list is a fixed-width table (N, capacity). When a particle has mor
 the capacity, the build reports the largest count and the caller grows the table and builds again:
 nothing is ever dropped silently.
 """
+from collections import namedtuple
 from dataclasses import dataclass
 
 import numpy as np
@@ -202,8 +203,15 @@ def fill_neighbor_table(query_pos, target_pos, order, cell_start, origin, cell_s
     return largest
 
 
+#: a neighbour table as one argument of the loops: row i lists counts[i] partners in table[i]
+Pairs = namedtuple("Pairs", ["table", "counts"])
+
+
 class NeighborTable:
     """Neighbours of every query point among a target set, within cutoff = support + skin."""
+
+    def pairs(self) -> Pairs:
+        return Pairs(self.table, self.counts)
 
     def __init__(self, capacity: int = 48):
         self.table = np.zeros((0, capacity), dtype=np.int32)

@@ -5,6 +5,7 @@ relation; `kind` tells them apart. Positions and velocities are (N, 3) float64 i
 (2D runs in the x-z plane with y = 0).
 """
 import math
+from collections import namedtuple
 from dataclasses import dataclass, field, fields
 
 import numpy as np
@@ -14,6 +15,17 @@ FLUID = 0
 WALL = 1  # fixed boundary particle
 MOVING_WALL = 2  # boundary particle with a prescribed motion (a gate)
 BED_WALL = 3  # boundary particle standing for the resting grains of a bed (docs/paper_model.md 4.5)
+
+
+# ---- bundles: the arrays of a particle set as one argument of the loops ---------------------
+#: the SPH particles' arrays (fluid and boundary; `kind` tells them apart); SphParticles.arrays()
+FluidArrays = namedtuple("FluidArrays", [
+    "pos", "vel", "ghost_vel", "rho", "mass", "kind", "pressure", "viscosity", "shear_rate",
+    "stress", "sediment_fraction", "acc", "drho", "pressure_acc"])
+#: the grains' arrays; Grains.arrays()
+GrainArrays = namedtuple("GrainArrays", [
+    "pos", "vel", "omega", "radius", "mass", "inertia", "kind", "force", "torque",
+    "external_force", "elastic_energy"])
 
 
 # ---- a grain's volume, mass and inertia (the state holds them per grain) ----------------
@@ -67,6 +79,12 @@ class SphParticles:
 
     def __post_init__(self):
         self.allocate_work()
+
+    def arrays(self) -> FluidArrays:
+        """The arrays as one bundle for the loops (taken anew after the set changes size)."""
+        return FluidArrays(self.pos, self.vel, self.ghost_vel, self.rho, self.mass, self.kind,
+                           self.pressure, self.viscosity, self.shear_rate, self.stress,
+                           self.sediment_fraction, self.acc, self.drho, self.pressure_acc)
 
     @classmethod
     def from_arrays(cls, pos, vel, rho, mass, kind, body=None):
@@ -158,6 +176,12 @@ class Grains:
     elastic_energy: np.ndarray = field(default=None)  # stored in this grain's contacts
 
     PERSISTENT = ("pos", "vel", "omega", "radius", "mass", "inertia", "kind", "pid")
+
+    def arrays(self) -> GrainArrays:
+        """The arrays as one bundle for the loops (taken anew after a re-sort or a restore)."""
+        return GrainArrays(self.pos, self.vel, self.omega, self.radius, self.mass, self.inertia,
+                           self.kind, self.force, self.torque, self.external_force,
+                           self.elastic_energy)
 
     def __post_init__(self):
         n = len(self.pos)

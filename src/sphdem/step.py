@@ -16,7 +16,6 @@ bond forces -> half kick), followed by the grain checks (non-finite state, escap
 """
 import numpy as np
 
-from .sph.drivers import fluid_pressure, fluid_rates, strain_rate_and_viscosity, wall_state
 from .sph.integrators import integrate_fluid, symplectic_correct, symplectic_predict
 from .timestep import fluid_extrema, fluid_step_limits
 
@@ -30,19 +29,16 @@ class InstabilityError(RuntimeError):
 
 def evaluate_rates(sim, t: float) -> None:
     """d rho/dt and dv/dt of the fluid at time t, for the current positions."""
-    p = sim.particles
     sim.move_boundaries(t)
-    fluid_pressure(p.rho, p.kind, p.pressure, sim.sph_params)
-    wall_state(p.pos, p.vel, p.rho, p.pressure, p.kind, sim.nbr.table, sim.nbr.counts,
-               sim.box, sim.wall_acc, sim.sph_params, p.ghost_vel)
+    backend = sim.backend
+    fluid = sim.particles.arrays()
+    pairs = sim.nbr.pairs()
+    prm = sim.sph_params
+    backend.fluid_pressure(fluid, prm)
+    backend.wall_state(fluid, pairs, sim.box, sim.wall_acc, prm)
     if sim.needs_viscosity_pass:
-        strain_rate_and_viscosity(p.pos, p.vel, p.ghost_vel, p.rho, p.mass, p.pressure,
-                                  p.sediment_fraction, p.kind, sim.nbr.table, sim.nbr.counts,
-                                  sim.box, sim.sph_params, sim.rheology_params,
-                                  p.shear_rate, p.viscosity, p.stress)
-    fluid_rates(p.pos, p.vel, p.ghost_vel, p.rho, p.mass, p.pressure, p.viscosity, p.stress,
-                p.kind, sim.nbr.table, sim.nbr.counts, sim.box, sim.sph_params, p.acc, p.drho,
-                p.pressure_acc)
+        backend.strain_rate_and_viscosity(fluid, pairs, sim.box, prm, sim.rheology_params)
+    backend.fluid_rates(fluid, pairs, sim.box, prm)
 
 
 def advance_grains_only(sim) -> float:

@@ -31,6 +31,42 @@ def params(h, dim, g=(0.0, 0.0, -9.81)):
                      viscous_operator=1, gx=g[0], gy=g[1], gz=g[2])
 
 
+def fluid_arrays(pos, vel=None, rho=None, mass=None, pressure=None, viscosity=None, kind=None,
+                 pressure_acc=None, ghost_vel=None):
+    """A FluidArrays bundle of these arrays, zeros (or rho0, mu) for the rest."""
+    from sphdem.state import FluidArrays
+
+    n = len(pos)
+    zeros3 = np.zeros((n, 3))
+    vel = zeros3.copy() if vel is None else vel
+    return FluidArrays(
+        pos=pos, vel=vel, ghost_vel=vel if ghost_vel is None else ghost_vel,
+        rho=np.full(n, RHO) if rho is None else rho,
+        mass=np.full(n, RHO) if mass is None else mass,
+        kind=np.full(n, FLUID, np.int8) if kind is None else kind,
+        pressure=np.zeros(n) if pressure is None else pressure,
+        viscosity=np.full(n, MU) if viscosity is None else viscosity, shear_rate=np.zeros(n),
+        stress=np.zeros((n, 6)), sediment_fraction=np.zeros(n), acc=zeros3.copy(),
+        drho=np.zeros(n), pressure_acc=zeros3.copy() if pressure_acc is None else pressure_acc)
+
+
+def coupling_record(dim, bed_shelter=0):
+    from sphdem.coupling.laws import BUOYANCY_AUTO
+    from sphdem.coupling.params import CouplingParams
+
+    return CouplingParams(dim=dim, buoyancy=1, buoyancy_mode=BUOYANCY_AUTO, viscous_term=0,
+                          porosity_floor=0.2, rest_density=RHO, displaced_weight=1,
+                          fluid_side_scale=1.0, bed_shelter=bed_shelter)
+
+
+def grain_fields(n):
+    from sphdem.coupling.params import GrainFluidFields
+
+    return GrainFluidFields(np.zeros(n), np.zeros((n, 3)), np.zeros(n), np.zeros(n),
+                            np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3)),
+                            np.zeros(n, np.int32))
+
+
 @pytest.mark.parametrize("reynolds", [0.1, 1.0, 10.0, 100.0, 999.0])
 def test_lone_grain_drag_is_the_single_sphere_law(reynolds):
     """eps = 1: V zeta |du| = 1/2 rho Cd (pi d^2/4) |du|^2 with Cd of Schiller-Naumann."""
@@ -102,10 +138,13 @@ def test_suspended_fraction_of_a_hand_made_arrangement():
         ff_counts[i] = len(row)
         ff_table[i, :len(row)] = row
     all_v, mob_v, alpha = np.zeros(4), np.zeros(4), np.zeros(4)
-    grain_volume_near_fluid(np.arange(len(grains)), grains, grain_volume, mobilised, fluid, kind,
-                            gf.table, gf.counts, np.zeros(3), prm, all_v, mob_v)
-    suspended_fraction_field(fluid, rho, mass, kind, ff_table, ff_counts, np.zeros(3), prm,
-                             all_v, mob_v, alpha)
+    from sphdem.neighbors import Pairs
+
+    water = fluid_arrays(fluid, rho=rho, mass=mass, kind=kind)
+    grain_volume_near_fluid(np.arange(len(grains)), grains, grain_volume, mobilised, water,
+                            gf.pairs(), np.zeros(3), prm, all_v, mob_v)
+    suspended_fraction_field(water, Pairs(ff_table, ff_counts), np.zeros(3), prm, all_v, mob_v,
+                             alpha)
     # particle 0 reaches fluid 1 (0.012) and 2 (0.015) and grains 0, 1, 3 (0.019 < 0.02,
     # 0.0156); grain 2 at 0.021 is out; grain 1 is not mobilised
     fluid_v = (0.1 + 0.12 + 0.09) / RHO
@@ -168,13 +207,12 @@ def test_pressure_fit_is_exact_for_the_hydrostatic_field_and_close_for_any_linea
         if dim == 2:
             grad[1] = 0.0
         pressure = 500.0 + pts @ grad
-        out = [np.zeros(1), np.zeros((1, 3)), np.zeros(1), np.zeros(1), np.zeros((1, 3)),
-               np.zeros((1, 3)), np.zeros((1, 3)), np.zeros(1, np.int64)]
-        grain_fluid_fields(np.arange(1), grain, pts, np.zeros_like(pts), rho, mass, pressure,
-                           np.full(len(pts), MU), np.zeros_like(pts), np.zeros_like(pts), kind,
-                           table.table, table.counts, np.zeros(3), prm, dim, *out, scratch(),
-                           False)
-        fitted = out[4][0]
+        out = grain_fields(1)
+        grain_fluid_fields(np.arange(1), grain,
+                           fluid_arrays(pts, rho=rho, mass=mass, pressure=pressure, kind=kind),
+                           np.zeros_like(pts), table.pairs(), np.zeros(3), prm,
+                           coupling_record(dim), out, scratch())
+        fitted = out.grad_p[0]
         assert np.linalg.norm(fitted - grad) <= tol * np.linalg.norm(grad)
 
 
@@ -202,16 +240,17 @@ def test_velocity_laplacian_of_a_quadratic_field_at_a_grain():
         counts[i] = len(row)
         table[i, :len(row)] = row
     lap = np.zeros_like(pts)
-    fluid_velocity_laplacian(pts, vel, vel, rho, mass, kind, table, counts, np.zeros(3), prm, lap)
+    from sphdem.neighbors import Pairs
+
+    water = fluid_arrays(pts, vel=vel, rho=rho, mass=mass, kind=kind)
+    fluid_velocity_laplacian(water, Pairs(table, counts), np.zeros(3), prm, lap)
     grain = np.array([[0.2 * dx, 0.0, -0.3 * dx]])
     gf, *_ = _table(grain, pts, 2 * h, dim)
-    out = [np.zeros(1), np.zeros((1, 3)), np.zeros(1), np.zeros(1), np.zeros((1, 3)),
-           np.zeros((1, 3)), np.zeros((1, 3)), np.zeros(1, np.int64)]
-    grain_fluid_fields(np.arange(1), grain, pts, vel, rho, mass, np.zeros(len(pts)),
-                       np.full(len(pts), MU), lap, np.zeros_like(pts), kind, gf.table, gf.counts,
-                       np.zeros(3), prm, dim, *out, scratch(), False)
-    assert out[5][0, 0] == pytest.approx(2.0, rel=0.02)
-    assert abs(out[5][0, 2]) < 1e-9
+    out = grain_fields(1)
+    grain_fluid_fields(np.arange(1), grain, water, lap, gf.pairs(), np.zeros(3), prm,
+                       coupling_record(dim), out, scratch())
+    assert out.laplacian_u[0, 0] == pytest.approx(2.0, rel=0.02)
+    assert abs(out.laplacian_u[0, 2]) < 1e-9
 
 
 def test_the_buoyancy_gradient_share_blends_by_how_full_of_water_the_support_is():

@@ -22,11 +22,16 @@ def layer_table() -> dict[str, int]:
 
 
 def modules() -> dict[str, Path]:
+    """Every module by its name relative to sphdem; a package's __init__ by the package's name
+    ("sphdem" for the root), left out when it imports nothing (a docstring only)."""
     found = {}
     for path in PACKAGE.rglob("*.py"):
         parts = path.relative_to(PACKAGE).with_suffix("").parts
         if parts[-1] == "__init__":
-            continue  # a package's __init__ re-exports; its modules are checked
+            if not any(isinstance(node, (ast.Import, ast.ImportFrom))
+                       for node in ast.walk(ast.parse(path.read_text()))):
+                continue
+            parts = parts[:-1] or ("sphdem",)
         found[".".join(parts)] = path
     return found
 
@@ -34,7 +39,9 @@ def modules() -> dict[str, Path]:
 def imports(name: str, path: Path) -> list[tuple[str, str]]:
     """(imported module, imported name) of every sphdem import in the module, function-level
     imports included."""
-    package = name.split(".")[:-1]
+    package = [] if name == "sphdem" else name.split(".")[:-1]
+    if path.name == "__init__.py" and name != "sphdem":
+        package = name.split(".")  # a package's relative imports start from itself
     found = []
     for node in ast.walk(ast.parse(path.read_text())):
         if not isinstance(node, ast.ImportFrom):

@@ -3,6 +3,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..backends import backend
 from ..dem.wall_contacts import wall_overlaps
 from ..dem.contact import CONTACT_LAWS
 from ..dem.hertz import effective_modulus, effective_shear_modulus, hertz_damping_factor
@@ -102,7 +103,8 @@ def grain_system(case, grains, walls, lo, hi, global_damping=0.0, periodic=None)
         lo[1] = hi[1] = 0.0
     return GrainSystem(grains, dem_params(case, global_damping), walls,
                        grain_time_step(case, grains), case.dem.skin * case.grains.diameter, lo, hi,
-                       periodic, contact_law=CONTACT_LAWS[case.dem.contact])
+                       periodic, contact_law=CONTACT_LAWS[case.dem.contact],
+                       backend=backend(case.run.backend))
 
 
 def _dem_key(dem) -> dict:

@@ -119,6 +119,12 @@ class TimeSection(Section):
         return v
 
 
+class RunSection(Section):
+    backend: Literal["cpu"] = Field(
+        "cpu", description="which backend runs the loops: 'cpu' (Numba, parallel threads); "
+                           "docs/architecture.md, backends")
+
+
 class OutputSection(Section):
     vtk: bool = Field(
         True, description="write VTK files (vtk/*.vtu and the .pvd index) at each output")
@@ -182,6 +188,7 @@ class Case(Section):
     rheology: RheologySection = RheologySection()
     time: TimeSection = TimeSection()
     output: OutputSection = OutputSection()
+    run: RunSection = RunSection()
     gravity: Gravity = Gravity()
     grains: GrainsSection = GrainsSection()
     dem: DemSection = DemSection()

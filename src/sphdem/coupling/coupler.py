@@ -9,18 +9,26 @@ from ..neighbors import NeighborTable, cell_sort, fill_neighbor_table
 from ..sph.kernels import SUPPORT
 from ..state import BED_WALL, FLUID, FREE_GRAIN, SphParticles
 from .bed import BedLattice, SurfaceHold, bed_boundary_points, bed_surface, clear_of_fluid
-from .drivers import (fluid_velocity_laplacian, grain_fluid_fields, grain_fluid_forces,
-                      grain_solid_sums, grain_volume_near_fluid, grains_near_fluid,
-                      spread_reaction, suspended_fraction_field)
+from .drivers import grain_solid_sums, grains_near_fluid
 from .drag import drag_law
 from .laws import BUOYANCY_AUTO, BUOYANCY_FIT, BUOYANCY_WATER, fluid_side_volume
+from .params import CouplingParams, GrainFluidFields, GrainFluidForces
 from .porosity_lattice import lattice_grain_sums
 
 
 BUOYANCY_MODES = {"fit": BUOYANCY_FIT, "water": BUOYANCY_WATER, "auto": BUOYANCY_AUTO}
 #: the fields from the fluid, held for the grains of Coupling.active only
-ACTIVE_FIELDS = ("fluid_sum", "u_bar", "rho_bar", "mu_bar", "grad_p", "laplacian_u",
-                 "pressure_acc", "fluid_neighbours")
+ACTIVE_FIELDS = GrainFluidFields._fields
+
+
+def coupling_params(section, dim: int, rest_density: float, fluid_side_scale: float):
+    """The record the coupling's loops take, from the [coupling] section."""
+    return CouplingParams(
+        dim=dim, buoyancy=int(section.buoyancy),
+        buoyancy_mode=BUOYANCY_MODES[section.buoyancy_gradient],
+        viscous_term=int(section.viscous_term), porosity_floor=section.porosity_floor,
+        rest_density=rest_density, displaced_weight=int(section.displaced_weight),
+        fluid_side_scale=fluid_side_scale, bed_shelter=int(section.bed_shelter))
 
 
 class Coupling:
@@ -50,6 +58,9 @@ class Coupling:
         self.fit_scratch = np.zeros((numba.config.NUMBA_NUM_THREADS, 16, 4))
         self.drag_relaxation = math.inf
         self.drag_exchange = drag_law(section.drag)  # the force loop is compiled for it
+        self.backend = sim.backend
+        self.params = coupling_params(section, self.dim, sim.case.fluid.rest_density,
+                                      self.fluid_side_scale)
         self.built_at_resort = -1
         n = len(grains)
         self.mobilised = np.zeros(n, dtype=bool)
@@ -74,6 +85,13 @@ class Coupling:
         self.laplacian_u = np.zeros((n_active, 3))
         self.pressure_acc = np.zeros((n_active, 3))
         self.fluid_neighbours = np.zeros(n_active, dtype=np.int32)
+
+    def fields(self) -> GrainFluidFields:
+        """The fields from the fluid as one bundle (ACTIVE_FIELDS, in order)."""
+        return GrainFluidFields(*(getattr(self, name) for name in ACTIVE_FIELDS))
+
+    def forces(self) -> GrainFluidForces:
+        return GrainFluidForces(self.porosity, self.slip, self.buoyancy, self.force)
 
     def per_grain(self, name: str) -> np.ndarray:
         """One of ACTIVE_FIELDS with a row for every grain (zeros out of the fluid's reach)."""
@@ -176,40 +194,32 @@ class Coupling:
         system = sim.grains
         g = system.grains
         prm = sim.sph_params
+        backend = self.backend
+        fluid = p.arrays()
         if self.section.viscous_term:
             if self.fluid_laplacian.shape != p.vel.shape:
                 self.fluid_laplacian = np.zeros_like(p.vel)
-            fluid_velocity_laplacian(p.pos, p.vel, p.ghost_vel, p.rho, p.mass, p.kind,
-                                     sim.nbr.table, sim.nbr.counts, sim.box, prm,
-                                     self.fluid_laplacian)
+            backend.fluid_velocity_laplacian(fluid, sim.nbr.pairs(), sim.box, prm,
+                                             self.fluid_laplacian)
         elif len(self.fluid_laplacian) != len(p):
             self.fluid_laplacian = np.zeros_like(p.vel)  # stays zero: the term is off
-        grain_fluid_fields(self.active, g.pos, p.pos, p.vel, p.rho, p.mass, p.pressure,
-                           p.viscosity, self.fluid_laplacian, p.pressure_acc, p.kind,
-                           self.table.table, self.table.counts, sim.box, prm, self.dim,
-                           self.fluid_sum, self.u_bar, self.rho_bar, self.mu_bar, self.grad_p,
-                           self.laplacian_u, self.pressure_acc, self.fluid_neighbours,
-                           self.fit_scratch, self.section.bed_shelter)
+        backend.grain_fluid_fields(self.active, g.pos, fluid, self.fluid_laplacian,
+                                   self.table.pairs(), sim.box, prm, self.params, self.fields(),
+                                   self.fit_scratch)
         self.exposed = np.zeros(len(g), dtype=bool)
         self.exposed[self.active] = self.fluid_neighbours > 0
         volume_fs = self.volume_fs
         if self._porosity_stale():
             self._grain_sums(volume_fs)
-        s = self.section
-        self.drag_relaxation = grain_fluid_forces(
-            self.active, g.vel, g.radius, self.volume, g.mass, self.fluid_sum, self.grain_sum,
-            self.u_bar, self.rho_bar, self.mu_bar, self.grad_p, self.pressure_acc,
-            self.laplacian_u, self.drag_exchange, s.buoyancy, BUOYANCY_MODES[s.buoyancy_gradient],
-            s.viscous_term, s.porosity_floor, prm.rest_density, self.porosity, self.slip,
-            self.buoyancy, self.force)
+        self.drag_relaxation = backend.grain_fluid_forces(
+            self.active, g.arrays(), self.volume, self.fields(), self.grain_sum,
+            self.drag_exchange, self.params, self.forces())
         self.update_mobilised()
         returns = self.returns_to_fluid()
         if len(self.fluid_acc) != len(p):
             self.fluid_acc = np.zeros((len(p), 3))
-        spread_reaction(self.active, g.pos, self.force, self.volume, s.displaced_weight,
-                        self.fluid_side_scale, returns, p.pos,
-                        p.rho, p.mass, p.kind, self.table.table, self.table.counts, sim.box, prm,
-                        self.fluid_acc)
+        backend.spread_reaction(self.active, g.pos, self.force, self.volume, returns, fluid,
+                                self.table.pairs(), sim.box, prm, self.params, self.fluid_acc)
         if system.forces_current:
             # the forces of the current state hold the old fluid force: swap it for the new one
             # rather than recompute them (that would advance the tangential springs twice)
@@ -266,12 +276,12 @@ class Coupling:
         p = sim.particles
         grains_all = np.zeros(len(p))
         grains_mobilised = np.zeros(len(p))
-        grain_volume_near_fluid(self.active, sim.grains.grains.pos, volume_fs, self.mobilised,
-                                p.pos, p.kind, self.table.table, self.table.counts, sim.box,
-                                sim.sph_params, grains_all, grains_mobilised)
-        suspended_fraction_field(p.pos, p.rho, p.mass, p.kind, sim.nbr.table, sim.nbr.counts,
-                                 sim.box, sim.sph_params, grains_all, grains_mobilised,
-                                 p.sediment_fraction)
+        fluid = p.arrays()
+        self.backend.grain_volume_near_fluid(self.active, sim.grains.grains.pos, volume_fs,
+                                             self.mobilised, fluid, self.table.pairs(), sim.box,
+                                             sim.sph_params, grains_all, grains_mobilised)
+        self.backend.suspended_fraction_field(fluid, sim.nbr.pairs(), sim.box, sim.sph_params,
+                                              grains_all, grains_mobilised, p.sediment_fraction)
 
     def step_limit(self) -> float:
         """The fluid step holds the drag fixed: at most drag_step_factor x rho / zeta."""

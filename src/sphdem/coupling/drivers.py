@@ -75,10 +75,8 @@ def _weight(point, centre, box, volume, prm):
 
 
 @njit(cache=True, parallel=True)
-def grain_fluid_fields(active, gpos, fpos, fvel, frho, fmass, fpressure, fviscosity, flaplacian,
-                       fpressure_acc, fkind, table, counts, box, prm, dim, fluid_sum, u_bar,
-                       rho_bar, mu_bar, grad_p, laplacian_u, pressure_acc_bar, fluid_neighbours,
-                       scratch, bed_at_rest):
+def grain_fluid_fields(active, gpos, fluid, flaplacian, pairs, box, prm, cprm, fields,
+                       scratch):
     """At each grain k = active[n], into row n of the fields, from the fluid particles i within
     2h (weights W_ki V_i, V_i = m_i/rho_i; row n of table/counts lists them, with boundary ones):
     sum_i W_ki V_i, the averaged velocity u_bar (Eq. 30), density and mixed viscosity, the
@@ -92,10 +90,19 @@ def grain_fluid_fields(active, gpos, fpos, fvel, frho, fmass, fpressure, fviscos
     a weak prior G = rho_bar g (HYDROSTATIC_PRIOR_WEIGHT), so that a grain seen by a handful of
     fluid particles at the edge of its support gets the hydrostatic gradient, not an
     extrapolation of their pressure noise. scratch: (threads, 5, 4), one fit system per thread
-    (allocating one per grain costs more than the fit)."""
+    (allocating one per grain costs more than the fit). fields: GrainFluidFields, written;
+    pairs: the grain->fluid table; `bed_at_rest` is cprm.bed_shelter."""
+    fpos, fvel, frho, fmass, fkind = fluid.pos, fluid.vel, fluid.rho, fluid.mass, fluid.kind
+    fpressure, fviscosity, fpressure_acc = fluid.pressure, fluid.viscosity, fluid.pressure_acc
+    table, counts = pairs.table, pairs.counts
+    fluid_sum, u_bar, rho_bar, mu_bar = (fields.fluid_sum, fields.u_bar, fields.rho_bar,
+                                         fields.mu_bar)
+    grad_p, laplacian_u, pressure_acc_bar = fields.grad_p, fields.laplacian_u, fields.pressure_acc
+    fluid_neighbours = fields.fluid_neighbours
+    bed_at_rest = cprm.bed_shelter
     h = prm.h
     axes = np.array([0, 2, 1])  # 2D fits x and z only
-    n_fit = dim + 1
+    n_fit = cprm.dim + 1
     for n in prange(active.shape[0]):
         k = active[n]
         # the fit's normal equations in scalars (registers, not the scratch rows); their
@@ -216,13 +223,15 @@ def grain_fluid_fields(active, gpos, fpos, fvel, frho, fmass, fpressure, fviscos
 
 
 @njit(cache=True, parallel=True)
-def fluid_velocity_laplacian(pos, vel, ghost_vel, rho, mass, kind, table, counts, box, prm,
-                             laplacian):
+def fluid_velocity_laplacian(fluid, pairs, box, prm, laplacian):
     """lap(u) at every fluid particle by the Morris form sum_j 2 V_j F_ij (u_i - u_j) (the
     laminar law of sph/laws.py with mu = rho_i), boundary neighbours with their no-slip ghost
     velocity. Interpolated to the grains for Eq. 34 (a Morris sum centred on a grain would need
     the fluid velocity at the grain, which a Shepard average only gives to O(h^2), an O(1) error
     in the Laplacian)."""
+    pos, vel, ghost_vel, rho, mass, kind = (fluid.pos, fluid.vel, fluid.ghost_vel, fluid.rho,
+                                            fluid.mass, fluid.kind)
+    table, counts = pairs.table, pairs.counts
     h = prm.h
     for i in prange(pos.shape[0]):
         lx = ly = lz = 0.0
@@ -294,10 +303,7 @@ def grain_solid_sums(gpos, fluid_side_volume, needed, order, cell_start, origin,
 
 
 @njit(cache=True, parallel=True)
-def grain_fluid_forces(active, gvel, gradius, gvolume, gmass, fluid_sum, grain_sum, u_bar,
-                       rho_bar, mu_bar, grad_p, pressure_acc_bar, laplacian_u, drag_exchange,
-                       use_buoyancy, buoyancy_mode, use_viscous, porosity_floor,
-                       rest_density, porosity, slip_speed, buoyancy_force, force):
+def grain_fluid_forces(active, grains, gvolume, fields, grain_sum, drag_exchange, cprm, out):
     """F_k = F_d + F_b (+ the viscous term): F_d = V_k zeta (u_bar - u_k), zeta by the drag
     closure `drag_exchange` (a law of drag.py; Gidaspow's is Eqs. 28-32),
     F_b = -V_k (rho0 / rho_bar) grad P (Eq. 33 without the share of the weakly compressible
@@ -310,7 +316,16 @@ def grain_fluid_forces(active, gvel, gradius, gvolume, gmass, fluid_sum, grain_s
     have one row per active grain: row n is grain active[n]. Fixed grains get theirs too (the
     force on an obstacle); they just do not move. porosity[k], slip_speed[k] (= |u_bar - u_k|) and
     buoyancy_force[k] are kept for the outputs; returns the shortest drag relaxation time,
-    min(rho_s, rho_f) / zeta, for the step."""
+    min(rho_s, rho_f) / zeta, for the step. out: GrainFluidForces, written; the switches and
+    constants come from cprm (CouplingParams)."""
+    gvel, gradius, gmass = grains.vel, grains.radius, grains.mass
+    fluid_sum, u_bar, rho_bar, mu_bar = (fields.fluid_sum, fields.u_bar, fields.rho_bar,
+                                         fields.mu_bar)
+    grad_p, pressure_acc_bar, laplacian_u = fields.grad_p, fields.pressure_acc, fields.laplacian_u
+    porosity, slip_speed, buoyancy_force, force = out.porosity, out.slip, out.buoyancy, out.force
+    use_buoyancy, buoyancy_mode, use_viscous = (cprm.buoyancy, cprm.buoyancy_mode,
+                                                cprm.viscous_term)
+    porosity_floor, rest_density = cprm.porosity_floor, cprm.rest_density
     shortest = math.inf
     for n in prange(active.shape[0]):
         k = active[n]
@@ -350,14 +365,18 @@ def grain_fluid_forces(active, gvel, gradius, gvolume, gmass, fluid_sum, grain_s
 
 
 @njit(cache=True)
-def spread_reaction(active, gpos, force, gvolume, displaced_weight, fluid_side_scale, returns,
-                    fpos, frho, fmass, fkind, table, counts, box, prm, fluid_acc):
+def spread_reaction(active, gpos, force, gvolume, returns, fluid, pairs, box, prm, cprm,
+                    fluid_acc):
     """Newton's third law (docs/paper_model.md 4.6): fluid particle i receives -F_k W_ki V_i / sum W V of
     each grain k = active[n] (its neighbours in row n of table) with returns[k] (in 2D the
     force is per unit depth: fluid_side_scale = 1/t).
     With `displaced_weight`, the water the grain displaces is taken off the water's weight:
     the fluid receives -(F_k + rho0 V_k g) instead (docs/model.md). Serial: grains scatter into
-    shared fluid rows. fluid_acc is overwritten."""
+    shared fluid rows. fluid_acc is overwritten. displaced_weight and fluid_side_scale come
+    from cprm."""
+    fpos, frho, fmass, fkind = fluid.pos, fluid.rho, fluid.mass, fluid.kind
+    table, counts = pairs.table, pairs.counts
+    displaced_weight, fluid_side_scale = cprm.displaced_weight, cprm.fluid_side_scale
     h = prm.h
     fluid_acc[:, :] = 0.0
     for n in range(active.shape[0]):
@@ -399,13 +418,15 @@ def _distance(gpos, k, fpos, i, box):
 
 
 @njit(cache=True, parallel=True)
-def grain_volume_near_fluid(active, gpos, fluid_side_volume, mobilised, fpos, fkind, table,
-                            counts, box, prm, all_volume, mobilised_volume):
+def grain_volume_near_fluid(active, gpos, fluid_side_volume, mobilised, fluid, pairs, box, prm,
+                            all_volume, mobilised_volume):
     """Scatter: for every fluid particle, the volume of all grains and of the mobilised grains
     (k = active[n], neighbours in row n of table) whose centre lies within 2h (the numerator
     and part of the denominator of Eq. 17). The grains are split into SCATTER_CHUNKS runs, each
     scattered in parallel into its own partial sums, which are then added in chunk order: the
     same sums whatever the thread count."""
+    fpos, fkind = fluid.pos, fluid.kind
+    table, counts = pairs.table, pairs.counts
     reach = SUPPORT * prm.h
     n_fluid = all_volume.shape[0]
     partial = np.zeros((SCATTER_CHUNKS, 2, n_fluid))
@@ -432,11 +453,12 @@ def grain_volume_near_fluid(active, gpos, fluid_side_volume, mobilised, fpos, fk
 
 
 @njit(cache=True, parallel=True)
-def suspended_fraction_field(pos, rho, mass, kind, table, counts, box, prm, grain_volume,
-                             mobilised_volume, alpha):
+def suspended_fraction_field(fluid, pairs, box, prm, grain_volume, mobilised_volume, alpha):
     """alpha_s of Eq. 17 at every fluid particle: the mobilised grain volume within 2h over the
     volume of every fluid particle (itself included) and grain within 2h. Boundary particles
     are not part of the mixture and do not count."""
+    pos, rho, mass, kind = fluid.pos, fluid.rho, fluid.mass, fluid.kind
+    table, counts = pairs.table, pairs.counts
     reach = SUPPORT * prm.h
     for i in prange(pos.shape[0]):
         alpha[i] = 0.0

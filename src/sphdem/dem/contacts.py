@@ -17,6 +17,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..neighbors import cell_coordinate, cell_sort, counting_sort, fill_neighbor_table
+from .params import ContactRows
 
 #: the fewest slabs around a periodic axis that two colours can share without a race (an even
 #: count of at least 4: with 2 the next slab is also the previous one)
@@ -162,6 +163,9 @@ class ContactList:
     @property
     def capacity(self) -> int:
         return self.table.shape[1]
+
+    def rows(self) -> ContactRows:
+        return ContactRows(self.table, self.counts, self.shear, self.active)
 
     def partner_pids(self, pid: np.ndarray) -> np.ndarray:
         """Partner ids per row, -1 past each row's count (int32: they are taken at every build,

@@ -40,11 +40,14 @@ def pair_slip_velocity(i, j, nx, ny, nz, vel, omega, radius):
 
 
 @njit(cache=True, parallel=True)
-def body_forces(pos, vel, omega, mass, inertia, kind, external_force, prm, force, torque, energy,
-                contacts, sliding):
+def body_forces(grains, prm, tallies):
     """Overwrites force and torque with the body forces (gravity, external, the builder's
     damping of translation and spin) and zeroes energy, contacts and sliding, before the
     contact passes add to them; fixed grains get zero."""
+    pos, vel, omega, mass, inertia, kind = (grains.pos, grains.vel, grains.omega, grains.mass,
+                                            grains.inertia, grains.kind)
+    external_force, force, torque = grains.external_force, grains.force, grains.torque
+    energy, contacts, sliding = grains.elastic_energy, tallies.contacts, tallies.sliding
     for i in prange(pos.shape[0]):
         fx = fy = fz = 0.0
         tx = ty = tz = 0.0
@@ -80,15 +83,20 @@ def energy_shares(e_pair, fixed_i, fixed_j):
 
 
 @njit(cache=True, parallel=True)
-def grain_contact_pass(colour, slab_grains, slab_start, pos, vel, omega, radius, mass, inertia,
-                       kind, table, counts, shear, active, box, dt, prm, contact_law, force,
-                       torque, energy, contacts, sliding):
+def grain_contact_pass(colour, slab_grains, slab_start, grains, rows, box, dt, prm, contact_law,
+                       tallies):
     """Adds every grain-grain contact of the slabs of one colour (slab = colour + 2q) to both
     grains of the pair: +F to the row's grain i, -F to its partner j (which lies in i's slab or
     the next, so two slabs of one colour never write one grain), F by `contact_law` (one of
     contact.CONTACT_LAWS: the loop is compiled for it). active[i, k] marks the list
     entries whose spring holds a value: the springs of entries that do not touch are never
-    read (the list is mostly such entries)."""
+    read (the list is mostly such entries). rows: ContactRows; tallies: ContactTallies."""
+    pos, vel, omega, radius, mass, inertia, kind = (grains.pos, grains.vel, grains.omega,
+                                                    grains.radius, grains.mass, grains.inertia,
+                                                    grains.kind)
+    force, torque, energy = grains.force, grains.torque, grains.elastic_energy
+    table, counts, shear, active = rows.table, rows.counts, rows.shear, rows.active
+    contacts, sliding = tallies.contacts, tallies.sliding
     n_slabs = slab_start.shape[0] - 1
     for q in prange((n_slabs - colour + 1) // 2):
         slab = colour + 2 * q
@@ -179,28 +187,31 @@ def grain_contact_pass(colour, slab_grains, slab_start, pos, vel, omega, radius,
                 sliding[i] += slipping
 
 
-def grain_contact_forces(pos, vel, omega, radius, mass, inertia, kind, external_force, contact_list,
-                         box, dt, prm, contact_law, force, torque, energy, contacts, sliding):
+def grain_contact_forces(grains, contact_list, box, dt, prm, contact_law, tallies):
     """Body forces plus every grain-grain contact of the half list: the slabs of colour 0, then
-    those of colour 1 (contacts.py). Overwrites force, torque, energy, contacts and sliding (the
-    count of contacts on the Coulomb limit); fixed grains get zero."""
-    body_forces(pos, vel, omega, mass, inertia, kind, external_force, prm, force, torque, energy,
-                contacts, sliding)
+    those of colour 1 (contacts.py). Overwrites the grains' force, torque and elastic energy and
+    the tallies (contacts, and those on the Coulomb limit); fixed grains get zero."""
+    body_forces(grains, prm, tallies)
     c = contact_list
+    rows = c.rows()
     for colour in (0, 1):
-        grain_contact_pass(colour, c.slabs.grains, c.slabs.start, pos, vel, omega, radius, mass,
-                           inertia, kind, c.table, c.counts, c.shear, c.active, box, dt, prm,
-                           contact_law, force, torque, energy, contacts, sliding)
+        grain_contact_pass(colour, c.slabs.grains, c.slabs.start, grains, rows, box, dt, prm,
+                           contact_law, tallies)
 
 
 @njit(cache=True, parallel=True)
-def bond_forces(pos, vel, omega, radius, mass, kind, index_of_pid, bond_partner, bond_length,
-                bond_intact, bond_shear, box, dt, prm, force, torque, energy, broken_tension):
+def bond_forces(grains, bonds, index_of_pid, box, dt, prm, broken_tension):
     """Adds the bond forces (a linear normal and shear spring with the contact dashpot, in
     parallel with the contact) and breaks every bond loaded past its strength, for good.
 
     Every row is evaluated, fixed grains' too, so both ends of a bond take the same decision;
-    broken_tension[i] records the tension at which i's last bond broke (for the tests)."""
+    broken_tension[i] records the tension at which i's last bond broke (for the tests).
+    bonds: BondRows."""
+    pos, vel, omega, radius, mass, kind = (grains.pos, grains.vel, grains.omega, grains.radius,
+                                           grains.mass, grains.kind)
+    force, torque, energy = grains.force, grains.torque, grains.elastic_energy
+    bond_partner, bond_length = bonds.partner, bonds.length
+    bond_intact, bond_shear = bonds.intact, bonds.shear
     for i in prange(pos.shape[0]):
         inv_i = inverse_mass(mass[i], kind[i])
         r_i = radius[i]

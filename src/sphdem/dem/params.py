@@ -1,5 +1,18 @@
-"""The constants the DEM drivers need, in a named tuple that Numba passes by value."""
+"""The constants the DEM drivers need, in a named tuple that Numba passes by value, and the
+bundles of the DEM's arrays that the loops take."""
 from collections import namedtuple
+
+#: per grain, what its contacts add up: the count of contacts and of those on the Coulomb limit
+ContactTallies = namedtuple("ContactTallies", ["contacts", "sliding"])
+#: the half contact list: partners, their tangential springs and whether a spring holds a value
+ContactRows = namedtuple("ContactRows", ["table", "counts", "shear", "active"])
+#: the plane walls: a point, the inward normal, the velocity and the box of each wall
+WallArrays = namedtuple("WallArrays", ["point", "normal", "velocity", "lo", "hi"])
+#: the wall springs of the grains near a wall: the row of each grain (-1: none), and per row and
+#: wall whether it is near, the spring and the contact's age
+WallRows = namedtuple("WallRows", ["row", "near", "shear", "age"])
+#: the bonds: per grain, its partners' ids (-1: none), rest lengths, intact flags, shear springs
+BondRows = namedtuple("BondRows", ["partner", "length", "intact", "shear"])
 
 DemParams = namedtuple("DemParams", [
     "normal_stiffness",  # K^n [N/m]

@@ -8,14 +8,14 @@ import time
 
 import numpy as np
 
+from ..backends import cpu as cpu_backend
 from ..state import FIXED_GRAIN, Grains
 from ..timers import PhaseTimers
-from .contacts import ContactList, slab_layout
-from .drivers import bond_forces, grain_contact_forces
-from .wall_contacts import WallContacts, wall_contact_forces
-from .integrator import first_half, second_half
 from .contact import linear_spring_dashpot
-from .params import DemParams
+from .contacts import ContactList, slab_layout
+from .integrator import first_half, second_half
+from .params import BondRows, ContactTallies, DemParams
+from .wall_contacts import WallContacts
 from .walls import PlaneWalls
 
 #: first width of the (half) contact table (it grows when a grain has more partners)
@@ -33,12 +33,13 @@ WALL_HISTORY = ("wall_shear", "wall_contact_age")
 class GrainSystem:
     def __init__(self, grains: Grains, params: DemParams, walls: PlaneWalls, dt: float,
                  skin: float, domain_lo=None, domain_hi=None, periodic=None,
-                 contact_law=linear_spring_dashpot):
+                 contact_law=linear_spring_dashpot, backend=cpu_backend):
         """contact_law: one of contact.CONTACT_LAWS (`dem.contact`); the loops are compiled
-        for it."""
+        for it. backend: the module of run.backend that runs the loops (backends/)."""
         self.grains = grains
         self.params = params
         self.contact_law = contact_law
+        self.backend = backend
         self.walls = walls
         self.dt = float(dt)
         self.skin = float(skin)
@@ -184,29 +185,25 @@ class GrainSystem:
     def compute_forces(self) -> None:
         g = self.grains
         prm = self.params
-        c = self.contacts
+        backend = self.backend
+        grains = g.arrays()
+        tallies = ContactTallies(self.contact_count, self.sliding_count)
         start = time.perf_counter()
-        grain_contact_forces(g.pos, g.vel, g.omega, g.radius, g.mass, g.inertia, g.kind,
-                             g.external_force, c, self.box, self.dt, prm, self.contact_law,
-                             g.force, g.torque,
-                             g.elastic_energy, self.contact_count, self.sliding_count)
+        backend.grain_contact_forces(grains, self.contacts, self.box, self.dt, prm,
+                                     self.contact_law, tallies)
         if self.bond_partner.shape[1]:
-            bond_forces(g.pos, g.vel, g.omega, g.radius, g.mass, g.kind, self.index_of_pid,
-                        self.bond_partner, self.bond_length, self.bond_intact, self.bond_shear,
-                        self.box, self.dt, prm, g.force, g.torque, g.elastic_energy,
-                        self.broken_tension)
+            backend.bond_forces(grains, BondRows(self.bond_partner, self.bond_length,
+                                                 self.bond_intact, self.bond_shear),
+                                self.index_of_pid, self.box, self.dt, prm, self.broken_tension)
         contacts_done = time.perf_counter()
         self.timers.add("grain contacts", contacts_done - start)
         w = self.walls
         if len(w):
             if not self.wall_contacts.fits(len(g), len(w)):  # changed since the marking
                 self.mark_wall_candidates()
-            wc = self.wall_contacts
-            wall_contact_forces(g.pos, g.vel, g.omega, g.radius, g.mass, g.inertia, g.kind,
-                                w.point, w.normal, w.velocity, w.lo, w.hi, wc.row, wc.near,
-                                wc.shear, wc.age, self.last_contact_duration, self.dt, prm,
-                                self.contact_law, g.force, g.torque, g.elastic_energy, self.contact_count,
-                                self.sliding_count)
+            backend.wall_contact_forces(grains, w.arrays(), self.wall_contacts.rows(),
+                                        self.last_contact_duration, self.dt, prm,
+                                        self.contact_law, tallies)
             self.timers.add("grain walls", time.perf_counter() - contacts_done)
         self.forces_current = True
 

@@ -21,6 +21,7 @@ from numba import njit, prange
 from ..state import FIXED_GRAIN
 from .contact import contact_point_velocity, contact_torque, rolling_resistance
 from ..geometry import inside_box, plane_projection
+from .params import WallRows
 
 #: the row of a grain near no wall
 NO_ROW = -1
@@ -116,15 +117,22 @@ def close_wall_contact(i, row, w, wall_shear, wall_contact_age, last_contact_dur
 
 
 @njit(cache=True, parallel=True)
-def wall_contact_forces(pos, vel, omega, radius, mass, inertia, kind, wall_point, wall_normal,
-                        wall_velocity, wall_lo, wall_hi, wall_row, near_wall, wall_shear,
-                        wall_contact_age, last_contact_duration, dt, prm, contact_law, force,
-                        torque, energy, contacts, sliding):
+def wall_contact_forces(grains, walls, wall_rows, last_contact_duration, dt, prm, contact_law,
+                        tallies):
     """Adds the contacts (by `contact_law`, R* = R_i) of every grain with the plane walls it
-    may touch (its row of
-    near_wall, from carry_wall_springs). A wall is the plane through wall_point with the unit
-    normal wall_normal (pointing into the grains' side), limited to the box [wall_lo, wall_hi]
-    (a gate, the rim of a pit), with its edges (finite_plane_contact)."""
+    may touch (its row of wall_rows.near, from carry_wall_springs). A wall is the plane through
+    its point with the unit normal (pointing into the grains' side), limited to the box
+    [lo, hi] (a gate, the rim of a pit), with its edges (finite_plane_contact). walls:
+    WallArrays; wall_rows: WallRows; tallies: ContactTallies."""
+    pos, vel, omega, radius, mass, inertia, kind = (grains.pos, grains.vel, grains.omega,
+                                                    grains.radius, grains.mass, grains.inertia,
+                                                    grains.kind)
+    force, torque, energy = grains.force, grains.torque, grains.elastic_energy
+    wall_point, wall_normal, wall_velocity = walls.point, walls.normal, walls.velocity
+    wall_lo, wall_hi = walls.lo, walls.hi
+    wall_row, near_wall = wall_rows.row, wall_rows.near
+    wall_shear, wall_contact_age = wall_rows.shear, wall_rows.age
+    contacts, sliding = tallies.contacts, tallies.sliding
     n_walls = wall_point.shape[0]
     for i in prange(pos.shape[0]):
         row = wall_row[i]
@@ -169,6 +177,9 @@ def wall_contact_forces(pos, vel, omega, radius, mass, inertia, kind, wall_point
 class WallContacts:
     """The wall springs of the grains near a wall (module docstring). `row` is per grain and is
     re-sorted with the grains; the rows themselves stay where they are."""
+
+    def rows(self) -> WallRows:
+        return WallRows(self.row, self.near, self.shear, self.age)
 
     def __init__(self, n_grains: int, n_walls: int):
         self.n_walls = n_walls

@@ -3,6 +3,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .params import WallArrays
+
 
 @dataclass
 class PlaneWalls:
@@ -23,6 +25,10 @@ class PlaneWalls:
         self.lo = self.lo_ref.copy()
         self.hi = self.hi_ref.copy()
         self.velocity = np.zeros_like(self.point_ref)
+
+    def arrays(self) -> WallArrays:
+        """The walls as one bundle for the loops (their current positions)."""
+        return WallArrays(self.point, self.normal, self.velocity, self.lo, self.hi)
 
     def add(self, name, point, normal, lo=None, hi=None, motion=None, solid=False):
         normal = np.asarray(normal, float)

@@ -19,8 +19,9 @@ from .rheology import (mixed_viscosity, mohr_coulomb_yield_stress, papanastasiou
 
 
 @njit(cache=True, parallel=True)
-def fluid_pressure(rho, kind, pressure, prm):
+def fluid_pressure(fluid, prm):
     """P_i from the Tait law (Eq. 18) for every fluid particle."""
+    rho, kind, pressure = fluid.rho, fluid.kind, fluid.pressure
     for i in prange(rho.shape[0]):
         if kind[i] == FLUID:
             pressure[i] = tait_pressure(rho[i], prm.rest_density, prm.stiffness_b, prm.eos_exponent,
@@ -28,12 +29,15 @@ def fluid_pressure(rho, kind, pressure, prm):
 
 
 @njit(cache=True, parallel=True)
-def wall_state(pos, vel, rho, pressure, kind, table, counts, box, wall_acc, prm, ghost_vel):
+def wall_state(fluid, pairs, box, wall_acc, prm):
     """Boundary particles (Adami et al. 2012): pressure extrapolated from the fluid with the
     hydrostatic correction (Eq. 27 there), density from the inverse Tait law, and the no-slip
     ghost velocity 2 v_w - <v_fluid> used by the viscous terms. The wall pressure is floored at
     the background pressure (no tension at walls). A boundary particle with no fluid
     in reach keeps P = 0, rho = rho0 and its own velocity."""
+    pos, vel, rho, pressure, kind = fluid.pos, fluid.vel, fluid.rho, fluid.pressure, fluid.kind
+    ghost_vel = fluid.ghost_vel
+    table, counts = pairs.table, pairs.counts
     h = prm.h
     for w in prange(pos.shape[0]):
         if kind[w] == FLUID:
@@ -77,11 +81,15 @@ def wall_state(pos, vel, rho, pressure, kind, table, counts, box, wall_acc, prm,
 
 
 @njit(cache=True, parallel=True)
-def strain_rate_and_viscosity(pos, vel, ghost_vel, rho, mass, pressure, sediment_fraction, kind,
-                              table, counts, box, prm, rhe, shear_rate, viscosity, stress):
+def strain_rate_and_viscosity(fluid, pairs, box, prm, rhe):
     """Strain rate (Eq. 13), shear rate (Eq. 14), effective viscosity (Eq. 15 with the yield
     stress of docs/paper_model.md 2), mixed viscosity (Eq. 16) and viscous stress tau = 2 mu e (Eq. 8), for
-    fluid and boundary particles (the boundary uses its ghost velocity)."""
+    fluid and boundary particles (the boundary uses its ghost velocity). Writes the fluid's
+    shear_rate, viscosity and stress."""
+    pos, vel, ghost_vel, rho, mass = fluid.pos, fluid.vel, fluid.ghost_vel, fluid.rho, fluid.mass
+    pressure, sediment_fraction, kind = fluid.pressure, fluid.sediment_fraction, fluid.kind
+    shear_rate, viscosity, stress = fluid.shear_rate, fluid.viscosity, fluid.stress
+    table, counts = pairs.table, pairs.counts
     h = prm.h
     for i in prange(pos.shape[0]):
         vi0 = vel[i, 0] if kind[i] == FLUID else ghost_vel[i, 0]
@@ -145,12 +153,15 @@ def strain_rate_and_viscosity(pos, vel, ghost_vel, rho, mass, pressure, sediment
 
 
 @njit(cache=True, parallel=True)
-def fluid_rates(pos, vel, ghost_vel, rho, mass, pressure, viscosity, stress, kind, table, counts,
-                box, prm, acc, drho, pressure_acc):
+def fluid_rates(fluid, pairs, box, prm):
     """d rho/dt (Eq. 4 plus density diffusion) and dv/dt (Eq. 5: pressure, artificial viscosity,
     laminar viscosity in the Morris or the stress-tensor form, gravity) of every fluid particle;
     pressure_acc keeps the pressure term alone, -grad P / rho as the water feels it (the
-    coupling's buoyancy)."""
+    coupling's buoyancy). Writes the fluid's acc, drho and pressure_acc."""
+    pos, vel, ghost_vel, rho, mass = fluid.pos, fluid.vel, fluid.ghost_vel, fluid.rho, fluid.mass
+    pressure, viscosity, stress, kind = fluid.pressure, fluid.viscosity, fluid.stress, fluid.kind
+    acc, drho, pressure_acc = fluid.acc, fluid.drho, fluid.pressure_acc
+    table, counts = pairs.table, pairs.counts
     h = prm.h
     c0 = prm.sound_speed
     for i in prange(pos.shape[0]):

@@ -1,0 +1,47 @@
+"""The CPU backend: Numba `prange` loops on the machine's threads, with their thread scratch,
+their chunked or serial scatters and the grains' two-colour half list.
+
+The interface (a second backend implements the same names with the same arguments). Bundles:
+`fluid` = state.FluidArrays, `grains` = state.GrainArrays, `pairs` = neighbors.Pairs; records:
+`prm` = sph/params.SphParams, `rheology` = sph/params.RheologyParams, `cprm` =
+coupling/params.CouplingParams, `dem` = dem/params.DemParams; `fields` =
+coupling/params.GrainFluidFields, `out` = coupling/params.GrainFluidForces.
+
+Fluid (step.py):
+- fluid_pressure(fluid, prm): P from the Tait law;
+- wall_state(fluid, pairs, box, wall_acc, prm): the boundary particles' pressure, density and
+  ghost velocity;
+- strain_rate_and_viscosity(fluid, pairs, box, prm, rheology): shear rate, viscosity, stress;
+- fluid_rates(fluid, pairs, box, prm): d rho/dt and dv/dt.
+
+Coupling (coupling/coupler.py; `active` the grains with fluid in reach, `pairs` their rows of
+the grain->fluid table):
+- fluid_velocity_laplacian(fluid, pairs, box, prm, laplacian);
+- grain_fluid_fields(active, grain_pos, fluid, laplacian, pairs, box, prm, cprm, fields,
+  scratch): u_bar, rho_bar, mu_bar, grad P and the rest at the grains;
+- grain_fluid_forces(active, grains, volume, fields, grain_sum, drag_law, cprm, out): drag,
+  buoyancy and the viscous term; returns the shortest drag relaxation time;
+- spread_reaction(active, grain_pos, force, volume, returns, fluid, pairs, box, prm, cprm,
+  fluid_acc): Newton's third law onto the fluid;
+- grain_volume_near_fluid(active, grain_pos, fluid_side_volume, mobilised, fluid, pairs, box,
+  prm, all_volume, mobilised_volume) and suspended_fraction_field(fluid, pairs, box, prm,
+  grain_volume, mobilised_volume, alpha): alpha_s of Eq. 17.
+
+Grains (dem/system.py):
+- grain_contact_forces(grains, contact_list, box, dt, dem, contact_law, tallies): body forces
+  and every grain-grain contact;
+- bond_forces(grains, bonds, index_of_pid, box, dt, dem, broken_tension);
+- wall_contact_forces(grains, walls, wall_rows, last_contact_duration, dt, dem, contact_law,
+  tallies).
+"""
+from ..coupling.drivers import (fluid_velocity_laplacian, grain_fluid_fields, grain_fluid_forces,
+                                grain_volume_near_fluid, spread_reaction,
+                                suspended_fraction_field)
+from ..dem.drivers import bond_forces, grain_contact_forces
+from ..dem.wall_contacts import wall_contact_forces
+from ..sph.drivers import fluid_pressure, fluid_rates, strain_rate_and_viscosity, wall_state
+
+__all__ = ["fluid_pressure", "fluid_rates", "strain_rate_and_viscosity", "wall_state",
+           "fluid_velocity_laplacian", "grain_fluid_fields", "grain_fluid_forces",
+           "spread_reaction", "grain_volume_near_fluid", "suspended_fraction_field",
+           "grain_contact_forces", "bond_forces", "wall_contact_forces"]

@@ -1,0 +1,25 @@
+"""The coupling's record and bundles, as Numba passes them: the constants and switches of
+[coupling] (built once from the case), the fields from the fluid at the grains, and the forces
+on the grains."""
+from collections import namedtuple
+
+#: [coupling] as the loops take it (coupler.coupling_params builds it from the section)
+CouplingParams = namedtuple("CouplingParams", [
+    "dim",
+    "buoyancy",  # 1: Eq. 33 on
+    "buoyancy_mode",  # laws.BUOYANCY_FIT / _WATER / _AUTO
+    "viscous_term",  # 1: Eq. 34 on
+    "porosity_floor",
+    "rest_density",  # rho0 of the water [kg/m^3]
+    "displaced_weight",  # 1: the water a grain displaces is taken off the water's weight
+    "fluid_side_scale",  # 1/t in 2D (per unit depth), 1 in 3D
+    "bed_shelter",  # 1: the bed's boundary particles count as water at rest in u_bar
+])
+
+#: the fields from the fluid at the grains with fluid in reach (row n is grain active[n])
+GrainFluidFields = namedtuple("GrainFluidFields", [
+    "fluid_sum", "u_bar", "rho_bar", "mu_bar", "grad_p", "laplacian_u", "pressure_acc",
+    "fluid_neighbours"])
+
+#: the fluid's forces on every grain, and the parts kept for the outputs
+GrainFluidForces = namedtuple("GrainFluidForces", ["porosity", "slip", "buoyancy", "force"])
