@@ -106,3 +106,13 @@ def test_the_grain_step_of_hertz_mindlin_is_a_share_of_the_rayleigh_step():
     rayleigh = math.pi * r * math.sqrt(case.grains.density / shear) / (
         0.1631 * dem.poisson_ratio + 0.8766)
     assert sim.grains.dt == pytest.approx(0.1 * rayleigh, rel=1e-12)
+
+
+def test_every_contact_law_has_its_passes():
+    """The CPU loops are compiled per law (dem/drivers.GRAIN_PASSES says why): a law added to
+    CONTACT_LAWS without its grain and wall passes fails here, not in a run."""
+    from sphdem.dem.drivers import GRAIN_PASSES
+    from sphdem.dem.wall_contacts import WALL_PASSES
+
+    for law in CONTACT_LAWS.values():
+        assert law in GRAIN_PASSES and law in WALL_PASSES

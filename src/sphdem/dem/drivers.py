@@ -12,8 +12,8 @@ from numba import njit, prange
 
 from ..neighbors import separation
 from ..state import FIXED_GRAIN
-from .contact import contact_point_velocity, contact_torque, normal_dashpot, \
-    rolling_resistance
+from .contact import (contact_point_velocity, contact_torque, hertz_mindlin,
+                      linear_spring_dashpot, normal_dashpot, rolling_resistance)
 from .laws import bond_breaks, effective_mass
 
 
@@ -82,7 +82,7 @@ def energy_shares(e_pair, fixed_i, fixed_j):
     return 0.5 * e_pair, 0.5 * e_pair
 
 
-@njit(cache=True, parallel=True)
+@njit(inline="always")
 def grain_contact_pass(colour, slab_grains, slab_start, grains, rows, box, dt, prm, contact_law,
                        tallies):
     """Adds every grain-grain contact of the slabs of one colour (slab = colour + 2q) to both
@@ -90,7 +90,9 @@ def grain_contact_pass(colour, slab_grains, slab_start, grains, rows, box, dt, p
     the next, so two slabs of one colour never write one grain), F by `contact_law` (one of
     contact.CONTACT_LAWS: the loop is compiled for it). active[i, k] marks the list
     entries whose spring holds a value: the springs of entries that do not touch are never
-    read (the list is mostly such entries). rows: ContactRows; tallies: ContactTallies."""
+    read (the list is mostly such entries). rows: ContactRows; tallies: ContactTallies.
+    Inlined into one parallel loop per contact law (GRAIN_PASSES), where the law is a constant
+    and is inlined too."""
     pos, vel, omega, radius, mass, inertia, kind = (grains.pos, grains.vel, grains.omega,
                                                     grains.radius, grains.mass, grains.inertia,
                                                     grains.kind)
@@ -187,16 +189,40 @@ def grain_contact_pass(colour, slab_grains, slab_start, grains, rows, box, dt, p
                 sliding[i] += slipping
 
 
+@njit(cache=True, parallel=True)
+def linear_contact_pass(colour, slab_grains, slab_start, grains, rows, box, dt, prm, tallies):
+    """grain_contact_pass compiled for the linear spring-dashpot."""
+    grain_contact_pass(colour, slab_grains, slab_start, grains, rows, box, dt, prm,
+                       linear_spring_dashpot, tallies)
+
+
+@njit(cache=True, parallel=True)
+def hertz_mindlin_contact_pass(colour, slab_grains, slab_start, grains, rows, box, dt, prm,
+                               tallies):
+    """grain_contact_pass compiled for Hertz-Mindlin."""
+    grain_contact_pass(colour, slab_grains, slab_start, grains, rows, box, dt, prm, hertz_mindlin,
+                       tallies)
+
+
+#: contact law -> the contact pass compiled for it. A law handed to a parallel loop as an
+#: argument is called, not inlined: the 2D 50k bed's forces took 10% longer that way (session
+#: 10, docs/performance.md), so each law gets its pass here (and its wall pass in
+#: wall_contacts.py); test_every_contact_law_has_its_passes holds the tables complete
+GRAIN_PASSES = {linear_spring_dashpot: linear_contact_pass,
+                hertz_mindlin: hertz_mindlin_contact_pass}
+
+
 def grain_contact_forces(grains, contact_list, box, dt, prm, contact_law, tallies):
     """Body forces plus every grain-grain contact of the half list: the slabs of colour 0, then
-    those of colour 1 (contacts.py). Overwrites the grains' force, torque and elastic energy and
-    the tallies (contacts, and those on the Coulomb limit); fixed grains get zero."""
+    those of colour 1 (contacts.py), by the pass of `contact_law`. Overwrites the grains' force,
+    torque and elastic energy and the tallies (contacts, and those on the Coulomb limit); fixed
+    grains get zero."""
     body_forces(grains, prm, tallies)
     c = contact_list
     rows = c.rows()
+    contact_pass = GRAIN_PASSES[contact_law]
     for colour in (0, 1):
-        grain_contact_pass(colour, c.slabs.grains, c.slabs.start, grains, rows, box, dt, prm,
-                           contact_law, tallies)
+        contact_pass(colour, c.slabs.grains, c.slabs.start, grains, rows, box, dt, prm, tallies)
 
 
 @njit(cache=True, parallel=True)

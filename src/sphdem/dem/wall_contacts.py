@@ -19,7 +19,8 @@ import numpy as np
 from numba import njit, prange
 
 from ..state import FIXED_GRAIN
-from .contact import contact_point_velocity, contact_torque, rolling_resistance
+from .contact import (contact_point_velocity, contact_torque, hertz_mindlin,
+                      linear_spring_dashpot, rolling_resistance)
 from ..geometry import inside_box, plane_projection
 from .params import WallRows
 
@@ -116,14 +117,15 @@ def close_wall_contact(i, row, w, wall_shear, wall_contact_age, last_contact_dur
     wall_shear[row, w, 2] = 0.0
 
 
-@njit(cache=True, parallel=True)
-def wall_contact_forces(grains, walls, wall_rows, last_contact_duration, dt, prm, contact_law,
-                        tallies):
+@njit(inline="always")
+def wall_contact_pass(grains, walls, wall_rows, last_contact_duration, dt, prm, contact_law,
+                      tallies):
     """Adds the contacts (by `contact_law`, R* = R_i) of every grain with the plane walls it
     may touch (its row of wall_rows.near, from carry_wall_springs). A wall is the plane through
     its point with the unit normal (pointing into the grains' side), limited to the box
     [lo, hi] (a gate, the rim of a pit), with its edges (finite_plane_contact). walls:
-    WallArrays; wall_rows: WallRows; tallies: ContactTallies."""
+    WallArrays; wall_rows: WallRows; tallies: ContactTallies. Inlined into one parallel loop
+    per contact law (WALL_PASSES; drivers.GRAIN_PASSES says why)."""
     pos, vel, omega, radius, mass, inertia, kind = (grains.pos, grains.vel, grains.omega,
                                                     grains.radius, grains.mass, grains.inertia,
                                                     grains.kind)
@@ -172,6 +174,30 @@ def wall_contact_forces(grains, walls, wall_rows, last_contact_duration, dt, prm
             torque[i, 1] += cty + rty
             torque[i, 2] += ctz + rtz
             energy[i] += e_pair
+
+
+@njit(cache=True, parallel=True)
+def linear_wall_pass(grains, walls, wall_rows, last_contact_duration, dt, prm, tallies):
+    """wall_contact_pass compiled for the linear spring-dashpot."""
+    wall_contact_pass(grains, walls, wall_rows, last_contact_duration, dt, prm,
+                      linear_spring_dashpot, tallies)
+
+
+@njit(cache=True, parallel=True)
+def hertz_mindlin_wall_pass(grains, walls, wall_rows, last_contact_duration, dt, prm, tallies):
+    """wall_contact_pass compiled for Hertz-Mindlin."""
+    wall_contact_pass(grains, walls, wall_rows, last_contact_duration, dt, prm, hertz_mindlin,
+                      tallies)
+
+
+#: contact law -> the wall pass compiled for it
+WALL_PASSES = {linear_spring_dashpot: linear_wall_pass, hertz_mindlin: hertz_mindlin_wall_pass}
+
+
+def wall_contact_forces(grains, walls, wall_rows, last_contact_duration, dt, prm, contact_law,
+                        tallies):
+    """Adds every grain's contacts with the walls by the wall pass of `contact_law`."""
+    WALL_PASSES[contact_law](grains, walls, wall_rows, last_contact_duration, dt, prm, tallies)
 
 
 class WallContacts:
