@@ -22,6 +22,9 @@ BED_WALL = 3  # boundary particle standing for the resting grains of a bed (docs
 FluidArrays = namedtuple("FluidArrays", [
     "pos", "vel", "ghost_vel", "rho", "mass", "kind", "pressure", "viscosity", "shear_rate",
     "stress", "sediment_fraction", "acc", "drho", "pressure_acc"])
+#: a saved time level of the fluid: level n of a two-stage step, or n - 1 of the Verlet scheme
+#: (SphParticles.saved_level(): pos_start, vel_prev, rho_prev)
+LevelArrays = namedtuple("LevelArrays", ["pos", "vel", "rho"])
 #: the grains' arrays; Grains.arrays()
 GrainArrays = namedtuple("GrainArrays", [
     "pos", "vel", "omega", "radius", "mass", "inertia", "kind", "force", "torque",
@@ -85,6 +88,10 @@ class SphParticles:
         return FluidArrays(self.pos, self.vel, self.ghost_vel, self.rho, self.mass, self.kind,
                            self.pressure, self.viscosity, self.shear_rate, self.stress,
                            self.sediment_fraction, self.acc, self.drho, self.pressure_acc)
+
+    def saved_level(self) -> LevelArrays:
+        """The saved time level (pos_start, vel_prev, rho_prev) as one bundle."""
+        return LevelArrays(self.pos_start, self.vel_prev, self.rho_prev)
 
     @classmethod
     def from_arrays(cls, pos, vel, rho, mass, kind, body=None):

@@ -16,7 +16,6 @@ bond forces -> half kick), followed by the grain checks (non-finite state, escap
 """
 import numpy as np
 
-from .sph.integrators import integrate_fluid, symplectic_correct, symplectic_predict
 from .timestep import fluid_extrema, fluid_step_limits
 
 #: every this many steps the Verlet scheme takes an Euler step (DualSPHysics' default, 40)
@@ -61,15 +60,15 @@ def _integrate_fluid(sim, dt: float) -> None:
     t + dt/2 (the coupling's reaction held fixed) and the corrector."""
     p = sim.particles
     timers = sim.timers
+    backend = sim.backend
     if sim.case.time.scheme == "verlet":
         with timers("integration"):
             euler = sim.step % VERLET_EULER_PERIOD == 0
-            integrate_fluid(p.pos, p.vel, p.rho, p.vel_prev, p.rho_prev, p.acc, p.drho, p.kind,
-                            dt, euler, sim.domain_lo, sim.box)
+            backend.integrate_fluid(p.arrays(), p.saved_level(), dt, euler, sim.domain_lo,
+                                    sim.box)
         return
-    start = (p.pos, p.vel, p.rho, p.pos_start, p.vel_prev, p.rho_prev)
     with timers("integration"):
-        symplectic_predict(*start, p.acc, p.drho, p.kind, dt, sim.domain_lo, sim.box)
+        backend.symplectic_predict(p.arrays(), p.saved_level(), dt, sim.domain_lo, sim.box)
     with timers("fluid rates"):
         evaluate_rates(sim, sim.time + 0.5 * dt)
     with timers("integration"):
@@ -77,7 +76,7 @@ def _integrate_fluid(sim, dt: float) -> None:
             p.acc += sim.coupling.fluid_acc  # the fluid forces stay fixed through the step
         if not np.isfinite(p.acc).all():
             sim.fail_non_finite()
-        symplectic_correct(*start, p.acc, p.drho, p.kind, dt, sim.domain_lo, sim.box)
+        backend.symplectic_correct(p.arrays(), p.saved_level(), dt, sim.domain_lo, sim.box)
 
 
 def advance(sim) -> float:

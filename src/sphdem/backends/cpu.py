@@ -12,7 +12,10 @@ Fluid (step.py):
 - wall_state(fluid, pairs, box, wall_acc, prm): the boundary particles' pressure, density and
   ghost velocity;
 - strain_rate_and_viscosity(fluid, pairs, box, prm, rheology): shear rate, viscosity, stress;
-- fluid_rates(fluid, pairs, box, prm): d rho/dt and dv/dt.
+- fluid_rates(fluid, pairs, box, prm): d rho/dt and dv/dt;
+- integrate_fluid(fluid, previous, dt, euler, lo, box): the Verlet update (`previous` =
+  state.LevelArrays, level n - 1); symplectic_predict(fluid, start, dt, lo, box) and
+  symplectic_correct(fluid, start, dt, lo, box) (`start`: level n).
 
 Coupling (coupling/coupler.py; `active` the grains with fluid in reach, `pairs` their rows of
 the grain->fluid table):
@@ -32,16 +35,22 @@ Grains (dem/system.py):
   and every grain-grain contact;
 - bond_forces(grains, bonds, index_of_pid, box, dt, dem, broken_tension);
 - wall_contact_forces(grains, walls, wall_rows, last_contact_duration, dt, dem, contact_law,
-  tallies).
+  tallies);
+- grain_first_half(grains, kick_dt, dt, dem, domain_lo, box): kick and drift, returns the
+  largest speed; grain_second_half(grains, dt, dem): the closing half-kick.
 """
 from ..coupling.drivers import (fluid_velocity_laplacian, grain_fluid_fields, grain_fluid_forces,
                                 grain_volume_near_fluid, spread_reaction,
                                 suspended_fraction_field)
 from ..dem.drivers import bond_forces, grain_contact_forces
+from ..dem.integrator import first_half as grain_first_half
+from ..dem.integrator import second_half as grain_second_half
 from ..dem.wall_contacts import wall_contact_forces
 from ..sph.drivers import fluid_pressure, fluid_rates, strain_rate_and_viscosity, wall_state
+from ..sph.integrators import integrate_fluid, symplectic_correct, symplectic_predict
 
 __all__ = ["fluid_pressure", "fluid_rates", "strain_rate_and_viscosity", "wall_state",
            "fluid_velocity_laplacian", "grain_fluid_fields", "grain_fluid_forces",
            "spread_reaction", "grain_volume_near_fluid", "suspended_fraction_field",
-           "grain_contact_forces", "bond_forces", "wall_contact_forces"]
+           "grain_contact_forces", "bond_forces", "wall_contact_forces", "integrate_fluid",
+           "symplectic_predict", "symplectic_correct", "grain_first_half", "grain_second_half"]

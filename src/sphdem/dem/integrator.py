@@ -29,11 +29,13 @@ def _kick(i, vel, omega, mass, inertia, force, torque, half_dt, prm):
 
 
 @njit(cache=True, parallel=True)
-def first_half(pos, vel, omega, mass, inertia, kind, force, torque, kick_dt, dt, prm, domain_lo,
-               box):
+def first_half(grains, kick_dt, dt, prm, domain_lo, box):
     """Kick by kick_dt (dt/2; or dt, which fuses the last step's second half-kick into this
     one) and drift by dt, wrapping around periodic axes (box > 0); returns the largest speed
-    (for the Verlet-list skin)."""
+    (for the Verlet-list skin). grains: state.GrainArrays."""
+    pos, vel, omega, mass, inertia, kind = (grains.pos, grains.vel, grains.omega, grains.mass,
+                                            grains.inertia, grains.kind)
+    force, torque = grains.force, grains.torque
     v_max = 0.0
     for i in prange(pos.shape[0]):
         if kind[i] == FIXED_GRAIN:
@@ -48,8 +50,11 @@ def first_half(pos, vel, omega, mass, inertia, kind, force, torque, kick_dt, dt,
 
 
 @njit(cache=True, parallel=True)
-def second_half(vel, omega, mass, inertia, kind, force, torque, dt, prm):
-    """Kick by dt/2 with the new forces."""
+def second_half(grains, dt, prm):
+    """Kick by dt/2 with the new forces. grains: state.GrainArrays."""
+    vel, omega, mass, inertia, kind = (grains.vel, grains.omega, grains.mass, grains.inertia,
+                                       grains.kind)
+    force, torque = grains.force, grains.torque
     for i in prange(vel.shape[0]):
         if kind[i] != FIXED_GRAIN:
             _kick(i, vel, omega, mass, inertia, force, torque, 0.5 * dt, prm)

@@ -13,7 +13,6 @@ from ..state import FIXED_GRAIN, Grains
 from ..timers import PhaseTimers
 from .contact import linear_spring_dashpot
 from .contacts import ContactList, slab_layout
-from .integrator import first_half, second_half
 from .params import BondRows, ContactTallies, DemParams
 from .wall_contacts import WallContacts
 from .walls import PlaneWalls
@@ -221,8 +220,8 @@ class GrainSystem:
         dt = self.dt
         kick = dt if fused else 0.5 * dt
         start = time.perf_counter()
-        self.max_speed = first_half(g.pos, g.vel, g.omega, g.mass, g.inertia, g.kind, g.force,
-                                    g.torque, kick, dt, self.params, self.domain_lo, self.box)
+        self.max_speed = self.backend.grain_first_half(g.arrays(), kick, dt, self.params,
+                                                       self.domain_lo, self.box)
         self.timers.add("grain integration", time.perf_counter() - start)
         self.time += dt
         self.substeps += 1
@@ -248,8 +247,7 @@ class GrainSystem:
             self._substep(fused=k > 0)
         g = self.grains
         start = time.perf_counter()
-        second_half(g.vel, g.omega, g.mass, g.inertia, g.kind, g.force, g.torque, self.dt,
-                    self.params)
+        self.backend.grain_second_half(g.arrays(), self.dt, self.params)
         self.timers.add("grain integration", time.perf_counter() - start)
 
     def substep(self) -> None:

@@ -17,12 +17,16 @@ def wrap_periodic(x, lo, length):
 
 
 @njit(cache=True, parallel=True)
-def integrate_fluid(pos, vel, rho, vel_prev, rho_prev, acc, drho, kind, dt, euler, lo, box):
+def integrate_fluid(fluid, previous, dt, euler, lo, box):
     """Verlet scheme (Verlet 1967, as in DualSPHysics):
     v^{n+1} = v^{n-1} + 2 dt a^n, rho^{n+1} = rho^{n-1} + 2 dt drho^n,
     x^{n+1} = x^n + dt v^n + dt^2/2 a^n; on `euler` steps v and rho take a plain Euler step
     from level n instead, which damps the odd-even mode of the two-level recurrence.
-    Periodic axes wrap into [lo, lo + L)."""
+    Periodic axes wrap into [lo, lo + L). previous: state.LevelArrays, level n - 1 (its pos is
+    not used)."""
+    pos, vel, rho, acc, drho, kind = (fluid.pos, fluid.vel, fluid.rho, fluid.acc, fluid.drho,
+                                      fluid.kind)
+    vel_prev, rho_prev = previous.vel, previous.rho
     for i in prange(pos.shape[0]):
         if kind[i] != FLUID:
             continue
@@ -44,10 +48,13 @@ def integrate_fluid(pos, vel, rho, vel_prev, rho_prev, acc, drho, kind, dt, eule
 
 
 @njit(cache=True, parallel=True)
-def symplectic_predict(pos, vel, rho, pos_start, vel_start, rho_start, acc, drho, kind, dt,
-                       lo, box):
+def symplectic_predict(fluid, start, dt, lo, box):
     """Symplectic position Verlet (Leimkuhler et al. 1996; DualSPHysics' Symplectic),
-    predictor: keep level n, then x, v, rho advance by dt/2 with the rates at n."""
+    predictor: keep level n in `start` (state.LevelArrays), then x, v, rho advance by dt/2 with
+    the rates at n."""
+    pos, vel, rho, acc, drho, kind = (fluid.pos, fluid.vel, fluid.rho, fluid.acc, fluid.drho,
+                                      fluid.kind)
+    pos_start, vel_start, rho_start = start.pos, start.vel, start.rho
     half = 0.5 * dt
     for i in prange(pos.shape[0]):
         if kind[i] != FLUID:
@@ -62,10 +69,12 @@ def symplectic_predict(pos, vel, rho, pos_start, vel_start, rho_start, acc, drho
 
 
 @njit(cache=True, parallel=True)
-def symplectic_correct(pos, vel, rho, pos_start, vel_start, rho_start, acc, drho, kind, dt,
-                       lo, box):
+def symplectic_correct(fluid, start, dt, lo, box):
     """Corrector with the rates at n+1/2: v^{n+1} = v^n + dt a, x^{n+1} = x^n + dt (v^n + v^{n+1})/2,
-    rho^{n+1} = rho^n + dt drho."""
+    rho^{n+1} = rho^n + dt drho; level n from `start` (state.LevelArrays)."""
+    pos, vel, rho, acc, drho, kind = (fluid.pos, fluid.vel, fluid.rho, fluid.acc, fluid.drho,
+                                      fluid.kind)
+    pos_start, vel_start, rho_start = start.pos, start.vel, start.rho
     for i in prange(pos.shape[0]):
         if kind[i] != FLUID:
             continue
