@@ -107,3 +107,20 @@ def test_settling_time_is_where_a_decaying_signal_enters_its_band():
     assert swinging is None or swinging > t[-1] - 0.2
     assert settling_time(t[:20], np.ones(20)) is None
     assert settling_time(t, np.ones_like(t)) == 0.0
+
+
+def test_eq38_error_norm_on_a_hand_computed_case():
+    """Eq. 38, eps_Y = sqrt(sum dY_i^2 / sum Y_i^2), by hand: measured Y = (-0.01, -0.02,
+    -0.01) at x = (0.1, 0.2, 0.3); the model's profile, sampled at x = 0, 0.2, 0.4 as (0,
+    -0.018, 0), interpolates to (-0.009, -0.018, -0.009) there, so dY = (0.001, 0.002, 0.001),
+    sum dY^2 = 6e-6, sum Y^2 = 6e-4 and eps_Y = sqrt(0.01) = 0.1 exactly."""
+    from sphdem.analysis.flume_gauges import relative_error_norm
+
+    x = [0.1, 0.2, 0.3]
+    measured = [-0.01, -0.02, -0.01]
+    assert relative_error_norm(x, measured, [0.0, 0.2, 0.4], [0.0, -0.018, 0.0]) == \
+        pytest.approx(0.1, rel=1e-12)
+    # the same profile as the measurement: no error; its mirror image (-Y): eps = 2
+    assert relative_error_norm(x, measured, x, measured) == 0.0
+    assert relative_error_norm(x, measured, x, [0.01, 0.02, 0.01]) == pytest.approx(2.0,
+                                                                                     rel=1e-12)
