@@ -118,6 +118,7 @@ def peak_bytes(root, advance, calls: int = 3) -> int:
 def output_seconds(sim) -> float:
     """The time to write one output of `sim` (its VTK files and a checkpoint), in a scratch
     directory."""
+    from ..provenance import code_commit
     from ..runner import write_state_vtk
 
     with tempfile.TemporaryDirectory() as scratch:
@@ -125,6 +126,7 @@ def output_seconds(sim) -> float:
         (out / "vtk").mkdir()
         sets = ["fluid", "boundary"] if sim.case.has_fluid else []
         sets += ["grains"] if sim.grains is not None else []
+        code_commit()  # asks git once per process (about 10 ms): not a cost of each output
         start = time.perf_counter()
         write_state_vtk(out, sim, "bench", {s: PvdSeries(out / f"{s}.pvd") for s in sets})
         write_checkpoint(out / "bench.h5", sim.state_arrays(), sim.state_scalars(), "")

@@ -152,24 +152,90 @@ def strain_rate_and_viscosity(fluid, pairs, box, prm, rhe):
         stress[i, 5] = 2.0 * mu * eyz
 
 
+@njit(cache=True, inline="always")
+def fluid_pair_rates(i, j, rx, ry, rz, r2, f, fluid, prm):
+    """The rates particle i takes from its neighbour j (fluid or boundary) at x_i - x_j = r,
+    |r|^2 = r2, with f = F_ij of the kernel gradient: (d rho/dt, the pressure acceleration,
+    the whole acceleration less gravity) by continuity (Eq. 4) with density diffusion, the
+    pressure term of Eq. 5, the artificial viscosity, and the laminar viscosity in the Morris or
+    the stress-tensor form (Eqs. 5, 7, 8). The pair body of fluid_rates, which a backend's loop
+    calls once per pair."""
+    vel, rho, mass, kind = fluid.vel, fluid.rho, fluid.mass, fluid.kind
+    h = prm.h
+    c0 = prm.sound_speed
+    rho_i = rho[i]
+    rho_j = rho[j]
+    m_j = mass[j]
+    vx = vel[i, 0] - vel[j, 0]
+    vy = vel[i, 1] - vel[j, 1]
+    vz = vel[i, 2] - vel[j, 2]
+    vdotr = vx * rx + vy * ry + vz * rz
+    dr = continuity_term(m_j, vdotr, f)
+    fluid_j = kind[j] == FLUID
+    if prm.diffusion_form != DIFFUSION_NONE and fluid_j:
+        jump = 0.0
+        if prm.diffusion_form == DIFFUSION_FOURTAKAS:
+            jump = hydrostatic_density_jump(prm.rest_density, prm.stiffness_b, prm.eos_exponent,
+                                            -(prm.gx * rx + prm.gy * ry + prm.gz * rz))
+        dr += density_diffusion_term(prm.delta, h, c0, rho_i, rho_j, jump, m_j / rho_j, f)
+    s = pressure_term(m_j, fluid.pressure[i], rho_i, fluid.pressure[j], rho_j, f)
+    px = s * rx
+    py = s * ry
+    pz = s * rz
+    if prm.artificial_alpha > 0.0:
+        s += artificial_viscosity_term(m_j, prm.artificial_alpha, h, c0, rho_i, rho_j, vdotr,
+                                       r2, f)
+    ax = s * rx
+    ay = s * ry
+    az = s * rz
+    if prm.viscous_operator == MORRIS:
+        mu_i = fluid.viscosity[i]
+        if fluid_j:
+            mu_j = fluid.viscosity[j]
+            wx = vx
+            wy = vy
+            wz = vz
+        else:
+            mu_j = mu_i
+            wx = vel[i, 0] - fluid.ghost_vel[j, 0]
+            wy = vel[i, 1] - fluid.ghost_vel[j, 1]
+            wz = vel[i, 2] - fluid.ghost_vel[j, 2]
+        lv = laminar_viscosity_morris(m_j, mu_i, mu_j, rho_i, rho_j, r2, h, f)
+        ax += lv * wx
+        ay += lv * wy
+        az += lv * wz
+    elif prm.viscous_operator == STRESS:
+        # Eq. 5 with sigma = -P I + tau (Eq. 7): m_j (tau_i/rho_i^2 + tau_j/rho_j^2) . grad W
+        stress = fluid.stress
+        ci = 1.0 / (rho_i * rho_i)
+        cj = 1.0 / (rho_j * rho_j)
+        sxx = stress[i, 0] * ci + stress[j, 0] * cj
+        syy = stress[i, 1] * ci + stress[j, 1] * cj
+        szz = stress[i, 2] * ci + stress[j, 2] * cj
+        sxy = stress[i, 3] * ci + stress[j, 3] * cj
+        sxz = stress[i, 4] * ci + stress[j, 4] * cj
+        syz = stress[i, 5] * ci + stress[j, 5] * cj
+        mf = m_j * f
+        ax += mf * (sxx * rx + sxy * ry + sxz * rz)
+        ay += mf * (sxy * rx + syy * ry + syz * rz)
+        az += mf * (sxz * rx + syz * ry + szz * rz)
+    return dr, px, py, pz, ax, ay, az
+
+
 @njit(cache=True, parallel=True)
 def fluid_rates(fluid, pairs, box, prm):
     """d rho/dt (Eq. 4 plus density diffusion) and dv/dt (Eq. 5: pressure, artificial viscosity,
     laminar viscosity in the Morris or the stress-tensor form, gravity) of every fluid particle;
     pressure_acc keeps the pressure term alone, -grad P / rho as the water feels it (the
-    coupling's buoyancy). Writes the fluid's acc, drho and pressure_acc."""
-    pos, vel, ghost_vel, rho, mass = fluid.pos, fluid.vel, fluid.ghost_vel, fluid.rho, fluid.mass
-    pressure, viscosity, stress, kind = fluid.pressure, fluid.viscosity, fluid.stress, fluid.kind
+    coupling's buoyancy). Writes the fluid's acc, drho and pressure_acc. The loop: each pair's
+    terms are fluid_pair_rates."""
+    pos, kind = fluid.pos, fluid.kind
     acc, drho, pressure_acc = fluid.acc, fluid.drho, fluid.pressure_acc
     table, counts = pairs.table, pairs.counts
     h = prm.h
-    c0 = prm.sound_speed
     for i in prange(pos.shape[0]):
         if kind[i] != FLUID:
             continue
-        rho_i = rho[i]
-        p_i = pressure[i]
-        mu_i = viscosity[i]
         ax = prm.gx
         ay = prm.gy
         az = prm.gz
@@ -179,64 +245,18 @@ def fluid_rates(fluid, pairs, box, prm):
             j = table[i, k]
             rx, ry, rz = separation(pos, i, pos, j, box)
             r2 = rx * rx + ry * ry + rz * rz
-            q = np.sqrt(r2) / h
-            f = kernel_gradient_factor(prm.kernel_id, q, prm.alpha_d, h)
+            f = kernel_gradient_factor(prm.kernel_id, np.sqrt(r2) / h, prm.alpha_d, h)
             if f == 0.0:
                 continue
-            rho_j = rho[j]
-            m_j = mass[j]
-            vx = vel[i, 0] - vel[j, 0]
-            vy = vel[i, 1] - vel[j, 1]
-            vz = vel[i, 2] - vel[j, 2]
-            vdotr = vx * rx + vy * ry + vz * rz
-            dr += continuity_term(m_j, vdotr, f)
-            fluid_j = kind[j] == FLUID
-            if prm.diffusion_form != DIFFUSION_NONE and fluid_j:
-                jump = 0.0
-                if prm.diffusion_form == DIFFUSION_FOURTAKAS:
-                    jump = hydrostatic_density_jump(prm.rest_density, prm.stiffness_b,
-                                                    prm.eos_exponent,
-                                                    -(prm.gx * rx + prm.gy * ry + prm.gz * rz))
-                dr += density_diffusion_term(prm.delta, h, c0, rho_i, rho_j, jump, m_j / rho_j, f)
-            s = pressure_term(m_j, p_i, rho_i, pressure[j], rho_j, f)
-            px += s * rx
-            py += s * ry
-            pz += s * rz
-            if prm.artificial_alpha > 0.0:
-                s += artificial_viscosity_term(m_j, prm.artificial_alpha, h, c0, rho_i, rho_j,
-                                               vdotr, r2, f)
-            ax += s * rx
-            ay += s * ry
-            az += s * rz
-            if prm.viscous_operator == MORRIS:
-                if fluid_j:
-                    mu_j = viscosity[j]
-                    wx = vx
-                    wy = vy
-                    wz = vz
-                else:
-                    mu_j = mu_i
-                    wx = vel[i, 0] - ghost_vel[j, 0]
-                    wy = vel[i, 1] - ghost_vel[j, 1]
-                    wz = vel[i, 2] - ghost_vel[j, 2]
-                lv = laminar_viscosity_morris(m_j, mu_i, mu_j, rho_i, rho_j, r2, h, f)
-                ax += lv * wx
-                ay += lv * wy
-                az += lv * wz
-            elif prm.viscous_operator == STRESS:
-                # Eq. 5 with sigma = -P I + tau (Eq. 7): m_j (tau_i/rho_i^2 + tau_j/rho_j^2) . grad W
-                ci = 1.0 / (rho_i * rho_i)
-                cj = 1.0 / (rho_j * rho_j)
-                sxx = stress[i, 0] * ci + stress[j, 0] * cj
-                syy = stress[i, 1] * ci + stress[j, 1] * cj
-                szz = stress[i, 2] * ci + stress[j, 2] * cj
-                sxy = stress[i, 3] * ci + stress[j, 3] * cj
-                sxz = stress[i, 4] * ci + stress[j, 4] * cj
-                syz = stress[i, 5] * ci + stress[j, 5] * cj
-                mf = m_j * f
-                ax += mf * (sxx * rx + sxy * ry + sxz * rz)
-                ay += mf * (sxy * rx + syy * ry + syz * rz)
-                az += mf * (sxz * rx + syz * ry + szz * rz)
+            d_rho, d_px, d_py, d_pz, d_ax, d_ay, d_az = fluid_pair_rates(i, j, rx, ry, rz, r2,
+                                                                         f, fluid, prm)
+            dr += d_rho
+            px += d_px
+            py += d_py
+            pz += d_pz
+            ax += d_ax
+            ay += d_ay
+            az += d_az
         acc[i, 0] = ax
         acc[i, 1] = ay
         acc[i, 2] = az
