@@ -12,11 +12,9 @@ import re
 import signal
 from collections import Counter
 
-import pytest
-
 import sphdem
 from sphdem.case.schema import CaseError, read_toml
-from sphdem.runner import RunDirectoryError, Runner
+from sphdem.runner import Runner
 from sphdem.step import InstabilityError
 
 FUZZ_SEED = 20261213

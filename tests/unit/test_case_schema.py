@@ -74,7 +74,7 @@ def test_a_misspelt_key_gets_did_you_mean_and_the_keys_command(override, suggest
     text = str(err.value)
     assert f"did you mean {suggested}" in text, text
     section = override[0].split(".")[0]
-    assert (f"`sphdem keys {section}`" in text) or (f"`sphdem keys`" in text), text
+    assert (f"`sphdem keys {section}`" in text) or ("`sphdem keys`" in text), text
 
 
 def test_a_key_unlike_any_other_gets_no_suggestion():

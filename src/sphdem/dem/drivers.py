@@ -7,7 +7,6 @@ wall_contacts.py.
 """
 import math
 
-import numpy as np
 from numba import njit, prange
 
 from ..neighbors import separation
