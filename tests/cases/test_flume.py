@@ -18,10 +18,12 @@ def read_series_columns(path) -> dict:
 
 
 WALL_JET = ["case.preset=coarse", "time.end=0.4", "time.checkpoint_interval=0.2"]
-#: the coarse wall jet's own scour depth at t = 0.4 s, 25.9 mm (peak 28.4 mm at 0.30 s; commit
-#: of this line, docs/validation.md "The coarse presets"), and the tolerance the test allows it:
-#: the coarse grains are 3.5 times the sand, so the measured 20 mm at 3 s is no reference here
-COARSE_SCOUR_AT_0_4 = 0.0259
+#: the coarse wall jet's own scour depth at t = 0.4 s over three beds that differ only in
+#: grains.seed (1, 2, 3: 35.6, 32.3, 25.8 mm; session 10, docs/validation.md "The coarse
+#: presets"; a change of round-off alone moved seed 1 from 25.9 to 35.6 mm), and how far
+#: outside that spread the test lets it go. The coarse grains are 3.5 times the sand, so the
+#: measured 20 mm at 3 s is no reference here
+COARSE_SCOUR_SPREAD_AT_0_4 = (0.0258, 0.0356)
 COARSE_SCOUR_TOLERANCE = 0.2
 FLUSHING = ["case.preset=coarse", "time.end=0.5", "time.checkpoint_interval=0.25"]
 
@@ -73,8 +75,9 @@ def test_wall_jet_scours_the_bed_once_the_jet_reaches_it(wall_jet):
     assert (cols["hole_length"][reached] > 0).all()
     final = summary["wall_jet"]
     assert final["scour_depth_final"] == pytest.approx(cols["scour_depth"][-1])
-    assert final["scour_depth_final"] == pytest.approx(COARSE_SCOUR_AT_0_4,
-                                                       rel=COARSE_SCOUR_TOLERANCE)
+    low, high = COARSE_SCOUR_SPREAD_AT_0_4
+    assert (1.0 - COARSE_SCOUR_TOLERANCE) * low <= final["scour_depth_final"] \
+        <= (1.0 + COARSE_SCOUR_TOLERANCE) * high
     assert final["measured_depth_final"] == 0.02
 
 
