@@ -8,11 +8,9 @@ tree on PYTHONPATH; run two trees alternately in one window:
 
 Prints the median and the minimum of 7 blocks of 20 calls [ms per call]."""
 import sys
-import time
-
-import numpy as np
 
 import sphdem
+from ab_timing import report_calls  # benchmarks/ is the script's folder
 
 #: (tank width, bed height, water depth) [m]: the small bed, and one 7x larger (argv[2] = big)
 SIZES = {"small": (0.03, 0.01, 0.03), "big": (0.1, 0.02, 0.05)}
@@ -26,14 +24,8 @@ def main(label: str, size: str) -> None:
         f"geometry.water_depth={water}", "sph.dx=0.0025", "output.progress=false"]))
     for _ in range(5):
         sim.advance()  # compile, first lists
-    times = []
-    for _ in range(BLOCKS):
-        start = time.perf_counter()
-        for _ in range(CALLS):
-            sim.coupling.update()
-        times.append((time.perf_counter() - start) / CALLS * 1e3)
-    print(f"{label} coupling.update ms: median {np.median(times):.3f}  min {min(times):.3f}  "
-          f"({len(sim.grains.grains)} grains, {sim.n_fluid} fluid particles)")
+    report_calls(label, "coupling.update", sim.coupling.update, BLOCKS, CALLS,
+                 extra=f"  ({len(sim.grains.grains)} grains, {sim.n_fluid} fluid particles)")
 
 
 if __name__ == "__main__":

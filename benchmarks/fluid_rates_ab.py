@@ -8,9 +8,6 @@ PYTHONPATH; run two trees alternately in one window:
 
 Prints the median and the minimum of 7 blocks of 20 calls [ms per call]."""
 import sys
-import time
-
-import numpy as np
 
 import sphdem
 from sphdem.step import evaluate_rates
@@ -19,6 +16,7 @@ try:
     from sphdem.app.bench import _dam_break_2d
 except ImportError:  # trees before session 10
     from sphdem.bench import _dam_break_2d
+from ab_timing import report_calls  # benchmarks/ is the script's folder
 
 BLOCKS, CALLS = 7, 20
 
@@ -27,13 +25,7 @@ def main(label: str) -> None:
     sim = sphdem.Simulation(sphdem.load_case("dam-break", _dam_break_2d(0.00894)
                                              + ["output.progress=false"]))
     sim.advance()  # compile, first lists
-    times = []
-    for _ in range(BLOCKS):
-        start = time.perf_counter()
-        for _ in range(CALLS):
-            evaluate_rates(sim, sim.time)
-        times.append((time.perf_counter() - start) / CALLS * 1e3)
-    print(f"{label} evaluate_rates ms: median {np.median(times):.3f}  min {min(times):.3f}")
+    report_calls(label, "evaluate_rates", lambda: evaluate_rates(sim, sim.time), BLOCKS, CALLS)
 
 
 if __name__ == "__main__":

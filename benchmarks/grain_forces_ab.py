@@ -7,9 +7,6 @@
 
 Prints the median and the minimum of 7 blocks of 100 calls [ms per call]."""
 import sys
-import time
-
-import numpy as np
 
 try:
     from sphdem.app.bench_dem import tiled_bed
@@ -17,6 +14,7 @@ except ImportError:  # trees before session 10
     from sphdem.bench_dem import tiled_bed
 from sphdem.case.grain_builders import grain_system
 from sphdem.state import Grains
+from ab_timing import report_calls  # benchmarks/ is the script's folder
 
 BLOCKS, CALLS = 7, 100
 
@@ -26,13 +24,7 @@ def main(label: str) -> None:
     system = grain_system(case, Grains.from_persistent(state), walls, lo, hi, periodic=periodic)
     system.restore(state, {})
     system.run(20)  # compile, first list
-    times = []
-    for _ in range(BLOCKS):
-        start = time.perf_counter()
-        for _ in range(CALLS):
-            system.compute_forces()
-        times.append((time.perf_counter() - start) / CALLS * 1e3)
-    print(f"{label} compute_forces ms: median {np.median(times):.3f}  min {min(times):.3f}")
+    report_calls(label, "compute_forces", system.compute_forces, BLOCKS, CALLS)
 
 
 if __name__ == "__main__":

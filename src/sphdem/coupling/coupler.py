@@ -195,16 +195,20 @@ class Coupling:
         g = system.grains
         prm = sim.sph_params
         backend = self.backend
+        # the bundles of this update, taken once (no array is replaced until it ends)
         fluid = p.arrays()
+        fluid_pairs = sim.nbr.pairs()
+        grain_pairs = self.table.pairs()
+        fields = self.fields()
         if self.section.viscous_term:
             if self.fluid_laplacian.shape != p.vel.shape:
                 self.fluid_laplacian = np.zeros_like(p.vel)
-            backend.fluid_velocity_laplacian(fluid, sim.nbr.pairs(), sim.box, prm,
+            backend.fluid_velocity_laplacian(fluid, fluid_pairs, sim.box, prm,
                                              self.fluid_laplacian)
         elif len(self.fluid_laplacian) != len(p):
             self.fluid_laplacian = np.zeros_like(p.vel)  # stays zero: the term is off
         backend.grain_fluid_fields(self.active, g.pos, fluid, self.fluid_laplacian,
-                                   self.table.pairs(), sim.box, prm, self.params, self.fields(),
+                                   grain_pairs, sim.box, prm, self.params, fields,
                                    self.fit_scratch)
         self.exposed = np.zeros(len(g), dtype=bool)
         self.exposed[self.active] = self.fluid_neighbours > 0
@@ -212,20 +216,20 @@ class Coupling:
         if self._porosity_stale():
             self._grain_sums(volume_fs)
         self.drag_relaxation = backend.grain_fluid_forces(
-            self.active, g.arrays(), self.volume, self.fields(), self.grain_sum,
+            self.active, g.arrays(), self.volume, fields, self.grain_sum,
             self.drag_exchange, self.params, self.forces())
         self.update_mobilised()
         returns = self.returns_to_fluid()
         if len(self.fluid_acc) != len(p):
             self.fluid_acc = np.zeros((len(p), 3))
         backend.spread_reaction(self.active, g.pos, self.force, self.volume, returns, fluid,
-                                self.table.pairs(), sim.box, prm, self.params, self.fluid_acc)
+                                grain_pairs, sim.box, prm, self.params, self.fluid_acc)
         if system.forces_current:
             # the forces of the current state hold the old fluid force: swap it for the new one
             # rather than recompute them (that would advance the tangential springs twice)
             g.force += self.force - g.external_force
         g.external_force[:] = self.force
-        self._suspended_fraction(volume_fs)
+        self._suspended_fraction(volume_fs, fluid, fluid_pairs, grain_pairs)
 
     def _porosity_stale(self) -> bool:
         """The grain sums of the porosity are kept until the lists are rebuilt or a grain may
@@ -271,17 +275,16 @@ class Coupling:
         returns[self.active] = in_water
         return returns
 
-    def _suspended_fraction(self, volume_fs) -> None:
+    def _suspended_fraction(self, volume_fs, fluid, fluid_pairs, grain_pairs) -> None:
         sim = self.sim
-        p = sim.particles
-        grains_all = np.zeros(len(p))
-        grains_mobilised = np.zeros(len(p))
-        fluid = p.arrays()
+        grains_all = np.zeros(len(fluid.pos))
+        grains_mobilised = np.zeros(len(fluid.pos))
         self.backend.grain_volume_near_fluid(self.active, sim.grains.grains.pos, volume_fs,
-                                             self.mobilised, fluid, self.table.pairs(), sim.box,
+                                             self.mobilised, fluid, grain_pairs, sim.box,
                                              sim.sph_params, grains_all, grains_mobilised)
-        self.backend.suspended_fraction_field(fluid, sim.nbr.pairs(), sim.box, sim.sph_params,
-                                              grains_all, grains_mobilised, p.sediment_fraction)
+        self.backend.suspended_fraction_field(fluid, fluid_pairs, sim.box, sim.sph_params,
+                                              grains_all, grains_mobilised,
+                                              fluid.sediment_fraction)
 
     def step_limit(self) -> float:
         """The fluid step holds the drag fixed: at most drag_step_factor x rho / zeta."""
