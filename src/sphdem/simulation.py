@@ -11,8 +11,8 @@ from .neighbors import NeighborTable, cell_sort
 from .sph.eos import tait_stiffness
 from .sph.kernels import KERNEL_IDS, SUPPORT, kernel_normalisation
 from .sph.wall_guard import keep_fluid_out_of_walls
-from .sph.params import (DIFFUSION_FORMS, STRESS, VISCOUS_OPERATORS, YIELD_MODELS, RheologyParams,
-                         SphParams)
+from .sph.params import (DIFFUSION_FORMS, PRESSURE_DENSITY_PRODUCT, PRESSURE_DENSITY_SQUARED,
+                         STRESS, VISCOUS_OPERATORS, YIELD_MODELS, RheologyParams, SphParams)
 from .state import FLUID
 from .step import InstabilityError, advance
 from .timers import PhaseTimers
@@ -73,12 +73,16 @@ class Simulation:
         self.on_failure = None  # set by the runner: saves the last good state
         self.fault = None  # test hook: (step, callable) injected after the rates
         self.coupling = self._coupling() if case.is_coupled else None
+        if self.coupling is not None:
+            self.coupling.prepare_water()  # the averaged model's water takes its fraction
+            self.initial_fluid_mass = float(self.particles.mass[self.particles.fluid].sum())
 
     # ---- parameters ---------------------------------------------------------------------
     def _sph_params(self) -> SphParams:
         c = self.case
         kernel_id = KERNEL_IDS[c.sph.kernel]
         g = self.gravity
+        averaged = c.is_coupled and c.coupling.model == "averaged"
         return SphParams(
             kernel_id=kernel_id, h=self.h, alpha_d=kernel_normalisation(kernel_id, self.h, self.dim),
             rest_density=c.fluid.rest_density,
@@ -88,7 +92,8 @@ class Simulation:
             diffusion_form=DIFFUSION_FORMS[c.sph.density_diffusion], delta=c.sph.delta,
             artificial_alpha=c.sph.artificial_viscosity,
             viscous_operator=VISCOUS_OPERATORS[c.sph.viscous_operator],
-            gx=float(g[0]), gy=float(g[1]), gz=float(g[2]))
+            gx=float(g[0]), gy=float(g[1]), gz=float(g[2]),
+            pressure_form=PRESSURE_DENSITY_PRODUCT if averaged else PRESSURE_DENSITY_SQUARED)
 
     def _rheology_params(self) -> RheologyParams:
         r = self.case.rheology
@@ -100,7 +105,7 @@ class Simulation:
 
     def _coupling(self):
         from .coupling.bed import BedLattice
-        from .coupling.coupler import Coupling
+        from .coupling.models import coupling_model
 
         info = self.grain_scene.info
         lattice = None
@@ -113,7 +118,7 @@ class Simulation:
                                  floor_z=info.get("bed_floor", 0.0),
                                  tolerance=self.case.grains.diameter, dim=self.dim,
                                  x_range=tuple(x_range))
-        return Coupling(self, self.case.coupling, lattice)
+        return coupling_model(self.case.coupling.model)(self, self.case.coupling, lattice)
 
     # ---- neighbours ---------------------------------------------------------------------
     def neighbours_stale(self) -> bool:

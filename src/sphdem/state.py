@@ -21,7 +21,7 @@ BED_WALL = 3  # boundary particle standing for the resting grains of a bed (docs
 #: the SPH particles' arrays (fluid and boundary; `kind` tells them apart); SphParticles.arrays()
 FluidArrays = namedtuple("FluidArrays", [
     "pos", "vel", "ghost_vel", "rho", "mass", "kind", "pressure", "viscosity", "shear_rate",
-    "stress", "sediment_fraction", "acc", "drho", "pressure_acc"])
+    "stress", "sediment_fraction", "acc", "drho", "pressure_acc", "porosity"])
 #: a saved time level of the fluid: level n of a two-stage step, or n - 1 of the Verlet scheme
 #: (SphParticles.saved_level(): pos_start, vel_prev, rho_prev)
 LevelArrays = namedtuple("LevelArrays", ["pos", "vel", "rho"])
@@ -76,6 +76,10 @@ class SphParticles:
     shear_rate: np.ndarray = field(default=None)
     stress: np.ndarray = field(default=None)  # xx, yy, zz, xy, xz, yz
     pos_start: np.ndarray = field(default=None)  # level n inside a two-stage step
+    # the fluid volume fraction eps at the particle: 1 unless the averaged coupling sets it
+    # before each rates evaluation (then `rho` of a fluid particle is its superficial density
+    # eps rho, docs/model.md)
+    porosity: np.ndarray = field(default=None)
 
     PERSISTENT = ("pos", "vel", "rho", "mass", "kind", "pid", "pos_ref", "sediment_fraction",
                   "vel_prev", "rho_prev", "body")
@@ -87,7 +91,8 @@ class SphParticles:
         """The arrays as one bundle for the loops (taken anew after the set changes size)."""
         return FluidArrays(self.pos, self.vel, self.ghost_vel, self.rho, self.mass, self.kind,
                            self.pressure, self.viscosity, self.shear_rate, self.stress,
-                           self.sediment_fraction, self.acc, self.drho, self.pressure_acc)
+                           self.sediment_fraction, self.acc, self.drho, self.pressure_acc,
+                           self.porosity)
 
     def saved_level(self) -> LevelArrays:
         """The saved time level (pos_start, vel_prev, rho_prev) as one bundle."""
@@ -120,6 +125,7 @@ class SphParticles:
         self.shear_rate = np.zeros(n)
         self.stress = np.zeros((n, 6))
         self.pos_start = np.zeros((n, 3))
+        self.porosity = np.ones(n)
 
     def __len__(self):
         return len(self.pos)

@@ -3,8 +3,9 @@
     neighbours (when the Verlet skin is used up) -> rates at t_n -> time step -> integration
     (symplectic: predictor -> rates at t_n + dt/2 -> corrector) -> outflow and escape checks
 
-where "rates" is: boundary motion -> equation of state -> boundary extrapolation
--> strain rate and viscosity -> continuity and momentum.
+where "rates" is: boundary motion -> the fluid's volume fraction (averaged coupling)
+-> equation of state -> boundary extrapolation -> strain rate and viscosity -> continuity and
+momentum.
 
 A coupled case (coupling/) adds, after the rates at t_n: fields and fluid forces at the grains
 -> their reaction on the fluid (held fixed through the fluid step) -> alpha_s; and after the fluid
@@ -29,6 +30,8 @@ class InstabilityError(RuntimeError):
 def evaluate_rates(sim, t: float) -> None:
     """d rho/dt and dv/dt of the fluid at time t, for the current positions."""
     sim.move_boundaries(t)
+    if sim.coupling is not None:
+        sim.coupling.update_fluid_porosity()  # eps at the current positions (averaged model)
     backend = sim.backend
     fluid = sim.particles.arrays()
     pairs = sim.nbr.pairs()

@@ -26,7 +26,8 @@ def diagnostics(sim) -> dict:
 
 def probe_pressure(sim, point) -> float:
     p = sim.particles
-    return float(shepard_probe(np.asarray(point, float), p.pos, p.rho, p.pressure, p.kind,
+    intrinsic = p.rho / p.porosity  # the hydrostatic share takes the water's own density
+    return float(shepard_probe(np.asarray(point, float), p.pos, intrinsic, p.pressure, p.kind,
                                sim.box, sim.sph_params))
 
 

@@ -26,6 +26,8 @@ the grain->fluid table):
   buoyancy and the viscous term; returns the shortest drag relaxation time;
 - spread_reaction(active, grain_pos, force, volume, returns, fluid, pairs, box, prm, cprm,
   fluid_acc): Newton's third law onto the fluid;
+- fluid_porosity(active, grain_pos, fluid_side_volume, fluid, grain_pairs, fluid_pairs, box,
+  prm, cprm): eps at every SPH particle (the averaged model);
 - grain_volume_near_fluid(active, grain_pos, fluid_side_volume, mobilised, fluid, pairs, box,
   prm, all_volume, mobilised_volume) and suspended_fraction_field(fluid, pairs, box, prm,
   grain_volume, mobilised_volume, alpha): alpha_s of Eq. 17.
@@ -39,8 +41,8 @@ Grains (dem/system.py):
 - grain_first_half(grains, kick_dt, dt, dem, domain_lo, box): kick and drift, returns the
   largest speed; grain_second_half(grains, dt, dem): the closing half-kick.
 """
-from ..coupling.drivers import (fluid_velocity_laplacian, grain_fluid_fields, grain_fluid_forces,
-                                grain_volume_near_fluid, spread_reaction,
+from ..coupling.drivers import (fluid_porosity, fluid_velocity_laplacian, grain_fluid_fields,
+                                grain_fluid_forces, grain_volume_near_fluid, spread_reaction,
                                 suspended_fraction_field)
 from ..dem.drivers import bond_forces, grain_contact_forces
 from ..dem.integrator import first_half as grain_first_half
@@ -50,7 +52,7 @@ from ..sph.drivers import fluid_pressure, fluid_rates, strain_rate_and_viscosity
 from ..sph.integrators import integrate_fluid, symplectic_correct, symplectic_predict
 
 __all__ = ["fluid_pressure", "fluid_rates", "strain_rate_and_viscosity", "wall_state",
-           "fluid_velocity_laplacian", "grain_fluid_fields", "grain_fluid_forces",
+           "fluid_porosity", "fluid_velocity_laplacian", "grain_fluid_fields", "grain_fluid_forces",
            "spread_reaction", "grain_volume_near_fluid", "suspended_fraction_field",
            "grain_contact_forces", "bond_forces", "wall_contact_forces", "integrate_fluid",
            "symplectic_predict", "symplectic_correct", "grain_first_half", "grain_second_half"]

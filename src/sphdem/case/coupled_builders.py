@@ -3,8 +3,9 @@ import numpy as np
 
 from ..dem.packing import draw_radii
 from ..dem.walls import PlaneWalls
-from ..state import Grains
-from .builders import closed_periodic_box, tank_scene
+from ..state import FLUID, Grains, SphParticles
+from .builders import closed_periodic_box, hydrostatic_fluid, tank_scene
+from .lattice import fill_box
 from .coupled_schema import HinderedSettlingGeometry, SettlingGrainGeometry, StillWaterBedGeometry
 from .grain_builders import (GrainScene, bed_info, box_walls, deposit_bed, grain_system,
                              restored_system)
@@ -86,11 +87,31 @@ def hindered_grains(case) -> GrainScene:
     return GrainScene(system, {"n_grains": wanted, "volume_fraction": g.volume_fraction})
 
 
+def saturated_bed(case) -> bool:
+    """The bed's pores start full of water: the averaged model with coupling.bed_water =
+    'saturated' (the paper's water cannot enter a bed)."""
+    return case.coupling.model == "averaged" and case.coupling.bed_water == "saturated"
+
+
 def still_bed_fluid(case):
+    """Still water over the bed; a saturated bed's pore water continues it down to the floor
+    (beyond water_length, pore water at rest up to the bed's top)."""
     g: StillWaterBedGeometry = case.geometry
-    return tank_scene(case, g.tank_width, g.tank_depth, g.bed_height,
-                      g.bed_height + g.water_depth, g.bed_height + 1.2 * g.water_depth, "p_bed",
-                      g.water_length)
+    saturated = saturated_bed(case)
+    bottom = 0.0 if saturated else g.bed_height
+    scene = tank_scene(case, g.tank_width, g.tank_depth, bottom, g.bed_height + g.water_depth,
+                       g.bed_height + 1.2 * g.water_depth, "p_bed", g.water_length)
+    if saturated and g.water_length is not None and g.water_length < g.tank_width:
+        dim = case.case.dim
+        depth = g.tank_depth if dim == 3 else 0.0
+        pores = fill_box((g.water_length, 0, 0), (g.tank_width, depth, g.bed_height),
+                         case.sph.dx, dim)
+        rho = hydrostatic_fluid(pores, g.bed_height, case, scene.sound_speed)
+        rho0 = case.fluid.rest_density
+        scene.particles.append(SphParticles.from_arrays(
+            pores, np.zeros_like(pores), rho, np.full(len(pores), rho0 * case.sph.dx ** dim),
+            np.full(len(pores), FLUID, dtype=np.int8)))
+    return scene
 
 
 def still_bed_grains(case) -> GrainScene:

@@ -24,6 +24,16 @@ class CouplingSection(Section):
             return "none"
         return value
 
+    model: Literal["paper", "averaged"] = Field(
+        "paper", description="'paper': the water does not see the grains' volume and the "
+                             "resting bed is a boundary (docs/paper_model.md 4); 'averaged': "
+                             "the water carries its volume fraction, fills the pores and "
+                             "exchanges drag and pressure-gradient force with every grain "
+                             "(docs/model.md)")
+    bed_water: Literal["saturated", "dry"] = Field(
+        "saturated", description="with model = 'averaged': a bed's pores start full of water "
+                                 "at rest up to the bed's top ('saturated', as in scour "
+                                 "experiments) or empty ('dry')")
     slab_thickness: Positive | None = Field(
         None, description="2D: the slab a grain monolayer fills, t [m]; default d50 (docs/paper_model.md 3)")
     drag: Literal["gidaspow", "di-felice", "beetstra", "none"] = Field(

@@ -11,7 +11,8 @@ from ..state import BED_WALL, FLUID, FREE_GRAIN, SphParticles
 from .bed import BedLattice, SurfaceHold, bed_boundary_points, bed_surface, clear_of_fluid
 from .drivers import grain_solid_sums, grains_near_fluid
 from .drag import drag_law
-from .laws import BUOYANCY_AUTO, BUOYANCY_FIT, BUOYANCY_WATER, fluid_side_volume
+from .laws import (BUOYANCY_AUTO, BUOYANCY_FIT, BUOYANCY_WATER, POROSITY_KERNEL,
+                   fluid_side_volume)
 from .params import CouplingParams, GrainFluidFields, GrainFluidForces
 from .porosity_lattice import lattice_grain_sums
 
@@ -28,11 +29,15 @@ def coupling_params(section, dim: int, rest_density: float, fluid_side_scale: fl
         buoyancy_mode=BUOYANCY_MODES[section.buoyancy_gradient],
         viscous_term=int(section.viscous_term), porosity_floor=section.porosity_floor,
         rest_density=rest_density, displaced_weight=int(section.displaced_weight),
-        fluid_side_scale=fluid_side_scale, bed_shelter=int(section.bed_shelter))
+        fluid_side_scale=fluid_side_scale, bed_shelter=int(section.bed_shelter),
+        porosity_form=POROSITY_KERNEL)
 
 
 class Coupling:
-    """Fields at the grains, fluid forces on them, the reaction on the fluid and alpha_s."""
+    """Fields at the grains, fluid forces on them, the reaction on the fluid and alpha_s: the
+    paper's model (coupling.model = "paper"), in which the water does not see the grains'
+    volume and the resting bed is a boundary (docs/paper_model.md 4). averaged.py holds the
+    locally averaged model, built on this one."""
 
     def __init__(self, sim, section, bed_lattice: BedLattice | None):
         self.sim = sim
@@ -162,6 +167,13 @@ class Coupling:
         self.porosity_due = True
 
     # ---- one fluid step -------------------------------------------------------------------
+    def prepare_water(self) -> None:
+        """At t = 0, before the first step: the paper's water is as the builders made it."""
+
+    def update_fluid_porosity(self) -> None:
+        """The fluid volume fraction at the SPH particles before each rates evaluation: the
+        paper's water has none (eps = 1 throughout, the state's default)."""
+
     def resting(self) -> np.ndarray:
         """Grains held in the bed: fixed, or free with a contact and none on the Coulomb limit."""
         system = self.sim.grains

@@ -15,7 +15,8 @@ from ..neighbors import ADJACENT_CELLS, cell_coordinate, adjacent_cell, minimum_
 from ..sph.kernels import SUPPORT, kernel_gradient_factor, kernel_value
 from ..sph.laws import laminar_viscosity_morris
 from ..state import BED_WALL, FLUID
-from .laws import (displaced_water_relief, drag_relaxation_time, local_porosity,
+from .laws import (POROSITY_MIXTURE, displaced_water_relief, drag_relaxation_time,
+                   fluid_inertia_per_grain_volume, local_porosity, mixture_porosity,
                    suspended_fraction, water_gradient_share)
 
 #: a pivot below this share of the largest one makes the linear pressure fit singular
@@ -94,6 +95,7 @@ def grain_fluid_fields(active, gpos, fluid, flaplacian, pairs, box, prm, cprm, f
     pairs: the grain->fluid table; `bed_at_rest` is cprm.bed_shelter."""
     fpos, fvel, frho, fmass, fkind = fluid.pos, fluid.vel, fluid.rho, fluid.mass, fluid.kind
     fpressure, fviscosity, fpressure_acc = fluid.pressure, fluid.viscosity, fluid.pressure_acc
+    fporosity = fluid.porosity
     table, counts = pairs.table, pairs.counts
     fluid_sum, u_bar, rho_bar, mu_bar = (fields.fluid_sum, fields.u_bar, fields.rho_bar,
                                          fields.mu_bar)
@@ -140,7 +142,7 @@ def grain_fluid_fields(active, gpos, fluid, flaplacian, pairs, box, prm, cprm, f
             sax += w * fpressure_acc[i, 0]
             say += w * fpressure_acc[i, 1]
             saz += w * fpressure_acc[i, 2]
-            s_rho += w * frho[i]
+            s_rho += w * frho[i] / fporosity[i]  # the water's intrinsic density
             s_mu += w * fviscosity[i]
             w_p = w * fpressure[i]
             s_p += w_p
@@ -311,12 +313,15 @@ def grain_fluid_forces(active, grains, gvolume, fields, grain_sum, drag_exchange
     grad P / rho_bar from the linear fit, from the water's own pressure acceleration
     -grad P / rho averaged at the grain, or a blend of the two by how full of water the
     support is (buoyancy_mode, laws.water_gradient_share),
-    F_v = V_k mu_mix lap(u) (Eq. 34, switchable). No fluid in the support: no fluid force
+    F_v = V_k mu_mix lap(u) (Eq. 34, switchable). The porosity is Eq. 30's kernel sum
+    (laws.local_porosity) or, in the averaged model, the grains' share of the mixture in the
+    support (laws.mixture_porosity, cprm.porosity_form). No fluid in the support: no fluid force
     (grains outside `active` keep zero). The fields from the fluid (fluid_sum to laplacian_u)
     have one row per active grain: row n is grain active[n]. Fixed grains get theirs too (the
     force on an obstacle); they just do not move. porosity[k], slip_speed[k] (= |u_bar - u_k|) and
     buoyancy_force[k] are kept for the outputs; returns the shortest drag relaxation time,
-    min(rho_s, rho_f) / zeta, for the step. out: GrainFluidForces, written; the switches and
+    min(rho_s, rho_f) / zeta (averaged model: also rho_f eps / (1 - eps) / zeta, the pore
+    water's), for the step. out: GrainFluidForces, written; the switches and
     constants come from cprm (CouplingParams)."""
     gvel, gradius, gmass = grains.vel, grains.radius, grains.mass
     fluid_sum, u_bar, rho_bar, mu_bar = (fields.fluid_sum, fields.u_bar, fields.rho_bar,
@@ -332,7 +337,10 @@ def grain_fluid_forces(active, grains, gvolume, fields, grain_sum, drag_exchange
         for ax in range(3):
             force[k, ax] = 0.0
             buoyancy_force[k, ax] = 0.0
-        eps = local_porosity(grain_sum[k], porosity_floor)
+        if cprm.porosity_form == POROSITY_MIXTURE:
+            eps = mixture_porosity(grain_sum[k], fluid_sum[n], porosity_floor)
+        else:
+            eps = local_porosity(grain_sum[k], porosity_floor)
         porosity[k] = eps
         slip_speed[k] = 0.0
         if fluid_sum[n] <= 0.0:
@@ -348,6 +356,8 @@ def grain_fluid_forces(active, grains, gvolume, fields, grain_sum, drag_exchange
         force[k, 1] += volume * zeta * sy
         force[k, 2] += volume * zeta * sz
         lighter = min(gmass[k] / volume, rho_bar[n])
+        if cprm.porosity_form == POROSITY_MIXTURE and eps < 1.0:
+            lighter = min(lighter, fluid_inertia_per_grain_volume(rho_bar[n], eps))
         shortest = min(shortest, drag_relaxation_time(lighter, zeta))
         if use_buoyancy:
             share = water_gradient_share(buoyancy_mode, fluid_sum[n])
@@ -471,3 +481,75 @@ def suspended_fraction_field(fluid, pairs, box, prm, grain_volume, mobilised_vol
                 continue
             total += mass[j] / rho[j]
         alpha[i] = suspended_fraction(mobilised_volume[i], total)
+
+
+@njit(cache=True, parallel=True)
+def _kernel_solid_volume(active, gpos, fluid_side_volume, fpos, grain_pairs, box, prm):
+    """sum_k W_ik V_k at every SPH particle i, the grains k = active[n] (row n of grain_pairs)
+    scattered in SCATTER_CHUNKS partial sums added in chunk order (the same sums whatever the
+    thread count). A loop of its own: fused with fluid_porosity's gather, Numba's parfor
+    lowering lost the scatter's sums."""
+    n_sph = fpos.shape[0]
+    partial = np.zeros((SCATTER_CHUNKS, n_sph))
+    n_active = active.shape[0]
+    for chunk in prange(SCATTER_CHUNKS):
+        for n in range(chunk * n_active // SCATTER_CHUNKS,
+                       (chunk + 1) * n_active // SCATTER_CHUNKS):
+            k = active[n]
+            for m in range(grain_pairs.counts[n]):
+                i = grain_pairs.table[n, m]
+                partial[chunk, i] += _weight(fpos[i], gpos[k], box, fluid_side_volume[k], prm)
+    solid = np.zeros(n_sph)
+    for i in prange(n_sph):
+        for chunk in range(SCATTER_CHUNKS):
+            solid[i] += partial[chunk, i]
+    return solid
+
+
+@njit(cache=True, parallel=True)
+def fluid_porosity(active, gpos, fluid_side_volume, fluid, grain_pairs, fluid_pairs, box, prm,
+                   cprm):
+    """eps at every SPH particle (fluid and boundary) for the averaged model:
+    eps_i = 1 - sum_k W_ik V_k / sum_b W_ib V_b (laws.mixture_porosity), the grains' volume
+    scattered onto the particles (_kernel_solid_volume), the mixture's volume gathered over the
+    fluid particles b (V_b = m_b / rho_b, the particle itself included); a boundary particle
+    takes the Shepard average of its fluid neighbours' eps. Writes fluid.porosity.""" 
+    fpos = fluid.pos  # one name per line: see sph/drivers.fluid_pressure
+    frho = fluid.rho
+    fmass = fluid.mass
+    fkind = fluid.kind
+    eps = fluid.porosity
+    floor = cprm.porosity_floor
+    solid = _kernel_solid_volume(active, gpos, fluid_side_volume, fpos, grain_pairs, box, prm)
+    table, counts = fluid_pairs.table, fluid_pairs.counts
+    self_weight = kernel_value(prm.kernel_id, 0.0, prm.alpha_d)
+    h = prm.h
+    for i in prange(fpos.shape[0]):
+        if fkind[i] != FLUID:
+            continue
+        mixture = self_weight * fmass[i] / frho[i]
+        for m in range(counts[i]):
+            j = table[i, m]
+            if fkind[j] != FLUID:
+                continue
+            q = _distance(fpos, i, fpos, j, box) / h
+            if q < SUPPORT:
+                mixture += kernel_value(prm.kernel_id, q, prm.alpha_d) * fmass[j] / frho[j]
+        eps[i] = mixture_porosity(solid[i], mixture, floor)
+    for w in prange(fpos.shape[0]):
+        if fkind[w] == FLUID:
+            continue
+        # a boundary particle stands for the water next to it: the Shepard average of the
+        # fluid's eps (the wall's own kernel sums are cut by the wall itself)
+        s_w = 0.0
+        s_eps = 0.0
+        for m in range(counts[w]):
+            j = table[w, m]
+            if fkind[j] != FLUID:
+                continue
+            q = _distance(fpos, w, fpos, j, box) / h
+            if q < SUPPORT:
+                weight = kernel_value(prm.kernel_id, q, prm.alpha_d) * fmass[j] / frho[j]
+                s_w += weight
+                s_eps += weight * eps[j]
+        eps[w] = s_eps / s_w if s_w > 0.0 else 1.0

@@ -22,6 +22,9 @@ FULL_SUPPORT_SHARE = 0.97
 CUT_SUPPORT_SHARE = 0.90
 #: buoyancy_gradient codes passed to the loops
 BUOYANCY_FIT, BUOYANCY_WATER, BUOYANCY_AUTO = 0, 1, 2
+#: how a grain's porosity is taken (CouplingParams.porosity_form): against the kernel's full
+#: volume (the paper's model) or against the mixture's volume in the support (averaged model)
+POROSITY_KERNEL, POROSITY_MIXTURE = 0, 1
 
 
 @njit(cache=True, inline="always")
@@ -95,6 +98,26 @@ def local_porosity(grain_sum, floor):
     void fraction; docs/model.md says why the grain sum is taken against the kernel's full
     volume rather than against the fluid sum of docs/paper_model.md 4.1). Kept at least `floor`."""
     return max(1.0 - grain_sum, floor)
+
+
+@njit(cache=True)
+def mixture_porosity(solid_sum, mixture_sum, floor):
+    """eps = 1 - sum_k W V_k / sum_b W V_b: the grains' volume in the support over the volume
+    of the mixture there, which the fluid particles b fill (V_b = m_b / (eps rho)_b) in the
+    averaged model (docs/model.md). Where a wall or the free surface cuts the support, both
+    sums are cut alike, so a bed on a floor keeps its porosity down to the floor. No grain in
+    the support: exactly 1. Kept at least `floor`."""
+    if solid_sum <= 0.0 or mixture_sum <= 0.0:
+        return 1.0
+    return max(1.0 - solid_sum / mixture_sum, floor)
+
+
+@njit(cache=True, inline="always")
+def fluid_inertia_per_grain_volume(density, porosity):
+    """rho eps / (1 - eps): the water's mass per unit grain volume around a grain. The drag's
+    reaction relaxes the water in the time this over zeta (averaged model: the pore water is
+    the lighter side in a packed bed)."""
+    return density * porosity / (1.0 - porosity)
 
 
 @njit(cache=True, inline="always")

@@ -14,6 +14,7 @@ CouplingParams = namedtuple("CouplingParams", [
     "displaced_weight",  # 1: the water a grain displaces is taken off the water's weight
     "fluid_side_scale",  # 1/t in 2D (per unit depth), 1 in 3D
     "bed_shelter",  # 1: the bed's boundary particles count as water at rest in u_bar
+    "porosity_form",  # laws.POROSITY_KERNEL (paper) / POROSITY_MIXTURE (averaged)
 ])
 
 #: the fields from the fluid at the grains with fluid in reach (row n is grain active[n])

@@ -10,22 +10,29 @@ from ..state import FLUID
 from .eos import tait_density, tait_pressure
 from .kernels import kernel_gradient_factor, kernel_value
 from .laws import (artificial_viscosity_term, continuity_term, density_diffusion_term,
-                   hydrostatic_density_jump, hydrostatic_extrapolation, laminar_viscosity_morris,
-                   pressure_term)
-from .params import (DIFFUSION_FOURTAKAS, DIFFUSION_NONE, MORRIS, STRESS, YIELD_CONSTANT,
-                     YIELD_MOHR_COULOMB)
+                   hydrostatic_density_jump, hydrostatic_extrapolation, intrinsic_density,
+                   laminar_viscosity_morris, pair_mass_and_density, pressure_term,
+                   pressure_term_density_product)
+from .params import (DIFFUSION_FOURTAKAS, DIFFUSION_NONE, MORRIS, PRESSURE_DENSITY_PRODUCT,
+                     STRESS, YIELD_CONSTANT, YIELD_MOHR_COULOMB)
 from .rheology import (mixed_viscosity, mohr_coulomb_yield_stress, papanastasiou_viscosity,
                        shear_rate_from_strain_rate)
 
 
 @njit(cache=True, parallel=True)
 def fluid_pressure(fluid, prm):
-    """P_i from the Tait law (Eq. 18) for every fluid particle."""
-    rho, kind, pressure = fluid.rho, fluid.kind, fluid.pressure
+    """P_i from the Tait law (Eq. 18) of the intrinsic density rho_i / eps_i for every fluid
+    particle (eps = 1 but in the averaged coupling)."""
+    # one name per line: a tuple unpack of the bundle that mixes in `porosity` loses the
+    # loop's writes under Numba 0.6x's parfor lowering (found here, tests/unit/test_averaged*)
+    rho = fluid.rho
+    kind = fluid.kind
+    pressure = fluid.pressure
+    porosity = fluid.porosity
     for i in prange(rho.shape[0]):
         if kind[i] == FLUID:
-            pressure[i] = tait_pressure(rho[i], prm.rest_density, prm.stiffness_b, prm.eos_exponent,
-                                        prm.background_pressure)
+            pressure[i] = tait_pressure(rho[i] / porosity[i], prm.rest_density, prm.stiffness_b,
+                                        prm.eos_exponent, prm.background_pressure)
 
 
 @njit(cache=True, parallel=True)
@@ -34,8 +41,10 @@ def wall_state(fluid, pairs, box, wall_acc, prm):
     hydrostatic correction (Eq. 27 there), density from the inverse Tait law, and the no-slip
     ghost velocity 2 v_w - <v_fluid> used by the viscous terms. The wall pressure is floored at
     the background pressure (no tension at walls). A boundary particle with no fluid
-    in reach keeps P = 0, rho = rho0 and its own velocity."""
+    in reach keeps P = 0, rho = rho0 and its own velocity. The hydrostatic correction takes the
+    water's intrinsic density (rho_j / eps_j) and so does the wall's rho."""
     pos, vel, rho, pressure, kind = fluid.pos, fluid.vel, fluid.rho, fluid.pressure, fluid.kind
+    porosity = fluid.porosity
     ghost_vel = fluid.ghost_vel
     table, counts = pairs.table, pairs.counts
     h = prm.h
@@ -60,7 +69,8 @@ def wall_state(fluid, pairs, box, wall_acc, prm):
             if wk == 0.0:
                 continue
             sum_w += wk
-            sum_p += hydrostatic_extrapolation(pressure[j], rho[j], gax * rx + gay * ry + gaz * rz) * wk
+            sum_p += hydrostatic_extrapolation(pressure[j], rho[j] / porosity[j],
+                                               gax * rx + gay * ry + gaz * rz) * wk
             svx += vel[j, 0] * wk
             svy += vel[j, 1] * wk
             svz += vel[j, 2] * wk
@@ -159,13 +169,16 @@ def fluid_pair_rates(i, j, rx, ry, rz, r2, f, fluid, prm):
     the whole acceleration less gravity) by continuity (Eq. 4) with density diffusion, the
     pressure term of Eq. 5, the artificial viscosity, and the laminar viscosity in the Morris or
     the stress-tensor form (Eqs. 5, 7, 8). The pair body of fluid_rates, which a backend's loop
-    calls once per pair."""
+    calls once per pair. In the averaged form (docs/model.md) rho is the superficial density
+    eps rho throughout, a boundary neighbour enters as water at its eps
+    (laws.pair_mass_and_density), and the density diffusion acts on the intrinsic densities;
+    with eps = 1 these are the plain terms."""
     vel, rho, mass, kind = fluid.vel, fluid.rho, fluid.mass, fluid.kind
+    porosity = fluid.porosity
     h = prm.h
     c0 = prm.sound_speed
     rho_i = rho[i]
-    rho_j = rho[j]
-    m_j = mass[j]
+    m_j, rho_j = pair_mass_and_density(mass[j], rho[j], porosity[j], kind[j])
     vx = vel[i, 0] - vel[j, 0]
     vy = vel[i, 1] - vel[j, 1]
     vz = vel[i, 2] - vel[j, 2]
@@ -177,8 +190,15 @@ def fluid_pair_rates(i, j, rx, ry, rz, r2, f, fluid, prm):
         if prm.diffusion_form == DIFFUSION_FOURTAKAS:
             jump = hydrostatic_density_jump(prm.rest_density, prm.stiffness_b, prm.eos_exponent,
                                             -(prm.gx * rx + prm.gy * ry + prm.gz * rz))
-        dr += density_diffusion_term(prm.delta, h, c0, rho_i, rho_j, jump, m_j / rho_j, f)
-    s = pressure_term(m_j, fluid.pressure[i], rho_i, fluid.pressure[j], rho_j, f)
+        eps_i = porosity[i]
+        dr += eps_i * density_diffusion_term(prm.delta, h, c0, rho_i / eps_i,
+                                             intrinsic_density(rho_j, porosity[j], kind[j]),
+                                             jump, m_j / rho_j, f)
+    if prm.pressure_form == PRESSURE_DENSITY_PRODUCT:
+        s = pressure_term_density_product(m_j, fluid.pressure[i], rho_i, fluid.pressure[j],
+                                          rho_j, f)
+    else:
+        s = pressure_term(m_j, fluid.pressure[i], rho_i, fluid.pressure[j], rho_j, f)
     px = s * rx
     py = s * ry
     pz = s * rz
@@ -226,8 +246,8 @@ def fluid_pair_rates(i, j, rx, ry, rz, r2, f, fluid, prm):
 def fluid_rates(fluid, pairs, box, prm):
     """d rho/dt (Eq. 4 plus density diffusion) and dv/dt (Eq. 5: pressure, artificial viscosity,
     laminar viscosity in the Morris or the stress-tensor form, gravity) of every fluid particle;
-    pressure_acc keeps the pressure term alone, -grad P / rho as the water feels it (the
-    coupling's buoyancy). Writes the fluid's acc, drho and pressure_acc. The loop: each pair's
+    pressure_acc keeps the pressure term alone times eps_i, -grad P / rho with the water's
+    intrinsic density (the coupling's buoyancy). Writes the fluid's acc, drho and pressure_acc. The loop: each pair's
     terms are fluid_pair_rates."""
     pos, kind = fluid.pos, fluid.kind
     acc, drho, pressure_acc = fluid.acc, fluid.drho, fluid.pressure_acc
@@ -260,9 +280,10 @@ def fluid_rates(fluid, pairs, box, prm):
         acc[i, 0] = ax
         acc[i, 1] = ay
         acc[i, 2] = az
-        pressure_acc[i, 0] = px
-        pressure_acc[i, 1] = py
-        pressure_acc[i, 2] = pz
+        eps_i = fluid.porosity[i]
+        pressure_acc[i, 0] = eps_i * px
+        pressure_acc[i, 1] = eps_i * py
+        pressure_acc[i, 2] = eps_i * pz
         drho[i] = dr
 
 

@@ -5,6 +5,8 @@ grad_i W_ij = F r. V_j = m_j / rho_j is the neighbour's volume.
 """
 from numba import njit
 
+from ..state import FLUID
+
 
 @njit(cache=True, inline="always")
 def continuity_term(mass_j, vdotr, grad_factor):
@@ -41,6 +43,17 @@ def pressure_term(mass_j, p_i, rho_i, p_j, rho_j, grad_factor):
 
 
 @njit(cache=True, inline="always")
+def pressure_term_density_product(mass_j, p_i, rho_i, p_j, rho_j, grad_factor):
+    """Eq. 5's pressure term in the form -m_j (P_i + P_j)/(rho_i rho_j) grad W (Monaghan 2005,
+    Rep. Prog. Phys. 68, Eq. 3.14's family; symmetric in i, j, so momentum is exact):
+    -(1/rho_i) sum_j V_j (P_i + P_j) grad W = -(grad P)/rho_i where the volumes V_j tile
+    space, whatever the gradient of rho. The averaged fluid's rho = eps rho jumps from 0.4 rho to
+    rho over h at a bed's top, where the paper's form leaves a residue of two large
+    cancelling terms (docs/model.md). Returns the scalar that multiplies r."""
+    return -mass_j * (p_i + p_j) / (rho_i * rho_j) * grad_factor
+
+
+@njit(cache=True, inline="always")
 def artificial_viscosity_term(mass_j, alpha, h, sound_speed, rho_i, rho_j, vdotr, r2, grad_factor):
     """Monaghan (1992) artificial viscosity: dv_i/dt += -m_j Pi_ij grad W with
     Pi_ij = -alpha c0 mu_ij / rho_ij, mu_ij = h v_ij.r_ij / (r^2 + 0.01 h^2), only for
@@ -65,3 +78,24 @@ def hydrostatic_extrapolation(p_j, rho_j, g_minus_a_dot_r):
     """Adami, Hu & Adams (2012) Eq. 27, one neighbour's share: P_j + rho_j (g - a_w).(x_w - x_j).
     Summed with weights W_wj / sum W_wj it gives the wall pressure (or a pressure probe)."""
     return p_j + rho_j * g_minus_a_dot_r
+
+
+@njit(cache=True, inline="always")
+def pair_mass_and_density(mass, rho, porosity, kind):
+    """The mass and density a particle enters the averaged pair sums with (docs/model.md,
+    locally averaged fluid): a fluid particle carries its own mass and its superficial density
+    eps rho (the state's rho); a boundary particle, whose state holds the water's intrinsic
+    density, enters as water at the local fluid fraction: (eps m, eps rho), so that its volume
+    m / rho is unchanged. With eps = 1 (clear water, the paper's model) both are the state's."""
+    if kind == FLUID:
+        return mass, rho
+    return porosity * mass, porosity * rho
+
+
+@njit(cache=True, inline="always")
+def intrinsic_density(rho, porosity, kind):
+    """The water's own density: rho / eps for a fluid particle (its state holds eps rho), the
+    state's rho for a boundary particle (set from the extrapolated pressure)."""
+    if kind == FLUID:
+        return rho / porosity
+    return rho

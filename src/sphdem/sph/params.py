@@ -12,6 +12,12 @@ DIFFUSION_FOURTAKAS = 2
 DIFFUSION_FORMS = {"none": DIFFUSION_NONE, "molteni": DIFFUSION_MOLTENI,
                    "fourtakas": DIFFUSION_FOURTAKAS}
 
+#: the pressure term of Eq. 5: m_j (P_i/rho_i^2 + P_j/rho_j^2) (the paper's) or
+#: m_j (P_i + P_j)/(rho_i rho_j) (the averaged coupling's: no P grad(rho) pair of large terms
+#: to cancel where eps rho changes over h, docs/model.md)
+PRESSURE_DENSITY_SQUARED = 0
+PRESSURE_DENSITY_PRODUCT = 1
+
 YIELD_NONE = 0
 YIELD_CONSTANT = 1
 YIELD_MOHR_COULOMB = 2
@@ -22,7 +28,8 @@ SphParams = namedtuple("SphParams", [
     "rest_density", "stiffness_b", "eos_exponent", "sound_speed", "background_pressure",
     "diffusion_form", "delta", "artificial_alpha", "viscous_operator",
     "gx", "gy", "gz",
-])
+    "pressure_form",
+], defaults=[PRESSURE_DENSITY_SQUARED])
 
 RheologyParams = namedtuple("RheologyParams", [
     "plastic_viscosity", "yield_model", "yield_stress", "regularisation",
