@@ -27,6 +27,10 @@ from .step import InstabilityError
 
 #: checkpoints kept in a run directory (older ones are removed)
 CHECKPOINTS_KEPT = 2
+#: a run whose water's wall guard moved more particles than this ends with status "warning":
+#: the guard is a safeguard, and a model that leans on it is not clean (issue 18)
+WALL_GUARD_WARNING_COUNT = 100
+WARNING = "warning"
 
 
 class RunDirectoryError(RuntimeError):
@@ -158,7 +162,8 @@ def write_state_vtk(out: Path, sim, tag: str, pvd: dict) -> None:
         name = f"vtk/{set_name}_{tag}.vtu"
         write_points(out / name, p.pos[mask], {
             "velocity": p.vel[mask], "density": p.rho[mask], "pressure": p.pressure[mask],
-            "id": p.pid[mask], "kind": p.kind[mask].astype(np.int32)})
+            "porosity": p.porosity[mask], "id": p.pid[mask],
+            "kind": p.kind[mask].astype(np.int32)})
         if tag[0].isdigit():
             pvd[set_name].add(sim.time, name)
 
@@ -309,6 +314,7 @@ class Runner:
             summary.update({
                 "n_fluid": sim.n_fluid, "n_boundary": n - sim.n_fluid,
                 "outflow_count": sim.outflow_count, "outflow_mass": sim.outflow_mass,
+                "drained_count": sim.drained_count, "drained_mass": sim.drained_mass,
                 "fluid_wall_corrections": sim.fluid_wall_corrections,
                 "particle_steps_per_second": n * (steps - self.start_step)
                 / max(time.perf_counter() - self.start_wall, 1e-9),
@@ -339,6 +345,18 @@ class Runner:
                 self.case.geometry.kind, self.out / "series.csv", MEASURED_SCOUR_DEPTH)
         (self.out / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
         return summary
+
+    def _flag_wall_guard(self) -> None:
+        """Status "warning", with the count in the message and on stderr, when the wall guard
+        fired more than WALL_GUARD_WARNING_COUNT times."""
+        count = self.sim.fluid_wall_corrections
+        if count <= WALL_GUARD_WARNING_COUNT:
+            return
+        self.status = WARNING
+        self.message = (f"the water's wall guard moved {count} fluid particles out of the floors "
+                        f"(more than {WALL_GUARD_WARNING_COUNT}): the run completed, but not "
+                        "cleanly (summary fluid_wall_corrections)")
+        print(f"sphdem: warning: {self.message}", file=sys.stderr)
 
     def _step_detail(self) -> str:
         c = self.sim.coupling
@@ -379,6 +397,7 @@ class Runner:
                     break
             else:
                 self.status = "completed"
+                self._flag_wall_guard()
             self.write_checkpoint()
         except InstabilityError as err:
             self.status = "failed"

@@ -62,6 +62,8 @@ class Simulation:
         self.drift = np.inf  # forces the first build
         self.outflow_mass = 0.0
         self.outflow_count = 0
+        self.drained_mass = 0.0  # water the drains took (leaked under or past a floor)
+        self.drained_count = 0
         self.fluid_wall_corrections = 0  # by the wall guard (guard_walls), over the run
         self._guard_flags = np.zeros(0, dtype=np.uint8)
         self.rebuilds = 0
@@ -159,9 +161,13 @@ class Simulation:
         counted; fluid beyond any other face of the domain has escaped, which stops the run."""
         p = self.particles
         fluid = p.kind == FLUID
-        leaving = np.zeros(len(p), dtype=bool)
+        drained = np.zeros(len(p), dtype=bool)
         for lo, hi in self.scene.drains:
-            leaving |= fluid & np.all((p.pos >= lo) & (p.pos <= hi), axis=1)
+            drained |= fluid & np.all((p.pos >= lo) & (p.pos <= hi), axis=1)
+        if drained.any():  # leaked past the floor's edge: counted apart from the outflow
+            self.drained_mass += float(p.mass[drained].sum())
+            self.drained_count += int(drained.sum())
+        leaving = drained.copy()
         axes = (0, 2) if self.dim == 2 else (0, 1, 2)
         for axis in axes:
             if self.periodic[axis]:
@@ -178,8 +184,9 @@ class Simulation:
                               f"(t = {self.time:.6g} s, step {self.step})")
                 leaving |= out
         if leaving.any():
-            self.outflow_mass += float(p.mass[leaving].sum())
-            self.outflow_count += int(leaving.sum())
+            outflow = leaving & ~drained
+            self.outflow_mass += float(p.mass[outflow].sum())
+            self.outflow_count += int(outflow.sum())
             p.remove(~leaving)
             self.wall_acc = np.zeros((len(p), 3))
             self.drift = np.inf  # indices changed: rebuild before the next step
@@ -216,12 +223,12 @@ class Simulation:
         fluid particle is present or counted as outflow, and no grain was lost."""
         p = self.particles
         fluid = p.kind == FLUID
-        mass = float(p.mass[fluid].sum()) + self.outflow_mass
+        mass = float(p.mass[fluid].sum()) + self.outflow_mass + self.drained_mass
         if abs(mass - self.initial_fluid_mass) > MASS_TOLERANCE * max(self.initial_fluid_mass, 1e-300):
-            self.fail(f"mass is not conserved: fluid + outflow = {mass:.12g} kg against "
+            self.fail(f"mass is not conserved: fluid + outflow + drained = {mass:.12g} kg against "
                       f"{self.initial_fluid_mass:.12g} kg at the start (t = {self.time:.6g} s, "
                       f"step {self.step})")
-        count = int(fluid.sum()) + self.outflow_count
+        count = int(fluid.sum()) + self.outflow_count + self.drained_count
         if count != self.initial_fluid_count:
             self.fail(f"fluid particles were lost: {count} present or out against "
                       f"{self.initial_fluid_count} at the start (t = {self.time:.6g} s)")
@@ -262,6 +269,7 @@ class Simulation:
     def state_scalars(self) -> dict:
         scalars = {"time": self.time, "step": self.step, "last_dt": self.last_dt,
                    "outflow_mass": self.outflow_mass, "outflow_count": self.outflow_count,
+                   "drained_mass": self.drained_mass, "drained_count": self.drained_count,
                    "fluid_wall_corrections": self.fluid_wall_corrections}
         if self.grains is not None:
             scalars.update(self.grains.scalars())
@@ -287,6 +295,8 @@ class Simulation:
         self.last_dt = float(scalars["last_dt"])
         self.outflow_mass = float(scalars["outflow_mass"])
         self.outflow_count = int(scalars["outflow_count"])
+        self.drained_mass = float(scalars.get("drained_mass", 0.0))
+        self.drained_count = int(scalars.get("drained_count", 0))
         self.fluid_wall_corrections = int(scalars.get("fluid_wall_corrections", 0))
         self.drift = np.inf
         if self.grains is not None:

@@ -48,7 +48,7 @@ def flushing(tmp_path_factory):
 def _conserves(case, summary, out):
     assert summary["status"] == "completed", summary["message"]
     cols = read_series_columns(out / "series.csv")
-    water = cols["fluid_mass"] + cols["outflow_mass"]
+    water = cols["fluid_mass"] + cols["outflow_mass"] + cols["drained_mass"]
     np.testing.assert_allclose(water, water[0], rtol=1e-12)
     assert (cols["n_grains"] == cols["n_grains"][0]).all()
     arrays, _, _ = read_checkpoint(latest_valid_checkpoint(out / "checkpoints"))
@@ -228,14 +228,15 @@ def test_water_that_slips_under_the_tail_floor_is_outflow_not_an_escape(preset):
     sim = SimpleNamespace(particles=_water_at(scene, points), scene=scene, dim=2,
                           periodic=scene.periodic, domain_lo=scene.domain_lo,
                           domain_hi=scene.domain_hi, outflow_mass=0.0, outflow_count=0,
-                          time=0.0, step=0)
+                          drained_mass=0.0, drained_count=0, time=0.0, step=0)
     sim.fail = lambda message: Simulation.fail(SimpleNamespace(on_failure=None), message)
     mass = sim.particles.mass[sim.particles.kind == FLUID].sum()
     Simulation.remove_outflow(sim)
-    assert sim.outflow_count == 2
+    assert sim.drained_count == 2  # both went over the end through a drain, not the open face
+    assert sim.outflow_count == 0
     left = sim.particles.pos[sim.particles.kind == FLUID]
     np.testing.assert_allclose(left, np.asarray(points[2:], float))
-    assert sim.outflow_mass + sim.particles.mass[sim.particles.kind == FLUID].sum() == mass
+    assert sim.drained_mass + sim.particles.mass[sim.particles.kind == FLUID].sum() == mass
 
     # water that sank below the pit's floor under the bed has gone through a wall: it stops the run
     sim.particles = _water_at(scene, [[0.5 * (lay.bed_start + lay.bed_end), 0,

@@ -47,16 +47,18 @@ def fluid_arrays(pos, vel=None, rho=None, mass=None, pressure=None, viscosity=No
         pressure=np.zeros(n) if pressure is None else pressure,
         viscosity=np.full(n, MU) if viscosity is None else viscosity, shear_rate=np.zeros(n),
         stress=np.zeros((n, 6)), sediment_fraction=np.zeros(n), acc=zeros3.copy(),
-        drho=np.zeros(n), pressure_acc=zeros3.copy() if pressure_acc is None else pressure_acc)
+        drho=np.zeros(n), pressure_acc=zeros3.copy() if pressure_acc is None else pressure_acc,
+        porosity=np.ones(n))
 
 
 def coupling_record(dim, bed_shelter=0):
-    from sphdem.coupling.laws import BUOYANCY_AUTO
+    from sphdem.coupling.laws import BUOYANCY_AUTO, POROSITY_KERNEL
     from sphdem.coupling.params import CouplingParams
 
     return CouplingParams(dim=dim, buoyancy=1, buoyancy_mode=BUOYANCY_AUTO, viscous_term=0,
                           porosity_floor=0.2, rest_density=RHO, displaced_weight=1,
-                          fluid_side_scale=1.0, bed_shelter=bed_shelter)
+                          fluid_side_scale=1.0, bed_shelter=bed_shelter,
+                          porosity_form=POROSITY_KERNEL)
 
 
 def grain_fields(n):

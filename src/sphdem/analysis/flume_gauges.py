@@ -189,7 +189,7 @@ class FlumeGauges:
         resting = sim.grains.contact_count > 0
         rho0 = sim.case.fluid.rest_density
         past = p.pos[:, 0] > self.lay.gate_x
-        water = (float(p.mass[fluid & past].sum()) + sim.outflow_mass) / rho0
+        water = (float(p.mass[fluid & past].sum()) + sim.outflow_mass + sim.drained_mass) / rho0
         grain_volume = fluid_side_volume(g.volume, self.slab, sim.dim)
         sediment = float(grain_volume[g.pos[:, 0] > self.lay.gate_x].sum())
         return {"water_level_gate": level_at(p.pos[fluid], station, half, 0.5 * self.dx),

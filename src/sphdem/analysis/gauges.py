@@ -20,7 +20,7 @@ def diagnostics(sim) -> dict:
         "kinetic_energy": kinetic, "potential_energy": potential,
         "max_speed": float(np.sqrt(np.einsum("ij,ij->i", v, v).max())) if len(v) else 0.0,
         "fluid_mass": float(m.sum()), "outflow_mass": sim.outflow_mass,
-        "outflow_count": sim.outflow_count,
+        "outflow_count": sim.outflow_count, "drained_mass": sim.drained_mass,
     }
 
 
@@ -70,4 +70,5 @@ def case_gauges(sim) -> dict:
 
 CASE_GAUGE_NAMES = {"hydrostatic": ["p_bottom"], "dam-break": ["front_x"], "channel": ["u_centre"]}
 DIAGNOSTIC_NAMES = ["time", "step", "dt", "n_fluid", "kinetic_energy", "potential_energy",
-                    "max_speed", "fluid_mass", "outflow_mass", "outflow_count"]
+                    "max_speed", "fluid_mass", "outflow_mass", "outflow_count",
+                    "drained_mass"]

@@ -24,7 +24,8 @@ def _cmd_run(args) -> int:
     print(f"{summary['case']}: {summary['status']} at t = {summary['time']:.4g} s after "
           f"{summary['steps']} steps in {summary['wall_seconds']:.1f} s "
           f"({_throughput(summary)}); results in {out}")
-    return 0 if summary["status"] in ("completed", "stopped at time.max_steps") else 130
+    return 0 if summary["status"] in ("completed", "warning", "stopped at time.max_steps") \
+        else 130
 
 
 def _throughput(summary: dict) -> str:
@@ -110,7 +111,7 @@ def _cmd_sweep(args) -> int:
         sweep.workers = args.workers
     out = Path(args.out or f"runs/{sweep.name}")
     rows = run_sweep(sweep, out, scheduler=args.scheduler)
-    failed = [r["run"] for r in rows if r.get("status") != "completed"]
+    failed = [r["run"] for r in rows if r.get("status") not in ("completed", "warning")]
     print(f"sweep {sweep.name}: {len(rows) - len(failed)} of {len(rows)} runs completed "
           f"({sum(bool(r.get('skipped')) for r in rows)} already were); table in "
           f"{out / 'sweep.md'}")

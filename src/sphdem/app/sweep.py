@@ -126,7 +126,7 @@ def run_one(case: str, overrides: list, out: str, threads: int) -> dict:
     summary_path = Path(out) / "summary.json"
     if summary_path.exists():
         summary = json.loads(summary_path.read_text())
-        if summary.get("status") == COMPLETED:
+        if summary.get("status") in (COMPLETED, "warning"):  # finished, perhaps not cleanly
             return dict(summary, skipped=True)
     numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
     restart = latest_valid_checkpoint(Path(out) / "checkpoints") is not None
