@@ -60,3 +60,23 @@ def test_a_moving_wall_stops_the_motion_relative_to_it():
     assert count == 1
     np.testing.assert_allclose(pos[0], [0.0, 0, 0.1], atol=1e-15)
     np.testing.assert_allclose(vel[0], [0.2, 0, 0.0])  # moves with the piston
+
+
+def test_a_run_leaning_on_the_wall_guard_ends_with_a_warning(capsys):
+    """More than WALL_GUARD_WARNING_COUNT corrections: status 'warning', the count in the
+    message and on stderr; at the count itself the run stays 'completed'."""
+    from types import SimpleNamespace
+
+    from sphdem.runner import WALL_GUARD_WARNING_COUNT, Runner
+
+    for count, status in ((WALL_GUARD_WARNING_COUNT, "completed"),
+                          (WALL_GUARD_WARNING_COUNT + 1, "warning")):
+        run = SimpleNamespace(sim=SimpleNamespace(fluid_wall_corrections=count),
+                              status="completed", message="")
+        Runner._flag_wall_guard(run)
+        assert run.status == status
+        err = capsys.readouterr().err
+        if status == "warning":
+            assert str(count) in run.message and str(count) in err
+        else:
+            assert run.message == "" and err == ""
