@@ -12,6 +12,8 @@ from sphdem.analysis.flume_gauges import HOLE_THRESHOLD_D50
 from sphdem.case.flume_layout import FlumeLayout
 from sphdem.io.checkpoint import latest_valid_checkpoint, read_checkpoint
 from sphdem.io.series import read_series_columns as _read_columns
+from sphdem.runner import WALL_GUARD_WARNING_COUNT
+
 
 def read_series_columns(path) -> dict:
     return {k: np.asarray(v) for k, v in _read_columns(path).items()}
@@ -46,7 +48,10 @@ def flushing(tmp_path_factory):
 
 
 def _conserves(case, summary, out):
-    assert summary["status"] == "completed", summary["message"]
+    # the paper model's coarse runs lean on the wall guard (the flushing's: 265 corrections to
+    # its test end); past WALL_GUARD_WARNING_COUNT the run says so in its status (issue 18)
+    leaning = summary["fluid_wall_corrections"] > WALL_GUARD_WARNING_COUNT
+    assert summary["status"] == ("warning" if leaning else "completed"), summary["message"]
     cols = read_series_columns(out / "series.csv")
     water = cols["fluid_mass"] + cols["outflow_mass"] + cols["drained_mass"]
     np.testing.assert_allclose(water, water[0], rtol=1e-12)
