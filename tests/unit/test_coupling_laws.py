@@ -66,7 +66,7 @@ def grain_fields(n):
 
     return GrainFluidFields(np.zeros(n), np.zeros((n, 3)), np.zeros(n), np.zeros(n),
                             np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3)),
-                            np.zeros(n, np.int32))
+                            np.zeros(n, np.int32), np.ones(n))
 
 
 @pytest.mark.parametrize("reynolds", [0.1, 1.0, 10.0, 100.0, 999.0])

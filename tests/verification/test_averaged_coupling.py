@@ -117,3 +117,41 @@ def test_every_coupling_model_is_in_the_schema():
     from sphdem.coupling.models import COUPLING_MODELS
 
     assert set(get_args(CouplingSection.model_fields["model"].annotation)) == set(COUPLING_MODELS)
+
+
+def layer_pressures(sim, heights, half_width):
+    """Mean pressure of the fluid particles within half_width of each height, against the
+    hydrostatic rho0 g (z_s - z) under the water's surface z_s (the top particle plus half a
+    spacing), both at the layer's mean height."""
+    p = sim.particles
+    fluid = p.kind == FLUID
+    surface = p.pos[fluid, 2].max() + 0.5 * sim.case.sph.dx
+    gravity = abs(sim.case.gravity.z)
+    rows = []
+    for z in heights:
+        layer = fluid & (np.abs(p.pos[:, 2] - z) < half_width)
+        z_mean = p.pos[layer, 2].mean()
+        rows.append((p.pressure[layer].mean(), WATER * gravity * (surface - z_mean)))
+    return rows
+
+
+@pytest.mark.slow
+def test_still_water_over_a_saturated_bed_is_hydrostatic_in_its_pores():
+    """The built-in still-water bed (2D; 0.85 mm sand, 15 mm bed under 40 mm of water, tank
+    40 mm wide), averaged model, saturated, 1 s: the pore pressure at a quarter, half and three
+    quarters of the bed's height within 2% of rho0 g (z_s - z), and no grain moved by 0.05 d50."""
+    case = load_case("still-water-bed", ["coupling.model=averaged", "geometry.tank_width=0.04",
+                                          "geometry.water_depth=0.04"])
+    sim = Simulation(case)
+    grains = sim.grains.grains
+    start = {pid: pos.copy() for pid, pos in zip(grains.pid, grains.pos)}
+    while sim.time < 1.0:
+        sim.advance()
+    bed = case.geometry.bed_height
+    for measured, hydrostatic in layer_pressures(sim, [0.25 * bed, 0.5 * bed, 0.75 * bed],
+                                                 0.5 * case.sph.dx):
+        assert measured == pytest.approx(hydrostatic, rel=0.02)
+    grains = sim.grains.grains
+    moved = max(np.linalg.norm(pos - start[pid]) for pid, pos in zip(grains.pid, grains.pos))
+    assert moved < 0.05 * case.grains.diameter
+    assert sim.fluid_wall_corrections == 0

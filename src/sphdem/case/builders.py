@@ -29,6 +29,12 @@ class Scene:
     drains: list = field(default_factory=list)
 
 
+def saturated_bed(case) -> bool:
+    """The bed's pores start full of water: the averaged model with coupling.bed_water =
+    'saturated' (the paper's water cannot enter a bed)."""
+    return case.coupling.model == "averaged" and case.coupling.bed_water == "saturated"
+
+
 def hydrostatic_fluid(pts, surface_z, case, sound_speed):
     rho0 = case.fluid.rest_density
     b = tait_stiffness(sound_speed, rho0, case.fluid.eos_exponent)

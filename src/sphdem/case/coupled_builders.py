@@ -4,7 +4,7 @@ import numpy as np
 from ..dem.packing import draw_radii
 from ..dem.walls import PlaneWalls
 from ..state import FLUID, Grains, SphParticles
-from .builders import closed_periodic_box, hydrostatic_fluid, tank_scene
+from .builders import closed_periodic_box, hydrostatic_fluid, saturated_bed, tank_scene
 from .lattice import fill_box
 from .coupled_schema import HinderedSettlingGeometry, SettlingGrainGeometry, StillWaterBedGeometry
 from .grain_builders import (GrainScene, bed_info, box_walls, deposit_bed, grain_system,
@@ -85,12 +85,6 @@ def hindered_grains(case) -> GrainScene:
     lo, hi = (0.0, 0.0, 0.0), (g.box_width, depth, g.box_height)
     system = grain_system(case, grains, walls, lo, hi, periodic=[True, dim == 3, not g.walls])
     return GrainScene(system, {"n_grains": wanted, "volume_fraction": g.volume_fraction})
-
-
-def saturated_bed(case) -> bool:
-    """The bed's pores start full of water: the averaged model with coupling.bed_water =
-    'saturated' (the paper's water cannot enter a bed)."""
-    return case.coupling.model == "averaged" and case.coupling.bed_water == "saturated"
 
 
 def still_bed_fluid(case):

@@ -8,7 +8,7 @@ from ..dem.walls import PlaneWalls
 from ..motion import LinearLift
 from ..state import Grains
 from .builders import (DOMAIN_HEADROOM, Scene, assemble_scene, case_sound_speed,
-                       hydrostatic_fluid)
+                       hydrostatic_fluid, saturated_bed)
 from .flume_layout import FlumeLayout
 from .flume_schema import ReservoirFlushingGeometry, WallJetGeometry
 from .grain_builders import GrainScene, bed_info, box_walls, deposit_bed, grain_system
@@ -38,10 +38,17 @@ def _drains(lay: FlumeLayout) -> list:
     return drains
 
 
-def _flume_scene(case, lay, fluid, surface_z, walls, gate, motions, probes) -> Scene:
+def _flume_scene(case, lay, fluid, surface_z, walls, gate, motions, probes,
+                 pores=None) -> Scene:
+    """The flume's water (hydrostatic under surface_z), with the pore water of a saturated bed
+    (`pores`, hydrostatic under the bed's top z = 0) when there is one."""
     g = case.geometry
     c0 = case_sound_speed(case, g.water_column)
-    parts = assemble_scene(case, fluid, hydrostatic_fluid(fluid, surface_z, case, c0), walls, gate)
+    rho = hydrostatic_fluid(fluid, surface_z, case, c0)
+    if pores is not None and len(pores):
+        rho = np.concatenate([rho, hydrostatic_fluid(pores, 0.0, case, c0)])
+        fluid = np.vstack([fluid, pores])
+    parts = assemble_scene(case, fluid, rho, walls, gate)
     t = lay.thick
     lo = np.array([-t, -t if case.case.dim == 3 else 0.0, lay.pit_floor - t])
     hi = np.array([lay.end_x, lay.depth + t if case.case.dim == 3 else 0.0,
@@ -71,7 +78,9 @@ def wall_jet_fluid(case) -> Scene:
     gate = fill_box((g.reservoir_length, 0, 0.0), (g.reservoir_length + t, d, g.flume_height),
                     dx, dim)
     motions = {0: LinearLift(g.gate_lift_height, g.gate_lift_duration)}
-    return _flume_scene(case, lay, fluid, g.water_depth, walls, gate, motions, {})
+    pores = fill_box((lay.bed_start, 0, pit), (lay.bed_end, d, 0.0), dx, dim) \
+        if saturated_bed(case) else None  # the pit's sand, saturated up to its top
+    return _flume_scene(case, lay, fluid, g.water_depth, walls, gate, motions, {}, pores)
 
 
 def flushing_fluid(case) -> Scene:
@@ -82,7 +91,8 @@ def flushing_fluid(case) -> Scene:
     lay = FlumeLayout(case)
     t, d = lay.thick, lay.depth
     top = g.sediment_height + g.water_depth
-    fluid = fill_box((0, 0, g.sediment_height), (g.reservoir_length, d, top), dx, dim)
+    bottom = 0.0 if saturated_bed(case) else g.sediment_height  # the water fills the sand's pores
+    fluid = fill_box((0, 0, bottom), (g.reservoir_length, d, top), dx, dim)
     walls = np.vstack([fill_box((-t, 0, -t), (lay.end_x, d, 0.0), dx, dim),
                        fill_box((-t, 0, 0.0), (0.0, d, g.flume_height), dx, dim),
                        _side_walls(case, lay, -t, g.flume_height)])

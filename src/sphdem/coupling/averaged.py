@@ -27,6 +27,10 @@ class AveragedCoupling(Coupling):
                                     sim.particles.arrays(), self.table.pairs(), sim.nbr.pairs(),
                                     sim.box, sim.sph_params, self.params)
 
+    def _porosity_stale(self) -> bool:
+        """The drag takes the water's eps at the grain (eps_bar): no grain sums to take."""
+        return False
+
     def returns_to_fluid(self) -> np.ndarray:
         """Every grain with water in its support, free or fixed, hands its force back: the
         water feels the whole bed through the drag (a fixed grain is a porous obstacle, not a

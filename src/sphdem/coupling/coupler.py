@@ -90,6 +90,7 @@ class Coupling:
         self.laplacian_u = np.zeros((n_active, 3))
         self.pressure_acc = np.zeros((n_active, 3))
         self.fluid_neighbours = np.zeros(n_active, dtype=np.int32)
+        self.eps_bar = np.ones(n_active)  # the water's eps at the grain (averaged model)
 
     def fields(self) -> GrainFluidFields:
         """The fields from the fluid as one bundle (ACTIVE_FIELDS, in order)."""

@@ -83,7 +83,8 @@ def grain_fluid_fields(active, gpos, fluid, flaplacian, pairs, box, prm, cprm, f
     sum_i W_ki V_i, the averaged velocity u_bar (Eq. 30), density and mixed viscosity, the
     pressure gradient of a weighted linear least-squares fit P ~ P_k + G.(x_i - x_k) (exact for a
     linear field, also where the support is cut by the bed or a free surface), and the Shepard
-    average of the fluid's velocity Laplacian `flaplacian` (Eq. 34) and of its pressure
+    average of the fluid's eps (eps_bar, the averaged model's porosity at the grain) and of the
+    fluid's velocity Laplacian `flaplacian` (Eq. 34) and of its pressure
     acceleration `fpressure_acc` (-grad P / rho by the fluid's own operator). With
     `bed_at_rest`, the bed's boundary particles (BED_WALL) count in u_bar as fluid at rest:
     u_bar = sum_fluid u_i W V_i / (sum_fluid W V_i + sum_bed W V_j), the velocity of the water
@@ -101,6 +102,7 @@ def grain_fluid_fields(active, gpos, fluid, flaplacian, pairs, box, prm, cprm, f
                                          fields.mu_bar)
     grad_p, laplacian_u, pressure_acc_bar = fields.grad_p, fields.laplacian_u, fields.pressure_acc
     fluid_neighbours = fields.fluid_neighbours
+    eps_bar = fields.eps_bar
     bed_at_rest = cprm.bed_shelter
     h = prm.h
     axes = np.array([0, 2, 1])  # 2D fits x and z only
@@ -117,6 +119,7 @@ def grain_fluid_fields(active, gpos, fluid, flaplacian, pairs, box, prm, cprm, f
         sax = say = saz = 0.0
         s_rho = 0.0
         s_mu = 0.0
+        s_eps = 0.0
         s_p = 0.0
         found = 0
         s_bed = 0.0
@@ -143,6 +146,7 @@ def grain_fluid_fields(active, gpos, fluid, flaplacian, pairs, box, prm, cprm, f
             say += w * fpressure_acc[i, 1]
             saz += w * fpressure_acc[i, 2]
             s_rho += w * frho[i] / fporosity[i]  # the water's intrinsic density
+            s_eps += w * fporosity[i]
             s_mu += w * fviscosity[i]
             w_p = w * fpressure[i]
             s_p += w_p
@@ -171,8 +175,10 @@ def grain_fluid_fields(active, gpos, fluid, flaplacian, pairs, box, prm, cprm, f
             u_bar[n, ax] = 0.0
         rho_bar[n] = 0.0
         mu_bar[n] = 0.0
+        eps_bar[n] = 1.0
         if s_w <= 0.0:
             continue
+        eps_bar[n] = s_eps / s_w
         u_bar[n, 0] = svx / (s_w + s_bed)
         u_bar[n, 1] = svy / (s_w + s_bed)
         u_bar[n, 2] = svz / (s_w + s_bed)
@@ -314,8 +320,8 @@ def grain_fluid_forces(active, grains, gvolume, fields, grain_sum, drag_exchange
     -grad P / rho averaged at the grain, or a blend of the two by how full of water the
     support is (buoyancy_mode, laws.water_gradient_share),
     F_v = V_k mu_mix lap(u) (Eq. 34, switchable). The porosity is Eq. 30's kernel sum
-    (laws.local_porosity) or, in the averaged model, the grains' share of the mixture in the
-    support (laws.mixture_porosity, cprm.porosity_form). No fluid in the support: no fluid force
+    (laws.local_porosity) or, in the averaged model, the water's eps field at the grain
+    (fields.eps_bar, cprm.porosity_form). No fluid in the support: no fluid force
     (grains outside `active` keep zero). The fields from the fluid (fluid_sum to laplacian_u)
     have one row per active grain: row n is grain active[n]. Fixed grains get theirs too (the
     force on an obstacle); they just do not move. porosity[k], slip_speed[k] (= |u_bar - u_k|) and
@@ -338,7 +344,7 @@ def grain_fluid_forces(active, grains, gvolume, fields, grain_sum, drag_exchange
             force[k, ax] = 0.0
             buoyancy_force[k, ax] = 0.0
         if cprm.porosity_form == POROSITY_MIXTURE:
-            eps = mixture_porosity(grain_sum[k], fluid_sum[n], porosity_floor)
+            eps = max(fields.eps_bar[n], porosity_floor)
         else:
             eps = local_porosity(grain_sum[k], porosity_floor)
         porosity[k] = eps
@@ -510,10 +516,14 @@ def _kernel_solid_volume(active, gpos, fluid_side_volume, fpos, grain_pairs, box
 def fluid_porosity(active, gpos, fluid_side_volume, fluid, grain_pairs, fluid_pairs, box, prm,
                    cprm):
     """eps at every SPH particle (fluid and boundary) for the averaged model:
-    eps_i = 1 - sum_k W_ik V_k / sum_b W_ib V_b (laws.mixture_porosity), the grains' volume
-    scattered onto the particles (_kernel_solid_volume), the mixture's volume gathered over the
-    fluid particles b (V_b = m_b / rho_b, the particle itself included); a boundary particle
-    takes the Shepard average of its fluid neighbours' eps. Writes fluid.porosity.""" 
+    eps_i = 1 - sum_k W_ik V_k / (1 - sum_w W_iw V_w) (laws.mixture_porosity): the grains'
+    volume (scattered onto the particles, _kernel_solid_volume) over the part of the support
+    that is not wall, the boundary particles w with their rest volume V_w = m_w / rho0. That
+    part depends on the walls alone: a share taken from the fluid particles' own volumes would
+    make eps grow as the water compresses, and below eps = 0.5 the intrinsic density rho/eps
+    then falls as the water is squeezed (docs/model.md: an instability found that way). A
+    boundary particle takes the Shepard average of its fluid neighbours' eps. Writes
+    fluid.porosity."""
     fpos = fluid.pos  # one name per line: see sph/drivers.fluid_pressure
     frho = fluid.rho
     fmass = fluid.mass
@@ -522,20 +532,19 @@ def fluid_porosity(active, gpos, fluid_side_volume, fluid, grain_pairs, fluid_pa
     floor = cprm.porosity_floor
     solid = _kernel_solid_volume(active, gpos, fluid_side_volume, fpos, grain_pairs, box, prm)
     table, counts = fluid_pairs.table, fluid_pairs.counts
-    self_weight = kernel_value(prm.kernel_id, 0.0, prm.alpha_d)
     h = prm.h
     for i in prange(fpos.shape[0]):
         if fkind[i] != FLUID:
             continue
-        mixture = self_weight * fmass[i] / frho[i]
+        walls = 0.0
         for m in range(counts[i]):
             j = table[i, m]
-            if fkind[j] != FLUID:
+            if fkind[j] == FLUID:
                 continue
             q = _distance(fpos, i, fpos, j, box) / h
             if q < SUPPORT:
-                mixture += kernel_value(prm.kernel_id, q, prm.alpha_d) * fmass[j] / frho[j]
-        eps[i] = mixture_porosity(solid[i], mixture, floor)
+                walls += kernel_value(prm.kernel_id, q, prm.alpha_d) * fmass[j] / prm.rest_density
+        eps[i] = mixture_porosity(solid[i], 1.0 - walls, floor)
     for w in prange(fpos.shape[0]):
         if fkind[w] == FLUID:
             continue

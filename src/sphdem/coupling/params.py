@@ -20,7 +20,7 @@ CouplingParams = namedtuple("CouplingParams", [
 #: the fields from the fluid at the grains with fluid in reach (row n is grain active[n])
 GrainFluidFields = namedtuple("GrainFluidFields", [
     "fluid_sum", "u_bar", "rho_bar", "mu_bar", "grad_p", "laplacian_u", "pressure_acc",
-    "fluid_neighbours"])
+    "fluid_neighbours", "eps_bar"])
 
 #: the fluid's forces on every grain, and the parts kept for the outputs
 GrainFluidForces = namedtuple("GrainFluidForces", ["porosity", "slip", "buoyancy", "force"])
