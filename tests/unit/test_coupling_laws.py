@@ -58,7 +58,7 @@ def coupling_record(dim, bed_shelter=0):
     return CouplingParams(dim=dim, buoyancy=1, buoyancy_mode=BUOYANCY_AUTO, viscous_term=0,
                           porosity_floor=0.2, rest_density=RHO, displaced_weight=1,
                           fluid_side_scale=1.0, bed_shelter=bed_shelter,
-                          porosity_form=POROSITY_KERNEL)
+                          porosity_form=POROSITY_KERNEL, drag_viscosity=0.0)
 
 
 def grain_fields(n):

@@ -29,7 +29,7 @@ def schiller_naumann_terminal_velocity(d, mu, rho_s, rho_f=WATER, g=GRAVITY):
 
 
 def settling_case(dim, d, mu, dx, width, end, density=2650.0, h_factor=1.3, fall=0.0,
-                  drag="gidaspow"):
+                  drag="gidaspow", model="paper"):
     """A tank `width` wide (rounded to whole particle spacings, so the water is symmetric), deep
     enough for the grain to fall `fall` and stay 6 h above the floor and 4 h under the surface."""
     width = round(width / dx) * dx
@@ -42,7 +42,7 @@ def settling_case(dim, d, mu, dx, width, end, density=2650.0, h_factor=1.3, fall
                      "release_height": release},
         "grains": {"diameter": d, "density": density}, "fluid": {"viscosity": mu},
         "sph": {"dx": dx, "h_factor": h_factor, "viscous_operator": "morris"},
-        "coupling": {"drag": drag}, "time": {"end": end}})
+        "coupling": {"drag": drag, "model": model}, "time": {"end": end}})
 
 
 def run_until(sim, end):
@@ -57,7 +57,7 @@ SETTLING = {"Re0.5": (0.1e-3, 1.3e-3), "Re10": (0.4e-3, 2.0e-3), "Re100": (0.85e
 SPACING = {"Re0.5": (5.0, 5.0), "Re10": (3.0, 3.0), "Re100": (3.0, 2.0)}
 
 
-def _settle(dim, label, drag="gidaspow", u_t=None):
+def _settle(dim, label, drag="gidaspow", u_t=None, model="paper"):
     """Release the grain, wait until it has settled (6 relaxation times for linear drag, which
     approaches u_t as 1 - exp(-t/tau); 4 for quadratic drag, as tanh(t/tau)), then average its
     slip and speed over the next 4 (2) relaxation times: the pressure noise of the weakly
@@ -71,7 +71,7 @@ def _settle(dim, label, drag="gidaspow", u_t=None):
     width = max(30 * d, 12 * spacing) if dim == 2 else 10 * spacing
     end = (settle + window) * relax
     sim = Simulation(settling_case(dim, d, mu, spacing, width, 1.0, fall=u_t * end,
-                                   drag=drag))
+                                   drag=drag, model=model))
     run_until(sim, settle * relax)
     g = sim.grains.grains
     slips, speeds = [], []
@@ -202,14 +202,14 @@ def test_momentum_is_conserved_with_the_sub_steps(dim):
     assert change < 1e-10 * scale, (change, scale)
 
 
-def suspension_case(phi, dim=2):
+def suspension_case(phi, dim=2, model="paper"):
     return load_case({
         "case": {"dim": dim},
         "geometry": {"kind": "hindered-settling", "box_width": 0.012, "box_depth": 0.012,
                      "box_height": 0.024, "volume_fraction": phi, "suspension_height": 0.9},
         "grains": {"diameter": 0.3e-3},
         "sph": {"dx": 1.2e-3, "h_factor": 1.2, "viscous_operator": "morris"},
-        "time": {"end": 1.0}})
+        "coupling": {"model": model}, "time": {"end": 1.0}})
 
 
 def closure_slip(porosity, buoyancy_density, viscosity, d, rho_s, rho_f=WATER, g=GRAVITY):
@@ -230,11 +230,11 @@ def closure_slip(porosity, buoyancy_density, viscosity, d, rho_s, rho_f=WATER, g
 
 
 @functools.lru_cache(maxsize=None)  # one run per phi serves the closure and the external law
-def measure_suspension(phi, start=0.01, end=0.04):
+def measure_suspension(phi, start=0.01, end=0.04, model="paper"):
     """Time averages over the grains that are free (no contact) and above the floor layer:
     slip, porosity, mixed viscosity at the grains and the buoyancy density F_b / (V g), the
     mixture's pressure gradient as the grains feel it."""
-    sim = Simulation(suspension_case(phi))
+    sim = Simulation(suspension_case(phi, model=model))
     g = sim.grains.grains
     c = sim.coupling
     run_until(sim, start)
@@ -332,3 +332,51 @@ def test_water_released_onto_a_bed_runs_over_it_and_erodes_it(tmp_path):
     assert advance > 0.5 * math.sqrt(GRAVITY * g.water_depth) * s["time"][-1], advance
     assert s["grains_moved"][-1] > 10
     assert max(s["mobilised_grains"]) > 10 and max(s["max_sediment_fraction"]) > 0.01
+
+
+@pytest.mark.parametrize("label", list(SETTLING))
+def test_terminal_velocity_2d_averaged_model(label):
+    """coupling.model = 'averaged': the lone grain (its water's eps at the grain, 0.992-0.997,
+    includes its own volume smoothed over the support) reaches the Schiller-Naumann slip within
+    3% (2D; measured -2.3% at Re 8.7, -0.95% at Re 0.49, -2.1% at Re 113), and above Re 1 its
+    own speed too (-0.74%, -2.1%). At Re 0.5 the 2D grain's own speed is +4.3%: the slab's row
+    of grains drags the water along (see test_terminal_velocity_2d)."""
+    sim, u_t, slip, speed, reynolds = _settle(2, label, model="averaged")
+    assert slip == pytest.approx(u_t, rel=0.03), (label, reynolds, slip, u_t, speed)
+    if reynolds > 1.0:
+        assert speed == pytest.approx(u_t, rel=0.03), (label, reynolds, slip, u_t, speed)
+
+
+def averaged_suspension_speed(phi):
+    """measure_suspension's mean settling speed with the averaged model and Di Felice's drag
+    (the water's viscosity in it, coupling.drag_viscosity = 'auto')."""
+    case = suspension_case(phi, model="averaged")
+    case.coupling.drag = "di-felice"
+    sim = Simulation(case)
+    g = sim.grains.grains
+    run_until(sim, 0.01)
+    speeds = []
+    while sim.time < 0.04:
+        sim.advance()
+        free = (sim.grains.contact_count == 0) & (g.pos[:, 2] > 0.1 * 0.024)
+        speeds.append((-g.vel[free, 2]).mean())
+    return float(np.mean(speeds))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("phi", [0.1, pytest.param(0.2, marks=pytest.mark.xfail(
+    strict=True, reason="measured -10.5% against Richardson-Zaki (issue 18's bar 3)")),
+    pytest.param(0.3, marks=pytest.mark.xfail(
+        strict=True, reason="measured -17.4% against Richardson-Zaki (issue 18's bar 3)"))])
+def test_averaged_sedimentation_against_richardson_zaki(phi):
+    """Issue 18's bar 3, the external law: with the averaged model and Di Felice's drag the
+    suspension's mean settling speed in the closed box (zero volume flux: the water displaced
+    flows up) is u_t (1 - phi)^n within 10% (n from Re_t, as above). Measured -8.2%, -10.5%,
+    -17.4% at phi = 0.1, 0.2, 0.3; the closure's own balance in that frame gives -5.8%, -5.6%,
+    -8.4% (docs/validation.md)."""
+    from sphdem.analysis.references import richardson_zaki_exponent
+
+    d, mu = 0.3e-3, 1e-3
+    u_t = schiller_naumann_terminal_velocity(d, mu, 2650.0)
+    n = richardson_zaki_exponent(WATER * u_t * d / mu)
+    assert averaged_suspension_speed(phi) == pytest.approx(u_t * (1.0 - phi) ** n, rel=0.10)

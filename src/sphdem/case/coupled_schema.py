@@ -40,6 +40,11 @@ class CouplingSection(Section):
         "gidaspow", description="drag closure: 'gidaspow' (Ergun / Wen-Yu, the paper's Eqs. "
                                 "28-32), 'di-felice' (Di Felice 1994), 'beetstra' (Beetstra et "
                                 "al. 2007), or 'none' (docs/model.md)")
+    drag_viscosity: Literal["auto", "mixture", "water"] = Field(
+        "auto", description="the viscosity in the drag and its Reynolds number: 'mixture' "
+                            "(mu_mix, Eqs. 16 and 31, the paper's), 'water' (fluid.viscosity), "
+                            "'auto': the mixture's for model = 'paper', the water's for "
+                            "'averaged' (docs/model.md)")
     buoyancy: bool = Field(True, description="-V grad P, Eq. 33")
     buoyancy_gradient: Literal["auto", "fit", "water"] = Field(
         "auto", description="grad P for Eq. 33: 'fit', a linear least-squares fit of P (exact "

@@ -16,7 +16,8 @@ class AveragedCoupling(Coupling):
     def __init__(self, sim, section, bed_lattice):
         super().__init__(sim, section, None)  # the sand is grains: no bed boundary
         self.params = coupling_params(section, self.dim, sim.case.fluid.rest_density,
-                                      self.fluid_side_scale)._replace(
+                                      self.fluid_side_scale, sim.case.fluid.viscosity,
+                                      averaged=True)._replace(
             displaced_weight=0, bed_shelter=0, porosity_form=POROSITY_MIXTURE)
 
     def update_fluid_porosity(self) -> None:

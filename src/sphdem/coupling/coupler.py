@@ -22,15 +22,21 @@ BUOYANCY_MODES = {"fit": BUOYANCY_FIT, "water": BUOYANCY_WATER, "auto": BUOYANCY
 ACTIVE_FIELDS = GrainFluidFields._fields
 
 
-def coupling_params(section, dim: int, rest_density: float, fluid_side_scale: float):
-    """The record the coupling's loops take, from the [coupling] section."""
+def coupling_params(section, dim: int, rest_density: float, fluid_side_scale: float,
+                    water_viscosity: float, averaged: bool = False):
+    """The record the coupling's loops take, from the [coupling] section. drag_viscosity
+    'auto' is the mixture's for the paper's model (Eq. 31) and the water's for the averaged
+    one, whose equations carry the grains themselves: mu_mix in the drag would count the
+    suspension's hindrance twice (docs/model.md)."""
+    water = section.drag_viscosity == "water" or (section.drag_viscosity == "auto" and averaged)
+    drag_viscosity = water_viscosity if water else 0.0
     return CouplingParams(
         dim=dim, buoyancy=int(section.buoyancy),
         buoyancy_mode=BUOYANCY_MODES[section.buoyancy_gradient],
         viscous_term=int(section.viscous_term), porosity_floor=section.porosity_floor,
         rest_density=rest_density, displaced_weight=int(section.displaced_weight),
         fluid_side_scale=fluid_side_scale, bed_shelter=int(section.bed_shelter),
-        porosity_form=POROSITY_KERNEL)
+        porosity_form=POROSITY_KERNEL, drag_viscosity=drag_viscosity)
 
 
 class Coupling:
@@ -65,7 +71,7 @@ class Coupling:
         self.drag_exchange = drag_law(section.drag)  # the force loop is compiled for it
         self.backend = sim.backend
         self.params = coupling_params(section, self.dim, sim.case.fluid.rest_density,
-                                      self.fluid_side_scale)
+                                      self.fluid_side_scale, sim.case.fluid.viscosity)
         self.built_at_resort = -1
         n = len(grains)
         self.mobilised = np.zeros(n, dtype=bool)

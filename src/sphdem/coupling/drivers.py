@@ -319,7 +319,8 @@ def grain_fluid_forces(active, grains, gvolume, fields, grain_sum, drag_exchange
     grad P / rho_bar from the linear fit, from the water's own pressure acceleration
     -grad P / rho averaged at the grain, or a blend of the two by how full of water the
     support is (buoyancy_mode, laws.water_gradient_share),
-    F_v = V_k mu_mix lap(u) (Eq. 34, switchable). The porosity is Eq. 30's kernel sum
+    F_v = V_k mu_mix lap(u) (Eq. 34, switchable). The drag takes mu_mix (Eq. 31) or, with
+    cprm.drag_viscosity > 0, that viscosity (the water's own). The porosity is Eq. 30's kernel sum
     (laws.local_porosity) or, in the averaged model, the water's eps field at the grain
     (fields.eps_bar, cprm.porosity_form). No fluid in the support: no fluid force
     (grains outside `active` keep zero). The fields from the fluid (fluid_sum to laplacian_u)
@@ -357,7 +358,8 @@ def grain_fluid_forces(active, grains, gvolume, fields, grain_sum, drag_exchange
         sz = u_bar[n, 2] - gvel[k, 2]
         slip = math.sqrt(sx * sx + sy * sy + sz * sz)
         slip_speed[k] = slip
-        zeta = drag_exchange(eps, slip, 2.0 * gradius[k], rho_bar[n], mu_bar[n])
+        mu_drag = mu_bar[n] if cprm.drag_viscosity <= 0.0 else cprm.drag_viscosity
+        zeta = drag_exchange(eps, slip, 2.0 * gradius[k], rho_bar[n], mu_drag)
         force[k, 0] += volume * zeta * sx
         force[k, 1] += volume * zeta * sy
         force[k, 2] += volume * zeta * sz
