@@ -142,7 +142,8 @@ def test_buoyancy_on_a_fixed_grain_is_archimedes(dim):
     assert np.mean(forces) == pytest.approx(expected, rel=0.02)
 
 
-def test_neutrally_buoyant_grain_stays_put():
+@pytest.mark.parametrize("model", ["paper", pytest.param("averaged", marks=pytest.mark.slow)])
+def test_neutrally_buoyant_grain_stays_put(model):
     """A grain as dense as the water, released in still water, drifts less than 0.05 d in 1 s
     (2D). The water is made still first: the grain is held while the start-up waves of the
     tank die out (0.3 s), with the artificial viscosity alpha = 0.02 of DualSPHysics' cases and
@@ -150,9 +151,11 @@ def test_neutrally_buoyant_grain_stays_put():
     needs both the displaced water taken off the water's weight (without it the water around
     the grain carries the grain too and lifts it 2.8 mm) and the water's own pressure
     acceleration for the buoyancy in a full support (the fit's 1.5% steeper gradient lifts it
-    3.2 mm): docs/model.md."""
+    3.2 mm): docs/model.md. The averaged model (issue 18's bar 6) needs neither: its water
+    is not inside the grain."""
     d = 0.85e-3
-    case = settling_case(2, d, 1e-3, 2.55e-3, 0.025, 1.0, density=WATER, h_factor=1.2)
+    case = settling_case(2, d, 1e-3, 2.55e-3, 0.025, 1.0, density=WATER, h_factor=1.2,
+                         model=model)
     case.sph.artificial_viscosity = 0.02
     sim = Simulation(case)
     g = sim.grains.grains

@@ -24,8 +24,8 @@ the grain->fluid table):
   scratch): u_bar, rho_bar, mu_bar, grad P and the rest at the grains;
 - grain_fluid_forces(active, grains, volume, fields, grain_sum, drag_law, cprm, out): drag,
   buoyancy and the viscous term; returns the shortest drag relaxation time;
-- spread_reaction(active, grain_pos, force, volume, returns, fluid, pairs, box, prm, cprm,
-  fluid_acc): Newton's third law onto the fluid;
+- spread_reaction(active, grain_pos, force, volume, returns, fluid, pairs, fluid_sum, box, prm,
+  cprm, fluid_acc): Newton's third law onto the fluid (fluid_sum: the grains' sum W V);
 - fluid_porosity(active, grain_pos, fluid_side_volume, fluid, grain_pairs, fluid_pairs, box,
   prm, cprm): eps at every SPH particle (the averaged model);
 - grain_volume_near_fluid(active, grain_pos, fluid_side_volume, mobilised, fluid, pairs, box,

@@ -242,7 +242,8 @@ class Coupling:
         if len(self.fluid_acc) != len(p):
             self.fluid_acc = np.zeros((len(p), 3))
         backend.spread_reaction(self.active, g.pos, self.force, self.volume, returns, fluid,
-                                grain_pairs, sim.box, prm, self.params, self.fluid_acc)
+                                grain_pairs, self.fluid_sum, sim.box, prm, self.params,
+                                self.fluid_acc)
         if system.forces_current:
             # the forces of the current state hold the old fluid force: swap it for the new one
             # rather than recompute them (that would advance the tangential springs twice)

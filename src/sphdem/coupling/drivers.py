@@ -382,51 +382,55 @@ def grain_fluid_forces(active, grains, gvolume, fields, grain_sum, drag_exchange
     return shortest
 
 
-@njit(cache=True)
-def spread_reaction(active, gpos, force, gvolume, returns, fluid, pairs, box, prm, cprm,
-                    fluid_acc):
-    """Newton's third law (docs/paper_model.md 4.6): fluid particle i receives -F_k W_ki V_i / sum W V of
-    each grain k = active[n] (its neighbours in row n of table) with returns[k] (in 2D the
-    force is per unit depth: fluid_side_scale = 1/t).
+@njit(cache=True, parallel=True)
+def spread_reaction(active, gpos, force, gvolume, returns, fluid, pairs, fluid_sum, box, prm,
+                    cprm, fluid_acc):
+    """Newton's third law (docs/paper_model.md 4.6): fluid particle i receives
+    -F_k W_ki V_i / sum W V of each grain k = active[n] (its neighbours in row n of table) with
+    returns[k] (in 2D the force is per unit depth: fluid_side_scale = 1/t); sum W V is the
+    grain's fluid_sum[n] of grain_fluid_fields (the same sum over the same neighbours).
     With `displaced_weight`, the water the grain displaces is taken off the water's weight:
-    the fluid receives -(F_k + rho0 V_k g) instead (docs/model.md). Serial: grains scatter into
-    shared fluid rows. fluid_acc is overwritten. displaced_weight and fluid_side_scale come
-    from cprm."""
-    fpos, frho, fmass, fkind = fluid.pos, fluid.rho, fluid.mass, fluid.kind
+    the fluid receives -(F_k + rho0 V_k g) instead (docs/model.md). The grains scatter in
+    SCATTER_CHUNKS runs in parallel, each into its own partial sums, added in chunk order (the
+    same sums whatever the thread count). fluid_acc is overwritten. displaced_weight and
+    fluid_side_scale come from cprm."""
+    fpos, frho, fkind = fluid.pos, fluid.rho, fluid.kind
     table, counts = pairs.table, pairs.counts
     displaced_weight, fluid_side_scale = cprm.displaced_weight, cprm.fluid_side_scale
     h = prm.h
-    fluid_acc[:, :] = 0.0
-    for n in range(active.shape[0]):
-        k = active[n]
-        if not returns[k]:
-            continue
-        fx, fy, fz = force[k, 0], force[k, 1], force[k, 2]
-        if displaced_weight:
-            fx, fy, fz = displaced_water_relief(fx, fy, fz, prm.rest_density, gvolume[k],
-                                                prm.gx, prm.gy, prm.gz)
-        s_w = 0.0
-        for m in range(counts[n]):
-            i = table[n, m]
-            if fkind[i] != FLUID:
+    n_sph = fluid_acc.shape[0]
+    partial = np.zeros((SCATTER_CHUNKS, n_sph, 3))
+    n_active = active.shape[0]
+    for chunk in prange(SCATTER_CHUNKS):
+        for n in range(chunk * n_active // SCATTER_CHUNKS,
+                       (chunk + 1) * n_active // SCATTER_CHUNKS):
+            k = active[n]
+            s_w = fluid_sum[n]
+            if not returns[k] or s_w <= 0.0:
                 continue
-            q = _distance(gpos, k, fpos, i, box) / h
-            if q < SUPPORT:
-                s_w += kernel_value(prm.kernel_id, q, prm.alpha_d) * fmass[i] / frho[i]
-        if s_w <= 0.0:
-            continue
-        for m in range(counts[n]):
-            i = table[n, m]
-            if fkind[i] != FLUID:
-                continue
-            q = _distance(gpos, k, fpos, i, box) / h
-            if q >= SUPPORT:
-                continue
-            share = kernel_value(prm.kernel_id, q, prm.alpha_d) / frho[i] / s_w * fluid_side_scale
-            # share = W V_i / (sum W V) / m_i: the acceleration per unit force
-            fluid_acc[i, 0] -= fx * share
-            fluid_acc[i, 1] -= fy * share
-            fluid_acc[i, 2] -= fz * share
+            fx, fy, fz = force[k, 0], force[k, 1], force[k, 2]
+            if displaced_weight:
+                fx, fy, fz = displaced_water_relief(fx, fy, fz, prm.rest_density, gvolume[k],
+                                                    prm.gx, prm.gy, prm.gz)
+            for m in range(counts[n]):
+                i = table[n, m]
+                if fkind[i] != FLUID:
+                    continue
+                q = _distance(gpos, k, fpos, i, box) / h
+                if q >= SUPPORT:
+                    continue
+                # W V_i / (sum W V) / m_i: the acceleration per unit force
+                share = kernel_value(prm.kernel_id, q, prm.alpha_d) / frho[i] / s_w \
+                    * fluid_side_scale
+                partial[chunk, i, 0] -= fx * share
+                partial[chunk, i, 1] -= fy * share
+                partial[chunk, i, 2] -= fz * share
+    for i in prange(n_sph):
+        for ax in range(3):
+            total = 0.0
+            for chunk in range(SCATTER_CHUNKS):
+                total += partial[chunk, i, ax]
+            fluid_acc[i, ax] = total
 
 
 @njit(cache=True, inline="always")
