@@ -48,3 +48,14 @@ def test_mixed_viscosity_switch_at_0_3():
 def test_shear_rate_of_simple_shear():
     gdot = 4.0  # u = gdot * z: e_xz = gdot / 2
     assert shear_rate_from_strain_rate(0, 0, 0, 0, gdot / 2, 0) == pytest.approx(gdot)
+
+
+def test_a_wall_pushes_the_averaged_water_and_never_pulls_it():
+    """sph/laws.wall_pair_pressure: the density-product pair's P_i + P_w is P_i + P_w where
+    that is not negative, and 0 where it would be (water in tension at a wall)."""
+    from sphdem.sph.laws import wall_pair_pressure
+
+    for p_i, p_w in [(300.0, 250.0), (-100.0, 250.0), (0.0, 0.0)]:
+        assert p_i + wall_pair_pressure(p_i, p_w) == p_i + p_w
+    for p_i, p_w in [(-252.0, 0.0), (-300.0, 100.0)]:
+        assert p_i + wall_pair_pressure(p_i, p_w) == 0.0

@@ -12,7 +12,7 @@ from .kernels import kernel_gradient_factor, kernel_value
 from .laws import (artificial_viscosity_term, continuity_term, density_diffusion_term,
                    hydrostatic_density_jump, hydrostatic_extrapolation, intrinsic_density,
                    laminar_viscosity_morris, pair_mass_and_density, pressure_term,
-                   pressure_term_density_product)
+                   pressure_term_density_product, wall_pair_pressure)
 from .params import (DIFFUSION_FOURTAKAS, DIFFUSION_NONE, MORRIS, PRESSURE_DENSITY_PRODUCT,
                      STRESS, YIELD_CONSTANT, YIELD_MOHR_COULOMB)
 from .rheology import (mixed_viscosity, mohr_coulomb_yield_stress, papanastasiou_viscosity,
@@ -195,8 +195,10 @@ def fluid_pair_rates(i, j, rx, ry, rz, r2, f, fluid, prm):
                                              intrinsic_density(rho_j, porosity[j], kind[j]),
                                              jump, m_j / rho_j, f)
     if prm.pressure_form == PRESSURE_DENSITY_PRODUCT:
-        s = pressure_term_density_product(m_j, fluid.pressure[i], rho_i, fluid.pressure[j],
-                                          rho_j, f)
+        p_j = fluid.pressure[j]
+        if not fluid_j:
+            p_j = wall_pair_pressure(fluid.pressure[i], p_j)
+        s = pressure_term_density_product(m_j, fluid.pressure[i], rho_i, p_j, rho_j, f)
     else:
         s = pressure_term(m_j, fluid.pressure[i], rho_i, fluid.pressure[j], rho_j, f)
     px = s * rx

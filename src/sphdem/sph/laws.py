@@ -54,6 +54,17 @@ def pressure_term_density_product(mass_j, p_i, rho_i, p_j, rho_j, grad_factor):
 
 
 @njit(cache=True, inline="always")
+def wall_pair_pressure(p_i, p_w):
+    """The wall's pressure in the density-product pair with fluid particle i: P_w, or -P_i where
+    P_i + P_w < 0, so that the pair's P_i + P_w is never below zero: a wall pushes the water and
+    never pulls it (no tension at a wall, as the floor of P_w at the background pressure is
+    meant to give; with P_i < 0, P_w = 0 alone still pulls). Docs/model.md."""
+    if p_i + p_w < 0.0:
+        return -p_i
+    return p_w
+
+
+@njit(cache=True, inline="always")
 def artificial_viscosity_term(mass_j, alpha, h, sound_speed, rho_i, rho_j, vdotr, r2, grad_factor):
     """Monaghan (1992) artificial viscosity: dv_i/dt += -m_j Pi_ij grad W with
     Pi_ij = -alpha c0 mu_ij / rho_ij, mu_ij = h v_ij.r_ij / (r^2 + 0.01 h^2), only for
