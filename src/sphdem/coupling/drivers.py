@@ -30,6 +30,13 @@ HYDROSTATIC_PRIOR_WEIGHT = 1e-3
 SCATTER_CHUNKS = 8
 
 
+@njit(cache=True, inline="always")
+def chunk_start(chunk, count):
+    """The first of the rows 0..count-1 that scatter chunk `chunk` of SCATTER_CHUNKS takes
+    (chunk = SCATTER_CHUNKS gives count): fixed runs, whatever the thread count."""
+    return chunk * count // SCATTER_CHUNKS
+
+
 @njit(cache=True)
 def _solve_in_place(a, b, n):
     """Gauss elimination with partial pivoting on the n x n system a x = b (b becomes x);
@@ -402,8 +409,7 @@ def spread_reaction(active, gpos, force, gvolume, returns, fluid, pairs, fluid_s
     partial = np.zeros((SCATTER_CHUNKS, n_sph, 3))
     n_active = active.shape[0]
     for chunk in prange(SCATTER_CHUNKS):
-        for n in range(chunk * n_active // SCATTER_CHUNKS,
-                       (chunk + 1) * n_active // SCATTER_CHUNKS):
+        for n in range(chunk_start(chunk, n_active), chunk_start(chunk + 1, n_active)):
             k = active[n]
             s_w = fluid_sum[n]
             if not returns[k] or s_w <= 0.0:
@@ -454,8 +460,7 @@ def grain_volume_near_fluid(active, gpos, fluid_side_volume, mobilised, fluid, p
     partial = np.zeros((SCATTER_CHUNKS, 2, n_fluid))
     n_active = active.shape[0]
     for chunk in prange(SCATTER_CHUNKS):
-        for n in range(chunk * n_active // SCATTER_CHUNKS,
-                       (chunk + 1) * n_active // SCATTER_CHUNKS):
+        for n in range(chunk_start(chunk, n_active), chunk_start(chunk + 1, n_active)):
             k = active[n]
             for m in range(counts[n]):
                 i = table[n, m]
@@ -499,14 +504,12 @@ def suspended_fraction_field(fluid, pairs, box, prm, grain_volume, mobilised_vol
 def _kernel_solid_volume(active, gpos, fluid_side_volume, fpos, grain_pairs, box, prm):
     """sum_k W_ik V_k at every SPH particle i, the grains k = active[n] (row n of grain_pairs)
     scattered in SCATTER_CHUNKS partial sums added in chunk order (the same sums whatever the
-    thread count). A loop of its own: fused with fluid_porosity's gather, Numba's parfor
-    lowering lost the scatter's sums."""
+    thread count)."""
     n_sph = fpos.shape[0]
     partial = np.zeros((SCATTER_CHUNKS, n_sph))
     n_active = active.shape[0]
     for chunk in prange(SCATTER_CHUNKS):
-        for n in range(chunk * n_active // SCATTER_CHUNKS,
-                       (chunk + 1) * n_active // SCATTER_CHUNKS):
+        for n in range(chunk_start(chunk, n_active), chunk_start(chunk + 1, n_active)):
             k = active[n]
             for m in range(grain_pairs.counts[n]):
                 i = grain_pairs.table[n, m]

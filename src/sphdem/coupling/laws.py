@@ -22,8 +22,9 @@ FULL_SUPPORT_SHARE = 0.97
 CUT_SUPPORT_SHARE = 0.90
 #: buoyancy_gradient codes passed to the loops
 BUOYANCY_FIT, BUOYANCY_WATER, BUOYANCY_AUTO = 0, 1, 2
-#: how a grain's porosity is taken (CouplingParams.porosity_form): against the kernel's full
-#: volume (the paper's model) or against the mixture's volume in the support (averaged model)
+#: how a grain's porosity is taken (CouplingParams.porosity_form): the kernel sum of the other
+#: grains against the kernel's full volume (the paper's model), or the water's eps field at the
+#: grain (the averaged model, GrainFluidFields.eps_bar)
 POROSITY_KERNEL, POROSITY_MIXTURE = 0, 1
 
 
@@ -102,11 +103,11 @@ def local_porosity(grain_sum, floor):
 
 @njit(cache=True)
 def mixture_porosity(solid_sum, mixture_sum, floor):
-    """eps = 1 - sum_k W V_k / sum_b W V_b: the grains' volume in the support over the volume
-    of the mixture there, which the fluid particles b fill (V_b = m_b / (eps rho)_b) in the
-    averaged model (docs/model.md). Where a wall or the free surface cuts the support, both
-    sums are cut alike, so a bed on a floor keeps its porosity down to the floor. No grain in
-    the support: exactly 1. Kept at least `floor`."""
+    """eps = 1 - solid_sum / mixture_sum: the grains' volume in the support, sum_k W V_k, over
+    the share of the support that the mixture may fill, 1 - sum_w W V_w over the walls
+    (averaged model, docs/model.md). Where a wall cuts the support, both are cut alike, so a
+    bed on a floor keeps its porosity down to the floor. No grain in the support: exactly 1.
+    Kept at least `floor`."""
     if solid_sum <= 0.0 or mixture_sum <= 0.0:
         return 1.0
     return max(1.0 - solid_sum / mixture_sum, floor)

@@ -23,8 +23,8 @@ from .rheology import (mixed_viscosity, mohr_coulomb_yield_stress, papanastasiou
 def fluid_pressure(fluid, prm):
     """P_i from the Tait law (Eq. 18) of the intrinsic density rho_i / eps_i for every fluid
     particle (eps = 1 but in the averaged coupling)."""
-    # one name per line: a tuple unpack of the bundle that mixes in `porosity` loses the
-    # loop's writes under Numba 0.6x's parfor lowering (found here, tests/unit/test_averaged*)
+    # one name per line: under Numba 0.68's parfor lowering, this loop's writes to `pressure`
+    # were lost when the four were taken in one tuple unpack that included `porosity`
     rho = fluid.rho
     kind = fluid.kind
     pressure = fluid.pressure
@@ -249,8 +249,8 @@ def fluid_rates(fluid, pairs, box, prm):
     """d rho/dt (Eq. 4 plus density diffusion) and dv/dt (Eq. 5: pressure, artificial viscosity,
     laminar viscosity in the Morris or the stress-tensor form, gravity) of every fluid particle;
     pressure_acc keeps the pressure term alone times eps_i, -grad P / rho with the water's
-    intrinsic density (the coupling's buoyancy). Writes the fluid's acc, drho and pressure_acc. The loop: each pair's
-    terms are fluid_pair_rates."""
+    intrinsic density (the coupling's buoyancy). Writes the fluid's acc, drho and pressure_acc.
+    The loop: each pair's terms are fluid_pair_rates."""
     pos, kind = fluid.pos, fluid.kind
     acc, drho, pressure_acc = fluid.acc, fluid.drho, fluid.pressure_acc
     table, counts = pairs.table, pairs.counts
