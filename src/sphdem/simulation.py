@@ -12,7 +12,8 @@ from .sph.eos import tait_stiffness
 from .sph.kernels import KERNEL_IDS, SUPPORT, kernel_normalisation
 from .sph.wall_guard import keep_fluid_out_of_walls
 from .sph.params import (DIFFUSION_FORMS, PRESSURE_DENSITY_PRODUCT, PRESSURE_DENSITY_SQUARED,
-                         STRESS, VISCOUS_OPERATORS, YIELD_MODELS, RheologyParams, SphParams)
+                         STRESS, VISCOUS_OPERATORS, WALL_BODY_ALL, WALL_BODY_GRAVITY,
+                         YIELD_MODELS, RheologyParams, SphParams)
 from .state import FLUID
 from .step import InstabilityError, advance
 from .timers import PhaseTimers
@@ -95,7 +96,8 @@ class Simulation:
             artificial_alpha=c.sph.artificial_viscosity,
             viscous_operator=VISCOUS_OPERATORS[c.sph.viscous_operator],
             gx=float(g[0]), gy=float(g[1]), gz=float(g[2]),
-            pressure_form=PRESSURE_DENSITY_PRODUCT if averaged else PRESSURE_DENSITY_SQUARED)
+            pressure_form=PRESSURE_DENSITY_PRODUCT if averaged else PRESSURE_DENSITY_SQUARED,
+            wall_body_force=WALL_BODY_ALL if averaged else WALL_BODY_GRAVITY)
 
     def _rheology_params(self) -> RheologyParams:
         r = self.case.rheology

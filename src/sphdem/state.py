@@ -21,7 +21,7 @@ BED_WALL = 3  # boundary particle standing for the resting grains of a bed (docs
 #: the SPH particles' arrays (fluid and boundary; `kind` tells them apart); SphParticles.arrays()
 FluidArrays = namedtuple("FluidArrays", [
     "pos", "vel", "ghost_vel", "rho", "mass", "kind", "pressure", "viscosity", "shear_rate",
-    "stress", "sediment_fraction", "acc", "drho", "pressure_acc", "porosity"])
+    "stress", "sediment_fraction", "acc", "drho", "pressure_acc", "porosity", "coupling_acc"])
 #: a saved time level of the fluid: level n of a two-stage step, or n - 1 of the Verlet scheme
 #: (SphParticles.saved_level(): pos_start, vel_prev, rho_prev)
 LevelArrays = namedtuple("LevelArrays", ["pos", "vel", "rho"])
@@ -66,6 +66,10 @@ class SphParticles:
     vel_prev: np.ndarray  # v and rho one step back, for the Verlet scheme
     rho_prev: np.ndarray
     body: np.ndarray  # int16 index of the moving body a boundary particle belongs to, -1: none
+    # the grains' reaction on each fluid particle (an acceleration, Newton's third law), held
+    # through a fluid step; persistent because the next step's first wall extrapolation takes
+    # it (sph/drivers.wall_state with WALL_BODY_ALL)
+    coupling_acc: np.ndarray
     # work arrays, recomputed each step
     pressure: np.ndarray = field(default=None)
     acc: np.ndarray = field(default=None)
@@ -82,7 +86,7 @@ class SphParticles:
     porosity: np.ndarray = field(default=None)
 
     PERSISTENT = ("pos", "vel", "rho", "mass", "kind", "pid", "pos_ref", "sediment_fraction",
-                  "vel_prev", "rho_prev", "body")
+                  "vel_prev", "rho_prev", "body", "coupling_acc")
 
     def __post_init__(self):
         self.allocate_work()
@@ -92,7 +96,7 @@ class SphParticles:
         return FluidArrays(self.pos, self.vel, self.ghost_vel, self.rho, self.mass, self.kind,
                            self.pressure, self.viscosity, self.shear_rate, self.stress,
                            self.sediment_fraction, self.acc, self.drho, self.pressure_acc,
-                           self.porosity)
+                           self.porosity, self.coupling_acc)
 
     def saved_level(self) -> LevelArrays:
         """The saved time level (pos_start, vel_prev, rho_prev) as one bundle."""
@@ -112,7 +116,8 @@ class SphParticles:
                    sediment_fraction=np.zeros(n),
                    vel_prev=np.array(vel, dtype=np.float64),
                    rho_prev=np.array(rho, dtype=np.float64),
-                   body=np.ascontiguousarray(body, dtype=np.int16))
+                   body=np.ascontiguousarray(body, dtype=np.int16),
+                   coupling_acc=np.zeros((n, 3)))
 
     def allocate_work(self):
         n = len(self.pos)
@@ -162,6 +167,9 @@ class SphParticles:
 
     @classmethod
     def from_persistent(cls, arrays: dict):
+        arrays = dict(arrays)
+        if "coupling_acc" not in arrays:  # a checkpoint written before the field existed
+            arrays["coupling_acc"] = np.zeros((len(arrays["pos"]), 3))
         return cls(**{name: np.ascontiguousarray(arrays[name]) for name in cls.PERSISTENT})
 
 
@@ -233,4 +241,7 @@ class Grains:
 
     @classmethod
     def from_persistent(cls, arrays: dict):
+        arrays = dict(arrays)
+        if "coupling_acc" not in arrays:  # a checkpoint written before the field existed
+            arrays["coupling_acc"] = np.zeros((len(arrays["pos"]), 3))
         return cls(**{name: np.ascontiguousarray(arrays[name]) for name in cls.PERSISTENT})

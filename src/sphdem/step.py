@@ -76,7 +76,7 @@ def _integrate_fluid(sim, dt: float) -> None:
         evaluate_rates(sim, sim.time + 0.5 * dt)
     with timers("integration"):
         if sim.coupling is not None:
-            p.acc += sim.coupling.fluid_acc  # the fluid forces stay fixed through the step
+            p.acc += p.coupling_acc  # the grains' reaction stays fixed through the step
         if not np.isfinite(p.acc).all():
             sim.fail_non_finite()
         backend.symplectic_correct(p.arrays(), p.saved_level(), dt, sim.domain_lo, sim.box)
@@ -97,7 +97,7 @@ def advance(sim) -> float:
     if coupling is not None:
         with timers("coupling"):
             coupling.update()
-            p.acc += coupling.fluid_acc
+            p.acc += p.coupling_acc
     with timers("integration"):
         sim.fault_hook()
         a_max, v_max, nu_max = fluid_extrema(p.acc, p.vel, p.viscosity, p.rho, p.kind)

@@ -48,7 +48,7 @@ def fluid_arrays(pos, vel=None, rho=None, mass=None, pressure=None, viscosity=No
         viscosity=np.full(n, MU) if viscosity is None else viscosity, shear_rate=np.zeros(n),
         stress=np.zeros((n, 6)), sediment_fraction=np.zeros(n), acc=zeros3.copy(),
         drho=np.zeros(n), pressure_acc=zeros3.copy() if pressure_acc is None else pressure_acc,
-        porosity=np.ones(n))
+        porosity=np.ones(n), coupling_acc=zeros3.copy())
 
 
 def coupling_record(dim, bed_shelter=0):
@@ -282,3 +282,40 @@ def test_a_grain_at_rest_in_still_water_hands_nothing_back_with_the_displaced_we
     weight_balanced = (0.0, 0.0, 2650.0 * volume * 9.81)  # buoyancy + drag at terminal speed
     back = displaced_water_relief(*weight_balanced, RHO, volume, *g)
     assert back[2] == pytest.approx((2650.0 - RHO) * volume * 9.81, rel=1e-14)
+
+
+@pytest.mark.parametrize("body_force", ["gravity", "all"])
+def test_wall_pressure_takes_the_waters_body_forces(body_force):
+    """One wall particle, three water particles with a grains' reaction f (coupling_acc) and a
+    superficial density eps rho0: with WALL_BODY_ALL the wall's pressure is the Shepard average
+    of P_j + eps_j rho0 (g + f_j).(x_w - x_j) (the averaged water's balance at rest), with
+    WALL_BODY_GRAVITY the paper's P_j + rho0 g.(x_w - x_j); each computed here by hand."""
+    from sphdem.neighbors import Pairs
+    from sphdem.sph.drivers import wall_state
+    from sphdem.sph.params import WALL_BODY_ALL, WALL_BODY_GRAVITY
+    from sphdem.state import WALL
+
+    h = 0.012
+    prm = params(h, 2)._replace(wall_body_force=WALL_BODY_ALL if body_force == "all"
+                                else WALL_BODY_GRAVITY, stiffness_b=1e5)
+    pos = np.array([[0.0, 0.0, 0.0], [0.006, 0.0, 0.004], [0.010, 0.0, -0.003],
+                    [0.004, 0.0, 0.012]])
+    kind = np.array([WALL, FLUID, FLUID, FLUID], dtype=np.int8)
+    eps = np.array([1.0, 0.45, 0.5, 0.6])
+    pressure = np.array([0.0, 400.0, 300.0, 250.0])
+    water = fluid_arrays(pos, rho=RHO * eps, kind=kind, pressure=pressure)
+    water.porosity[:] = eps
+    water.coupling_acc[1:] = [[12.0, 0.0, -3.0], [-5.0, 0.0, 8.0], [2.0, 0.0, 1.0]]
+    table = np.array([[1, 2, 3], [0, 2, 3], [0, 1, 3], [0, 1, 2]], dtype=np.int64)
+    counts = np.full(4, 3, dtype=np.int64)
+    wall_state(water, Pairs(table, counts), np.zeros(3), np.zeros((4, 3)), prm)
+    g = np.array([0.0, 0.0, -9.81])
+    weights = [kernel_value(CUBIC_SPLINE, np.linalg.norm(pos[j]) / h, prm.alpha_d)
+               for j in (1, 2, 3)]
+    if body_force == "all":
+        shares = [pressure[j] + RHO * eps[j] * (g + water.coupling_acc[j]) @ (pos[0] - pos[j])
+                  for j in (1, 2, 3)]
+    else:
+        shares = [pressure[j] + RHO * g @ (pos[0] - pos[j]) for j in (1, 2, 3)]
+    expected = np.dot(weights, shares) / sum(weights)
+    assert water.pressure[0] == pytest.approx(expected, rel=1e-12)

@@ -65,3 +65,45 @@ def test_kernel_vanishes_outside_support():
     for kernel in (CUBIC_SPLINE, WENDLAND_C2):
         assert kernel_value(kernel, 2.0, 1.0) == 0.0
         assert kernel_gradient_factor(kernel, 2.0001, 1.0, 1.0) == 0.0
+
+
+def half_space_share(kernel, dim, h, gap):
+    """Brute force: the integral of W over the half space x < -gap, by a fine midpoint rule
+    (spacing h/100 in 2D, h/25 in 3D) over the support."""
+    step = h / 100.0 if dim == 2 else h / 25.0
+    r = np.arange(-2.0 * h + step / 2, 2.0 * h, step)
+    x = -gap - step * (np.arange(int((2.0 * h - gap) / step) + 1) + 0.5)  # cells end on the face
+    grids = np.meshgrid(x, *([r] * (dim - 1)), indexing="ij")
+    q = np.sqrt(sum(g**2 for g in grids)) / h
+    w = np.vectorize(lambda qq: kernel_value(kernel, qq, kernel_normalisation(kernel, h, dim)))(q)
+    return float(w.sum() * step**dim)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("kernel", [CUBIC_SPLINE, WENDLAND_C2])
+def test_cell_integral_gives_a_walls_share_of_the_support(dim, kernel):
+    """Three layers of wall cells (spacing dx, h = 1.2 dx) behind a face dx/2 from a point:
+    the sum of kernel_cell_integral over them is the brute-force half-space integral within
+    1%; the kernel sampled at the cells' centres (W dx^dim) misses it by more than 5% (the
+    error the cell integral is there to remove). Over a whole lattice it sums to 1."""
+    from sphdem.sph.kernels import kernel_cell_integral
+
+    dx = 1.0
+    h = 1.2 * dx
+    alpha = kernel_normalisation(kernel, h, dim)
+    exact = half_space_share(kernel, dim, h, 0.5 * dx)
+    offsets = range(-4, 5)
+    cells = [(i, j if dim == 3 else 0, k) for i in offsets for k in offsets
+             for j in (offsets if dim == 3 else [0])]
+    integral = {True: 0.0, False: 0.0}
+    sampled = 0.0
+    for i, j, k in cells:
+        r = (-i * dx, -j * dx, -k * dx)
+        share = kernel_cell_integral(kernel, *r, dx, dim, alpha, h)
+        wall = i <= -1
+        integral[wall] += share
+        if wall:
+            sampled += kernel_value(kernel, np.linalg.norm(r) / h, alpha) * dx**dim
+    assert integral[True] == pytest.approx(exact, rel=0.01)
+    assert abs(sampled / exact - 1.0) > 0.05
+    assert integral[True] + integral[False] == pytest.approx(1.0, abs=1e-4)

@@ -76,7 +76,6 @@ class Coupling:
         n = len(grains)
         self.mobilised = np.zeros(n, dtype=bool)
         self.exposed = np.zeros(n, dtype=bool)
-        self.fluid_acc = np.zeros((len(sim.particles), 3))
         self.fluid_laplacian = np.zeros((len(sim.particles), 3))
         self._allocate(n, 0)
 
@@ -207,7 +206,7 @@ class Coupling:
 
     def update(self) -> None:
         """Fields and forces at the grains from the fluid at the current time, the reaction on
-        the fluid (self.fluid_acc) and alpha_s at the fluid particles."""
+        the fluid (the particles' coupling_acc) and alpha_s at the fluid particles."""
         sim = self.sim
         p = sim.particles
         system = sim.grains
@@ -239,11 +238,9 @@ class Coupling:
             self.drag_exchange, self.params, self.forces())
         self.update_mobilised()
         returns = self.returns_to_fluid()
-        if len(self.fluid_acc) != len(p):
-            self.fluid_acc = np.zeros((len(p), 3))
         backend.spread_reaction(self.active, g.pos, self.force, self.volume, returns, fluid,
                                 grain_pairs, self.fluid_sum, sim.box, prm, self.params,
-                                self.fluid_acc)
+                                p.coupling_acc)
         if system.forces_current:
             # the forces of the current state hold the old fluid force: swap it for the new one
             # rather than recompute them (that would advance the tangential springs twice)

@@ -12,7 +12,7 @@ from numba import get_thread_id, njit, prange
 
 from ..neighbors import ADJACENT_CELLS, cell_coordinate, adjacent_cell, minimum_image, \
     separation
-from ..sph.kernels import SUPPORT, kernel_gradient_factor, kernel_value
+from ..sph.kernels import SUPPORT, kernel_cell_integral, kernel_gradient_factor, kernel_value
 from ..sph.laws import laminar_viscosity_morris
 from ..state import BED_WALL, FLUID
 from .laws import (POROSITY_MIXTURE, displaced_water_relief, drag_relaxation_time,
@@ -525,9 +525,10 @@ def _kernel_solid_volume(active, gpos, fluid_side_volume, fpos, grain_pairs, box
 def fluid_porosity(active, gpos, fluid_side_volume, fluid, grain_pairs, fluid_pairs, box, prm,
                    cprm):
     """eps at every SPH particle (fluid and boundary) for the averaged model:
-    eps_i = 1 - sum_k W_ik V_k / (1 - sum_w W_iw V_w) (laws.mixture_porosity): the grains'
+    eps_i = 1 - sum_k W_ik V_k / (1 - sum_w int_w W) (laws.mixture_porosity): the grains'
     volume (scattered onto the particles, _kernel_solid_volume) over the part of the support
-    that is not wall, the boundary particles w with their rest volume V_w = m_w / rho0. That
+    that is not wall, the kernel integrated over each boundary particle's cell of volume
+    m_w / rho0 (sph/kernels.kernel_cell_integral). That
     part depends on the walls alone: a share taken from the fluid particles' own volumes would
     make eps grow as the water compresses, and below eps = 0.5 the intrinsic density rho/eps
     then falls as the water is squeezed (docs/model.md: an instability found that way). A
@@ -542,6 +543,7 @@ def fluid_porosity(active, gpos, fluid_side_volume, fluid, grain_pairs, fluid_pa
     solid = _kernel_solid_volume(active, gpos, fluid_side_volume, fpos, grain_pairs, box, prm)
     table, counts = fluid_pairs.table, fluid_pairs.counts
     h = prm.h
+    dim = cprm.dim
     for i in prange(fpos.shape[0]):
         if fkind[i] != FLUID:
             continue
@@ -550,9 +552,12 @@ def fluid_porosity(active, gpos, fluid_side_volume, fluid, grain_pairs, fluid_pa
             j = table[i, m]
             if fkind[j] == FLUID:
                 continue
-            q = _distance(fpos, i, fpos, j, box) / h
-            if q < SUPPORT:
-                walls += kernel_value(prm.kernel_id, q, prm.alpha_d) * fmass[j] / prm.rest_density
+            # the kernel integrated over the wall particle's cell, not sampled at its centre:
+            # a sampled share is a few % of a support off at h ~ dx, and the error, which
+            # changes as the water moves along the wall, is eps's
+            side = (fmass[j] / prm.rest_density) ** (1.0 / dim)
+            rx, ry, rz = separation(fpos, i, fpos, j, box)
+            walls += kernel_cell_integral(prm.kernel_id, rx, ry, rz, side, dim, prm.alpha_d, h)
         eps[i] = mixture_porosity(solid[i], 1.0 - walls, floor)
     for w in prange(fpos.shape[0]):
         if fkind[w] == FLUID:

@@ -14,7 +14,7 @@ from .laws import (artificial_viscosity_term, continuity_term, density_diffusion
                    laminar_viscosity_morris, pair_mass_and_density, pressure_term,
                    pressure_term_density_product, wall_pair_pressure)
 from .params import (DIFFUSION_FOURTAKAS, DIFFUSION_NONE, MORRIS, PRESSURE_DENSITY_PRODUCT,
-                     STRESS, YIELD_CONSTANT, YIELD_MOHR_COULOMB)
+                     STRESS, WALL_BODY_ALL, YIELD_CONSTANT, YIELD_MOHR_COULOMB)
 from .rheology import (mixed_viscosity, mohr_coulomb_yield_stress, papanastasiou_viscosity,
                        shear_rate_from_strain_rate)
 
@@ -42,9 +42,15 @@ def wall_state(fluid, pairs, box, wall_acc, prm):
     ghost velocity 2 v_w - <v_fluid> used by the viscous terms. The wall pressure is floored at
     the background pressure (no tension at walls). A boundary particle with no fluid
     in reach keeps P = 0, rho = rho0 and its own velocity. The hydrostatic correction takes the
-    water's intrinsic density (rho_j / eps_j) and so does the wall's rho."""
+    water's intrinsic density (rho_j / eps_j) and so does the wall's rho. With
+    prm.wall_body_force = WALL_BODY_ALL the correction takes every body force on the water,
+    P_w = P_j + rho_j (g + f_j - a_w).(x_w - x_j), f_j the grains' reaction (coupling_acc) and
+    rho_j the superficial density: the balance of the averaged momentum equation at rest,
+    grad P = eps rho (g + f) (docs/model.md)."""
     pos, vel, rho, pressure, kind = fluid.pos, fluid.vel, fluid.rho, fluid.pressure, fluid.kind
     porosity = fluid.porosity
+    coupling_acc = fluid.coupling_acc
+    all_forces = prm.wall_body_force == WALL_BODY_ALL
     ghost_vel = fluid.ghost_vel
     table, counts = pairs.table, pairs.counts
     h = prm.h
@@ -69,8 +75,14 @@ def wall_state(fluid, pairs, box, wall_acc, prm):
             if wk == 0.0:
                 continue
             sum_w += wk
-            sum_p += hydrostatic_extrapolation(pressure[j], rho[j] / porosity[j],
-                                               gax * rx + gay * ry + gaz * rz) * wk
+            if all_forces:
+                share = hydrostatic_extrapolation(
+                    pressure[j], rho[j], (gax + coupling_acc[j, 0]) * rx
+                    + (gay + coupling_acc[j, 1]) * ry + (gaz + coupling_acc[j, 2]) * rz)
+            else:
+                share = hydrostatic_extrapolation(pressure[j], rho[j] / porosity[j],
+                                                  gax * rx + gay * ry + gaz * rz)
+            sum_p += share * wk
             svx += vel[j, 0] * wk
             svy += vel[j, 1] * wk
             svz += vel[j, 2] * wk

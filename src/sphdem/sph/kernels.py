@@ -67,3 +67,30 @@ def kernel_gradient_factor(kernel_id, q, alpha_d, h):
         return -0.5 * alpha_d * t * t / q * inv_h2
     t = 1.0 - 0.5 * q
     return -5.0 * alpha_d * t * t * t * inv_h2
+
+
+#: sub-cells per side of kernel_cell_integral's midpoint rule
+CELL_SUBDIVISIONS = 4
+
+
+@njit(cache=True, inline="always")
+def kernel_cell_integral(kernel_id, rx, ry, rz, side, dim, alpha_d, h):
+    """The integral of W(x_i - y) over y in the cell (a square in the x-z plane in 2D, a cube in
+    3D) of side `side` centred on x_j, with r = x_i - x_j: the midpoint rule on
+    CELL_SUBDIVISIONS^dim sub-cells. A lattice particle's share of a support where W V at the
+    cell's centre samples the kernel too coarsely: at h = 1.2 dx the three layers of a wall give
+    0.215 of the support of a point dx/2 in front of its face, the exact share being 0.2365
+    (cubic spline, 2D); this rule gives it to 0.3% (tests/unit/test_kernels.py)."""
+    n = CELL_SUBDIVISIONS
+    sub = side / n
+    n_y = n if dim == 3 else 1
+    total = 0.0
+    for a in range(n):
+        dx = rx + (a + 0.5) * sub - 0.5 * side
+        for b in range(n_y):
+            dy = ry + ((b + 0.5) * sub - 0.5 * side if dim == 3 else 0.0)
+            for c in range(n):
+                dz = rz + (c + 0.5) * sub - 0.5 * side
+                q = math.sqrt(dx * dx + dy * dy + dz * dz) / h
+                total += kernel_value(kernel_id, q, alpha_d)
+    return total * sub**dim

@@ -18,6 +18,13 @@ DIFFUSION_FORMS = {"none": DIFFUSION_NONE, "molteni": DIFFUSION_MOLTENI,
 PRESSURE_DENSITY_SQUARED = 0
 PRESSURE_DENSITY_PRODUCT = 1
 
+#: the body force in the wall pressure's hydrostatic extrapolation (Adami et al. 2012 Eq. 27):
+#: gravity alone (the paper's), or every body force on the water, gravity and the grains'
+#: reaction (the averaged coupling's: in its pores the reaction is part of what the pressure
+#: balances, and a wall that does not see it lets the grains press the water into it)
+WALL_BODY_GRAVITY = 0
+WALL_BODY_ALL = 1
+
 YIELD_NONE = 0
 YIELD_CONSTANT = 1
 YIELD_MOHR_COULOMB = 2
@@ -28,8 +35,8 @@ SphParams = namedtuple("SphParams", [
     "rest_density", "stiffness_b", "eos_exponent", "sound_speed", "background_pressure",
     "diffusion_form", "delta", "artificial_alpha", "viscous_operator",
     "gx", "gy", "gz",
-    "pressure_form",
-], defaults=[PRESSURE_DENSITY_SQUARED])
+    "pressure_form", "wall_body_force",
+], defaults=[PRESSURE_DENSITY_SQUARED, WALL_BODY_GRAVITY])
 
 RheologyParams = namedtuple("RheologyParams", [
     "plastic_viscosity", "yield_model", "yield_stress", "regularisation",
