@@ -40,24 +40,39 @@ def packing_porosity(sim):
     return 1.0 - g.volume.sum() / slab / (BOX * BOX)
 
 
-@pytest.fixture(scope="module")
-def packed_bed():
+#: the packed bed's particle Reynolds numbers rho d U / mu (issue 18, bar 1)
+BED_REYNOLDS = (0.1, 1.0, 10.0)
+#: the packed bed's water spacing: h = 1.2 dx = 3.6 d (at the case's 0.6 mm, h = 2.4 d, each Re
+#: reads 0.2-0.5% further from Ergun: the grain's own volume in the eps it sees,
+#: docs/validation.md)
+BED_SPACING = 0.9e-3
+
+
+def body_force_for(reynolds, porosity=0.6):
+    """The g_x whose force on the water, rho0 g_x, is Ergun's dP/L at U = Re mu / (rho d)."""
+    return ergun_pressure_gradient(porosity, reynolds * VISCOSITY / (WATER * DIAMETER)) / WATER
+
+
+@pytest.fixture(scope="module", params=BED_REYNOLDS, ids=lambda re: f"Re{re:g}")
+def packed_bed(request):
     """Fixed grains at phi = 0.4 (eps = 0.6, the densest the suspension lattice holds),
-    water driven through them by a body force of 0.5 m/s^2 along x, run to a steady flow."""
-    sim = Simulation(periodic_box(0.4, 0.5, 0.0, 7.0))
+    water driven through them by the body force that Ergun says gives the particle Reynolds
+    number asked for, run to a steady flow."""
+    sim = Simulation(periodic_box(0.4, body_force_for(request.param), 0.0, 7.0,
+                                  [f"sph.dx={BED_SPACING}"]))
     sim.grains.grains.kind[:] = FIXED_GRAIN
     flux = []
     while sim.time < 0.012:
         sim.advance()
         p = sim.particles
         flux.append((sim.time, (p.mass * p.vel[:, 0]).sum() / (WATER * BOX * BOX)))
-    return sim, np.array(flux)
+    return sim, np.array(flux), request.param
 
 
 def test_fluid_porosity_inside_a_bed_is_the_packings(packed_bed):
     """The eps of the water's particles (a kernel sum of the grains over the mixture's volume)
     averages to the packing's 1 - sum V / (W H t) within 0.02."""
-    sim, _ = packed_bed
+    sim, _, _ = packed_bed
     p = sim.particles
     measured = p.porosity[p.kind == FLUID].mean()
     assert measured == pytest.approx(packing_porosity(sim), abs=0.02)
@@ -66,14 +81,17 @@ def test_fluid_porosity_inside_a_bed_is_the_packings(packed_bed):
 def test_flow_through_a_fixed_bed_meets_ergun(packed_bed):
     """Steady superficial velocity U = sum m u_x / (rho0 W H) under the body force g_x: the
     force on the water per unit volume of bed, rho0 g_x, is Ergun's dP/L at U and the packing's
-    porosity within 5% (particle Reynolds number rho d U / mu about 0.13)."""
-    sim, flux = packed_bed
+    porosity within 5%, at particle Reynolds numbers rho d U / mu of 0.1, 1 and 10 (at 10 the
+    inertial term is 16% of Ergun's)."""
+    sim, flux, asked = packed_bed
     late = flux[flux[:, 0] > 0.008, 1]
     assert np.ptp(late) < 0.02 * late.mean()  # steady
     superficial = late.mean()
-    assert 0.05 < WATER * DIAMETER * superficial / VISCOSITY < 0.5
+    gx = sim.case.gravity.x
+    reynolds = WATER * DIAMETER * superficial / VISCOSITY
+    assert 0.8 * asked < reynolds < 1.25 * asked
     predicted = ergun_pressure_gradient(packing_porosity(sim), superficial)
-    assert predicted == pytest.approx(WATER * 0.5, rel=0.05)
+    assert predicted == pytest.approx(WATER * gx, rel=0.05)
 
 
 def test_momentum_of_water_and_grains_changes_by_gravity_alone():
