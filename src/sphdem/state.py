@@ -241,7 +241,4 @@ class Grains:
 
     @classmethod
     def from_persistent(cls, arrays: dict):
-        arrays = dict(arrays)
-        if "coupling_acc" not in arrays:  # a checkpoint written before the field existed
-            arrays["coupling_acc"] = np.zeros((len(arrays["pos"]), 3))
         return cls(**{name: np.ascontiguousarray(arrays[name]) for name in cls.PERSISTENT})

@@ -22,6 +22,9 @@ QUICK = {"bed": ["geometry.bed_length=0.02", "geometry.bed_height=0.006"],
          "hindered-settling": ["geometry.box_width=0.006", "geometry.box_height=0.01"],
          "column-collapse": ["geometry.column_width=0.012", "geometry.column_height=0.012",
                              "geometry.channel_length=0.04"],
+         "seepage": ["geometry.column_width=0.018", "geometry.bed_height=0.006",
+                     "geometry.water_height=0.005", "grains.diameter=1e-3", "sph.dx=0.002",
+                     "bed.max_time=0.3"],
          "wall-jet": ["case.preset=coarse"], "reservoir-flushing": ["case.preset=coarse"]}
 
 

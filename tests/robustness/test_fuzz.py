@@ -41,6 +41,9 @@ SMALL = {
     "still-water-bed": ["geometry.tank_width=0.012", "geometry.bed_height=0.004",
                         "geometry.water_depth=0.01", "grains.diameter=1e-3", "sph.dx=0.002",
                         "bed.max_time=0.3"],
+    "seepage": ["geometry.column_width=0.018", "geometry.bed_height=0.006",
+                "geometry.water_height=0.005", "grains.diameter=1e-3", "sph.dx=0.002",
+                "bed.max_time=0.3"],
     "wall-jet": ["case.preset=coarse", "geometry.reservoir_length=0.1",
                  "geometry.water_depth=0.06", "geometry.flume_height=0.1",
                  "geometry.gate_lift_height=0.02", "geometry.bed_length=0.04",
@@ -59,7 +62,8 @@ SIZE_KEYS = {"grains.diameter", "geometry.bed_length", "geometry.bed_height",
              "geometry.box_depth", "geometry.box_height", "geometry.volume_fraction",
              "geometry.suspension_height", "geometry.reservoir_length",
              "geometry.flume_height", "geometry.apron_length", "geometry.tail_length",
-             "geometry.downstream_length", "geometry.sediment_height", "inflow.alpha_s0"}
+             "geometry.downstream_length", "geometry.sediment_height", "inflow.alpha_s0",
+             "geometry.drop"}
 SECTIONS = ("case", "geometry", "fluid", "sph", "rheology", "time", "output", "gravity",
             "grains", "dem", "bonds", "bed", "coupling", "inflow", "presets")
 #: an error names a key: a dotted key anywhere, or a section or key heading a line of the list

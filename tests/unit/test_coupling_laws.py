@@ -319,3 +319,14 @@ def test_wall_pressure_takes_the_waters_body_forces(body_force):
         shares = [pressure[j] + RHO * g @ (pos[0] - pos[j]) for j in (1, 2, 3)]
     expected = np.dot(weights, shares) / sum(weights)
     assert water.pressure[0] == pytest.approx(expected, rel=1e-12)
+
+
+def test_bed_permeabilities_by_hand():
+    """Ergun's and Carman's permeabilities and the Sauter diameter against hand values: eps 0.4,
+    d 0.2 mm: k = 0.064 x 4e-8 / (150 x 0.36) = 4.7407e-11 m^2 (Ergun), / (180 x 0.36) =
+    3.9506e-11 (Carman); radii 0.1 and 0.2 mm: d32 = 2 (1e-12 + 8e-12) / (1e-8 + 4e-8) = 0.36 mm."""
+    from sphdem.coupling.laws import ergun_permeability, kozeny_carman_permeability, sauter_diameter
+
+    assert ergun_permeability(0.4, 0.2e-3) == pytest.approx(4.7407407e-11, rel=1e-7)
+    assert kozeny_carman_permeability(0.4, 0.2e-3) == pytest.approx(3.9506173e-11, rel=1e-7)
+    assert sauter_diameter(np.array([0.1e-3, 0.2e-3])) == pytest.approx(0.36e-3, rel=1e-12)

@@ -402,3 +402,20 @@ def test_a_full_list_checkpoint_restarts_with_its_springs():
                 np.testing.assert_array_equal(after, before)
                 springs += np.any(before != 0)
     assert springs > 50
+
+
+def test_a_bed_still_in_the_air_is_not_at_rest():
+    """settle() on a grain released 2 mm above the floor with a short grain step (1.5e-7 s,
+    that of 0.2 mm sand), given 0.5 ms (the fall takes 20 ms): the grain is falling, so settle
+    reports no rest. Checked every 200 steps (30 us, 0.3 mm/s of fall, under the 1 mm/s rest
+    speed) it read as at rest at the first check; the first check now comes when a falling
+    grain would be at twice the rest speed."""
+    from sphdem.dem.packing import settle
+
+    r = 0.1e-3
+    walls = PlaneWalls()
+    walls.add("floor", (0.0, 0.0, 0.0), (0.0, 0.0, 1.0))
+    grains = Grains.spheres([[0.0, 0.0, 2e-3 + r]], [r], 2650.0)
+    system = GrainSystem(grains, params(2, gz=-9.81), walls, 1.5e-7, skin=0.1e-3)
+    assert not settle(system, rest_speed=1e-3, max_time=5e-4)
+    assert system.grains.vel[0, 2] < -2e-3  # still falling

@@ -65,7 +65,31 @@ class CoupledGauges:
                     "p_bed": probe_pressure(sim, sim.scene.probes["p_bed"]),
                     "fluid_depth_into_bed": float(bed_top - p.pos[fluid, 2].min()),
                     "front_x": float(p.pos[fluid, 0].max() + 0.5 * sim.case.sph.dx)}
+        if self.kind == "seepage":
+            return seepage_gauges(sim)
         return {}
+
+
+def seepage_gauges(sim) -> dict:
+    """The permeameter: the head above the floor z_s (the highest water particle plus dx/2),
+    the downward superficial velocity U in the layer (its water's momentum over rho0 A L), the
+    head's decay rate U / z_s (= -d ln z_s / dt while the water above the layer is clear) and
+    the layer's Darcy permeability k = mu U L / (rho0 g z_s)."""
+    case = sim.case
+    g = case.geometry
+    p = sim.particles
+    fluid = p.kind == FLUID
+    layer = fluid & (p.pos[:, 2] >= 0.0) & (p.pos[:, 2] < g.bed_height)
+    rho0 = case.fluid.rest_density
+    head = float(p.pos[fluid, 2].max(initial=0.0)) + 0.5 * case.sph.dx
+    # the 2D masses are per unit depth, and so is the section, column_width
+    section = g.column_width * (g.column_depth if case.case.dim == 3 else 1.0)
+    superficial = -float((p.mass[layer] * p.vel[layer, 2]).sum()) / (rho0 * section
+                                                                     * g.bed_height)
+    weight = rho0 * abs(case.gravity.z)
+    return {"head": head, "superficial_velocity": superficial,
+            "decay_rate": superficial / head,
+            "permeability": case.fluid.viscosity * superficial * g.bed_height / (weight * head)}
 
 
 COUPLED_CASE_GAUGES = {
@@ -74,4 +98,5 @@ COUPLED_CASE_GAUGES = {
                           "mean_porosity"],
     "still-water-bed": ["u_max", "grain_disp_max", "grains_moved", "p_bed",
                         "fluid_depth_into_bed", "front_x"],
+    "seepage": ["head", "superficial_velocity", "decay_rate", "permeability"],
 }

@@ -1,12 +1,16 @@
 """Builders of the coupled verification cases: the water (a Scene) and the grains (a GrainScene)."""
 import numpy as np
 
+from ..coupling.laws import ergun_permeability, kozeny_carman_permeability, sauter_diameter
 from ..dem.packing import draw_radii
 from ..dem.walls import PlaneWalls
-from ..state import FLUID, Grains, SphParticles
-from .builders import closed_periodic_box, hydrostatic_fluid, saturated_bed, tank_scene
+from ..sph.eos import tait_density, tait_stiffness
+from ..state import FIXED_GRAIN, FLUID, Grains, SphParticles
+from .builders import (DOMAIN_HEADROOM, Scene, assemble_scene, case_sound_speed,
+                       closed_periodic_box, hydrostatic_fluid, saturated_bed, tank_scene)
 from .lattice import fill_box
-from .coupled_schema import HinderedSettlingGeometry, SettlingGrainGeometry, StillWaterBedGeometry
+from .coupled_schema import (HinderedSettlingGeometry, SeepageGeometry, SettlingGrainGeometry,
+                             StillWaterBedGeometry)
 from .grain_builders import (GrainScene, bed_info, box_walls, deposit_bed, grain_system,
                              restored_system)
 from .schema_base import CaseError
@@ -121,3 +125,54 @@ def still_bed_grains(case) -> GrainScene:
     info["bed_top"] = g.bed_height
     return GrainScene(system, info)
 
+
+
+def seepage_fluid(case) -> Scene:
+    """The permeameter's water: the column and the layer's pores on the lattice, at t = 0 at
+    the steady seepage pressure, hydrostatic in the column and falling linearly through the
+    layer to 0 at the permeable floor (Darcy's P = rho0 g h0 z / L for a uniform layer). No
+    boundary particle anywhere: periodic along x (and y), open below, and the water that falls
+    past z = -drop leaves through the outflow face."""
+    g: SeepageGeometry = case.geometry
+    dim, dx = case.case.dim, case.sph.dx
+    depth = g.column_depth if dim == 3 else 0.0
+    top = g.bed_height + g.water_height
+    c0 = case_sound_speed(case, top)
+    pts = fill_box((0.0, 0.0, 0.0), (g.column_width, depth, top), dx, dim)
+    rho0, exponent = case.fluid.rest_density, case.fluid.eos_exponent
+    stiffness = tait_stiffness(c0, rho0, exponent)
+    weight = rho0 * abs(case.gravity.z)
+    z = pts[:, 2]
+    pressure = np.where(z >= g.bed_height, weight * (top - z),
+                        weight * g.water_height * z / g.bed_height)
+    rho = np.array([tait_density(p, rho0, stiffness, exponent, 0.0) for p in pressure])
+    parts = assemble_scene(case, pts, rho, np.zeros((0, 3)))
+    lo = np.array([0.0, 0.0, -g.drop])
+    hi = np.array([g.column_width, depth, top * (1.0 + DOMAIN_HEADROOM)])
+    return Scene(parts, lo, hi, np.array([True, dim == 3, False]), ["z-"], top, c0)
+
+
+def seepage_grains(case) -> GrainScene:
+    """The sand layer: grains deposited on the floor z = 0 in the periodic column (cached like
+    every bed), fixed or free (geometry.bed_grains). The floor is the grains' only wall and is
+    not solid: the water passes it. The info holds the layer's porosity, its Sauter diameter
+    and its Ergun and Kozeny-Carman permeabilities."""
+    g: SeepageGeometry = case.geometry
+    dim = case.case.dim
+    depth = g.column_depth if dim == 3 else 0.0
+    periodic = [True, dim == 3, False]
+    lo = np.zeros(3)
+    hi = np.array([g.column_width, depth, g.bed_height])
+    floor = PlaneWalls()
+    floor.add("floor", lo, (0.0, 0.0, 1.0))
+    bed = deposit_bed(case, lo, hi, floor, periodic)
+    run_hi = np.array([g.column_width, depth, (g.bed_height + g.water_height) * 1.2])
+    system = restored_system(case, bed, floor, lo, run_hi, periodic)
+    if g.bed_grains == "fixed":
+        system.grains.kind[:] = FIXED_GRAIN
+    info = bed_info(bed, dim)
+    d32 = sauter_diameter(system.grains.radius)
+    info.update(bed_top=g.bed_height, sauter_diameter=d32,
+                permeability_ergun=ergun_permeability(bed.porosity, d32),
+                permeability_kozeny_carman=kozeny_carman_permeability(bed.porosity, d32))
+    return GrainScene(system, info)

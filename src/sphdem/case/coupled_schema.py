@@ -132,8 +132,28 @@ class StillWaterBedGeometry(Section):
                           "(a dam break on a bed); default: the whole tank (still water)")
 
 
+class SeepageGeometry(Section):
+    """A falling-head permeameter: a column of water over a sand layer that rests on a
+    permeable floor at z = 0 (the grains' floor, which the water passes), periodic along x (and
+    y in 3D); the water drains through the layer and falls out of the domain below it. Needs
+    coupling.model = "averaged"."""
+
+    kind: Literal["seepage"] = "seepage"
+    column_width: Positive = Field(0.01, description="periodic length along x [m]")
+    column_depth: Positive = Field(0.01, description="periodic extent along y (3D only) [m]")
+    bed_height: Positive = Field(0.012, description="the sand layer's thickness L [m]")
+    water_height: Positive = Field(0.012, description="the water column above the layer at "
+                                                      "t = 0, h0 [m]")
+    drop: Positive = Field(0.004, description="open fall under the floor before the outflow "
+                                              "face [m]")
+    bed_grains: Literal["fixed", "free"] = Field(
+        "fixed", description="'fixed': the layer's grains are held (the permeability is the "
+                             "deposited packing's); 'free': they rest on the floor under the "
+                             "seepage force")
+
+
 COUPLED_GEOMETRIES = (SettlingGrainGeometry, HinderedSettlingGeometry, StillWaterBedGeometry,
-                      *FLUME_GEOMETRIES)
+                      SeepageGeometry, *FLUME_GEOMETRIES)
 COUPLED_KINDS = tuple(g.model_fields["kind"].default for g in COUPLED_GEOMETRIES)
 
 
@@ -174,7 +194,25 @@ def check_coupling(case) -> None:
             and g.water_length > g.tank_width:
         raise ValueError(f"geometry.water_length ({g.water_length}) exceeds geometry.tank_width "
                          f"({g.tank_width}): the water must fit in the tank")
-    if isinstance(g, StillWaterBedGeometry) and g.bed_height < 3 * case.grains.largest_diameter:
+    if isinstance(g, SeepageGeometry):
+        if case.coupling.model != "averaged" or case.coupling.bed_water != "saturated":
+            raise ValueError("geometry.kind = 'seepage' drains water through a sand layer: it "
+                             "needs coupling.model = 'averaged' and coupling.bed_water = "
+                             "'saturated' (the paper's water cannot enter a bed)")
+        reach = 2.0 * h * (1.0 + case.sph.skin)
+        extents = [("column_width", g.column_width)]
+        if case.case.dim == 3:
+            extents.append(("column_depth", g.column_depth))
+        for key, length in extents:
+            if length < 3.0 * reach:
+                raise ValueError(f"geometry.{key} = {length} is periodic and must span at least "
+                                 f"3 interaction radii 2h(1 + sph.skin) = {3 * reach:.3g} m: "
+                                 "enlarge it or reduce sph.dx")
+        if g.bed_height < 2.0 * h:
+            raise ValueError(f"geometry.bed_height = {g.bed_height} is thinner than the "
+                             f"fluid's support 2h = {2 * h:.3g} m: raise it or reduce sph.dx")
+    if isinstance(g, (StillWaterBedGeometry, SeepageGeometry)) \
+            and g.bed_height < 3 * case.grains.largest_diameter:
         raise ValueError(f"geometry.bed_height = {g.bed_height} holds fewer than 3 grains of "
                          f"grains.diameter = {case.grains.diameter}: raise it")
 
@@ -187,6 +225,8 @@ def coupled_extent(g, dim: int):
         return g.tank_width, g.tank_height or 1.2 * g.water_height, g.tank_depth
     if isinstance(g, HinderedSettlingGeometry):
         return g.box_width, g.box_height, g.box_depth
+    if isinstance(g, SeepageGeometry):
+        return g.column_width, g.drop + (g.bed_height + g.water_height) * 1.2, g.column_depth
     return g.tank_width, g.bed_height + 1.2 * g.water_depth, g.tank_depth
 
 
@@ -198,6 +238,8 @@ def water_column(g) -> float:
         return g.water_height
     if isinstance(g, HinderedSettlingGeometry):
         return g.box_height
+    if isinstance(g, SeepageGeometry):
+        return g.bed_height + g.water_height
     return g.water_depth
 
 
@@ -209,7 +251,7 @@ def coupled_grain_estimate(g, diameter: float, dim: int) -> float:
         count = g.grain_area() / diameter**2
         return count * g.tank_depth / diameter if dim == 3 else count
     length, height, depth = coupled_extent(g, dim)
-    if isinstance(g, StillWaterBedGeometry):
+    if isinstance(g, (StillWaterBedGeometry, SeepageGeometry)):
         height = g.bed_height
     count = length * height / diameter**2
     if dim == 3:

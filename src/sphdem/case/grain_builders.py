@@ -272,9 +272,9 @@ def _settled_scene(case, lo, hi, run_hi) -> GrainScene:
     return GrainScene(restored_system(case, bed, walls, lo, run_hi), bed_info(bed, dim))
 
 
-def restored_system(case, bed: SettledBed, walls, lo, hi) -> GrainSystem:
+def restored_system(case, bed: SettledBed, walls, lo, hi, periodic=None) -> GrainSystem:
     """A system holding the settled bed with its contact springs, at time 0."""
-    system = grain_system(case, bed.grains, walls, lo, hi)
+    system = grain_system(case, bed.grains, walls, lo, hi, periodic=periodic)
     system.restore(bed.state, {})
     return system
 

@@ -4,8 +4,8 @@
 their walls (grain and coupled cases); the builder modules below it never import each other
 upward (builders <- grain_builders <- coupled_builders, flume_builders)."""
 from .builders import Scene, build_channel, build_dam_break, build_tank
-from .coupled_builders import (hindered_fluid, hindered_grains, settling_fluid, settling_grains,
-                               still_bed_fluid, still_bed_grains)
+from .coupled_builders import (hindered_fluid, hindered_grains, seepage_fluid, seepage_grains,
+                               settling_fluid, settling_grains, still_bed_fluid, still_bed_grains)
 from .flume_builders import flume_grains, flushing_fluid, wall_jet_fluid
 from .grain_builders import (GrainScene, build_bed, build_column_collapse, build_grain_impact,
                              build_incline, check_wall_overlaps)
@@ -15,12 +15,14 @@ from .schema import Case
 FLUID_BUILDERS = {"hydrostatic": build_tank, "dam-break": build_dam_break,
                   "channel": build_channel, "settling-grain": settling_fluid,
                   "hindered-settling": hindered_fluid, "still-water-bed": still_bed_fluid,
-                  "wall-jet": wall_jet_fluid, "reservoir-flushing": flushing_fluid}
+                  "seepage": seepage_fluid, "wall-jet": wall_jet_fluid,
+                  "reservoir-flushing": flushing_fluid}
 #: geometry kind -> the builder of its grains
 GRAIN_BUILDERS = {"grain-impact": build_grain_impact, "incline": build_incline,
                   "column-collapse": build_column_collapse, "bed": build_bed,
                   "settling-grain": settling_grains, "hindered-settling": hindered_grains,
-                  "still-water-bed": still_bed_grains, "wall-jet": flume_grains,
+                  "still-water-bed": still_bed_grains, "seepage": seepage_grains,
+                  "wall-jet": flume_grains,
                   "reservoir-flushing": flume_grains}
 
 

@@ -145,6 +145,23 @@ def fluid_side_volume(grain_volume: float, slab_thickness: float, dim: int) -> f
     return grain_volume / slab_thickness if dim == 2 else grain_volume
 
 
+def ergun_permeability(porosity: float, diameter: float) -> float:
+    """A packed bed's Darcy permeability from Ergun's (1952) viscous term,
+    k = eps^3 d^2 / (150 (1 - eps)^2) [m^2]: dP/L = mu U / k as Re -> 0 (d the Sauter mean
+    diameter of a mixed bed)."""
+    return porosity**3 * diameter**2 / (150.0 * (1.0 - porosity) ** 2)
+
+
+def kozeny_carman_permeability(porosity: float, diameter: float) -> float:
+    """Carman (1937): k = eps^3 d^2 / (180 (1 - eps)^2) [m^2], for spheres of diameter d."""
+    return porosity**3 * diameter**2 / (180.0 * (1.0 - porosity) ** 2)
+
+
+def sauter_diameter(radius) -> float:
+    """d32 = sum d^3 / sum d^2: the diameter with a mixed bed's surface per volume."""
+    return float(2.0 * (radius**3).sum() / (radius**2).sum())
+
+
 @njit(cache=True, inline="always")
 def displaced_water_relief(fx, fy, fz, rest_density, grain_volume, gx, gy, gz):
     """The force a grain hands back to the water, F_k + rho0 V_k g, when the water it displaces

@@ -18,7 +18,7 @@ from ..state import Grains
 
 #: bump when the deposition procedure or the saved state changes, so that stale cached beds are
 #: not reused
-BED_FORMAT = 5
+BED_FORMAT = 6
 #: grain volume fraction of a start lattice versus a settled random packing, 2D (per slab
 #: thickness d50, hexagonal start) and 3D (cubic start): used to fill enough grains to settle
 #: above the target height, which is then trimmed flat
@@ -98,7 +98,13 @@ def settle(system, rest_speed: float, max_time: float, hold_time: float = 0.0,
     """Step until every free grain has stayed slower than rest_speed for hold_time;
     False if max_time passes first. With ignore_unstable, grains with too few contacts to rest
     (unstable_grains: a sphere rolling alone on the floor never stops) are not waited for.
-    With a label, a line of progress goes to stderr every LOG_INTERVAL seconds."""
+    With a label, a line of progress goes to stderr every LOG_INTERVAL seconds. The speeds are
+    checked every `check_every` steps, or less often where the grain step is so short that a
+    grain falling from rest would not yet be at twice rest_speed by the first check (0.2 mm
+    sand: 200 steps are 30 us, 0.3 mm/s of fall, and a bed still in the air read as at rest)."""
+    gravity = math.hypot(system.params.gx, system.params.gy, system.params.gz)
+    if gravity > 0.0:
+        check_every = max(check_every, math.ceil(2.0 * rest_speed / (gravity * system.dt)))
     deadline = system.time + max_time
     resting_since = None
     start_wall = last_log = time.perf_counter()
