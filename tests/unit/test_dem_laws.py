@@ -419,3 +419,22 @@ def test_a_bed_still_in_the_air_is_not_at_rest():
     system = GrainSystem(grains, params(2, gz=-9.81), walls, 1.5e-7, skin=0.1e-3)
     assert not settle(system, rest_speed=1e-3, max_time=5e-4)
     assert system.grains.vel[0, 2] < -2e-3  # still falling
+
+
+def test_a_held_bed_skips_its_substeps_with_the_same_result():
+    """Fixed grains at rest under gravity: run() advances the clock and the sub-step count
+    without integrating, and the positions are those of the integrated run (unchanged); one
+    free grain makes the system integrate again."""
+    pos = [[0.0, 0.0, 0.5e-3], [1.0e-3, 0.0, 0.5e-3], [0.5e-3, 0.0, 1.4e-3]]
+    kind = [1, 1, 1]
+    grains = Grains.spheres(pos, [0.5e-3] * 3, 2650.0, kind=kind)
+    system = GrainSystem(grains, params(2, gz=-9.81), PlaneWalls(), 1e-6, skin=0.2e-3)
+    assert system.motionless()
+    system.run(10)
+    assert system.time == pytest.approx(10e-6) and system.substeps == 10
+    assert np.array_equal(system.grains.pos, np.array(pos))
+    moving = Grains.spheres(pos, [0.5e-3] * 3, 2650.0, kind=[1, 1, 0])
+    falling = GrainSystem(moving, params(2, gz=-9.81), PlaneWalls(), 1e-6, skin=0.2e-3)
+    assert not falling.motionless()
+    falling.run(10)
+    assert falling.grains.vel[2, 2] < 0.0

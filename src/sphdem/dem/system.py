@@ -241,6 +241,11 @@ class GrainSystem:
         pass over the grains less); velocities are whole-step again when run() returns."""
         if substeps <= 0:
             return
+        if self.motionless():  # nothing can move: the sub-steps would only advance the clock
+            self.time += substeps * self.dt
+            self.substeps += substeps
+            self.walls.move(self.time)
+            return
         if not self.forces_current or self.drift == np.inf:
             self.prepare()
         for k in range(substeps):
@@ -252,6 +257,12 @@ class GrainSystem:
 
     def substep(self) -> None:
         self.run(1)
+
+    def motionless(self) -> bool:
+        """Every grain fixed and at rest (a held bed, as in the packed-bed and seepage checks):
+        no force can move any of them, so a sub-step changes nothing but the time."""
+        g = self.grains
+        return not self.free().any() and not g.vel.any() and not g.omega.any()
 
     # ---- diagnostics --------------------------------------------------------------------
     def free(self) -> np.ndarray:
