@@ -291,8 +291,11 @@ def test_hindered_settling_speed_against_richardson_zaki(phi):
 @pytest.mark.slow
 def test_still_water_over_a_bed_for_one_second(tmp_path):
     """The built-in still-water bed (2D), 1 s: fluid speed below 0.01 sqrt(g H), no grain moved
-    by 0.1 d50, bed pressure within 5% of rho g H, and no fluid particle sinks below the bed
-    surface by more than a quarter spacing (the bed boundary holds the water above it).
+    by 0.1 d50, bed pressure within 5% of rho g H, no fluid particle sinks below the bed
+    surface by more than a quarter spacing (the bed boundary holds the water above it), and the
+    bed is not counted as suspended: max alpha_s below 1e-3 (issue 19; with
+    coupling.mobilisation = 'sliding' it reads up to 0.039, grains flickering on the Coulomb
+    limit).
     The speed is checked after the tank's start-up wave (0.1 s): a plain tank without grains
     shows the same 0.0125 m/s at its free-surface corner at t = 0.03 s (docs/validation.md)."""
     import csv
@@ -313,6 +316,7 @@ def test_still_water_over_a_bed_for_one_second(tmp_path):
     for r in later:
         assert float(r["p_bed"]) == pytest.approx(rho_gh, rel=0.05)
     assert max(float(r["fluid_depth_into_bed"]) for r in later) < 0.25 * case.sph.dx
+    assert max(float(r["max_sediment_fraction"]) for r in rows) < 1e-3
 
 
 @pytest.mark.slow

@@ -63,6 +63,15 @@ class CouplingSection(Section):
                                   "contact and slower than bed_rest_speed; docs/model.md)")
     bed_rest_speed: Positive = Field(
         0.02, description="with bed_rest_rule = 'slow': grains slower than this [m/s] rest")
+    mobilisation: Literal["sliding", "moving"] = Field(
+        "moving", description="which exposed grains count as suspended in alpha_s (Eq. 17): "
+                              "'sliding' (no contact, or one on the Coulomb limit: the paper's "
+                              "words, docs/paper_model.md 4.4; a fifth of a resting bed flickers "
+                              "on that limit) or 'moving' (no contact, or one on the limit and "
+                              "faster than mobilised_speed; docs/model.md)")
+    mobilised_speed: Positive = Field(
+        0.02, description="with mobilisation = 'moving': a grain in contact counts as carried "
+                          "only above this speed [m/s]")
     bed_hold_time: NonNegative = Field(
         0.0, description="a column of the bed surface descends only once its resting grains "
                          "have stood lower for this long [s]; rising is immediate (0: at once)")

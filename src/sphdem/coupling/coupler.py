@@ -200,9 +200,17 @@ class Coupling:
         return ~free | ((system.contact_count > 0) & slow)
 
     def update_mobilised(self) -> None:
-        """docs/paper_model.md 4.4: a grain is mobilised when a fluid particle lies within 2h (exposed)
-        and it is free or yielding: no contact, or a contact on the Coulomb limit."""
-        self.mobilised = self.exposed & ~self.resting()
+        """docs/paper_model.md 4.4: a grain is mobilised when a fluid particle lies within 2h
+        (exposed) and it is free or yielding: no contact, or a contact on the Coulomb limit
+        (coupling.mobilisation = 'sliding'), and with 'moving' only if it is also faster than
+        coupling.mobilised_speed (a resting bed flickers on the limit without moving)."""
+        yielding = ~self.resting()
+        if self.section.mobilisation == "moving":
+            system = self.sim.grains
+            in_contact = system.contact_count > 0
+            speed = np.linalg.norm(system.grains.vel, axis=1)
+            yielding &= ~in_contact | (speed > self.section.mobilised_speed)
+        self.mobilised = self.exposed & yielding
 
     def update(self) -> None:
         """Fields and forces at the grains from the fluid at the current time, the reaction on
