@@ -166,6 +166,17 @@ COUPLED_GEOMETRIES = (SettlingGrainGeometry, HinderedSettlingGeometry, StillWate
 COUPLED_KINDS = tuple(g.model_fields["kind"].default for g in COUPLED_GEOMETRIES)
 
 
+def check_periodic_extents(case, periodic) -> None:
+    """Each periodic (key, length) of the geometry spans at least 3 interaction radii
+    2h (1 + sph.skin) of the neighbour search, or the error names the key."""
+    reach = 2.0 * case.smoothing_length * (1.0 + case.sph.skin)
+    for key, length in periodic:
+        if length < 3.0 * reach:
+            raise ValueError(f"geometry.{key} = {length} is periodic and must span at least "
+                             f"3 interaction radii 2h(1 + sph.skin) = {3 * reach:.3g} m: "
+                             "enlarge it or reduce sph.dx")
+
+
 def check_coupling(case) -> None:
     """Choices the coupling cannot run with, with the key to change."""
     h = case.smoothing_length
@@ -188,17 +199,12 @@ def check_coupling(case) -> None:
             raise ValueError(f"geometry.tank_height ({g.tank_height}) is below "
                              f"geometry.water_height ({g.water_height}): raise tank_height")
     if isinstance(g, HinderedSettlingGeometry):
-        reach = 2.0 * h * (1.0 + case.sph.skin)  # the neighbour search's interaction radius
         periodic = [("box_width", g.box_width)]
         if case.case.dim == 3:
             periodic.append(("box_depth", g.box_depth))
         if not g.walls:
             periodic.append(("box_height", g.box_height))
-        for key, length in periodic:
-            if length < 3.0 * reach:
-                raise ValueError(f"geometry.{key} = {length} is periodic and must span at least "
-                                 f"3 interaction radii 2h(1 + sph.skin) = {3 * reach:.3g} m: "
-                                 "enlarge it or reduce sph.dx")
+        check_periodic_extents(case, periodic)
     if isinstance(g, StillWaterBedGeometry) and g.water_length is not None \
             and g.water_length > g.tank_width:
         raise ValueError(f"geometry.water_length ({g.water_length}) exceeds geometry.tank_width "
@@ -208,15 +214,10 @@ def check_coupling(case) -> None:
             raise ValueError("geometry.kind = 'seepage' drains water through a sand layer: it "
                              "needs coupling.model = 'averaged' and coupling.bed_water = "
                              "'saturated' (the paper's water cannot enter a bed)")
-        reach = 2.0 * h * (1.0 + case.sph.skin)
-        extents = [("column_width", g.column_width)]
+        periodic = [("column_width", g.column_width)]
         if case.case.dim == 3:
-            extents.append(("column_depth", g.column_depth))
-        for key, length in extents:
-            if length < 3.0 * reach:
-                raise ValueError(f"geometry.{key} = {length} is periodic and must span at least "
-                                 f"3 interaction radii 2h(1 + sph.skin) = {3 * reach:.3g} m: "
-                                 "enlarge it or reduce sph.dx")
+            periodic.append(("column_depth", g.column_depth))
+        check_periodic_extents(case, periodic)
         if g.bed_height < 2.0 * h:
             raise ValueError(f"geometry.bed_height = {g.bed_height} is thinner than the "
                              f"fluid's support 2h = {2 * h:.3g} m: raise it or reduce sph.dx")
