@@ -35,12 +35,17 @@ def saturated_bed(case) -> bool:
     return case.coupling.model == "averaged" and case.coupling.bed_water == "saturated"
 
 
-def hydrostatic_fluid(pts, surface_z, case, sound_speed):
+def densities_at(pressure, case, sound_speed):
+    """The water's density at each pressure, by the inverse Tait law (Eq. 18)."""
     rho0 = case.fluid.rest_density
     b = tait_stiffness(sound_speed, rho0, case.fluid.eos_exponent)
+    return np.array([tait_density(pi, rho0, b, case.fluid.eos_exponent, 0.0) for pi in pressure])
+
+
+def hydrostatic_fluid(pts, surface_z, case, sound_speed):
     g = abs(case.gravity.z)
-    p = rho0 * g * np.clip(surface_z - pts[:, 2], 0.0, None)
-    return np.array([tait_density(pi, rho0, b, case.fluid.eos_exponent, 0.0) for pi in p])
+    p = case.fluid.rest_density * g * np.clip(surface_z - pts[:, 2], 0.0, None)
+    return densities_at(p, case, sound_speed)
 
 
 def assemble_scene(case, fluid_pts, fluid_rho, walls, moving=None):

@@ -4,10 +4,10 @@ import numpy as np
 from ..coupling.laws import ergun_permeability, kozeny_carman_permeability, sauter_diameter
 from ..dem.packing import draw_radii
 from ..dem.walls import PlaneWalls
-from ..sph.eos import tait_density, tait_stiffness
 from ..state import FIXED_GRAIN, FLUID, Grains, SphParticles
 from .builders import (DOMAIN_HEADROOM, Scene, assemble_scene, case_sound_speed,
-                       closed_periodic_box, hydrostatic_fluid, saturated_bed, tank_scene)
+                       closed_periodic_box, densities_at, hydrostatic_fluid, saturated_bed,
+                       tank_scene)
 from .lattice import fill_box
 from .coupled_schema import (HinderedSettlingGeometry, SeepageGeometry, SettlingGrainGeometry,
                              StillWaterBedGeometry)
@@ -126,7 +126,6 @@ def still_bed_grains(case) -> GrainScene:
     return GrainScene(system, info)
 
 
-
 def seepage_fluid(case) -> Scene:
     """The permeameter's water: the column and the layer's pores on the lattice, at t = 0 at
     the steady seepage pressure, hydrostatic in the column and falling linearly through the
@@ -139,14 +138,11 @@ def seepage_fluid(case) -> Scene:
     top = g.bed_height + g.water_height
     c0 = case_sound_speed(case, top)
     pts = fill_box((0.0, 0.0, 0.0), (g.column_width, depth, top), dx, dim)
-    rho0, exponent = case.fluid.rest_density, case.fluid.eos_exponent
-    stiffness = tait_stiffness(c0, rho0, exponent)
-    weight = rho0 * abs(case.gravity.z)
+    weight = case.fluid.rest_density * abs(case.gravity.z)
     z = pts[:, 2]
     pressure = np.where(z >= g.bed_height, weight * (top - z),
                         weight * g.water_height * z / g.bed_height)
-    rho = np.array([tait_density(p, rho0, stiffness, exponent, 0.0) for p in pressure])
-    parts = assemble_scene(case, pts, rho, np.zeros((0, 3)))
+    parts = assemble_scene(case, pts, densities_at(pressure, case, c0), np.zeros((0, 3)))
     lo = np.array([0.0, 0.0, -g.drop])
     hi = np.array([g.column_width, depth, top * (1.0 + DOMAIN_HEADROOM)])
     return Scene(parts, lo, hi, np.array([True, dim == 3, False]), ["z-"], top, c0)
