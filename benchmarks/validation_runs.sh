@@ -7,8 +7,9 @@ mkdir -p "$out" docs/img
 sphdem run hydrostatic --out "$out/hydrostatic" --overwrite --quiet
 sphdem run dam-break --out "$out/dam-break" --overwrite --quiet --set time.end=0.7 --set time.output_interval=0.01
 sphdem run poiseuille --out "$out/poiseuille" --overwrite --quiet
-sphdem run bingham-poiseuille --out "$out/bingham" --overwrite --quiet
-for c in hydrostatic dam-break poiseuille bingham; do
+sphdem run bingham-poiseuille --out "$out/bingham" --overwrite --quiet --set sph.viscous_operator=stress
+sphdem run couette --out "$out/couette" --overwrite --quiet
+for c in hydrostatic dam-break poiseuille bingham couette; do
   sphdem report "$out/$c" > /dev/null
   for f in "$out/$c"/report/*.png; do cp "$f" "docs/img/${c}_$(basename "$f")"; done
 done

@@ -11,9 +11,10 @@ from .neighbors import NeighborTable, cell_sort
 from .sph.eos import tait_stiffness
 from .sph.kernels import KERNEL_IDS, SUPPORT, kernel_normalisation
 from .sph.wall_guard import keep_fluid_out_of_walls
-from .sph.params import (DIFFUSION_FORMS, PRESSURE_DENSITY_PRODUCT, PRESSURE_DENSITY_SQUARED,
-                         STRESS, VISCOUS_OPERATORS, WALL_BODY_ALL, WALL_BODY_GRAVITY,
-                         YIELD_MODELS, RheologyParams, SphParams)
+from .sph.params import (DIFFUSION_FORMS, PAIR_VISCOSITIES, PRESSURE_DENSITY_PRODUCT,
+                         PRESSURE_DENSITY_SQUARED, STRESS_OPERATORS, VISCOUS_OPERATORS,
+                         WALL_BODY_ALL, WALL_BODY_GRAVITY, YIELD_MODELS, RheologyParams,
+                         SphParams)
 from .state import FLUID
 from .step import InstabilityError, advance
 from .timers import PhaseTimers
@@ -47,7 +48,7 @@ class Simulation:
         self.rheology_params = self._rheology_params()
         # the coupling feeds alpha_s into mu_mix (Eq. 16), so a coupled case always needs it
         self.needs_viscosity_pass = case.has_fluid and (
-            self.sph_params.viscous_operator == STRESS or case.rheology.model == "bingham"
+            self.sph_params.viscous_operator in STRESS_OPERATORS or case.rheology.model == "bingham"
             or case.is_coupled)
         self.particles.viscosity[:] = case.fluid.viscosity
         self.cutoff = SUPPORT * self.h * (1.0 + case.sph.skin)
@@ -97,7 +98,8 @@ class Simulation:
             viscous_operator=VISCOUS_OPERATORS[c.sph.viscous_operator],
             gx=float(g[0]), gy=float(g[1]), gz=float(g[2]),
             pressure_form=PRESSURE_DENSITY_PRODUCT if averaged else PRESSURE_DENSITY_SQUARED,
-            wall_body_force=WALL_BODY_ALL if averaged else WALL_BODY_GRAVITY)
+            wall_body_force=WALL_BODY_ALL if averaged else WALL_BODY_GRAVITY,
+            pair_viscosity=PAIR_VISCOSITIES[c.sph.pair_viscosity])
 
     def _rheology_params(self) -> RheologyParams:
         r = self.case.rheology

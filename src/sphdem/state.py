@@ -21,7 +21,8 @@ BED_WALL = 3  # boundary particle standing for the resting grains of a bed (docs
 #: the SPH particles' arrays (fluid and boundary; `kind` tells them apart); SphParticles.arrays()
 FluidArrays = namedtuple("FluidArrays", [
     "pos", "vel", "ghost_vel", "rho", "mass", "kind", "pressure", "viscosity", "shear_rate",
-    "stress", "sediment_fraction", "acc", "drho", "pressure_acc", "porosity", "coupling_acc"])
+    "stress", "sediment_fraction", "acc", "drho", "pressure_acc", "porosity", "coupling_acc",
+    "spin"])
 #: a saved time level of the fluid: level n of a two-stage step, or n - 1 of the Verlet scheme
 #: (SphParticles.saved_level(): pos_start, vel_prev, rho_prev)
 LevelArrays = namedtuple("LevelArrays", ["pos", "vel", "rho"])
@@ -79,6 +80,7 @@ class SphParticles:
     viscosity: np.ndarray = field(default=None)
     shear_rate: np.ndarray = field(default=None)
     stress: np.ndarray = field(default=None)  # xx, yy, zz, xy, xz, yz
+    spin: np.ndarray = field(default=None)  # the spin tensor's xy, xz, yz (sph.viscous_operator)
     pos_start: np.ndarray = field(default=None)  # level n inside a two-stage step
     # the fluid volume fraction eps at the particle: 1 unless the averaged coupling sets it
     # before each rates evaluation (then `rho` of a fluid particle is its superficial density
@@ -96,7 +98,7 @@ class SphParticles:
         return FluidArrays(self.pos, self.vel, self.ghost_vel, self.rho, self.mass, self.kind,
                            self.pressure, self.viscosity, self.shear_rate, self.stress,
                            self.sediment_fraction, self.acc, self.drho, self.pressure_acc,
-                           self.porosity, self.coupling_acc)
+                           self.porosity, self.coupling_acc, self.spin)
 
     def saved_level(self) -> LevelArrays:
         """The saved time level (pos_start, vel_prev, rho_prev) as one bundle."""
@@ -129,6 +131,7 @@ class SphParticles:
         self.viscosity = np.zeros(n)
         self.shear_rate = np.zeros(n)
         self.stress = np.zeros((n, 6))
+        self.spin = np.zeros((n, 3))
         self.pos_start = np.zeros((n, 3))
         self.porosity = np.ones(n)
 

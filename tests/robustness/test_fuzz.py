@@ -29,6 +29,7 @@ SMALL = {
                   "geometry.tank_length=0.8", "sph.dx=0.04"],
     "poiseuille": ["sph.dx=0.001"],
     "bingham-poiseuille": ["sph.dx=0.002"],
+    "couette": ["sph.dx=0.001"],
     "grain-impact": [],
     "incline": [],
     "column-collapse": ["geometry.column_width=0.012", "geometry.column_height=0.012",

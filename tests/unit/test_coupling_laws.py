@@ -48,7 +48,7 @@ def fluid_arrays(pos, vel=None, rho=None, mass=None, pressure=None, viscosity=No
         viscosity=np.full(n, MU) if viscosity is None else viscosity, shear_rate=np.zeros(n),
         stress=np.zeros((n, 6)), sediment_fraction=np.zeros(n), acc=zeros3.copy(),
         drho=np.zeros(n), pressure_acc=zeros3.copy() if pressure_acc is None else pressure_acc,
-        porosity=np.ones(n), coupling_acc=zeros3.copy())
+        porosity=np.ones(n), coupling_acc=zeros3.copy(), spin=zeros3.copy())
 
 
 def coupling_record(dim, bed_shelter=0):

@@ -1,9 +1,19 @@
-"""Poiseuille and Bingham plug flow in the periodic channel against the analytic profiles."""
+"""Poiseuille, Couette start-up and Bingham plug flow in the periodic channel against the
+analytic profiles (docs/analytic.md), with the Morris and the stress-tensor viscous operators,
+in 2D and 3D, between Adami walls."""
+import json
+
 import numpy as np
 import pytest
 import tomllib
 
-from sphdem.analysis.references import bingham_channel_velocity, poiseuille_velocity, relative_l2
+from sphdem.analysis.references import (bingham_channel_velocity, couette_startup_velocity,
+                                        papanastasiou_channel_velocity, poiseuille_velocity,
+                                        relative_l2)
+
+#: a 3D channel of the smallest periodic extent the neighbour search allows (3 interaction
+#: radii, 10 dx at 20 particles per half-width), so that the 3D runs fit the test budget
+THIN_3D = ("case.dim=3", "geometry.length=0.005", "geometry.depth=0.005")
 
 
 def load_profile(out):
@@ -12,20 +22,48 @@ def load_profile(out):
     return z, u, case
 
 
-def test_poiseuille_steady_profile(run_case):
-    summary, out = run_case("poiseuille", "output.vtk=false")
+def poiseuille_error(run_case, *overrides):
+    summary, out = run_case("poiseuille", "output.vtk=false", *overrides)
     assert summary["status"] == "completed"
     z, u, case = load_profile(out)
     g = case["geometry"]
     nu = case["fluid"]["viscosity"] / case["fluid"]["rest_density"]
-    exact = poiseuille_velocity(z, g["half_width"], g["body_force"], nu)
-    assert relative_l2(u, exact) < 0.02
+    return relative_l2(u, poiseuille_velocity(z, g["half_width"], g["body_force"], nu))
+
+
+@pytest.mark.parametrize("operator", ["morris", "stress"])
+def test_poiseuille_steady_profile(run_case, operator):
+    assert poiseuille_error(run_case, f"sph.viscous_operator={operator}") < 0.02
 
 
 @pytest.mark.slow
-def test_bingham_plug(run_case):
-    summary, out = run_case("bingham-poiseuille", "output.vtk=false")
+def test_poiseuille_steady_profile_3d(run_case):
+    assert poiseuille_error(run_case, "sph.viscous_operator=stress", *THIN_3D) < 0.02
+
+
+def couette_error(run_case, *overrides):
+    summary, out = run_case("couette", "output.vtk=false", *overrides)
     assert summary["status"] == "completed"
+    z, u, case = load_profile(out)
+    g = case["geometry"]
+    nu = case["fluid"]["viscosity"] / case["fluid"]["rest_density"]
+    time = json.loads((out / "summary.json").read_text())["time"]
+    return relative_l2(u, couette_startup_velocity(z, g["half_width"], g["wall_speed"], nu, time))
+
+
+@pytest.mark.parametrize("end", [1.6, 8.0])  # 0.02 and 0.1 H^2/nu
+def test_couette_start_up(run_case, end):
+    assert couette_error(run_case, f"time.end={end}") < 0.02
+
+
+@pytest.mark.slow
+def test_couette_start_up_3d(run_case):
+    assert couette_error(run_case, *THIN_3D) < 0.02
+
+
+def bingham_errors(out):
+    """(plug speed, plug half-width, profile L2) against the ideal Bingham solution, and the
+    profile L2 against the regularised model's own (Papanastasiou, by quadrature)."""
     z, u, case = load_profile(out)
     g = case["geometry"]
     G = case["fluid"]["rest_density"] * g["body_force"]
@@ -35,7 +73,7 @@ def test_bingham_plug(run_case):
     y0 = tau / G
     exact_plug = G * (d - y0) ** 2 / (2 * mu)
     plug = np.abs(z) < 0.5 * y0
-    assert abs(u[plug].mean() - exact_plug) / exact_plug < 0.05
+    plug_error = (u[plug].mean() - exact_plug) / exact_plug
     # plug half-width: zero of the straight line fitted to du/dz in the sheared zone
     order = np.argsort(z)
     z, u = z[order], u[order]
@@ -43,7 +81,22 @@ def test_bingham_plug(run_case):
     slope = np.abs(np.diff(u) / np.diff(z))
     sheared = (np.abs(zc) > y0 + 0.15 * (d - y0)) & (np.abs(zc) < d - 0.15 * (d - y0))
     k, c = np.polyfit(np.abs(zc[sheared]), slope[sheared], 1)
-    y0_measured = -c / k
-    assert abs(y0_measured - y0) / y0 < 0.05, (y0_measured, y0)
-    exact = bingham_channel_velocity(z, d, G, mu, tau)
-    assert relative_l2(u, exact) < 0.05
+    width_error = (-c / k - y0) / y0
+    ideal = relative_l2(u, bingham_channel_velocity(z, d, G, mu, tau))
+    regularised = relative_l2(u, papanastasiou_channel_velocity(
+        z, d, G, mu, tau, case["rheology"]["regularisation"]))
+    return plug_error, width_error, ideal, regularised
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("operator", ["morris", "stress"])
+def test_bingham_plug(run_case, operator):
+    summary, out = run_case("bingham-poiseuille", "output.vtk=false",
+                            f"sph.viscous_operator={operator}")
+    assert summary["status"] == "completed"
+    plug, width, ideal, regularised = bingham_errors(out)
+    assert abs(plug) < 0.03, plug
+    assert abs(width) < 0.03, width
+    assert ideal < 0.05, ideal
+    # the regularised model's own profile: 8% above the ideal in the plug at m G d/mu_p = 50
+    assert regularised < 0.08, regularised

@@ -27,6 +27,39 @@ def poiseuille_velocity(z, half_width, body_force, kinematic_viscosity):
     return body_force * (half_width**2 - np.asarray(z) ** 2) / (2 * kinematic_viscosity)
 
 
+def couette_startup_velocity(z, half_width, wall_speed, kinematic_viscosity, time, terms=400):
+    """Couette start-up between plates at z = -d (at rest) and z = +d (sliding at U from t = 0),
+    by separation of variables (docs/analytic.md): with eta = (z + d)/H, H = 2d,
+    u = U eta + sum_n 2 U (-1)^n / (n pi) sin(n pi eta) exp(-n^2 pi^2 nu t / H^2)."""
+    height = 2.0 * half_width
+    eta = (np.asarray(z, dtype=float) + half_width) / height
+    n = np.arange(1, terms + 1)[:, None]
+    modes = (2.0 * (-1.0) ** n / (n * np.pi) * np.sin(n * np.pi * eta)
+             * np.exp(-(n * np.pi) ** 2 * kinematic_viscosity * time / height**2))
+    return wall_speed * (eta + modes.sum(axis=0))
+
+
+def papanastasiou_channel_velocity(z, half_width, pressure_gradient, plastic_viscosity,
+                                   yield_stress, regularisation, samples=4001):
+    """Steady channel flow of the regularised Bingham fluid (Eq. 15) itself, by quadrature
+    (docs/analytic.md): the shear stress is G |z| by the momentum balance, so the shear rate
+    solves tau_y (1 - exp(-m gamma)) + mu_p gamma = G |z| (bisection, the left side rises with
+    gamma), and u(z) = integral from |z| to d of gamma. It tends to the Bingham profile as
+    m G d / mu_p grows (plug speed 4 mu_p / (m G d) above it)."""
+    s = np.linspace(0.0, half_width, samples)
+    stress = pressure_gradient * s
+    lo, hi = np.zeros_like(s), stress / plastic_viscosity
+    for _ in range(100):
+        mid = 0.5 * (lo + hi)
+        above = (yield_stress * (1.0 - np.exp(-regularisation * mid)) + plastic_viscosity * mid
+                 > stress)
+        hi, lo = np.where(above, mid, hi), np.where(above, lo, mid)
+    rate = 0.5 * (lo + hi)
+    steps = 0.5 * (rate[1:] + rate[:-1]) * np.diff(s)
+    u = np.concatenate([np.cumsum(steps[::-1])[::-1], [0.0]])
+    return np.interp(np.abs(np.asarray(z)), s, u)
+
+
 def bingham_channel_velocity(z, half_width, pressure_gradient, plastic_viscosity, yield_stress):
     """Bingham plug flow between plates (docs/analytic.md): plug |z| <= y0 = tau_y / G moves at
     G (d - y0)^2 / (2 mu_p); outside, u = [G (d^2 - z^2)/2 - tau_y (d - |z|)] / mu_p."""

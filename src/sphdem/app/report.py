@@ -1,4 +1,5 @@
 """`sphdem report DIR`: PNG figures from a run directory (series, gauges, profiles, snapshot)."""
+import json
 import tomllib
 from pathlib import Path
 
@@ -11,8 +12,9 @@ import numpy as np  # noqa: E402
 from matplotlib.collections import PatchCollection  # noqa: E402
 from matplotlib.patches import Circle  # noqa: E402
 
-from ..analysis.references import (bingham_channel_velocity, front_error_vs_martin_moyce,  # noqa: E402
-                                  martin_moyce_1952, poiseuille_velocity)
+from ..analysis.references import (bingham_channel_velocity, couette_startup_velocity,  # noqa: E402
+                                  front_error_vs_martin_moyce, martin_moyce_1952,
+                                  papanastasiou_channel_velocity, poiseuille_velocity)
 from ..io.series import read_series_columns  # noqa: E402
 from ..io.vtk import PvdSeries  # noqa: E402
 from .plotting import save_figure  # noqa: E402
@@ -51,18 +53,29 @@ def plot_dam_break(s, case, out):
 
 
 def plot_profile(run, case, out):
+    """The channel's u(z) against its analytic profile: Couette start-up at the run's end time
+    (a sliding top wall), Bingham with the regularised model's own profile, or Poiseuille."""
     z, u = np.loadtxt(run / "profile.csv", delimiter=",", skiprows=1).T
     g = case["geometry"]
     d = g["half_width"]
     zz = np.linspace(-d, d, 201)
     rho, mu = case["fluid"]["rest_density"], case["fluid"]["viscosity"]
-    if case["rheology"]["model"] == "bingham":
-        exact = bingham_channel_velocity(zz, d, rho * g["body_force"], mu, case["rheology"]["yield_stress"])
+    fig, ax = plt.subplots(figsize=(5, 4))
+    rheology = case["rheology"]
+    if g.get("wall_speed", 0.0) > 0.0:
+        time = json.loads((run / "summary.json").read_text())["time"]
+        exact = couette_startup_velocity(zz, d, g["wall_speed"], mu / rho, time)
+        ax.set_title(f"Couette start-up, t = {time:.3g} s")
+    elif rheology["model"] == "bingham":
+        G = rho * g["body_force"]
+        exact = bingham_channel_velocity(zz, d, G, mu, rheology["yield_stress"])
+        ax.plot(papanastasiou_channel_velocity(zz, d, G, mu, rheology["yield_stress"],
+                                               rheology["regularisation"]), zz, "k--",
+                label=f"regularised, m = {rheology['regularisation']:g} s")
     else:
         exact = poiseuille_velocity(zz, d, g["body_force"], mu / rho)
-    fig, ax = plt.subplots(figsize=(5, 4))
     ax.plot(exact, zz, "k-", label="analytic")
-    ax.plot(u, z, "o", ms=4, label="sphdem")
+    ax.plot(u, z, "o", ms=4, label=f"sphdem ({case['sph']['viscous_operator']})")
     ax.set_xlabel("u [m/s]")
     ax.set_ylabel("z [m]")
     ax.legend()

@@ -152,13 +152,16 @@ def build_channel(case: Case) -> Scene:
     depth = (g.depth or 16 * dx) if dim == 3 else 0.0
     d = g.half_width
     nu = case.fluid.viscosity / case.fluid.rest_density
-    u_max = g.body_force * d**2 / (2 * nu) if nu > 0 else 0.0
+    u_max = max(g.body_force * d**2 / (2 * nu) if nu > 0 else 0.0, g.wall_speed)
     c0 = case.fluid.sound_speed or 10.0 * max(u_max, np.sqrt(g.body_force * d))
     fluid = fill_box((0, 0, -d), (length, depth, d), dx, dim)
-    walls = np.vstack([fill_box((0, 0, -d - thick), (length, depth, -d), dx, dim),
-                       fill_box((0, 0, d), (length, depth, d + thick), dx, dim)])
+    bottom = fill_box((0, 0, -d - thick), (length, depth, -d), dx, dim)
+    top = fill_box((0, 0, d), (length, depth, d + thick), dx, dim)
     rho = np.full(len(fluid), case.fluid.rest_density)
-    parts = assemble_scene(case, fluid, rho, walls)
+    parts = assemble_scene(case, fluid, rho, np.vstack([bottom, top]))
+    # the top wall slides along itself: its particles carry the speed (the ghost velocity's
+    # v_w) and stay in place, as the integrators move fluid particles only
+    parts.vel[len(fluid) + len(bottom):, 0] = g.wall_speed
     periodic = np.array([True, dim == 3, False])
     lo = np.array([0.0, 0.0, -d - thick - dx])
     hi = np.array([length, depth, d + thick + dx])

@@ -64,8 +64,13 @@ class SphSection(Section):
         "fourtakas", description="density-diffusion term of the continuity equation (delta-SPH)")
     delta: NonNegative = Field(0.1, description="density-diffusion coefficient")
     artificial_viscosity: NonNegative = Field(0.0, description="Monaghan alpha")
-    viscous_operator: Literal["morris", "stress", "none"] = Field(
-        "morris", description="laminar viscosity: Morris (1997) or the stress tensor of Eqs. 5-8")
+    viscous_operator: Literal["morris", "stress", "stress-double-sum", "none"] = Field(
+        "morris", description="laminar viscosity: Morris (1997); the stress tensor of Eqs. 5-8, "
+        "its Laplacian part in the Morris form (stress) or all of it by the double summation "
+        "(stress-double-sum); none")
+    pair_viscosity: Literal["arithmetic", "harmonic"] = Field(
+        "arithmetic", description="mean of mu_i and mu_j in the Morris term: arithmetic (Morris "
+        "1997) or harmonic (Cleary & Monaghan 1999)")
     wall_layers: Annotated[int, Field(ge=1, le=10)] = Field(
         3, description="layers of boundary particles")
     skin: NonNegative = Field(0.1, description="Verlet-list skin as a fraction of the support 2h")
@@ -166,13 +171,22 @@ class DamBreakGeometry(Section):
 
 class ChannelGeometry(Section):
     """Plane channel between walls at z = -d and z = +d, periodic along x (and y in 3D),
-    driven by a body force along x."""
+    driven by a body force along x, or by the top wall sliding along x (Couette start-up)."""
 
     kind: Literal["channel"] = "channel"
     half_width: Positive = Field(0.5, description="half the distance d between the walls [m]")
     length: Positive | None = Field(None, description="periodic length; default 16 dx")
     depth: Positive | None = Field(None, description="periodic extent along y in 3D; default 16 dx")
-    body_force: Positive = Field(1.0, description="driving acceleration F along x [m/s^2]")
+    body_force: NonNegative = Field(1.0, description="driving acceleration F along x [m/s^2]")
+    wall_speed: NonNegative = Field(
+        0.0, description="speed U of the top wall along x from t = 0 (Couette start-up) [m/s]")
+
+    @model_validator(mode="after")
+    def _driven(self):
+        if self.body_force == 0.0 and self.wall_speed == 0.0:
+            raise ValueError("geometry.body_force and geometry.wall_speed are both 0: the channel "
+                             "has nothing to drive it; set one of them above 0")
+        return self
 
 
 Geometry = Annotated[Union[TankGeometry, DamBreakGeometry, ChannelGeometry, *DEM_GEOMETRIES,

@@ -259,7 +259,7 @@ def fluid_velocity_laplacian(fluid, pairs, box, prm, laplacian):
                 f = kernel_gradient_factor(prm.kernel_id, math.sqrt(dist2) / h, prm.alpha_d, h)
                 if f == 0.0:
                     continue
-                c = laminar_viscosity_morris(mass[j], rho_i, rho_i, rho_i, rho[j], dist2, h, f)
+                c = laminar_viscosity_morris(mass[j], rho_i, rho_i, rho[j], dist2, h, f)
                 other = vel if kind[j] == FLUID else ghost_vel
                 lx += c * (vel[i, 0] - other[j, 0])
                 ly += c * (vel[i, 1] - other[j, 1])

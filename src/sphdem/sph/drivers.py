@@ -9,12 +9,14 @@ from ..neighbors import minimum_image, separation
 from ..state import FLUID
 from .eos import tait_density, tait_pressure
 from .kernels import kernel_gradient_factor, kernel_value
-from .laws import (artificial_viscosity_term, continuity_term, density_diffusion_term,
-                   hydrostatic_density_jump, hydrostatic_extrapolation, intrinsic_density,
-                   laminar_viscosity_morris, pair_mass_and_density, pressure_term,
-                   pressure_term_density_product, wall_pair_pressure)
-from .params import (DIFFUSION_FOURTAKAS, DIFFUSION_NONE, MORRIS, PRESSURE_DENSITY_PRODUCT,
-                     STRESS, WALL_BODY_ALL, YIELD_CONSTANT, YIELD_MOHR_COULOMB)
+from .laws import (arithmetic_mean_viscosity, artificial_viscosity_term, continuity_term,
+                   density_diffusion_term, harmonic_mean_viscosity, hydrostatic_density_jump,
+                   hydrostatic_extrapolation, intrinsic_density, laminar_viscosity_morris,
+                   pair_mass_and_density, pressure_term, pressure_term_density_product,
+                   wall_pair_pressure)
+from .params import (DIFFUSION_FOURTAKAS, DIFFUSION_NONE, MORRIS, PAIR_VISCOSITY_HARMONIC,
+                     PRESSURE_DENSITY_PRODUCT, STRESS, STRESS_DOUBLE_SUM, WALL_BODY_ALL,
+                     YIELD_CONSTANT, YIELD_MOHR_COULOMB)
 from .rheology import (mixed_viscosity, mohr_coulomb_yield_stress, papanastasiou_viscosity,
                        shear_rate_from_strain_rate)
 
@@ -105,12 +107,13 @@ def wall_state(fluid, pairs, box, wall_acc, prm):
 @njit(cache=True, parallel=True)
 def strain_rate_and_viscosity(fluid, pairs, box, prm, rhe):
     """Strain rate (Eq. 13), shear rate (Eq. 14), effective viscosity (Eq. 15 with the yield
-    stress of docs/paper_model.md 2), mixed viscosity (Eq. 16) and viscous stress tau = 2 mu e (Eq. 8), for
-    fluid and boundary particles (the boundary uses its ghost velocity). Writes the fluid's
-    shear_rate, viscosity and stress."""
+    stress of docs/paper_model.md 2), mixed viscosity (Eq. 16), viscous stress tau = 2 mu e (Eq. 8)
+    and the spin w = (grad v - grad v^T)/2, for fluid and boundary particles (the boundary uses
+    its ghost velocity). Writes the fluid's shear_rate, viscosity, stress and spin."""
     pos, vel, ghost_vel, rho, mass = fluid.pos, fluid.vel, fluid.ghost_vel, fluid.rho, fluid.mass
     pressure, sediment_fraction, kind = fluid.pressure, fluid.sediment_fraction, fluid.kind
     shear_rate, viscosity, stress = fluid.shear_rate, fluid.viscosity, fluid.stress
+    spin = fluid.spin
     table, counts = pairs.table, pairs.counts
     h = prm.h
     for i in prange(pos.shape[0]):
@@ -172,6 +175,9 @@ def strain_rate_and_viscosity(fluid, pairs, box, prm, rhe):
         stress[i, 3] = 2.0 * mu * exy
         stress[i, 4] = 2.0 * mu * exz
         stress[i, 5] = 2.0 * mu * eyz
+        spin[i, 0] = 0.5 * (g01 - g10)
+        spin[i, 1] = 0.5 * (g02 - g20)
+        spin[i, 2] = 0.5 * (g12 - g21)
 
 
 @njit(cache=True, inline="always")
@@ -222,7 +228,7 @@ def fluid_pair_rates(i, j, rx, ry, rz, r2, f, fluid, prm):
     ax = s * rx
     ay = s * ry
     az = s * rz
-    if prm.viscous_operator == MORRIS:
+    if prm.viscous_operator == MORRIS or prm.viscous_operator == STRESS:
         mu_i = fluid.viscosity[i]
         if fluid_j:
             mu_j = fluid.viscosity[j]
@@ -234,12 +240,17 @@ def fluid_pair_rates(i, j, rx, ry, rz, r2, f, fluid, prm):
             wx = vel[i, 0] - fluid.ghost_vel[j, 0]
             wy = vel[i, 1] - fluid.ghost_vel[j, 1]
             wz = vel[i, 2] - fluid.ghost_vel[j, 2]
-        lv = laminar_viscosity_morris(m_j, mu_i, mu_j, rho_i, rho_j, r2, h, f)
+        if prm.pair_viscosity == PAIR_VISCOSITY_HARMONIC:
+            mu_ij = harmonic_mean_viscosity(mu_i, mu_j)
+        else:
+            mu_ij = arithmetic_mean_viscosity(mu_i, mu_j)
+        lv = laminar_viscosity_morris(m_j, mu_ij, rho_i, rho_j, r2, h, f)
         ax += lv * wx
         ay += lv * wy
         az += lv * wz
-    elif prm.viscous_operator == STRESS:
-        # Eq. 5 with sigma = -P I + tau (Eq. 7): m_j (tau_i/rho_i^2 + tau_j/rho_j^2) . grad W
+    if prm.viscous_operator == STRESS or prm.viscous_operator == STRESS_DOUBLE_SUM:
+        # Eq. 5 with sigma = -P I + tau (Eq. 7): m_j (T_i/rho_i^2 + T_j/rho_j^2) . grad W, with
+        # T = tau (double sum) or T = mu grad v^T = tau/2 - mu w (the part Morris leaves)
         stress = fluid.stress
         ci = 1.0 / (rho_i * rho_i)
         cj = 1.0 / (rho_j * rho_j)
@@ -249,10 +260,26 @@ def fluid_pair_rates(i, j, rx, ry, rz, r2, f, fluid, prm):
         sxy = stress[i, 3] * ci + stress[j, 3] * cj
         sxz = stress[i, 4] * ci + stress[j, 4] * cj
         syz = stress[i, 5] * ci + stress[j, 5] * cj
+        wxy = 0.0
+        wxz = 0.0
+        wyz = 0.0
+        if prm.viscous_operator == STRESS:
+            sxx *= 0.5
+            syy *= 0.5
+            szz *= 0.5
+            sxy *= 0.5
+            sxz *= 0.5
+            syz *= 0.5
+            mci = fluid.viscosity[i] * ci
+            mcj = fluid.viscosity[j] * cj
+            spin = fluid.spin
+            wxy = spin[i, 0] * mci + spin[j, 0] * mcj
+            wxz = spin[i, 1] * mci + spin[j, 1] * mcj
+            wyz = spin[i, 2] * mci + spin[j, 2] * mcj
         mf = m_j * f
-        ax += mf * (sxx * rx + sxy * ry + sxz * rz)
-        ay += mf * (sxy * rx + syy * ry + syz * rz)
-        az += mf * (sxz * rx + syz * ry + szz * rz)
+        ax += mf * (sxx * rx + (sxy - wxy) * ry + (sxz - wxz) * rz)
+        ay += mf * ((sxy + wxy) * rx + syy * ry + (syz - wyz) * rz)
+        az += mf * ((sxz + wxz) * rx + (syz + wyz) * ry + szz * rz)
     return dr, px, py, pz, ax, ay, az
 
 

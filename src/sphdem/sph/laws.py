@@ -77,11 +77,30 @@ def artificial_viscosity_term(mass_j, alpha, h, sound_speed, rho_i, rho_j, vdotr
 
 
 @njit(cache=True, inline="always")
-def laminar_viscosity_morris(mass_j, mu_i, mu_j, rho_i, rho_j, r2, h, grad_factor):
-    """Morris, Fox & Zhu (1997) viscous term: dv_i/dt += m_j (mu_i + mu_j) / (rho_i rho_j)
-    (r.grad W)/(r^2 + 0.01 h^2) v_ij, with r.grad W = F r^2. Returns the scalar that multiplies
+def laminar_viscosity_morris(mass_j, mu_ij, rho_i, rho_j, r2, h, grad_factor):
+    """Morris, Fox & Zhu (1997) viscous term: dv_i/dt += m_j 2 mu_ij / (rho_i rho_j)
+    (r.grad W)/(r^2 + 0.01 h^2) v_ij, with r.grad W = F r^2 and mu_ij the pair's viscosity
+    (one of the means below; Morris's own is the arithmetic). Returns the scalar that multiplies
     v_ij = v_i - v_j."""
-    return mass_j * (mu_i + mu_j) / (rho_i * rho_j) * grad_factor * r2 / (r2 + 0.01 * h * h)
+    return mass_j * 2.0 * mu_ij / (rho_i * rho_j) * grad_factor * r2 / (r2 + 0.01 * h * h)
+
+
+@njit(cache=True, inline="always")
+def arithmetic_mean_viscosity(mu_i, mu_j):
+    """mu_ij = (mu_i + mu_j) / 2 (Morris et al. 1997)."""
+    return 0.5 * (mu_i + mu_j)
+
+
+@njit(cache=True, inline="always")
+def harmonic_mean_viscosity(mu_i, mu_j):
+    """mu_ij = 2 mu_i mu_j / (mu_i + mu_j) (Cleary & Monaghan 1999, J. Comput. Phys. 148, for a
+    conductivity): the flux between two layers in series is set by the harmonic mean, so a
+    plug's edge, where mu_eff changes 26-fold over h, is not over-damped (docs/model.md).
+    Zero where both are zero."""
+    total = mu_i + mu_j
+    if total <= 0.0:
+        return 0.0
+    return 2.0 * mu_i * mu_j / total
 
 
 @njit(cache=True, inline="always")

@@ -3,8 +3,21 @@ from collections import namedtuple
 
 NONE = 0
 MORRIS = 1
+#: div(2 mu e) = div(mu grad v) + div(mu grad v^T): the first part by the Morris pair form, the
+#: second by the double summation of the stress tensor mu grad v^T (docs/model.md)
 STRESS = 2
-VISCOUS_OPERATORS = {"none": NONE, "morris": MORRIS, "stress": STRESS}
+#: div(2 mu e) by the double summation of tau = 2 mu e alone (the paper's Eq. 5 taken literally;
+#: its second derivative spans 2h and leaves the odd-even mode of a lattice undamped)
+STRESS_DOUBLE_SUM = 3
+VISCOUS_OPERATORS = {"none": NONE, "morris": MORRIS, "stress": STRESS,
+                     "stress-double-sum": STRESS_DOUBLE_SUM}
+#: the operators that need the strain-rate pass before the momentum pass
+STRESS_OPERATORS = (STRESS, STRESS_DOUBLE_SUM)
+
+#: the pair viscosity mu_ij of the Morris term: (mu_i + mu_j)/2 or 2 mu_i mu_j/(mu_i + mu_j)
+PAIR_VISCOSITY_ARITHMETIC = 0
+PAIR_VISCOSITY_HARMONIC = 1
+PAIR_VISCOSITIES = {"arithmetic": PAIR_VISCOSITY_ARITHMETIC, "harmonic": PAIR_VISCOSITY_HARMONIC}
 
 DIFFUSION_NONE = 0
 DIFFUSION_MOLTENI = 1
@@ -35,8 +48,8 @@ SphParams = namedtuple("SphParams", [
     "rest_density", "stiffness_b", "eos_exponent", "sound_speed", "background_pressure",
     "diffusion_form", "delta", "artificial_alpha", "viscous_operator",
     "gx", "gy", "gz",
-    "pressure_form", "wall_body_force",
-], defaults=[PRESSURE_DENSITY_SQUARED, WALL_BODY_GRAVITY])
+    "pressure_form", "wall_body_force", "pair_viscosity",
+], defaults=[PRESSURE_DENSITY_SQUARED, WALL_BODY_GRAVITY, PAIR_VISCOSITY_ARITHMETIC])
 
 RheologyParams = namedtuple("RheologyParams", [
     "plastic_viscosity", "yield_model", "yield_stress", "regularisation",
