@@ -107,7 +107,8 @@ class Simulation:
         return RheologyParams(plastic_viscosity=self.case.fluid.viscosity,
                               yield_model=YIELD_MODELS[model], yield_stress=r.yield_stress,
                               regularisation=r.regularisation, cohesion=r.cohesion,
-                              friction_coefficient=r.friction_coefficient)
+                              friction_coefficient=r.friction_coefficient,
+                              max_viscosity=r.max_viscosity or 0.0)
 
     def _coupling(self):
         from .coupling.bed import BedLattice

@@ -9,17 +9,50 @@ from .gauges import probe_pressure
 FLUME_KINDS = ("wall-jet", "reservoir-flushing")
 
 COUPLING_DIAGNOSTIC_NAMES = ["dt_fluid", "dt_grain", "grain_substeps", "mobilised_grains",
-                             "exposed_grains", "max_sediment_fraction", "fluid_wall_corrections"]
+                             "exposed_grains", "max_sediment_fraction", "fluid_wall_corrections",
+                             "bounded_viscosity_count", "artificial_to_laminar_near_grains"]
 
 
 def coupling_diagnostics(sim) -> dict:
     c = sim.coupling
     p = sim.particles
     fluid = p.kind == FLUID
+    bound = sim.rheology_params.max_viscosity
     return {"dt_fluid": sim.last_dt, "dt_grain": sim.grains.dt, "grain_substeps": c.substeps,
             "mobilised_grains": int(c.mobilised.sum()), "exposed_grains": int(c.exposed.sum()),
             "max_sediment_fraction": float(p.sediment_fraction[fluid].max(initial=0.0)),
-            "fluid_wall_corrections": sim.fluid_wall_corrections}
+            "fluid_wall_corrections": sim.fluid_wall_corrections,
+            "bounded_viscosity_count": int(np.count_nonzero(p.viscosity[fluid] >= bound))
+            if bound > 0 else 0,
+            "artificial_to_laminar_near_grains": artificial_to_laminar_near_grains(sim)}
+
+
+def fluid_near_grains(sim) -> np.ndarray:
+    """The fluid particles with a grain within the coupling's reach (its grain->fluid rows)."""
+    c = sim.coupling
+    p = sim.particles
+    table, counts = c.table.table, c.table.counts
+    filled = np.arange(table.shape[1])[None, :] < counts[:, None]
+    near = np.zeros(len(p), dtype=bool)
+    near[table[filled]] = True
+    return near & (p.kind == FLUID)
+
+
+def artificial_to_laminar_near_grains(sim) -> float:
+    """sum |dv/dt| of the artificial viscosity over sum |dv/dt| of the laminar viscous term
+    (Morris or stress, with mu_mix), over the fluid particles near the grains: how much of the
+    viscous stress the bed sees is numerical (issue 19). 0 without artificial viscosity, NaN
+    without laminar viscosity or fluid near the grains."""
+    if sim.sph_params.artificial_alpha == 0.0:
+        return 0.0
+    p = sim.particles
+    near = fluid_near_grains(sim)
+    artificial = np.zeros(len(p))
+    laminar = np.zeros(len(p))
+    sim.backend.viscous_parts(p.arrays(), sim.nbr.pairs(), sim.box, sim.sph_params, artificial,
+                              laminar)
+    total = laminar[near].sum()
+    return float(artificial[near].sum() / total) if total > 0 else float("nan")
 
 
 class CoupledGauges:

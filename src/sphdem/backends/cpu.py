@@ -13,6 +13,8 @@ Fluid (step.py):
   ghost velocity;
 - strain_rate_and_viscosity(fluid, pairs, box, prm, rheology): shear rate, viscosity, stress;
 - fluid_rates(fluid, pairs, box, prm): d rho/dt and dv/dt;
+- viscous_parts(fluid, pairs, box, prm, artificial, laminar): a gauge, |dv/dt| of the
+  artificial and of the laminar viscosity apart;
 - integrate_fluid(fluid, previous, dt, euler, lo, box): the Verlet update (`previous` =
   state.LevelArrays, level n - 1); symplectic_predict(fluid, start, dt, lo, box) and
   symplectic_correct(fluid, start, dt, lo, box) (`start`: level n).
@@ -48,10 +50,12 @@ from ..dem.drivers import bond_forces, grain_contact_forces
 from ..dem.integrator import first_half as grain_first_half
 from ..dem.integrator import second_half as grain_second_half
 from ..dem.wall_contacts import wall_contact_forces
-from ..sph.drivers import fluid_pressure, fluid_rates, strain_rate_and_viscosity, wall_state
+from ..sph.drivers import (fluid_pressure, fluid_rates, strain_rate_and_viscosity, viscous_parts,
+                           wall_state)
 from ..sph.integrators import integrate_fluid, symplectic_correct, symplectic_predict
 
 __all__ = ["fluid_pressure", "fluid_rates", "strain_rate_and_viscosity", "wall_state",
+           "viscous_parts",
            "fluid_porosity", "fluid_velocity_laplacian", "grain_fluid_fields", "grain_fluid_forces",
            "spread_reaction", "grain_volume_near_fluid", "suspended_fraction_field",
            "grain_contact_forces", "bond_forces", "wall_contact_forces", "integrate_fluid",

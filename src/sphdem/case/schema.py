@@ -100,6 +100,9 @@ class RheologySection(Section):
         500.0, description="Papanastasiou m [s], Eq. 15")
     cohesion: NonNegative = Field(0.0, description="c of the Mohr-Coulomb yield stress [Pa]")
     friction_coefficient: NonNegative = Field(0.6, description="tan(phi) of the grains")
+    max_viscosity: Positive | None = Field(
+        None, description="bound mu_max on the mixture's viscosity (bi-viscous) [Pa s]; none "
+        "by default. The viscous step is 0.125 h^2 rho / mu_max")
 
 
 class TimeSection(Section):

@@ -17,8 +17,8 @@ from .laws import (arithmetic_mean_viscosity, artificial_viscosity_term, continu
 from .params import (DIFFUSION_FOURTAKAS, DIFFUSION_NONE, MORRIS, PAIR_VISCOSITY_HARMONIC,
                      PRESSURE_DENSITY_PRODUCT, STRESS, STRESS_DOUBLE_SUM, WALL_BODY_ALL,
                      YIELD_CONSTANT, YIELD_MOHR_COULOMB)
-from .rheology import (mixed_viscosity, mohr_coulomb_yield_stress, papanastasiou_viscosity,
-                       shear_rate_from_strain_rate)
+from .rheology import (bounded_viscosity, mixed_viscosity, mohr_coulomb_yield_stress,
+                       papanastasiou_viscosity, shear_rate_from_strain_rate)
 
 
 @njit(cache=True, parallel=True)
@@ -166,7 +166,7 @@ def strain_rate_and_viscosity(fluid, pairs, box, prm, rhe):
         else:
             tau_y = 0.0
         mu = papanastasiou_viscosity(rate, tau_y, rhe.plastic_viscosity, rhe.regularisation)
-        mu = mixed_viscosity(mu, sediment_fraction[i])
+        mu = bounded_viscosity(mixed_viscosity(mu, sediment_fraction[i]), rhe.max_viscosity)
         shear_rate[i] = rate
         viscosity[i] = mu
         stress[i, 0] = 2.0 * mu * g00
@@ -181,53 +181,17 @@ def strain_rate_and_viscosity(fluid, pairs, box, prm, rhe):
 
 
 @njit(cache=True, inline="always")
-def fluid_pair_rates(i, j, rx, ry, rz, r2, f, fluid, prm):
-    """The rates particle i takes from its neighbour j (fluid or boundary) at x_i - x_j = r,
-    |r|^2 = r2, with f = F_ij of the kernel gradient: (d rho/dt, the pressure acceleration,
-    the whole acceleration less gravity) by continuity (Eq. 4) with density diffusion, the
-    pressure term of Eq. 5, the artificial viscosity, and the laminar viscosity in the Morris or
-    the stress-tensor form (Eqs. 5, 7, 8). The pair body of fluid_rates, which a backend's loop
-    calls once per pair. In the averaged form (docs/model.md) rho is the superficial density
-    eps rho throughout, a boundary neighbour enters as water at its eps
-    (laws.pair_mass_and_density), and the density diffusion acts on the intrinsic densities;
-    with eps = 1 these are the plain terms."""
-    vel, rho, mass, kind = fluid.vel, fluid.rho, fluid.mass, fluid.kind
-    porosity = fluid.porosity
+def laminar_pair_acceleration(i, j, vx, vy, vz, rx, ry, rz, r2, f, m_j, rho_i, rho_j, fluid_j,
+                              fluid, prm):
+    """The laminar viscous acceleration particle i takes from neighbour j (v_ij = (vx, vy, vz),
+    m_j and rho_j as the pair sums take them): the Morris term, the double summation of the
+    stress tensor, or both (`sph.viscous_operator`, docs/model.md). At a boundary neighbour the
+    Morris term takes its ghost velocity and mu_j = mu_i."""
+    vel = fluid.vel
     h = prm.h
-    c0 = prm.sound_speed
-    rho_i = rho[i]
-    m_j, rho_j = pair_mass_and_density(mass[j], rho[j], porosity[j], kind[j])
-    vx = vel[i, 0] - vel[j, 0]
-    vy = vel[i, 1] - vel[j, 1]
-    vz = vel[i, 2] - vel[j, 2]
-    vdotr = vx * rx + vy * ry + vz * rz
-    dr = continuity_term(m_j, vdotr, f)
-    fluid_j = kind[j] == FLUID
-    if prm.diffusion_form != DIFFUSION_NONE and fluid_j:
-        jump = 0.0
-        if prm.diffusion_form == DIFFUSION_FOURTAKAS:
-            jump = hydrostatic_density_jump(prm.rest_density, prm.stiffness_b, prm.eos_exponent,
-                                            -(prm.gx * rx + prm.gy * ry + prm.gz * rz))
-        eps_i = porosity[i]
-        dr += eps_i * density_diffusion_term(prm.delta, h, c0, rho_i / eps_i,
-                                             intrinsic_density(rho_j, porosity[j], kind[j]),
-                                             jump, m_j / rho_j, f)
-    if prm.pressure_form == PRESSURE_DENSITY_PRODUCT:
-        p_j = fluid.pressure[j]
-        if not fluid_j:
-            p_j = wall_pair_pressure(fluid.pressure[i], p_j)
-        s = pressure_term_density_product(m_j, fluid.pressure[i], rho_i, p_j, rho_j, f)
-    else:
-        s = pressure_term(m_j, fluid.pressure[i], rho_i, fluid.pressure[j], rho_j, f)
-    px = s * rx
-    py = s * ry
-    pz = s * rz
-    if prm.artificial_alpha > 0.0:
-        s += artificial_viscosity_term(m_j, prm.artificial_alpha, h, c0, rho_i, rho_j, vdotr,
-                                       r2, f)
-    ax = s * rx
-    ay = s * ry
-    az = s * rz
+    ax = 0.0
+    ay = 0.0
+    az = 0.0
     if prm.viscous_operator == MORRIS or prm.viscous_operator == STRESS:
         mu_i = fluid.viscosity[i]
         if fluid_j:
@@ -280,7 +244,60 @@ def fluid_pair_rates(i, j, rx, ry, rz, r2, f, fluid, prm):
         ax += mf * (sxx * rx + (sxy - wxy) * ry + (sxz - wxz) * rz)
         ay += mf * ((sxy + wxy) * rx + syy * ry + (syz - wyz) * rz)
         az += mf * ((sxz + wxz) * rx + (syz + wyz) * ry + szz * rz)
-    return dr, px, py, pz, ax, ay, az
+    return ax, ay, az
+
+
+@njit(cache=True, inline="always")
+def fluid_pair_rates(i, j, rx, ry, rz, r2, f, fluid, prm):
+    """The rates particle i takes from its neighbour j (fluid or boundary) at x_i - x_j = r,
+    |r|^2 = r2, with f = F_ij of the kernel gradient: (d rho/dt, the pressure acceleration,
+    the whole acceleration less gravity) by continuity (Eq. 4) with density diffusion, the
+    pressure term of Eq. 5, the artificial viscosity, and the laminar viscosity in the Morris or
+    the stress-tensor form (Eqs. 5, 7, 8). The pair body of fluid_rates, which a backend's loop
+    calls once per pair. In the averaged form (docs/model.md) rho is the superficial density
+    eps rho throughout, a boundary neighbour enters as water at its eps
+    (laws.pair_mass_and_density), and the density diffusion acts on the intrinsic densities;
+    with eps = 1 these are the plain terms."""
+    vel, rho, mass, kind = fluid.vel, fluid.rho, fluid.mass, fluid.kind
+    porosity = fluid.porosity
+    h = prm.h
+    c0 = prm.sound_speed
+    rho_i = rho[i]
+    m_j, rho_j = pair_mass_and_density(mass[j], rho[j], porosity[j], kind[j])
+    vx = vel[i, 0] - vel[j, 0]
+    vy = vel[i, 1] - vel[j, 1]
+    vz = vel[i, 2] - vel[j, 2]
+    vdotr = vx * rx + vy * ry + vz * rz
+    dr = continuity_term(m_j, vdotr, f)
+    fluid_j = kind[j] == FLUID
+    if prm.diffusion_form != DIFFUSION_NONE and fluid_j:
+        jump = 0.0
+        if prm.diffusion_form == DIFFUSION_FOURTAKAS:
+            jump = hydrostatic_density_jump(prm.rest_density, prm.stiffness_b, prm.eos_exponent,
+                                            -(prm.gx * rx + prm.gy * ry + prm.gz * rz))
+        eps_i = porosity[i]
+        dr += eps_i * density_diffusion_term(prm.delta, h, c0, rho_i / eps_i,
+                                             intrinsic_density(rho_j, porosity[j], kind[j]),
+                                             jump, m_j / rho_j, f)
+    if prm.pressure_form == PRESSURE_DENSITY_PRODUCT:
+        p_j = fluid.pressure[j]
+        if not fluid_j:
+            p_j = wall_pair_pressure(fluid.pressure[i], p_j)
+        s = pressure_term_density_product(m_j, fluid.pressure[i], rho_i, p_j, rho_j, f)
+    else:
+        s = pressure_term(m_j, fluid.pressure[i], rho_i, fluid.pressure[j], rho_j, f)
+    px = s * rx
+    py = s * ry
+    pz = s * rz
+    if prm.artificial_alpha > 0.0:
+        s += artificial_viscosity_term(m_j, prm.artificial_alpha, h, c0, rho_i, rho_j, vdotr,
+                                       r2, f)
+    ax = s * rx
+    ay = s * ry
+    az = s * rz
+    lx, ly, lz = laminar_pair_acceleration(i, j, vx, vy, vz, rx, ry, rz, r2, f, m_j, rho_i,
+                                           rho_j, fluid_j, fluid, prm)
+    return dr, px, py, pz, ax + lx, ay + ly, az + lz
 
 
 @njit(cache=True, parallel=True)
@@ -349,3 +366,44 @@ def shepard_probe(point, pos, rho, pressure, kind, box, prm):
     if sum_w == 0.0:
         return np.nan
     return sum_p / sum_w
+
+
+@njit(cache=True, parallel=True)
+def viscous_parts(fluid, pairs, box, prm, artificial, laminar):
+    """A gauge, not a step's loop: |dv/dt| of the artificial viscosity and of the laminar
+    viscous term apart, for every fluid particle (zero for the boundary), from the state of the
+    last rates evaluation (stress, viscosity and ghost velocities as that pass left them)."""
+    pos, vel, rho, mass, kind = fluid.pos, fluid.vel, fluid.rho, fluid.mass, fluid.kind
+    porosity = fluid.porosity
+    table, counts = pairs.table, pairs.counts
+    h = prm.h
+    for i in prange(pos.shape[0]):
+        artificial[i] = 0.0
+        laminar[i] = 0.0
+        if kind[i] != FLUID:
+            continue
+        avx = avy = avz = 0.0
+        lvx = lvy = lvz = 0.0
+        for k in range(counts[i]):
+            j = table[i, k]
+            rx, ry, rz = separation(pos, i, pos, j, box)
+            r2 = rx * rx + ry * ry + rz * rz
+            f = kernel_gradient_factor(prm.kernel_id, np.sqrt(r2) / h, prm.alpha_d, h)
+            if f == 0.0:
+                continue
+            m_j, rho_j = pair_mass_and_density(mass[j], rho[j], porosity[j], kind[j])
+            vx = vel[i, 0] - vel[j, 0]
+            vy = vel[i, 1] - vel[j, 1]
+            vz = vel[i, 2] - vel[j, 2]
+            s = artificial_viscosity_term(m_j, prm.artificial_alpha, h, prm.sound_speed, rho[i],
+                                          rho_j, vx * rx + vy * ry + vz * rz, r2, f)
+            avx += s * rx
+            avy += s * ry
+            avz += s * rz
+            lx, ly, lz = laminar_pair_acceleration(i, j, vx, vy, vz, rx, ry, rz, r2, f, m_j,
+                                                   rho[i], rho_j, kind[j] == FLUID, fluid, prm)
+            lvx += lx
+            lvy += ly
+            lvz += lz
+        artificial[i] = np.sqrt(avx * avx + avy * avy + avz * avz)
+        laminar[i] = np.sqrt(lvx * lvx + lvy * lvy + lvz * lvz)

@@ -53,5 +53,5 @@ SphParams = namedtuple("SphParams", [
 
 RheologyParams = namedtuple("RheologyParams", [
     "plastic_viscosity", "yield_model", "yield_stress", "regularisation",
-    "cohesion", "friction_coefficient",
-])
+    "cohesion", "friction_coefficient", "max_viscosity",
+], defaults=[0.0])

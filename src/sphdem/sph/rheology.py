@@ -44,6 +44,17 @@ def mixed_viscosity(effective_viscosity, sediment_fraction):
 
 
 @njit(cache=True)
+def bounded_viscosity(viscosity, max_viscosity):
+    """mu = min(mu_mix, mu_max): a bi-viscous bound on Eqs. 15-16 (the bi-viscosity model of
+    Beverly & Tanner 1992, J. Non-Newtonian Fluid Mech. 42): below the shear rate
+    tau_y / mu_max the fluid creeps at mu_max instead of standing as a plug. It keeps the
+    viscous step 0.125 h^2 rho / mu_max (docs/model.md); mu_max <= 0 means no bound."""
+    if max_viscosity > 0.0 and viscosity > max_viscosity:
+        return max_viscosity
+    return viscosity
+
+
+@njit(cache=True)
 def shear_rate_from_strain_rate(exx, eyy, ezz, exy, exz, eyz):
     """|g| = sqrt(2 e:e) of the symmetric strain-rate tensor (Eq. 14)."""
     return math.sqrt(2.0 * (exx * exx + eyy * eyy + ezz * ezz
