@@ -88,3 +88,22 @@ def test_the_bound_caps_a_resting_bingham_fluid(bound):
     fluid = p.kind == FLUID
     expected = MU + tau_y * m if bound is None else bound
     assert np.allclose(p.viscosity[fluid], expected, rtol=1e-12)
+
+
+def test_the_near_bed_ratio_is_undefined_before_the_first_step_and_finite_after():
+    """At t = 0 there is no neighbour list (the gauge must not read one); after a step of a
+    coupled case with alpha > 0 the ratio is the gauge's sums over the fluid near the grains."""
+    from sphdem.analysis.coupled_gauges import (artificial_to_laminar_near_grains,
+                                                fluid_near_grains)
+    case = load_case("settling-grain", ["sph.artificial_viscosity=0.1",
+                                        "sph.viscous_operator=stress"])
+    sim = Simulation(case)
+    assert np.isnan(artificial_to_laminar_near_grains(sim))
+    sim.advance()
+    sim.advance()
+    near = fluid_near_grains(sim)
+    assert near.any()
+    artificial, laminar = gauge(sim)
+    ratio = artificial_to_laminar_near_grains(sim)
+    assert ratio == pytest.approx(artificial[near].sum() / laminar[near].sum(), rel=1e-12)
+    assert 0.0 < ratio < np.inf

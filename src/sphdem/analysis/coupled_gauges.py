@@ -41,15 +41,19 @@ def fluid_near_grains(sim) -> np.ndarray:
 def artificial_to_laminar_near_grains(sim) -> float:
     """sum |dv/dt| of the artificial viscosity over sum |dv/dt| of the laminar viscous term
     (Morris or stress, with mu_mix), over the fluid particles near the grains: how much of the
-    viscous stress the bed sees is numerical (issue 19). 0 without artificial viscosity, NaN
-    without laminar viscosity or fluid near the grains."""
+    viscous stress the bed sees is numerical (issue 19). 0 without artificial viscosity; NaN
+    without laminar viscosity, fluid near the grains or a neighbour list (before the first
+    step)."""
     if sim.sph_params.artificial_alpha == 0.0:
         return 0.0
     p = sim.particles
+    pairs = sim.nbr.pairs()
+    if len(pairs.counts) != len(p):  # no rates evaluation yet (the output at t = 0)
+        return float("nan")
     near = fluid_near_grains(sim)
     artificial = np.zeros(len(p))
     laminar = np.zeros(len(p))
-    sim.backend.viscous_parts(p.arrays(), sim.nbr.pairs(), sim.box, sim.sph_params, artificial,
+    sim.backend.viscous_parts(p.arrays(), pairs, sim.box, sim.sph_params, artificial,
                               laminar)
     total = laminar[near].sum()
     return float(artificial[near].sum() / total) if total > 0 else float("nan")
