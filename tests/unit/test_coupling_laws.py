@@ -51,14 +51,15 @@ def fluid_arrays(pos, vel=None, rho=None, mass=None, pressure=None, viscosity=No
         porosity=np.ones(n), coupling_acc=zeros3.copy(), spin=zeros3.copy())
 
 
-def coupling_record(dim, bed_shelter=0):
+def coupling_record(dim, bed_shelter=0, suspension_viscosity=0.0):
     from sphdem.coupling.laws import BUOYANCY_AUTO, POROSITY_KERNEL
     from sphdem.coupling.params import CouplingParams
 
     return CouplingParams(dim=dim, buoyancy=1, buoyancy_mode=BUOYANCY_AUTO, viscous_term=0,
                           porosity_floor=0.2, rest_density=RHO, displaced_weight=1,
                           fluid_side_scale=1.0, bed_shelter=bed_shelter,
-                          porosity_form=POROSITY_KERNEL, drag_viscosity=0.0)
+                          porosity_form=POROSITY_KERNEL, drag_viscosity=0.0,
+                          suspension_viscosity=suspension_viscosity)
 
 
 def grain_fields(n):
@@ -216,6 +217,35 @@ def test_pressure_fit_is_exact_for_the_hydrostatic_field_and_close_for_any_linea
                            coupling_record(dim), out, scratch())
         fitted = out.grad_p[0]
         assert np.linalg.norm(fitted - grad) <= tol * np.linalg.norm(grad)
+
+
+def test_the_drag_viscosity_at_a_grain_is_the_mixture_or_the_suspension_by_hand():
+    """mu_bar at a grain = sum W_ki V_i mu_i / sum W_ki V_i over the fluid within 2h, with mu_i
+    the fluid's viscosity field (coupling.drag_viscosity = 'mixture', Bingham yield part
+    included) or Eq. 16 on mu0 at alpha_s,i ('suspension'), both summed here by hand."""
+    rng = np.random.default_rng(5)
+    h, dim = 0.01, 2
+    prm = params(h, dim)
+    pts = rng.uniform(-2.2 * h, 2.2 * h, (300, 3))
+    pts[:, 1] = 0.0
+    n = len(pts)
+    mass = rng.uniform(0.05, 0.15, n)
+    viscosity = rng.uniform(1.0, 100.0, n)  # a yielding Bingham field, far above mu0
+    alpha_s = rng.uniform(0.0, 0.35, n)
+    grain = np.zeros((1, 3))
+    table, *_ = _table(grain, pts, 2 * h, dim)
+    q = np.linalg.norm(pts, axis=1) / h
+    w = np.array([kernel_value(CUBIC_SPLINE, x, prm.alpha_d) for x in q]) * mass / RHO
+    suspension = np.array([mixed_viscosity(MU, a) for a in alpha_s])
+    for mu0, mu_i in ((0.0, viscosity), (MU, suspension)):
+        fluid = fluid_arrays(pts, mass=mass, viscosity=viscosity)._replace(
+            sediment_fraction=alpha_s)
+        out = grain_fields(1)
+        grain_fluid_fields(np.arange(1), grain, fluid, np.zeros_like(pts), table.pairs(),
+                           np.zeros(3), prm, coupling_record(dim, suspension_viscosity=mu0), out,
+                           scratch())
+        assert out.mu_bar[0] == pytest.approx((w * mu_i).sum() / w.sum(), rel=1e-12)
+    assert out.mu_bar[0] < 2.5 * MU  # the suspension's stays near the water's
 
 
 def test_velocity_laplacian_of_a_quadratic_field_at_a_grain():

@@ -40,10 +40,12 @@ class CouplingSection(Section):
         "gidaspow", description="drag closure: 'gidaspow' (Ergun / Wen-Yu, the paper's Eqs. "
                                 "28-32), 'di-felice' (Di Felice 1994), 'beetstra' (Beetstra et "
                                 "al. 2007), or 'none' (docs/model.md)")
-    drag_viscosity: Literal["auto", "mixture", "water"] = Field(
+    drag_viscosity: Literal["auto", "mixture", "suspension", "water"] = Field(
         "auto", description="the viscosity in the drag and its Reynolds number: 'mixture' "
-                            "(mu_mix, Eqs. 16 and 31, the paper's), 'water' (fluid.viscosity), "
-                            "'auto': the mixture's for model = 'paper', the water's for "
+                            "(the fluid's mu_mix, Eqs. 15-16 and 31, the Bingham yield part "
+                            "included), 'suspension' (Eq. 16 on mu0: no yield part; the same "
+                            "as 'mixture' for a Newtonian fluid), 'water' (fluid.viscosity), "
+                            "'auto': 'suspension' for model = 'paper', 'water' for "
                             "'averaged' (docs/model.md)")
     buoyancy: bool = Field(True, description="-V grad P, Eq. 33")
     buoyancy_gradient: Literal["auto", "fit", "water"] = Field(

@@ -25,18 +25,23 @@ ACTIVE_FIELDS = GrainFluidFields._fields
 def coupling_params(section, dim: int, rest_density: float, fluid_side_scale: float,
                     water_viscosity: float, averaged: bool = False):
     """The record the coupling's loops take, from the [coupling] section. drag_viscosity
-    'auto' is the mixture's for the paper's model (Eq. 31) and the water's for the averaged
-    one, whose equations carry the grains themselves: mu_mix in the drag would count the
-    suspension's hindrance twice (docs/model.md)."""
-    water = section.drag_viscosity == "water" or (section.drag_viscosity == "auto" and averaged)
-    drag_viscosity = water_viscosity if water else 0.0
+    'auto' is the suspension's for the paper's model (Eq. 31 with Eq. 16 on mu0: the same as
+    'mixture' for a Newtonian fluid) and the water's for the averaged one, whose equations
+    carry the grains themselves: mu_mix in the drag would count the suspension's hindrance
+    twice (docs/model.md)."""
+    choice = section.drag_viscosity
+    if choice == "auto":
+        choice = "water" if averaged else "suspension"
+    drag_viscosity = water_viscosity if choice == "water" else 0.0
+    suspension_viscosity = water_viscosity if choice == "suspension" else 0.0
     return CouplingParams(
         dim=dim, buoyancy=int(section.buoyancy),
         buoyancy_mode=BUOYANCY_MODES[section.buoyancy_gradient],
         viscous_term=int(section.viscous_term), porosity_floor=section.porosity_floor,
         rest_density=rest_density, displaced_weight=int(section.displaced_weight),
         fluid_side_scale=fluid_side_scale, bed_shelter=int(section.bed_shelter),
-        porosity_form=POROSITY_KERNEL, drag_viscosity=drag_viscosity)
+        porosity_form=POROSITY_KERNEL, drag_viscosity=drag_viscosity,
+        suspension_viscosity=suspension_viscosity)
 
 
 class Coupling:

@@ -14,6 +14,7 @@ from ..neighbors import ADJACENT_CELLS, cell_coordinate, adjacent_cell, minimum_
     separation
 from ..sph.kernels import SUPPORT, kernel_cell_integral, kernel_gradient_factor, kernel_value
 from ..sph.laws import laminar_viscosity_morris
+from ..sph.rheology import mixed_viscosity
 from ..state import BED_WALL, FLUID
 from .laws import (POROSITY_MIXTURE, displaced_water_relief, drag_relaxation_time,
                    fluid_inertia_per_grain_volume, local_porosity, mixture_porosity,
@@ -87,7 +88,9 @@ def grain_fluid_fields(active, gpos, fluid, flaplacian, pairs, box, prm, cprm, f
                        scratch):
     """At each grain k = active[n], into row n of the fields, from the fluid particles i within
     2h (weights W_ki V_i, V_i = m_i/rho_i; row n of table/counts lists them, with boundary ones):
-    sum_i W_ki V_i, the averaged velocity u_bar (Eq. 30), density and mixed viscosity, the
+    sum_i W_ki V_i, the averaged velocity u_bar (Eq. 30), density and mixed viscosity (the
+    fluid's viscosity field, or with cprm.suspension_viscosity = mu0 > 0 Eq. 16 on mu0 at each
+    particle's alpha_s: the suspension without the Bingham yield part), the
     pressure gradient of a weighted linear least-squares fit P ~ P_k + G.(x_i - x_k) (exact for a
     linear field, also where the support is cut by the bed or a free surface), and the Shepard
     average of the fluid's eps (eps_bar, the averaged model's porosity at the grain) and of the
@@ -103,7 +106,7 @@ def grain_fluid_fields(active, gpos, fluid, flaplacian, pairs, box, prm, cprm, f
     pairs: the grain->fluid table; `bed_at_rest` is cprm.bed_shelter."""
     fpos, fvel, frho, fmass, fkind = fluid.pos, fluid.vel, fluid.rho, fluid.mass, fluid.kind
     fpressure, fviscosity, fpressure_acc = fluid.pressure, fluid.viscosity, fluid.pressure_acc
-    fporosity = fluid.porosity
+    fporosity, fsediment = fluid.porosity, fluid.sediment_fraction
     table, counts = pairs.table, pairs.counts
     fluid_sum, u_bar, rho_bar, mu_bar = (fields.fluid_sum, fields.u_bar, fields.rho_bar,
                                          fields.mu_bar)
@@ -154,7 +157,10 @@ def grain_fluid_fields(active, gpos, fluid, flaplacian, pairs, box, prm, cprm, f
             saz += w * fpressure_acc[i, 2]
             s_rho += w * frho[i] / fporosity[i]  # the water's intrinsic density
             s_eps += w * fporosity[i]
-            s_mu += w * fviscosity[i]
+            if cprm.suspension_viscosity > 0.0:
+                s_mu += w * mixed_viscosity(cprm.suspension_viscosity, fsediment[i])
+            else:
+                s_mu += w * fviscosity[i]
             w_p = w * fpressure[i]
             s_p += w_p
             # the fit in units of h keeps the normal matrix well scaled
@@ -326,8 +332,9 @@ def grain_fluid_forces(active, grains, gvolume, fields, grain_sum, drag_exchange
     grad P / rho_bar from the linear fit, from the water's own pressure acceleration
     -grad P / rho averaged at the grain, or a blend of the two by how full of water the
     support is (buoyancy_mode, laws.water_gradient_share),
-    F_v = V_k mu_mix lap(u) (Eq. 34, switchable). The drag takes mu_mix (Eq. 31) or, with
-    cprm.drag_viscosity > 0, that viscosity (the water's own). The porosity is Eq. 30's kernel sum
+    F_v = V_k mu_bar lap(u) (Eq. 34, switchable). The drag takes mu_bar (Eq. 31: the mixture's
+    or the suspension's, grain_fluid_fields) or, with cprm.drag_viscosity > 0, that viscosity
+    (the water's own). The porosity is Eq. 30's kernel sum
     (laws.local_porosity) or, in the averaged model, the water's eps field at the grain
     (fields.eps_bar, cprm.porosity_form). No fluid in the support: no fluid force
     (grains outside `active` keep zero). The fields from the fluid (fluid_sum to laplacian_u)

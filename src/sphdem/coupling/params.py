@@ -15,7 +15,10 @@ CouplingParams = namedtuple("CouplingParams", [
     "fluid_side_scale",  # 1/t in 2D (per unit depth), 1 in 3D
     "bed_shelter",  # 1: the bed's boundary particles count as water at rest in u_bar
     "porosity_form",  # laws.POROSITY_KERNEL (paper) / POROSITY_MIXTURE (averaged)
-    "drag_viscosity",  # 0: the drag takes mu_mix at the grain (Eq. 31); > 0: this [Pa s]
+    "drag_viscosity",  # 0: the drag takes mu_bar at the grain (Eq. 31); > 0: this [Pa s]
+    # > 0: mu_bar is the suspension's, the kernel mean of Eq. 16 with mu_eff = this mu0
+    # (no yield part); 0: the kernel mean of the fluid's own viscosity field
+    "suspension_viscosity",
 ])
 
 #: the fields from the fluid at the grains with fluid in reach (row n is grain active[n])
