@@ -40,19 +40,23 @@ def couette_startup_velocity(z, half_width, wall_speed, kinematic_viscosity, tim
 
 
 def papanastasiou_channel_velocity(z, half_width, pressure_gradient, plastic_viscosity,
-                                   yield_stress, regularisation, samples=4001):
+                                   yield_stress, regularisation, max_viscosity=None,
+                                   samples=4001):
     """Steady channel flow of the regularised Bingham fluid (Eq. 15) itself, by quadrature
     (docs/analytic.md): the shear stress is G |z| by the momentum balance, so the shear rate
     solves tau_y (1 - exp(-m gamma)) + mu_p gamma = G |z| (bisection, the left side rises with
     gamma), and u(z) = integral from |z| to d of gamma. It tends to the Bingham profile as
-    m G d / mu_p grows (plug speed 4 mu_p / (m G d) above it)."""
+    m G d / mu_p grows (plug speed 4 mu_p / (m G d) above it). With max_viscosity the stress is
+    min(that, mu_max gamma), the law of rheology.max_viscosity (still rising with gamma)."""
     s = np.linspace(0.0, half_width, samples)
     stress = pressure_gradient * s
     lo, hi = np.zeros_like(s), stress / plastic_viscosity
     for _ in range(100):
         mid = 0.5 * (lo + hi)
-        above = (yield_stress * (1.0 - np.exp(-regularisation * mid)) + plastic_viscosity * mid
-                 > stress)
+        law = yield_stress * (1.0 - np.exp(-regularisation * mid)) + plastic_viscosity * mid
+        if max_viscosity is not None:
+            law = np.minimum(law, max_viscosity * mid)
+        above = law > stress
         hi, lo = np.where(above, mid, hi), np.where(above, lo, mid)
     rate = 0.5 * (lo + hi)
     steps = 0.5 * (rate[1:] + rate[:-1]) * np.diff(s)
@@ -68,6 +72,24 @@ def bingham_channel_velocity(z, half_width, pressure_gradient, plastic_viscosity
     y0 = ty / G
     sheared = (G * (d**2 - z**2) / 2 - ty * (d - z)) / mu
     return np.where(z > y0, sheared, G * (d - y0) ** 2 / (2 * mu))
+
+
+def biviscous_channel_velocity(z, half_width, pressure_gradient, plastic_viscosity,
+                               yield_stress, max_viscosity):
+    """Channel flow of the bi-viscous fluid (Beverly & Tanner 1992, J. Non-Newtonian Fluid Mech.
+    42; docs/analytic.md): tau = mu_max gamma below the stress tau_c = tau_y mu_max /
+    (mu_max - mu_p), tau = tau_y + mu_p gamma above. With the shear stress G |z|, the sheared
+    zone |z| > z_c = tau_c / G has the Bingham profile, and the core creeps inside it:
+    u = u(z_c) + G (z_c^2 - z^2) / (2 mu_max). It is the Bingham solution as mu_max -> inf."""
+    z = np.abs(np.asarray(z))
+    d, G, mu, ty = half_width, pressure_gradient, plastic_viscosity, yield_stress
+    zc = min(ty * max_viscosity / (max_viscosity - mu) / G, d)
+
+    def sheared(x):
+        return (G * (d**2 - x**2) / 2 - ty * (d - x)) / mu
+
+    core = sheared(zc) + G * (zc**2 - z**2) / (2 * max_viscosity)
+    return np.where(z > zc, sheared(z), core)
 
 
 def relative_l2(numerical, exact) -> float:
