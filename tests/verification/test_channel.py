@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 import tomllib
 
-from sphdem.analysis.references import (bingham_channel_velocity, couette_startup_velocity,
-                                        papanastasiou_channel_velocity, poiseuille_velocity,
-                                        relative_l2)
+from sphdem.analysis.references import (biviscous_channel_velocity, bingham_channel_velocity,
+                                        couette_startup_velocity, papanastasiou_channel_velocity,
+                                        poiseuille_velocity, relative_l2)
 
 #: a 3D channel of the smallest periodic extent the neighbour search allows (3 interaction
 #: radii, 10 dx at 20 particles per half-width), so that the 3D runs fit the test budget
@@ -100,3 +100,22 @@ def test_bingham_plug(run_case, operator):
     assert ideal < 0.05, ideal
     # the regularised model's own profile: 8% above the ideal in the plug at m G d/mu_p = 50
     assert regularised < 0.08, regularised
+
+
+@pytest.mark.slow
+def test_bounded_bingham_creeps_as_the_biviscous_fluid(run_case):
+    """rheology.max_viscosity = 10 mu_p at m = 1000 s is the bi-viscous fluid of Beverly & Tanner
+    (1992) to exp(-11): its core creeps, 11.1% faster than the Bingham plug. With the harmonic
+    pair viscosity (the flume presets') the centre speed and the profile must follow it
+    (docs/validation.md: +0.88%, L2 1.99% at t = 50 s; the centre at 35 s is 0.39% below that)."""
+    summary, out = run_case("bingham-poiseuille", "output.vtk=false", "time.end=35",
+                            "sph.viscous_operator=stress", "sph.pair_viscosity=harmonic",
+                            "rheology.regularisation=1000", "rheology.max_viscosity=0.05")
+    assert summary["status"] == "completed"
+    z, u, case = load_profile(out)
+    g = case["geometry"]
+    G = case["fluid"]["rest_density"] * g["body_force"]
+    mu, tau = case["fluid"]["viscosity"], case["rheology"]["yield_stress"]
+    exact = biviscous_channel_velocity(z, g["half_width"], G, mu, tau, 0.05)
+    assert abs(u.max() / exact.max() - 1.0) < 0.03
+    assert relative_l2(u, exact) < 0.05
