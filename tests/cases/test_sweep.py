@@ -2,11 +2,14 @@
 second call skips the completed runs; a bad sweep is refused before any run starts."""
 import csv
 import json
+import math
 
+import numpy as np
 import pytest
 
-from sphdem.case.schema import CaseError
-from sphdem.app.sweep import read_sweep, run_sweep
+from sphdem.app.sweep import read_sweep, run_sweep, series_figures
+from sphdem.case.flume_layout import FlumeLayout
+from sphdem.case.schema import CaseError, load_case
 
 SWEEP = """
 [sweep]
@@ -18,6 +21,24 @@ workers = 2
 [grid]
 "inflow.alpha_s0" = [0.0, 0.002, 0.004]
 """
+
+
+def final_profile(run_dir):
+    """The last profile of profiles.csv against the first, x from the bed's start."""
+    data = np.loadtxt(run_dir / "profiles.csv", delimiter=",", skiprows=1)
+    first, last = data[data[:, 0] == data[0, 0]], data[data[:, 0] == data[-1, 0]]
+    start = FlumeLayout(load_case(str(run_dir / "case.toml"))).bed_start
+    return last[:, 1] - start, last[:, 2] - first[:, 2]
+
+
+def test_series_figures_read_d_over_l_at_the_nearest_output(tmp_path):
+    path = tmp_path / "series.csv"
+    path.write_text("time,depth_to_length,max_sediment_fraction\n"
+                    "0.0,0.0,0.0\n0.5,0.1,0.2\n1.02,0.3,0.1\n1.5,0.2,0.05\n2.0,0.25,0.0\n")
+    figures = series_figures(path)
+    assert figures["D/L at 1 s"] == 0.3 and figures["D/L at 2 s"] == 0.25
+    assert math.isnan(figures["D/L at 3 s"])
+    assert figures["peak_alpha_s"] == 0.2
 
 
 def test_a_sweep_of_three_runs_on_dask_and_its_resume(tmp_path):
@@ -37,6 +58,20 @@ def test_a_sweep_of_three_runs_on_dask_and_its_resume(tmp_path):
         assert float(row["scour_depth_peak"]) == pytest.approx(
             summary["wall_jet"]["scour_depth_peak"], rel=1e-9, abs=1e-12)
     assert "| run | alpha_s0 | mu0 |" in (tmp_path / "out" / "sweep.md").read_text()
+    # the peak alpha_s is the series' own; D/L at 1 s does not exist in a 0.02 s run
+    for row, run in zip(rows, sweep.runs):
+        with (tmp_path / "out" / run.name / "series.csv").open() as fh:
+            peak = max(float(r["max_sediment_fraction"]) for r in csv.DictReader(fh))
+        assert row["peak_alpha_s"] == peak
+        assert math.isnan(row["D/L at 1 s"])
+    # the sensitivity: Eq. 38 against the first run's final profile, by hand
+    base = final_profile(tmp_path / "out" / sweep.runs[0].name)
+    assert rows[0]["sensitivity"] == 0.0
+    for row, run in zip(rows[1:], sweep.runs[1:]):
+        x, y = final_profile(tmp_path / "out" / run.name)
+        by_hand = np.sqrt(((np.interp(base[0], x, y) - base[1]) ** 2).sum()
+                          / (base[1] ** 2).sum())
+        assert row["sensitivity"] == pytest.approx(by_hand, rel=1e-12)
     # the inflow layer is there: more grains with more sediment
     grains = [int(next(csv.DictReader((tmp_path / "out" / r.name / "series.csv").open()))
                   ["n_grains"]) for r in sweep.runs]
@@ -50,6 +85,9 @@ def test_a_bad_run_is_refused_before_the_sweep_starts(tmp_path):
     path.write_text(SWEEP.replace('"inflow.alpha_s0" = [0.0, 0.002, 0.004]',
                                   '"sph.dx" = [0.01, -1.0]'))
     with pytest.raises(CaseError, match="sph.dx"):
+        read_sweep(path)
+    path.write_text(SWEEP.replace('workers = 2', 'workers = 2\nbaseline = "case03"'))
+    with pytest.raises(CaseError, match="sweep.baseline"):
         read_sweep(path)
     path.write_text("[sweep]\nname = 'x'\n")
     with pytest.raises(CaseError, match="sweep.case"):

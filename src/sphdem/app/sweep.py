@@ -10,6 +10,8 @@ A sweep file:
     case = "wall-jet"            # built-in name, or a case file relative to the sweep file
     set = ["case.preset=paper"]  # overrides common to every run
     reference = "profile.csv"    # optional measured bed profile (x,z) for the Eq. 38 norm
+    baseline = "case03"          # the run whose final profile the others are compared with
+                                 # by Eq. 38 (the sensitivity; default: the first run)
     workers = 2                  # local cluster size (default: one per two cores)
 
     [[runs]]
@@ -31,6 +33,8 @@ from ..case.schema import CaseError, load_case
 
 #: the columns of the table: (heading, where it comes from in the run's summary)
 TABLE_COLUMNS = [("alpha_s0", "inflow.alpha_s0"), ("mu0", "fluid.viscosity")]
+#: the times [s] at which the table reads D/L off series.csv (the paper's Table 2 and Fig. 9)
+DEPTH_TO_LENGTH_TIMES = (1.0, 2.0, 3.0)
 COMPLETED = "completed"
 
 
@@ -49,6 +53,7 @@ class Sweep:
     runs: list
     reference: str | None
     workers: int
+    baseline: str | None = None  # default: the first run
 
 
 def _label(values: dict) -> str:
@@ -106,7 +111,12 @@ def read_sweep(path) -> Sweep:
     if reference is not None:
         reference = str((path.parent / reference).resolve())
     workers = int(head.get("workers", max(1, (os.cpu_count() or 2) // 2)))
-    return Sweep(str(head.get("name", path.stem)), case, common, runs, reference, workers)
+    baseline = str(head.get("baseline", names[0]))
+    if baseline not in names:
+        raise CaseError(f"sweep file '{path}': sweep.baseline = {baseline!r} is not a run; "
+                        f"use one of {names}")
+    return Sweep(str(head.get("name", path.stem)), case, common, runs, reference, workers,
+                 baseline)
 
 
 def _number(text: str):
@@ -162,6 +172,7 @@ def run_sweep(sweep: Sweep, out: Path, scheduler: str | None = None) -> list[dic
             cluster.close()
     rows = [table_row(run, done.get(run.name), failed.get(run.name), out / run.name,
                       sweep.reference) for run in sweep.runs]
+    add_sensitivity(rows, sweep, out)
     write_table(rows, out)
     return rows
 
@@ -181,25 +192,69 @@ def table_row(run: SweepRun, summary, error, run_dir: Path, reference) -> dict:
     row.update(status=summary.get("status"), skipped=summary.get("skipped", False),
                scour_depth_final=scour.get("scour_depth_final"),
                scour_depth_peak=scour.get("scour_depth_peak"),
+               hole_length_final=scour.get("hole_length_final"),
                wall_seconds=summary.get("wall_seconds"))
+    if (run_dir / "series.csv").exists():
+        row.update(series_figures(run_dir / "series.csv"))
     if reference is not None and (run_dir / "profiles.csv").exists():
         row["error_norm"] = profile_error_norm(run_dir, reference)
     return row
 
 
-def profile_error_norm(run_dir: Path, reference) -> float:
-    """Eq. 38 for the run's last bed profile against the measured one."""
-    from ..analysis.flume_gauges import read_profiles, relative_error_norm
+def series_figures(path: Path) -> dict:
+    """D/L at DEPTH_TO_LENGTH_TIMES (the output nearest each time, within half an output
+    interval; NaN where the run ended before) and the peak alpha_s over the run."""
+    from ..io.series import read_series_columns
+
+    cols = read_series_columns(path)
+    time = [float(t) for t in cols["time"]]
+    figures = {}
+    if "depth_to_length" in cols and len(time) > 1:
+        half_interval = 0.5 * (time[-1] - time[0]) / (len(time) - 1)
+        for at in DEPTH_TO_LENGTH_TIMES:
+            k = min(range(len(time)), key=lambda i: abs(time[i] - at))
+            near = abs(time[k] - at) <= half_interval
+            figures[f"D/L at {at:g} s"] = float(cols["depth_to_length"][k]) if near \
+                else float("nan")
+    if "max_sediment_fraction" in cols:
+        figures["peak_alpha_s"] = max(float(a) for a in cols["max_sediment_fraction"])
+    return figures
+
+
+def final_bed(run_dir: Path):
+    """The run's last bed profile as (x from the bed's start, z above the initial bed)."""
+    from ..analysis.flume_gauges import read_profiles
     from ..case.flume_layout import FlumeLayout
-    from .report_flume import read_reference_profile
 
     case = load_case(str(run_dir / "case.toml"))
     profiles = read_profiles(run_dir / "profiles.csv")
     times = sorted(profiles)
-    start = FlumeLayout(case).bed_start
     x, z = profiles[times[-1]]
+    return x - FlumeLayout(case).bed_start, z - profiles[times[0]][1]
+
+
+def profile_error_norm(run_dir: Path, reference) -> float:
+    """Eq. 38 for the run's last bed profile against the measured one."""
+    from ..analysis.flume_gauges import relative_error_norm
+    from .report_flume import read_reference_profile
+
+    x, z = final_bed(run_dir)
     ref = read_reference_profile(reference)
-    return relative_error_norm(ref[:, 0], ref[:, 1], x - start, z - profiles[times[0]][1])
+    return relative_error_norm(ref[:, 0], ref[:, 1], x, z)
+
+
+def add_sensitivity(rows: list[dict], sweep: Sweep, out: Path) -> None:
+    """Eq. 38 of each run's final profile against the baseline run's, over all the baseline's
+    profile bins (`sensitivity`: how far a parameter moves the bed; 0 for the baseline)."""
+    from ..analysis.flume_gauges import relative_error_norm
+
+    if not (out / sweep.baseline / "profiles.csv").exists():
+        return
+    x_base, z_base = final_bed(out / sweep.baseline)
+    for row in rows:
+        if (out / row["run"] / "profiles.csv").exists():
+            x, z = final_bed(out / row["run"])
+            row["sensitivity"] = relative_error_norm(x_base, z_base, x, z)
 
 
 def write_table(rows: list[dict], out: Path) -> None:
@@ -211,8 +266,9 @@ def write_table(rows: list[dict], out: Path) -> None:
         writer = csv.DictWriter(fh, fieldnames=keys)
         writer.writeheader()
         writer.writerows(rows)
-    shown = ["run", "alpha_s0", "mu0", "error_norm", "scour_depth_peak", "scour_depth_final",
-             "status"]
+    shown = ["run", "alpha_s0", "mu0", "error_norm", "sensitivity", "scour_depth_peak",
+             "scour_depth_final", "hole_length_final",
+             *[f"D/L at {t:g} s" for t in DEPTH_TO_LENGTH_TIMES], "peak_alpha_s", "status"]
     shown = [k for k in shown if k in keys]
     lines = ["| " + " | ".join(shown) + " |", "|" + "---|" * len(shown)]
     for row in rows:
