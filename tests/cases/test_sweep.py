@@ -92,3 +92,13 @@ def test_a_bad_run_is_refused_before_the_sweep_starts(tmp_path):
     path.write_text("[sweep]\nname = 'x'\n")
     with pytest.raises(CaseError, match="sweep.case"):
         read_sweep(path)
+
+
+@pytest.mark.parametrize("name", ["table2.toml", "table2-coarse.toml"])
+def test_the_shipped_table2_sweeps_read(name):
+    """cases 3-11 of the paper's Table 2, each a valid case, compared with case 3."""
+    from pathlib import Path
+
+    sweep = read_sweep(Path(__file__).parents[2] / "cases" / name)
+    assert [r.name for r in sweep.runs] == [f"case{k:02d}" for k in range(3, 12)]
+    assert sweep.baseline == "case03"
