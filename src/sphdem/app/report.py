@@ -12,9 +12,10 @@ import numpy as np  # noqa: E402
 from matplotlib.collections import PatchCollection  # noqa: E402
 from matplotlib.patches import Circle  # noqa: E402
 
-from ..analysis.references import (bingham_channel_velocity, couette_startup_velocity,  # noqa: E402
-                                  front_error_vs_martin_moyce, martin_moyce_1952,
-                                  papanastasiou_channel_velocity, poiseuille_velocity)
+from ..analysis.references import (biviscous_channel_velocity,  # noqa: E402
+                                   bingham_channel_velocity, couette_startup_velocity,
+                                   front_error_vs_martin_moyce, martin_moyce_1952,
+                                   papanastasiou_channel_velocity, poiseuille_velocity)
 from ..io.series import read_series_columns  # noqa: E402
 from ..io.vtk import PvdSeries  # noqa: E402
 from .plotting import save_figure  # noqa: E402
@@ -54,7 +55,8 @@ def plot_dam_break(s, case, out):
 
 def plot_profile(run, case, out):
     """The channel's u(z) against its analytic profile: Couette start-up at the run's end time
-    (a sliding top wall), Bingham with the regularised model's own profile, or Poiseuille."""
+    (a sliding top wall), Bingham with the regularised model's own profile (bi-viscous with
+    rheology.max_viscosity), or Poiseuille."""
     z, u = np.loadtxt(run / "profile.csv", delimiter=",", skiprows=1).T
     g = case["geometry"]
     d = g["half_width"]
@@ -68,9 +70,13 @@ def plot_profile(run, case, out):
         ax.set_title(f"Couette start-up, t = {time:.3g} s")
     elif rheology["model"] == "bingham":
         G = rho * g["body_force"]
+        bound = rheology.get("max_viscosity")
         exact = bingham_channel_velocity(zz, d, G, mu, rheology["yield_stress"])
+        if bound is not None:  # the bi-viscous fluid is the analytic one; Bingham for scale
+            ax.plot(exact, zz, "k:", label="Bingham")
+            exact = biviscous_channel_velocity(zz, d, G, mu, rheology["yield_stress"], bound)
         ax.plot(papanastasiou_channel_velocity(zz, d, G, mu, rheology["yield_stress"],
-                                               rheology["regularisation"]), zz, "k--",
+                                               rheology["regularisation"], bound), zz, "k--",
                 label=f"regularised, m = {rheology['regularisation']:g} s")
     else:
         exact = poiseuille_velocity(zz, d, g["body_force"], mu / rho)
