@@ -300,6 +300,9 @@ class Runner:
 
     def write_summary(self) -> dict:
         sim = self.sim
+        # one instant for every rate: the final gauges below may take seconds (a loop's first
+        # compilation), and must not count in the throughputs
+        elapsed = max(time.perf_counter() - self.start_wall, 1e-9)
         wall = self.wall_seconds()
         steps = sim.step
         n = len(sim.particles)
@@ -316,8 +319,7 @@ class Runner:
                 "outflow_count": sim.outflow_count, "outflow_mass": sim.outflow_mass,
                 "drained_count": sim.drained_count, "drained_mass": sim.drained_mass,
                 "fluid_wall_corrections": sim.fluid_wall_corrections,
-                "particle_steps_per_second": n * (steps - self.start_step)
-                / max(time.perf_counter() - self.start_wall, 1e-9),
+                "particle_steps_per_second": n * (steps - self.start_step) / elapsed,
                 "neighbour_rebuilds": sim.rebuilds, "sound_speed": sim.sound_speed,
                 "smoothing_length": sim.h})
         if sim.grains is not None:
@@ -327,8 +329,7 @@ class Runner:
                 "grain_dt": sim.coupling.grain_step if sim.coupling is not None else grains.dt,
                 "grain_substeps": grains.substeps, "contact_list_builds": grains.contacts.builds,
                 "grain_steps_per_second": len(grains.grains)
-                * (grains.substeps - self.start_grain_substeps)
-                / max(time.perf_counter() - self.start_wall, 1e-9),
+                * (grains.substeps - self.start_grain_substeps) / elapsed,
                 "grains": {k: v for k, v in sim.grain_scene.info.items()}})
         if sim.coupling is not None:
             c = sim.coupling
