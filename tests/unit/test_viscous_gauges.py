@@ -44,8 +44,9 @@ def gauge(sim):
     p = sim.particles
     artificial = np.zeros(len(p))
     laminar = np.zeros(len(p))
-    sim.backend.viscous_parts(p.arrays(), sim.nbr.pairs(), sim.box, sim.sph_params, artificial,
-                              laminar)
+    every = np.arange(len(p))
+    sim.backend.viscous_parts(p.arrays(), sim.nbr.pairs(), sim.box, sim.sph_params, every,
+                              artificial, laminar)
     return artificial, laminar
 
 

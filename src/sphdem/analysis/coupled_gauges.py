@@ -50,10 +50,10 @@ def artificial_to_laminar_near_grains(sim) -> float:
     pairs = sim.nbr.pairs()
     if len(pairs.counts) != len(p):  # no rates evaluation yet (the output at t = 0)
         return float("nan")
-    near = fluid_near_grains(sim)
+    near = np.flatnonzero(fluid_near_grains(sim))
     artificial = np.zeros(len(p))
     laminar = np.zeros(len(p))
-    sim.backend.viscous_parts(p.arrays(), pairs, sim.box, sim.sph_params, artificial,
+    sim.backend.viscous_parts(p.arrays(), pairs, sim.box, sim.sph_params, near, artificial,
                               laminar)
     total = laminar[near].sum()
     return float(artificial[near].sum() / total) if total > 0 else float("nan")

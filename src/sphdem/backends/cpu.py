@@ -13,8 +13,8 @@ Fluid (step.py):
   ghost velocity;
 - strain_rate_and_viscosity(fluid, pairs, box, prm, rheology): shear rate, viscosity, stress;
 - fluid_rates(fluid, pairs, box, prm): d rho/dt and dv/dt;
-- viscous_parts(fluid, pairs, box, prm, artificial, laminar): a gauge, |dv/dt| of the
-  artificial and of the laminar viscosity apart;
+- viscous_parts(fluid, pairs, box, prm, rows, artificial, laminar): a gauge, |dv/dt| of the
+  artificial and of the laminar viscosity apart, at the particles `rows`;
 - integrate_fluid(fluid, previous, dt, euler, lo, box): the Verlet update (`previous` =
   state.LevelArrays, level n - 1); symplectic_predict(fluid, start, dt, lo, box) and
   symplectic_correct(fluid, start, dt, lo, box) (`start`: level n).

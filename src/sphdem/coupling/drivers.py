@@ -10,9 +10,9 @@ import math
 import numpy as np
 from numba import get_thread_id, njit, prange
 
-from ..neighbors import ADJACENT_CELLS, cell_coordinate, adjacent_cell, minimum_image, \
-    separation
-from ..sph.kernels import SUPPORT, kernel_cell_integral, kernel_gradient_factor, kernel_value
+from ..neighbors import ADJACENT_CELLS, cell_coordinate, adjacent_cell, separation
+from ..sph.kernels import SUPPORT, kernel_cell_integral, kernel_value
+from ..sph.pairs import pair_gradient, pair_weight
 from ..sph.laws import laminar_viscosity_morris
 from ..sph.rheology import mixed_viscosity
 from ..state import BED_WALL, FLUID
@@ -71,18 +71,6 @@ def _solve_in_place(a, b, n):
     return True
 
 
-@njit(cache=True, inline="always")
-def _weight(point, centre, box, volume, prm):
-    """W(|point - centre|) V, zero outside the support."""
-    d0 = minimum_image(point[0] - centre[0], box[0])
-    d1 = minimum_image(point[1] - centre[1], box[1])
-    d2 = minimum_image(point[2] - centre[2], box[2])
-    q = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) / prm.h
-    if q >= SUPPORT:
-        return 0.0
-    return kernel_value(prm.kernel_id, q, prm.alpha_d) * volume
-
-
 @njit(cache=True, parallel=True)
 def grain_fluid_fields(active, gpos, fluid, flaplacian, pairs, box, prm, cprm, fields,
                        scratch):
@@ -137,13 +125,12 @@ def grain_fluid_fields(active, gpos, fluid, flaplacian, pairs, box, prm, cprm, f
             i = table[n, m]
             if fkind[i] != FLUID:
                 if bed_at_rest and fkind[i] == BED_WALL:
-                    s_bed += _weight(fpos[i], gpos[k], box, fmass[i] / frho[i], prm)
+                    s_bed += pair_weight(fpos, i, gpos, k, box, prm)[3] * fmass[i] / frho[i]
                 continue
-            d0, d1, d2 = separation(fpos, i, gpos, k, box)
-            q = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) / h
-            if q >= SUPPORT:
+            d0, d1, d2, wk = pair_weight(fpos, i, gpos, k, box, prm)
+            if wk == 0.0:
                 continue
-            w = kernel_value(prm.kernel_id, q, prm.alpha_d) * fmass[i] / frho[i]
+            w = wk * fmass[i] / frho[i]
             found += 1
             s_w += w
             svx += w * fvel[i, 0]
@@ -234,9 +221,7 @@ def grain_fluid_fields(active, gpos, fluid, flaplacian, pairs, box, prm, cprm, f
             i = table[n, m]
             if fkind[i] != FLUID:
                 continue
-            r0, r1, r2 = separation(gpos, k, fpos, i, box)
-            q = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2) / h
-            f = kernel_gradient_factor(prm.kernel_id, q, prm.alpha_d, h)
+            r0, r1, r2, _, f = pair_gradient(gpos, k, fpos, i, box, prm)
             g = fmass[i] / frho[i] * (fpressure[i] - p_k) * f
             grad_p[n, 0] -= g * r0
             grad_p[n, 1] -= g * r1
@@ -260,9 +245,7 @@ def fluid_velocity_laplacian(fluid, pairs, box, prm, laplacian):
             rho_i = rho[i]
             for m in range(counts[i]):
                 j = table[i, m]
-                r0, r1, r2 = separation(pos, i, pos, j, box)
-                dist2 = r0 * r0 + r1 * r1 + r2 * r2
-                f = kernel_gradient_factor(prm.kernel_id, math.sqrt(dist2) / h, prm.alpha_d, h)
+                r0, r1, r2, dist2, f = pair_gradient(pos, i, pos, j, box, prm)
                 if f == 0.0:
                     continue
                 c = laminar_viscosity_morris(mass[j], rho_i, rho_i, rho[j], dist2, h, f)
@@ -411,7 +394,6 @@ def spread_reaction(active, gpos, force, gvolume, returns, fluid, pairs, fluid_s
     fpos, frho, fkind = fluid.pos, fluid.rho, fluid.kind
     table, counts = pairs.table, pairs.counts
     displaced_weight, fluid_side_scale = cprm.displaced_weight, cprm.fluid_side_scale
-    h = prm.h
     n_sph = fluid_acc.shape[0]
     partial = np.zeros((SCATTER_CHUNKS, n_sph, 3))
     n_active = active.shape[0]
@@ -429,12 +411,11 @@ def spread_reaction(active, gpos, force, gvolume, returns, fluid, pairs, fluid_s
                 i = table[n, m]
                 if fkind[i] != FLUID:
                     continue
-                q = _distance(gpos, k, fpos, i, box) / h
-                if q >= SUPPORT:
+                wk = pair_weight(gpos, k, fpos, i, box, prm)[3]
+                if wk == 0.0:
                     continue
                 # W V_i / (sum W V) / m_i: the acceleration per unit force
-                share = kernel_value(prm.kernel_id, q, prm.alpha_d) / frho[i] / s_w \
-                    * fluid_side_scale
+                share = wk / frho[i] / s_w * fluid_side_scale
                 partial[chunk, i, 0] -= fx * share
                 partial[chunk, i, 1] -= fy * share
                 partial[chunk, i, 2] -= fz * share
@@ -520,7 +501,8 @@ def _kernel_solid_volume(active, gpos, fluid_side_volume, fpos, grain_pairs, box
             k = active[n]
             for m in range(grain_pairs.counts[n]):
                 i = grain_pairs.table[n, m]
-                partial[chunk, i] += _weight(fpos[i], gpos[k], box, fluid_side_volume[k], prm)
+                partial[chunk, i] += pair_weight(fpos, i, gpos, k, box, prm)[3] \
+                    * fluid_side_volume[k]
     solid = np.zeros(n_sph)
     for i in prange(n_sph):
         for chunk in range(SCATTER_CHUNKS):
@@ -577,9 +559,9 @@ def fluid_porosity(active, gpos, fluid_side_volume, fluid, grain_pairs, fluid_pa
             j = table[w, m]
             if fkind[j] != FLUID:
                 continue
-            q = _distance(fpos, w, fpos, j, box) / h
-            if q < SUPPORT:
-                weight = kernel_value(prm.kernel_id, q, prm.alpha_d) * fmass[j] / frho[j]
+            wk = pair_weight(fpos, w, fpos, j, box, prm)[3]
+            if wk > 0.0:
+                weight = wk * fmass[j] / frho[j]
                 s_w += weight
                 s_eps += weight * eps[j]
         eps[w] = s_eps / s_w if s_w > 0.0 else 1.0

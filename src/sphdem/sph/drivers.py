@@ -5,15 +5,16 @@ laws of laws.py, kernels.py, eos.py and rheology.py. No physical constant is wri
 import numpy as np
 from numba import njit, prange
 
-from ..neighbors import minimum_image, separation
+from ..neighbors import minimum_image
 from ..state import FLUID
 from .eos import tait_density, tait_pressure
-from .kernels import kernel_gradient_factor, kernel_value
+from .kernels import kernel_value
 from .laws import (arithmetic_mean_viscosity, artificial_viscosity_term, continuity_term,
                    density_diffusion_term, harmonic_mean_viscosity, hydrostatic_density_jump,
                    hydrostatic_extrapolation, intrinsic_density, laminar_viscosity_morris,
                    pair_mass_and_density, pressure_term, pressure_term_density_product,
                    wall_pair_pressure)
+from .pairs import pair_gradient, pair_weight
 from .params import (DIFFUSION_FOURTAKAS, DIFFUSION_NONE, MORRIS, PAIR_VISCOSITY_HARMONIC,
                      PRESSURE_DENSITY_PRODUCT, STRESS, STRESS_DOUBLE_SUM, WALL_BODY_ALL,
                      YIELD_CONSTANT, YIELD_MOHR_COULOMB)
@@ -55,7 +56,6 @@ def wall_state(fluid, pairs, box, wall_acc, prm):
     all_forces = prm.wall_body_force == WALL_BODY_ALL
     ghost_vel = fluid.ghost_vel
     table, counts = pairs.table, pairs.counts
-    h = prm.h
     for w in prange(pos.shape[0]):
         if kind[w] == FLUID:
             continue
@@ -71,9 +71,7 @@ def wall_state(fluid, pairs, box, wall_acc, prm):
             j = table[w, k]
             if kind[j] != FLUID:
                 continue
-            rx, ry, rz = separation(pos, w, pos, j, box)
-            q = np.sqrt(rx * rx + ry * ry + rz * rz) / h
-            wk = kernel_value(prm.kernel_id, q, prm.alpha_d)
+            rx, ry, rz, wk = pair_weight(pos, w, pos, j, box, prm)
             if wk == 0.0:
                 continue
             sum_w += wk
@@ -115,7 +113,6 @@ def strain_rate_and_viscosity(fluid, pairs, box, prm, rhe):
     shear_rate, viscosity, stress = fluid.shear_rate, fluid.viscosity, fluid.stress
     spin = fluid.spin
     table, counts = pairs.table, pairs.counts
-    h = prm.h
     for i in prange(pos.shape[0]):
         vi0 = vel[i, 0] if kind[i] == FLUID else ghost_vel[i, 0]
         vi1 = vel[i, 1] if kind[i] == FLUID else ghost_vel[i, 1]
@@ -131,9 +128,7 @@ def strain_rate_and_viscosity(fluid, pairs, box, prm, rhe):
         g22 = 0.0
         for k in range(counts[i]):
             j = table[i, k]
-            rx, ry, rz = separation(pos, i, pos, j, box)
-            q = np.sqrt(rx * rx + ry * ry + rz * rz) / h
-            f = kernel_gradient_factor(prm.kernel_id, q, prm.alpha_d, h)
+            rx, ry, rz, _, f = pair_gradient(pos, i, pos, j, box, prm)
             if f == 0.0:
                 continue
             if kind[j] == FLUID:
@@ -310,7 +305,6 @@ def fluid_rates(fluid, pairs, box, prm):
     pos, kind = fluid.pos, fluid.kind
     acc, drho, pressure_acc = fluid.acc, fluid.drho, fluid.pressure_acc
     table, counts = pairs.table, pairs.counts
-    h = prm.h
     for i in prange(pos.shape[0]):
         if kind[i] != FLUID:
             continue
@@ -321,9 +315,7 @@ def fluid_rates(fluid, pairs, box, prm):
         dr = 0.0
         for k in range(counts[i]):
             j = table[i, k]
-            rx, ry, rz = separation(pos, i, pos, j, box)
-            r2 = rx * rx + ry * ry + rz * rz
-            f = kernel_gradient_factor(prm.kernel_id, np.sqrt(r2) / h, prm.alpha_d, h)
+            rx, ry, rz, r2, f = pair_gradient(pos, i, pos, j, box, prm)
             if f == 0.0:
                 continue
             d_rho, d_px, d_py, d_pz, d_ax, d_ay, d_az = fluid_pair_rates(i, j, rx, ry, rz, r2,
@@ -369,15 +361,17 @@ def shepard_probe(point, pos, rho, pressure, kind, box, prm):
 
 
 @njit(cache=True, parallel=True)
-def viscous_parts(fluid, pairs, box, prm, artificial, laminar):
+def viscous_parts(fluid, pairs, box, prm, rows, artificial, laminar):
     """A gauge, not a step's loop: |dv/dt| of the artificial viscosity and of the laminar
-    viscous term apart, for every fluid particle (zero for the boundary), from the state of the
-    last rates evaluation (stress, viscosity and ghost velocities as that pass left them)."""
+    viscous term apart, for the particles `rows` (zero for a boundary particle; other entries
+    are left as they are), from the state of the last rates evaluation (stress, viscosity and
+    ghost velocities as that pass left them)."""
     pos, vel, rho, mass, kind = fluid.pos, fluid.vel, fluid.rho, fluid.mass, fluid.kind
     porosity = fluid.porosity
     table, counts = pairs.table, pairs.counts
     h = prm.h
-    for i in prange(pos.shape[0]):
+    for n in prange(rows.shape[0]):
+        i = rows[n]
         artificial[i] = 0.0
         laminar[i] = 0.0
         if kind[i] != FLUID:
@@ -386,9 +380,7 @@ def viscous_parts(fluid, pairs, box, prm, artificial, laminar):
         lvx = lvy = lvz = 0.0
         for k in range(counts[i]):
             j = table[i, k]
-            rx, ry, rz = separation(pos, i, pos, j, box)
-            r2 = rx * rx + ry * ry + rz * rz
-            f = kernel_gradient_factor(prm.kernel_id, np.sqrt(r2) / h, prm.alpha_d, h)
+            rx, ry, rz, r2, f = pair_gradient(pos, i, pos, j, box, prm)
             if f == 0.0:
                 continue
             m_j, rho_j = pair_mass_and_density(mass[j], rho[j], porosity[j], kind[j])
