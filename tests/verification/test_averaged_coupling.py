@@ -153,7 +153,7 @@ def layer_pressures(sim, heights, half_width):
     return rows
 
 
-@pytest.mark.slow
+@pytest.mark.long  # 10.3 min in a cold CI cache (session 15)
 def test_still_water_over_a_saturated_bed_is_hydrostatic_in_its_pores():
     """The built-in still-water bed (2D; 0.85 mm sand, 15 mm bed under 40 mm of water, tank
     40 mm wide), averaged model, saturated, 1 s: the pore pressure at a quarter, half and three

@@ -36,7 +36,7 @@ def test_poiseuille_steady_profile(run_case, operator):
     assert poiseuille_error(run_case, f"sph.viscous_operator={operator}") < 0.02
 
 
-@pytest.mark.slow
+@pytest.mark.long  # 8.3 min in a cold CI cache (session 15)
 def test_poiseuille_steady_profile_3d(run_case):
     assert poiseuille_error(run_case, "sph.viscous_operator=stress", *THIN_3D) < 0.02
 
@@ -56,7 +56,7 @@ def test_couette_start_up(run_case, end):
     assert couette_error(run_case, f"time.end={end}") < 0.02
 
 
-@pytest.mark.slow
+@pytest.mark.long  # 1.3 min in a cold CI cache (session 15)
 def test_couette_start_up_3d(run_case):
     assert couette_error(run_case, *THIN_3D) < 0.02
 
@@ -89,7 +89,7 @@ def bingham_errors(out):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("operator", ["morris", "stress"])
+@pytest.mark.parametrize("operator", [pytest.param("morris", marks=pytest.mark.long), "stress"])
 def test_bingham_plug(run_case, operator):
     summary, out = run_case("bingham-poiseuille", "output.vtk=false",
                             f"sph.viscous_operator={operator}")

@@ -82,7 +82,13 @@ def _settle(dim, label, drag="gidaspow", u_t=None, model="paper"):
     return sim, u_t, float(np.mean(slips)), float(np.mean(speeds)), WATER * u_t * d / mu
 
 
-@pytest.mark.parametrize("label", list(SETTLING))
+#: the lone grain's Reynolds numbers whose 2D runs are in CI; Re 0.5 (the longest settling
+#: time) runs with pytest -m long
+SETTLING_IN_CI = [pytest.param(label, marks=pytest.mark.long) if label == "Re0.5" else label
+                  for label in SETTLING]
+
+
+@pytest.mark.parametrize("label", SETTLING_IN_CI)
 def test_terminal_velocity_2d(label):
     """A grain's settling velocity relative to the water around it (its slip) reaches the
     Schiller-Naumann terminal velocity within 3% (2D). The velocity against the far water is
@@ -92,7 +98,7 @@ def test_terminal_velocity_2d(label):
     assert slip == pytest.approx(u_t, rel=0.03), (label, reynolds, slip, u_t, speed)
 
 
-@pytest.mark.parametrize("drag", ["di-felice", "beetstra"])
+@pytest.mark.parametrize("drag", ["di-felice", pytest.param("beetstra", marks=pytest.mark.long)])
 def test_each_drag_closure_settles_a_lone_grain_at_its_own_terminal_velocity(drag):
     """The seam: with coupling.drag = di-felice or beetstra the force loop runs that closure.
     A lone grain (eps = 1) at Re about 10 reaches the slip where the closure's drag carries its
@@ -111,7 +117,7 @@ def test_each_drag_closure_settles_a_lone_grain_at_its_own_terminal_velocity(dra
     assert abs(slip / gidaspow_u_t - 1.0) > 0.03, (drag, slip, gidaspow_u_t)
 
 
-@pytest.mark.slow
+@pytest.mark.long  # 1.2, 3.2 and over 6 min in a cold CI cache (session 15)
 @pytest.mark.parametrize("label", list(SETTLING))
 def test_terminal_velocity_3d(label):
     """3D: the slip reaches u_t within 3%; at Re 10 and 100 so does the velocity against the
@@ -124,7 +130,7 @@ def test_terminal_velocity_3d(label):
         assert speed == pytest.approx(u_t, rel=0.03), (label, reynolds, slip, u_t, speed)
 
 
-@pytest.mark.parametrize("dim", [2, pytest.param(3, marks=pytest.mark.slow)])
+@pytest.mark.parametrize("dim", [2, pytest.param(3, marks=pytest.mark.long)])  # 3D: 1.9 min
 def test_buoyancy_on_a_fixed_grain_is_archimedes(dim):
     """The fluid force on a fixed grain at depth in still water is rho g V within 2%, averaged
     over the slow pressure oscillation of the small tank (about +/-4% in 3D)."""
@@ -142,7 +148,8 @@ def test_buoyancy_on_a_fixed_grain_is_archimedes(dim):
     assert np.mean(forces) == pytest.approx(expected, rel=0.02)
 
 
-@pytest.mark.parametrize("model", ["paper", pytest.param("averaged", marks=pytest.mark.slow)])
+@pytest.mark.long  # 5.3 and 5.4 min in a cold CI cache (session 15)
+@pytest.mark.parametrize("model", ["paper", "averaged"])
 def test_neutrally_buoyant_grain_stays_put(model):
     """A grain as dense as the water, released in still water, drifts less than 0.05 d in 1 s
     (2D). The water is made still first: the grain is held while the start-up waves of the
@@ -178,7 +185,7 @@ def periodic_suspension(dim):
         "sph": {"dx": 0.5e-3, "viscous_operator": "morris"}, "time": {"end": 1.0}})
 
 
-@pytest.mark.parametrize("dim", [2, pytest.param(3, marks=pytest.mark.slow)])
+@pytest.mark.parametrize("dim", [2, pytest.param(3, marks=pytest.mark.long)])  # 3D: 1.6 min
 def test_momentum_is_conserved_with_the_sub_steps(dim):
     """Gravity off, no wall anywhere (periodic box): fluid plus grains keep their momentum to
     1e-10 of its scale over 1,000 fluid steps, grain sub-steps and contacts included."""
@@ -253,8 +260,13 @@ def measure_suspension(phi, start=0.01, end=0.04, model="paper"):
     return dict(slip=slip, porosity=eps, viscosity=mu, buoyancy_density=rho_b, speed=speed)
 
 
+#: the denser suspensions (0.15 and 0.3, 0.8 and 1 min in a cold CI cache) run with -m long
+HINDERED_PHI = [0.05, pytest.param(0.15, marks=pytest.mark.long),
+                pytest.param(0.3, marks=pytest.mark.long)]
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("phi", [0.05, 0.15, 0.3])
+@pytest.mark.parametrize("phi", HINDERED_PHI)
 def test_hindered_settling_meets_the_closure_balance(phi):
     """The mean slip of a settling suspension (2D, closed box) equals the steady slip of the
     closure's own force balance within 5%: Gidaspow drag at the measured porosity and mixed
@@ -272,9 +284,10 @@ def test_hindered_settling_meets_the_closure_balance(phi):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("phi", [0.05, 0.15, pytest.param(0.3, marks=pytest.mark.xfail(
+@pytest.mark.parametrize("phi", [0.05, pytest.param(0.15, marks=pytest.mark.long),
+                                 pytest.param(0.3, marks=[pytest.mark.long, pytest.mark.xfail(
     strict=True, reason="Gidaspow's Ergun branch settles the phi = 0.3 suspension 33% slower "
-    "than Richardson-Zaki (measured -32.7%); issue 18's bar 3"))])
+    "than Richardson-Zaki (measured -32.7%); issue 18's bar 3")])])
 def test_hindered_settling_speed_against_richardson_zaki(phi):
     """The external law: the grains' mean settling speed in the closed box (the zero-volume-flux
     frame) is Richardson & Zaki's u_t (1 - phi)^n within 10%, u_t of Schiller-Naumann and n from
@@ -288,7 +301,7 @@ def test_hindered_settling_speed_against_richardson_zaki(phi):
     assert m["speed"] == pytest.approx(u_t * (1.0 - phi) ** n, rel=0.10), (m, u_t, n)
 
 
-@pytest.mark.slow
+@pytest.mark.long  # over 5 min in a cold CI cache (session 15)
 def test_still_water_over_a_bed_for_one_second(tmp_path):
     """The built-in still-water bed (2D), 1 s: fluid speed below 0.01 sqrt(g H), no grain moved
     by 0.1 d50, bed pressure within 5% of rho g H, no fluid particle sinks below the bed
@@ -319,7 +332,7 @@ def test_still_water_over_a_bed_for_one_second(tmp_path):
     assert max(float(r["max_sediment_fraction"]) for r in rows) < 1e-3
 
 
-@pytest.mark.slow
+@pytest.mark.long
 def test_water_released_onto_a_bed_runs_over_it_and_erodes_it(tmp_path):
     """docs/paper_model.md 4.5, second half: a 4 cm column released over the bed runs across it (its front
     moves faster than a quarter of the Ritter speed 2 sqrt(g H) on this rough, no-slip bed)
@@ -341,7 +354,7 @@ def test_water_released_onto_a_bed_runs_over_it_and_erodes_it(tmp_path):
     assert max(s["mobilised_grains"]) > 10 and max(s["max_sediment_fraction"]) > 0.01
 
 
-@pytest.mark.parametrize("label", list(SETTLING))
+@pytest.mark.parametrize("label", SETTLING_IN_CI)
 def test_terminal_velocity_2d_averaged_model(label):
     """coupling.model = 'averaged': the lone grain (its water's eps at the grain, 0.992-0.997,
     includes its own volume smoothed over the support) reaches the Schiller-Naumann slip within
@@ -371,10 +384,10 @@ def averaged_suspension_speed(phi):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("phi", [0.1, pytest.param(0.2, marks=pytest.mark.xfail(
-    strict=True, reason="measured -10.5% against Richardson-Zaki (issue 18's bar 3)")),
-    pytest.param(0.3, marks=pytest.mark.xfail(
-        strict=True, reason="measured -17.4% against Richardson-Zaki (issue 18's bar 3)"))])
+@pytest.mark.parametrize("phi", [0.1, pytest.param(0.2, marks=[pytest.mark.long, pytest.mark.xfail(
+    strict=True, reason="measured -10.5% against Richardson-Zaki (issue 18's bar 3)")]),
+    pytest.param(0.3, marks=[pytest.mark.long, pytest.mark.xfail(
+        strict=True, reason="measured -17.4% against Richardson-Zaki (issue 18's bar 3)")])])
 def test_averaged_sedimentation_against_richardson_zaki(phi):
     """Issue 18's bar 3, the external law: with the averaged model and Di Felice's drag the
     suspension's mean settling speed in the closed box (zero volume flux: the water displaced

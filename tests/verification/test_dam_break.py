@@ -9,7 +9,7 @@ from sphdem.io.series import read_series_columns
 MM_TOLERANCE = 0.16
 
 
-@pytest.mark.slow
+@pytest.mark.long  # 4.5 min in a cold CI cache (session 15)
 def test_front_against_martin_moyce(run_case):
     summary, out = run_case("dam-break", "time.end=0.7", "time.output_interval=0.01",
                             "output.vtk=false")

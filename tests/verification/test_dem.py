@@ -136,7 +136,9 @@ BEDS = {
 }
 
 
-@pytest.mark.parametrize("label", BEDS)
+#: the 3D bed took 2.6 min in a cold CI cache (session 15): pytest -m long
+@pytest.mark.parametrize("label", [pytest.param(label, marks=pytest.mark.long) if label == "3d"
+                                   else label for label in BEDS])
 def test_deposited_bed_is_at_rest_with_promised_porosity(label):
     overrides = ["grains.diameter_spread=0.2"] + BEDS[label]
     dim = 3 if label == "3d" else 2
@@ -162,7 +164,7 @@ RUNOUT_TOLERANCE = 0.25
 SEEDS = (1, 2, 3, 4, 5, 6)
 
 
-@pytest.mark.slow
+@pytest.mark.long  # six columns; session 14's CI ran out of time in this file
 def test_column_collapse_runout_against_lube(run_case):
     from sphdem.analysis.references import lube_runout_ratio
 
