@@ -22,7 +22,7 @@ def test_hydrostatic_2d(run_case):
     check_still_tank(out, 0.3)
 
 
-@pytest.mark.slow
+@pytest.mark.long  # over 2 min in a cold CI cache (session 15)
 def test_hydrostatic_3d(run_case):
     summary, out = run_case("hydrostatic", "case.dim=3", "sph.h_factor=1.3",
                             "geometry.tank_width=0.1", "geometry.tank_depth=0.1",
