@@ -181,7 +181,9 @@ COUPLED_3D = {
 }
 
 
-@pytest.mark.parametrize("name", list(COUPLED_3D))
+#: the 3D bed's run (its deposition included: 61 s in a cold CI cache, session 15) is long
+@pytest.mark.parametrize("name", [pytest.param(name, marks=pytest.mark.long)
+                                  if name == "still-water-bed" else name for name in COUPLED_3D])
 def test_coupled_cases_run_in_3d(run_case, name):
     """Each coupled case is defined in 3D too: a short run exchanges forces both ways."""
     summary, out = run_case(name, "case.dim=3", "time.max_steps=20", *COUPLED_3D[name])

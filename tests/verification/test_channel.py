@@ -88,8 +88,8 @@ def bingham_errors(out):
     return plug_error, width_error, ideal, regularised
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("operator", [pytest.param("morris", marks=pytest.mark.long), "stress"])
+@pytest.mark.long  # 85 and 90 s in a cold CI cache (session 15)
+@pytest.mark.parametrize("operator", ["morris", "stress"])
 def test_bingham_plug(run_case, operator):
     summary, out = run_case("bingham-poiseuille", "output.vtk=false",
                             f"sph.viscous_operator={operator}")

@@ -82,9 +82,9 @@ def _settle(dim, label, drag="gidaspow", u_t=None, model="paper"):
     return sim, u_t, float(np.mean(slips)), float(np.mean(speeds)), WATER * u_t * d / mu
 
 
-#: the lone grain's Reynolds numbers whose 2D runs are in CI; Re 0.5 (the longest settling
-#: time) runs with pytest -m long
-SETTLING_IN_CI = [pytest.param(label, marks=pytest.mark.long) if label == "Re0.5" else label
+#: the lone grain's 2D runs in CI: Re 100 (the shortest); Re 0.5 and 10 (32 and 40 s in a
+#: cold CI cache, session 15) run with pytest -m long
+SETTLING_IN_CI = [label if label == "Re100" else pytest.param(label, marks=pytest.mark.long)
                   for label in SETTLING]
 
 
@@ -260,13 +260,8 @@ def measure_suspension(phi, start=0.01, end=0.04, model="paper"):
     return dict(slip=slip, porosity=eps, viscosity=mu, buoyancy_density=rho_b, speed=speed)
 
 
-#: the denser suspensions (0.15 and 0.3, 0.8 and 1 min in a cold CI cache) run with -m long
-HINDERED_PHI = [0.05, pytest.param(0.15, marks=pytest.mark.long),
-                pytest.param(0.3, marks=pytest.mark.long)]
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize("phi", HINDERED_PHI)
+@pytest.mark.long  # 1.1, 0.8 and 1.0 min in a cold CI cache (session 15)
+@pytest.mark.parametrize("phi", [0.05, 0.15, 0.3])
 def test_hindered_settling_meets_the_closure_balance(phi):
     """The mean slip of a settling suspension (2D, closed box) equals the steady slip of the
     closure's own force balance within 5%: Gidaspow drag at the measured porosity and mixed
@@ -283,11 +278,10 @@ def test_hindered_settling_meets_the_closure_balance(phi):
     assert m["buoyancy_density"] == pytest.approx(mixture, rel=0.02), (m, mixture)
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("phi", [0.05, pytest.param(0.15, marks=pytest.mark.long),
-                                 pytest.param(0.3, marks=[pytest.mark.long, pytest.mark.xfail(
+@pytest.mark.long  # the same runs as the closure balance's
+@pytest.mark.parametrize("phi", [0.05, 0.15, pytest.param(0.3, marks=pytest.mark.xfail(
     strict=True, reason="Gidaspow's Ergun branch settles the phi = 0.3 suspension 33% slower "
-    "than Richardson-Zaki (measured -32.7%); issue 18's bar 3")])])
+    "than Richardson-Zaki (measured -32.7%); issue 18's bar 3"))])
 def test_hindered_settling_speed_against_richardson_zaki(phi):
     """The external law: the grains' mean settling speed in the closed box (the zero-volume-flux
     frame) is Richardson & Zaki's u_t (1 - phi)^n within 10%, u_t of Schiller-Naumann and n from

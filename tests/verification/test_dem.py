@@ -136,9 +136,9 @@ BEDS = {
 }
 
 
-#: the 3D bed took 2.6 min in a cold CI cache (session 15): pytest -m long
-@pytest.mark.parametrize("label", [pytest.param(label, marks=pytest.mark.long) if label == "3d"
-                                   else label for label in BEDS])
+#: the 3D bed took 2.6 min in a cold CI cache, the tiled 2D one 44 s (session 15): -m long
+@pytest.mark.parametrize("label", [label if label == "2d" else
+                                   pytest.param(label, marks=pytest.mark.long) for label in BEDS])
 def test_deposited_bed_is_at_rest_with_promised_porosity(label):
     overrides = ["grains.diameter_spread=0.2"] + BEDS[label]
     dim = 3 if label == "3d" else 2

@@ -125,7 +125,7 @@ def grain_fluid_fields(active, gpos, fluid, flaplacian, pairs, box, prm, cprm, f
             i = table[n, m]
             if fkind[i] != FLUID:
                 if bed_at_rest and fkind[i] == BED_WALL:
-                    s_bed += pair_weight(fpos, i, gpos, k, box, prm)[3] * fmass[i] / frho[i]
+                    s_bed += pair_weight(fpos, i, gpos, k, box, prm)[3] * (fmass[i] / frho[i])
                 continue
             d0, d1, d2, wk = pair_weight(fpos, i, gpos, k, box, prm)
             if wk == 0.0:
