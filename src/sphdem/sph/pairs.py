@@ -1,7 +1,8 @@
-"""The opening of every kernel pair loop, written once: the separation of a pair under the
-minimum image, its squared length and the kernel (its value or its gradient factor) at that
-distance. The fluid's, the coupling's and the gauges' loops call these, a GPU backend's device
-loops can call the same. `prm` is any record with h, kernel_id and alpha_d (sph/params.SphParams,
+"""The opening of a kernel pair loop over a neighbour table, written once: the separation of a
+pair under the minimum image, its squared length and the kernel (its value or its gradient
+factor) at that distance. The fluid's, the coupling's and the gauges' table loops call these
+(docs/architecture.md names the two loops that do not); a GPU backend's device loops can call
+the same. `prm` is any record with h, kernel_id and alpha_d (sph/params.SphParams,
 coupling/params.CouplingParams).
 """
 import math
