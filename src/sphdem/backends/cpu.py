@@ -37,16 +37,21 @@ the grain->fluid table):
 Grains (dem/system.py):
 - grain_contact_forces(grains, contact_list, box, dt, dem, contact_law, tallies): body forces
   and every grain-grain contact;
+- grain_body_forces(grains, dem, tallies), grain_clear_forces(grains, tallies) and
+  add_grain_contacts(grains, slabs, rows, box, dt, dem, contact_law, tallies, selection): the
+  parts of a step by size class (dem/substeps.py; `selection` = dem/params.PairSelection);
 - bond_forces(grains, bonds, index_of_pid, box, dt, dem, broken_tension);
 - wall_contact_forces(grains, walls, wall_rows, last_contact_duration, dt, dem, contact_law,
-  tallies);
+  tallies, selection);
 - grain_first_half(grains, kick_dt, dt, dem, domain_lo, box): kick and drift, returns the
   largest speed; grain_second_half(grains, dt, dem): the closing half-kick.
 """
 from ..coupling.drivers import (fluid_porosity, fluid_velocity_laplacian, grain_fluid_fields,
                                 grain_fluid_forces, grain_volume_near_fluid, spread_reaction,
                                 suspended_fraction_field)
-from ..dem.drivers import bond_forces, grain_contact_forces
+from ..dem.drivers import add_grain_contacts, bond_forces, grain_contact_forces
+from ..dem.drivers import body_forces as grain_body_forces
+from ..dem.drivers import clear_forces as grain_clear_forces
 from ..dem.integrator import first_half as grain_first_half
 from ..dem.integrator import second_half as grain_second_half
 from ..dem.wall_contacts import wall_contact_forces
@@ -58,5 +63,6 @@ __all__ = ["fluid_pressure", "fluid_rates", "strain_rate_and_viscosity", "wall_s
            "viscous_parts",
            "fluid_porosity", "fluid_velocity_laplacian", "grain_fluid_fields", "grain_fluid_forces",
            "spread_reaction", "grain_volume_near_fluid", "suspended_fraction_field",
-           "grain_contact_forces", "bond_forces", "wall_contact_forces", "integrate_fluid",
+           "grain_contact_forces", "grain_body_forces", "grain_clear_forces",
+           "add_grain_contacts", "bond_forces", "wall_contact_forces", "integrate_fluid",
            "symplectic_predict", "symplectic_correct", "grain_first_half", "grain_second_half"]

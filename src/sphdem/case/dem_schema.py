@@ -75,6 +75,16 @@ class DemSection(Section):
                           "'linear' (0.05 gives t_c/50), the Rayleigh step for 'hertz-mindlin'")
     dt: Positive | None = Field(
         None, description="a fixed grain step [s]; refused above the critical step")
+    substepping: Literal["single", "by-size"] = Field(
+        "by-size", description="'single': every grain at dt_factor x the step of the lightest "
+                               "grain; 'by-size': the grains finer than dem.fine_diameter take "
+                               "their own sub-steps inside the step of the others (r-RESPA, "
+                               "dem/substeps.py, docs/model.md); with one size class the two "
+                               "are the same")
+    fine_diameter: Positive | None = Field(
+        None, description="'by-size': the grains below this diameter [m] are the fine class; "
+                          "default grains.smallest_diameter (the inflow's fine sand, "
+                          "inflow.diameter, among the bed's)")
     skin: Positive = Field(0.15, description="Verlet-list skin, in d50 (docs/performance.md)")
     substeps_per_call: Annotated[int, Field(ge=1, le=10000)] = Field(
         20, description="grain sub-steps per step of a grains-only run (output granularity)")

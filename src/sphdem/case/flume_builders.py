@@ -164,34 +164,36 @@ def merge_states(a: dict, b: dict) -> dict:
 
 def inflow_grains(case, lay: FlumeLayout) -> Grains | None:
     """Sec. 4's sediment-laden inflow: alpha_s0 x the reservoir water's volume (per slab
-    thickness in 2D) in grains of d50, on rows along the reservoir floor from the gate back,
+    thickness in 2D) in grains of inflow.diameter (default d50 with its spread), on rows along the reservoir floor from the gate back,
     the last row partly filled at seeded random sites."""
     alpha = case.inflow.alpha_s0
     if alpha <= 0.0:
         return None
     g: WallJetGeometry = case.geometry
     gr = case.grains
+    diameter, spread = (gr.diameter, gr.diameter_spread) if case.inflow.diameter is None \
+        else (case.inflow.diameter, 0.0)
+    largest = diameter * (1.0 + spread)
     slab = case.coupling.slab_thickness or gr.diameter
     extent_y = lay.depth if case.case.dim == 3 else slab
     count = int(round(alpha * g.reservoir_length * g.water_depth * extent_y
-                      / (np.pi * gr.diameter**3 / 6.0)))
-    spacing = INFLOW_SPACING * gr.largest_diameter
+                      / (np.pi * diameter**3 / 6.0)))
+    spacing = INFLOW_SPACING * largest
     ys = np.arange(0.5, int(lay.depth / spacing)) * spacing if case.case.dim == 3 else [0.0]
     rng = np.random.default_rng(gr.seed + 1)
     sites, k = [], 0
     while sum(len(s) for s in sites) < count:
         # rows of a hexagonal stack: odd rows sit in the gaps of the row below
         xs = np.arange(0.5 + 0.5 * (k % 2), int(g.reservoir_length / spacing) - 0.5 * (k % 2))
-        row = np.array([(x * spacing, y, 0.5 * gr.largest_diameter
-                         + k * spacing * np.sqrt(3.0) / 2.0) for x in xs for y in ys])
+        row = np.array([(x * spacing, y, 0.5 * largest + k * spacing * np.sqrt(3.0) / 2.0)
+                        for x in xs for y in ys])
         missing = count - sum(len(s) for s in sites)
         if missing < len(row):
             row = row[np.sort(rng.choice(len(row), missing, replace=False))]
         sites.append(row)
         k += 1
     pos = np.vstack(sites)
-    return Grains.spheres(pos, draw_radii(len(pos), gr.diameter, gr.diameter_spread, rng),
-                          gr.density)
+    return Grains.spheres(pos, draw_radii(len(pos), diameter, spread, rng), gr.density)
 
 
 def flume_grains(case) -> GrainScene:

@@ -19,6 +19,11 @@ class InflowSection(Section):
     alpha_s0: Annotated[float, Field(ge=0, le=0.05, allow_inf_nan=False)] = Field(
         0.0, description="initial sediment volume fraction of the reservoir water (0: clear "
                          "water; 0.001 is about a third of a layer of 0.85 mm grains)")
+    diameter: Positive | None = Field(
+        None, description="diameter of the inflow's grains [m], all one size (the paper's Sec. 4: "
+                          "1.8e-4); default grains.diameter with grains.diameter_spread. Finer "
+                          "than the bed, they take sub-steps of their own "
+                          "(dem.substepping = 'by-size')")
 
 
 class ScourSection(Section):

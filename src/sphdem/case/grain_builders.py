@@ -1,6 +1,8 @@
 """From a validated case to a GrainSystem: grains, walls, contact parameters, the grain step."""
 from dataclasses import dataclass, field
 
+import math
+
 import numpy as np
 
 from ..backends import backend
@@ -12,6 +14,7 @@ from ..dem.packing import (POROSITY_RANGE, SettledBed, cache_key, draw_radii, fi
                            load_cached, porosity, settle, start_lattice, store_cached,
                            unstable_grains)
 from ..dem.params import DemParams
+from ..dem.substeps import BySize
 from ..dem.system import GrainSystem
 from ..dem.walls import PlaneWalls
 from ..state import Grains
@@ -78,6 +81,28 @@ def grain_time_step(case, grains: Grains) -> float:
     return case.dem.dt_factor * critical_grain_step(case.dem, smallest, case.grains.density)[0]
 
 
+def grain_stepper(case, grains: Grains):
+    """(dt, stepper) of `dem.substepping` (dem/substeps.py). 'by-size' with grains finer than
+    dem.fine_diameter (default grains.smallest_diameter) among coarser ones: dt from the lightest
+    coarse grain, and each fine class step ceil(critical coarse step / critical fine step) times
+    shorter. Otherwise (or with one class only) the single step of grain_time_step."""
+    dem = case.dem
+    single = (grain_time_step(case, grains), None)
+    if dem.substepping == "single" or not len(grains):
+        return single
+    fine = grains.radius < 0.5 * (dem.fine_diameter or case.grains.smallest_diameter)
+    if fine.all() or not fine.any():
+        return single
+    density = case.grains.density
+    coarse_step = critical_grain_step(dem, float(grains.radius[~fine].min()), density)[0]
+    fine_step = critical_grain_step(dem, float(grains.radius[fine].min()), density)[0]
+    inner_steps = math.ceil(coarse_step / fine_step)
+    if inner_steps < 2:
+        return single
+    dt = dem.dt if dem.dt is not None else dem.dt_factor * coarse_step
+    return dt, BySize(0.5 * (dem.fine_diameter or case.grains.smallest_diameter), inner_steps)
+
+
 def box_walls(lo, hi, dim: int, names=("floor", "x-", "x+", "y-", "y+")) -> PlaneWalls:
     """Floor at lo_z and side walls at the x (and in 3D y) bounds, normals pointing inwards."""
     walls = PlaneWalls()
@@ -101,16 +126,24 @@ def grain_system(case, grains, walls, lo, hi, global_damping=0.0, periodic=None)
     hi = np.asarray(hi, float) + margin
     if case.case.dim == 2:
         lo[1] = hi[1] = 0.0
-    return GrainSystem(grains, dem_params(case, global_damping), walls,
-                       grain_time_step(case, grains), case.dem.skin * case.grains.diameter, lo, hi,
-                       periodic, contact_law=CONTACT_LAWS[case.dem.contact],
-                       backend=backend(case.run.backend))
+    dt, stepper = grain_stepper(case, grains)
+    return GrainSystem(grains, dem_params(case, global_damping), walls, dt,
+                       case.dem.skin * case.grains.diameter, lo, hi, periodic,
+                       contact_law=CONTACT_LAWS[case.dem.contact],
+                       backend=backend(case.run.backend), stepper=stepper)
+
+
+#: the keys of the step by size class: with the default dem.fine_diameter a bed, of the grains.*
+#: sizes, is one class, stepped alike by both (an explicit fine_diameter keeps them in the key)
+STEPPING_KEYS = ("substepping", "fine_diameter")
 
 
 def _dem_key(dem) -> dict:
     """The DEM keys that shape a bed: a linear bed's key leaves the Hertz keys out, so that the
-    beds cached before the Hertz-Mindlin law keep their keys."""
-    return dem.model_dump(exclude=set(HERTZ_KEYS) if dem.contact == "linear" else None)
+    beds cached before the Hertz-Mindlin law keep their keys (and every bed the stepping keys)."""
+    exclude = set(STEPPING_KEYS) if dem.fine_diameter is None else set()
+    exclude |= set(HERTZ_KEYS) if dem.contact == "linear" else set()
+    return dem.model_dump(exclude=exclude)
 
 
 def deposit_bed(case, lo, hi, walls: PlaneWalls, periodic=None) -> SettledBed:

@@ -254,11 +254,7 @@ class Coupling:
         backend.spread_reaction(self.active, g.pos, self.force, self.volume, returns, fluid,
                                 grain_pairs, self.fluid_sum, sim.box, prm, self.params,
                                 p.coupling_acc)
-        if system.forces_current:
-            # the forces of the current state hold the old fluid force: swap it for the new one
-            # rather than recompute them (that would advance the tangential springs twice)
-            g.force += self.force - g.external_force
-        g.external_force[:] = self.force
+        system.set_external_force(self.force)
         self._suspended_fraction(volume_fs, fluid, fluid_pairs, grain_pairs)
 
     def _porosity_stale(self) -> bool:

@@ -7,6 +7,7 @@ wall_contacts.py.
 """
 import math
 
+import numpy as np
 from numba import njit, prange
 
 from ..neighbors import separation
@@ -14,6 +15,10 @@ from ..state import FIXED_GRAIN
 from .contact import (contact_point_velocity, contact_torque, hertz_mindlin,
                       linear_spring_dashpot, normal_dashpot, rolling_resistance)
 from .laws import bond_breaks, effective_mass
+from .params import ALL_PAIRS, PairSelection
+
+#: the selection of a single-rate pass: every pair
+EVERY_PAIR = PairSelection(np.zeros(0, dtype=np.int8), ALL_PAIRS)
 
 
 @njit(cache=True, inline="always")
@@ -70,6 +75,32 @@ def body_forces(grains, prm, tallies):
         sliding[i] = 0
 
 
+@njit(cache=True, parallel=True)
+def clear_forces(grains, tallies):
+    """Zeroes force, torque, energy, contacts and sliding: the fast part of a step by size class
+    (substeps.py) has no body force."""
+    force, torque, energy = grains.force, grains.torque, grains.elastic_energy
+    # unpacked before the loop: a store through tallies.contacts[i] inside prange was lost
+    contacts, sliding = tallies.contacts, tallies.sliding
+    for i in prange(force.shape[0]):
+        for a in range(3):
+            force[i, a] = 0.0
+            torque[i, a] = 0.0
+        energy[i] = 0.0
+        contacts[i] = 0
+        sliding[i] = 0
+
+
+@njit(cache=True, inline="always")
+def pair_selected(selection, i, j):
+    """The pair (i, j) belongs to the pass: every pair, or those of the wanted step class (the
+    finer of the two grains' classes)."""
+    if selection.wanted == ALL_PAIRS:
+        return True
+    step_class = selection.step_class
+    return max(step_class[i], step_class[j]) == selection.wanted
+
+
 @njit(cache=True, inline="always")
 def energy_shares(e_pair, fixed_i, fixed_j):
     """The pair's elastic energy split between its grains: half each, all of it to the free one
@@ -83,13 +114,14 @@ def energy_shares(e_pair, fixed_i, fixed_j):
 
 @njit(inline="always")
 def grain_contact_pass(colour, slab_grains, slab_start, grains, rows, box, dt, prm, contact_law,
-                       tallies):
+                       tallies, selection):
     """Adds every grain-grain contact of the slabs of one colour (slab = colour + 2q) to both
     grains of the pair: +F to the row's grain i, -F to its partner j (which lies in i's slab or
     the next, so two slabs of one colour never write one grain), F by `contact_law` (one of
     contact.CONTACT_LAWS: the loop is compiled for it). active[i, k] marks the list
     entries whose spring holds a value: the springs of entries that do not touch are never
-    read (the list is mostly such entries). rows: ContactRows; tallies: ContactTallies.
+    read (the list is mostly such entries). rows: ContactRows; tallies: ContactTallies;
+    selection: PairSelection (the pairs of other classes are skipped, their springs untouched).
     Inlined into one parallel loop per contact law (GRAIN_PASSES), where the law is a constant
     and is inlined too."""
     pos, vel, omega, radius, mass, inertia, kind = (grains.pos, grains.vel, grains.omega,
@@ -114,7 +146,7 @@ def grain_contact_pass(colour, slab_grains, slab_start, grains, rows, box, dt, p
             for k in range(counts[i]):
                 j = table[i, k]
                 fixed_j = kind[j] == FIXED_GRAIN
-                if fixed_i and fixed_j:
+                if (fixed_i and fixed_j) or not pair_selected(selection, i, j):
                     continue
                 dx, dy, dz = pair_separation(i, j, pos, box)
                 reach = r_i + radius[j]
@@ -189,18 +221,19 @@ def grain_contact_pass(colour, slab_grains, slab_start, grains, rows, box, dt, p
 
 
 @njit(cache=True, parallel=True)
-def linear_contact_pass(colour, slab_grains, slab_start, grains, rows, box, dt, prm, tallies):
+def linear_contact_pass(colour, slab_grains, slab_start, grains, rows, box, dt, prm, tallies,
+                        selection):
     """grain_contact_pass compiled for the linear spring-dashpot."""
     grain_contact_pass(colour, slab_grains, slab_start, grains, rows, box, dt, prm,
-                       linear_spring_dashpot, tallies)
+                       linear_spring_dashpot, tallies, selection)
 
 
 @njit(cache=True, parallel=True)
 def hertz_mindlin_contact_pass(colour, slab_grains, slab_start, grains, rows, box, dt, prm,
-                               tallies):
+                               tallies, selection):
     """grain_contact_pass compiled for Hertz-Mindlin."""
     grain_contact_pass(colour, slab_grains, slab_start, grains, rows, box, dt, prm, hertz_mindlin,
-                       tallies)
+                       tallies, selection)
 
 
 #: contact law -> the contact pass compiled for it. A law handed to a parallel loop as an
@@ -217,11 +250,17 @@ def grain_contact_forces(grains, contact_list, box, dt, prm, contact_law, tallie
     torque and elastic energy and the tallies (contacts, and those on the Coulomb limit); fixed
     grains get zero."""
     body_forces(grains, prm, tallies)
-    c = contact_list
-    rows = c.rows()
+    add_grain_contacts(grains, contact_list.slabs, contact_list.rows(), box, dt, prm, contact_law,
+                       tallies, EVERY_PAIR)
+
+
+def add_grain_contacts(grains, slabs, rows, box, dt, prm, contact_law, tallies, selection):
+    """Adds the contacts of `selection` (PairSelection) in the rows of `slabs` (a SlabLayout: the
+    list's own, or the part of it that holds the fine pairs), colour 0 then colour 1."""
     contact_pass = GRAIN_PASSES[contact_law]
     for colour in (0, 1):
-        contact_pass(colour, c.slabs.grains, c.slabs.start, grains, rows, box, dt, prm, tallies)
+        contact_pass(colour, slabs.grains, slabs.start, grains, rows, box, dt, prm, tallies,
+                     selection)
 
 
 @njit(cache=True, parallel=True)

@@ -11,6 +11,14 @@ WallArrays = namedtuple("WallArrays", ["point", "normal", "velocity", "lo", "hi"
 #: the wall springs of the grains near a wall: the row of each grain (-1: none), and per row and
 #: wall whether it is near, the spring and the contact's age
 WallRows = namedtuple("WallRows", ["row", "near", "shear", "age"])
+#: which contacts a force pass takes (substeps.py): `wanted` = ALL_PAIRS, or a step class (COARSE:
+#: both grains coarse; FINE: at least one grain fine, by `step_class`, one int8 per grain)
+PairSelection = namedtuple("PairSelection", ["step_class", "wanted"])
+#: PairSelection.wanted: every contact (step_class is not read)
+ALL_PAIRS = -1
+#: the step classes of the grains (substeps.py)
+COARSE = 0
+FINE = 1
 #: the bonds: per grain, its partners' ids (-1: none), rest lengths, intact flags, shear springs
 BondRows = namedtuple("BondRows", ["partner", "length", "intact", "shear"])
 

@@ -13,7 +13,8 @@ from ..state import FIXED_GRAIN, Grains
 from ..timers import PhaseTimers
 from .contact import linear_spring_dashpot
 from .contacts import ContactList, slab_layout
-from .params import BondRows, ContactTallies, DemParams
+from .params import BondRows, DemParams
+from .substeps import SingleRate
 from .wall_contacts import WallContacts
 from .walls import PlaneWalls
 
@@ -32,14 +33,16 @@ WALL_HISTORY = ("wall_shear", "wall_contact_age")
 class GrainSystem:
     def __init__(self, grains: Grains, params: DemParams, walls: PlaneWalls, dt: float,
                  skin: float, domain_lo=None, domain_hi=None, periodic=None,
-                 contact_law=linear_spring_dashpot, backend=cpu_backend):
+                 contact_law=linear_spring_dashpot, backend=cpu_backend, stepper=None):
         """contact_law: one of contact.CONTACT_LAWS (`dem.contact`); the loops are compiled
-        for it. backend: the module of run.backend that runs the loops (backends/)."""
+        for it. backend: the module of run.backend that runs the loops (backends/). stepper:
+        substeps.SingleRate (default) or substeps.BySize (`dem.substepping`); dt is its step."""
         self.grains = grains
         self.params = params
         self.contact_law = contact_law
         self.backend = backend
         self.walls = walls
+        self.stepper = SingleRate() if stepper is None else stepper
         self.dt = float(dt)
         self.skin = float(skin)
         self.dim = params.dim
@@ -129,6 +132,7 @@ class GrainSystem:
             for name in self._per_grain():
                 setattr(self, name, np.ascontiguousarray(getattr(self, name)[order]))
             self.wall_contacts.reorder(order)
+            self.stepper.reorder(order)
             new_index = np.empty_like(order)
             new_index[order] = np.arange(len(g), dtype=np.int64)
             cell_order = new_index[cell_order]
@@ -137,6 +141,7 @@ class GrainSystem:
             order = np.arange(len(g), dtype=np.int64)
         self.contacts.build(g.pos, g.pid, grid, cell_start, self.cutoff, order, old_partners,
                             cell_order)
+        self.stepper.after_build(self)
         self.drift = 0.0
         # bonds name partners by id; ids only move here, so the lookup is built here, not per step
         self.index_of_pid = np.full(int(g.pid.max()) + 1 if len(g) else 0, -1, dtype=np.int32)
@@ -182,29 +187,43 @@ class GrainSystem:
 
     # ---- forces and the sub-step --------------------------------------------------------
     def compute_forces(self) -> None:
+        """The forces at the current state, as the stepper splits them (substeps.py)."""
+        self.stepper.compute_forces(self)
+        self.forces_current = True
+
+    def add_contact_forces(self, arrays, tallies, dt, selection, slabs) -> None:
+        """Adds to the bundle `arrays` the grain-grain contacts of `selection` in the rows of
+        `slabs`, the bonds, and the wall contacts of the grains of `selection`, each spring
+        advanced by dt."""
         g = self.grains
         prm = self.params
         backend = self.backend
-        grains = g.arrays()
-        tallies = ContactTallies(self.contact_count, self.sliding_count)
         start = time.perf_counter()
-        backend.grain_contact_forces(grains, self.contacts, self.box, self.dt, prm,
-                                     self.contact_law, tallies)
+        backend.add_grain_contacts(arrays, slabs, self.contacts.rows(), self.box, dt, prm,
+                                   self.contact_law, tallies, selection)
         if self.bond_partner.shape[1]:
-            backend.bond_forces(grains, BondRows(self.bond_partner, self.bond_length,
+            backend.bond_forces(arrays, BondRows(self.bond_partner, self.bond_length,
                                                  self.bond_intact, self.bond_shear),
-                                self.index_of_pid, self.box, self.dt, prm, self.broken_tension)
+                                self.index_of_pid, self.box, dt, prm, self.broken_tension)
         contacts_done = time.perf_counter()
         self.timers.add("grain contacts", contacts_done - start)
         w = self.walls
         if len(w):
             if not self.wall_contacts.fits(len(g), len(w)):  # changed since the marking
                 self.mark_wall_candidates()
-            backend.wall_contact_forces(grains, w.arrays(), self.wall_contacts.rows(),
-                                        self.last_contact_duration, self.dt, prm,
-                                        self.contact_law, tallies)
+            backend.wall_contact_forces(arrays, w.arrays(), self.wall_contacts.rows(),
+                                        self.last_contact_duration, dt, prm, self.contact_law,
+                                        tallies, selection)
             self.timers.add("grain walls", time.perf_counter() - contacts_done)
-        self.forces_current = True
+
+    def set_external_force(self, force) -> None:
+        """New external (fluid) forces. Forces of the current state keep their contacts: the old
+        external force in them is swapped for the new one rather than recomputed (that would
+        advance the tangential springs twice)."""
+        g = self.grains
+        if self.forces_current:
+            self.stepper.swap_external(self, force - g.external_force)
+        g.external_force[:] = force
 
     def prepare(self) -> None:
         """Forces at the current state (needed before the first half-kick)."""
@@ -213,14 +232,11 @@ class GrainSystem:
         self.walls.move(self.time)
         self.compute_forces()
 
-    def _substep(self, fused: bool) -> None:
-        """One sub-step up to the forces at the new positions; the closing half-kick is left to
-        the caller (fused with the next sub-step's opening half-kick when `fused`)."""
-        g = self.grains
-        dt = self.dt
-        kick = dt if fused else 0.5 * dt
+    def drift_step(self, arrays, kick: float, dt: float) -> None:
+        """Kick by `kick` with the forces of the bundle `arrays` and drift by dt; then the
+        Verlet list, the walls and their marking as the grains' travel requires."""
         start = time.perf_counter()
-        self.max_speed = self.backend.grain_first_half(g.arrays(), kick, dt, self.params,
+        self.max_speed = self.backend.grain_first_half(arrays, kick, dt, self.params,
                                                        self.domain_lo, self.box)
         self.timers.add("grain integration", time.perf_counter() - start)
         self.time += dt
@@ -233,12 +249,16 @@ class GrainSystem:
         self.walls.move(self.time)
         if self.wall_contacts.stale(self.walls, self.skin):  # a moving wall closes in
             self.mark_wall_candidates()
-        self.compute_forces()
+
+    def kick(self, arrays, dt: float) -> None:
+        """A kick by dt/2 with the forces of the bundle `arrays`."""
+        start = time.perf_counter()
+        self.backend.grain_second_half(arrays, dt, self.params)
+        self.timers.add("grain integration", time.perf_counter() - start)
 
     def run(self, substeps: int) -> None:
-        """`substeps` velocity-Verlet sub-steps. Between two sub-steps the closing half-kick of
-        one and the opening half-kick of the next are one kick by dt (the same arithmetic, one
-        pass over the grains less); velocities are whole-step again when run() returns."""
+        """`substeps` steps of dt, by the stepper (substeps.py); velocities are whole-step
+        again when run() returns."""
         if substeps <= 0:
             return
         if self.motionless():  # nothing can move: the sub-steps would only advance the clock
@@ -248,12 +268,7 @@ class GrainSystem:
             return
         if not self.forces_current or self.drift == np.inf:
             self.prepare()
-        for k in range(substeps):
-            self._substep(fused=k > 0)
-        g = self.grains
-        start = time.perf_counter()
-        self.backend.grain_second_half(g.arrays(), self.dt, self.params)
-        self.timers.add("grain integration", time.perf_counter() - start)
+        self.stepper.advance(self, substeps)
 
     def substep(self) -> None:
         self.run(1)
@@ -296,6 +311,7 @@ class GrainSystem:
         for name in SAVED_PER_GRAIN:
             if name not in WALL_HISTORY:
                 out[name] = getattr(self, name)
+        out.update(self.stepper.saved_arrays())
         return out
 
     def restore(self, arrays: dict, scalars: dict) -> None:
@@ -321,7 +337,7 @@ class GrainSystem:
             setattr(self.grains, name, np.ascontiguousarray(arrays[name])[order])
         self.walls.move(self.time)
         self.mark_wall_candidates()
-        self.forces_current = True
+        self.forces_current = self.stepper.restore(self, arrays, order)
 
     def scalars(self) -> dict:
         return {"bonds_created": self.bonds_created, "grain_time": self.time,

@@ -22,7 +22,7 @@ from ..state import FIXED_GRAIN
 from .contact import (contact_point_velocity, contact_torque, hertz_mindlin,
                       linear_spring_dashpot, rolling_resistance)
 from ..geometry import inside_box, plane_projection
-from .params import WallRows
+from .params import ALL_PAIRS, WallRows
 
 #: the row of a grain near no wall
 NO_ROW = -1
@@ -119,12 +119,13 @@ def close_wall_contact(i, row, w, wall_shear, wall_contact_age, last_contact_dur
 
 @njit(inline="always")
 def wall_contact_pass(grains, walls, wall_rows, last_contact_duration, dt, prm, contact_law,
-                      tallies):
+                      tallies, selection):
     """Adds the contacts (by `contact_law`, R* = R_i) of every grain with the plane walls it
     may touch (its row of wall_rows.near, from carry_wall_springs). A wall is the plane through
     its point with the unit normal (pointing into the grains' side), limited to the box
     [lo, hi] (a gate, the rim of a pit), with its edges (finite_plane_contact). walls:
-    WallArrays; wall_rows: WallRows; tallies: ContactTallies. Inlined into one parallel loop
+    WallArrays; wall_rows: WallRows; tallies: ContactTallies; selection: PairSelection (a grain
+    of another step class is skipped). Inlined into one parallel loop
     per contact law (WALL_PASSES; drivers.GRAIN_PASSES says why)."""
     pos, vel, omega, radius, mass, inertia, kind = (grains.pos, grains.vel, grains.omega,
                                                     grains.radius, grains.mass, grains.inertia,
@@ -139,6 +140,8 @@ def wall_contact_pass(grains, walls, wall_rows, last_contact_duration, dt, prm, 
     for i in prange(pos.shape[0]):
         row = wall_row[i]
         if row == NO_ROW or kind[i] == FIXED_GRAIN:
+            continue
+        if selection.wanted != ALL_PAIRS and selection.step_class[i] != selection.wanted:
             continue
         r_i = radius[i]
         for w in range(n_walls):
@@ -177,17 +180,19 @@ def wall_contact_pass(grains, walls, wall_rows, last_contact_duration, dt, prm, 
 
 
 @njit(cache=True, parallel=True)
-def linear_wall_pass(grains, walls, wall_rows, last_contact_duration, dt, prm, tallies):
+def linear_wall_pass(grains, walls, wall_rows, last_contact_duration, dt, prm, tallies,
+                     selection):
     """wall_contact_pass compiled for the linear spring-dashpot."""
     wall_contact_pass(grains, walls, wall_rows, last_contact_duration, dt, prm,
-                      linear_spring_dashpot, tallies)
+                      linear_spring_dashpot, tallies, selection)
 
 
 @njit(cache=True, parallel=True)
-def hertz_mindlin_wall_pass(grains, walls, wall_rows, last_contact_duration, dt, prm, tallies):
+def hertz_mindlin_wall_pass(grains, walls, wall_rows, last_contact_duration, dt, prm, tallies,
+                            selection):
     """wall_contact_pass compiled for Hertz-Mindlin."""
     wall_contact_pass(grains, walls, wall_rows, last_contact_duration, dt, prm, hertz_mindlin,
-                      tallies)
+                      tallies, selection)
 
 
 #: contact law -> the wall pass compiled for it
@@ -195,9 +200,11 @@ WALL_PASSES = {linear_spring_dashpot: linear_wall_pass, hertz_mindlin: hertz_min
 
 
 def wall_contact_forces(grains, walls, wall_rows, last_contact_duration, dt, prm, contact_law,
-                        tallies):
-    """Adds every grain's contacts with the walls by the wall pass of `contact_law`."""
-    WALL_PASSES[contact_law](grains, walls, wall_rows, last_contact_duration, dt, prm, tallies)
+                        tallies, selection):
+    """Adds the contacts with the walls of the grains of `selection` (PairSelection;
+    drivers.EVERY_PAIR: all) by the wall pass of `contact_law`."""
+    WALL_PASSES[contact_law](grains, walls, wall_rows, last_contact_duration, dt, prm, tallies,
+                             selection)
 
 
 class WallContacts:

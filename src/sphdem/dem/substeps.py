@@ -1,0 +1,244 @@
+"""How the grains are stepped (`dem.substepping`): one step for every grain, or a step per size
+class.
+
+"single": velocity Verlet with one step for all grains, dt_factor x Eq. 35 of the lightest
+grain (system.py).
+
+"by-size": the grains finer than `dem.fine_diameter` (default grains.smallest_diameter: the
+inflow's fine sand among the bed's) are the fine class; the others the coarse class. The
+step dt is dt_factor x Eq. 35 of the lightest coarse grain, and the forces are split by the
+class of the contact (reversible multiple time stepping, r-RESPA: Tuckerman, Berne & Martyna
+1992, J. Chem. Phys. 97, 1990):
+
+    slow force  F_s: body forces (gravity, the fluid's force), contacts of two coarse grains,
+                     the coarse grains' wall contacts
+    fast force  F_f: every contact with a fine grain (its reduced mass is at most the fine
+                     grain's, so it needs the fine step), the fine grains' wall contacts
+
+    v += (dt/2) F_s/m
+    n times:  v += (dt/2n) F_f/m,  x += (dt/n) v,  F_f(x),  v += (dt/2n) F_f/m
+    F_s(x),   v += (dt/2) F_s/m
+
+with n = ceil(dt / dt_fine), dt_fine = dt_factor x Eq. 35 of the lightest fine grain. With one
+class it is the single step exactly (the same arithmetic). Every grain drifts at the fine step;
+the coarse contacts, most of the work, are evaluated once per dt.
+"""
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from .drivers import EVERY_PAIR
+from .params import COARSE, FINE, ContactTallies, PairSelection
+
+
+class SingleRate:
+    """Every grain at one step (system.py's velocity Verlet)."""
+
+    inner_steps = 1
+
+    def compute_forces(self, system) -> None:
+        g = system.grains
+        arrays = g.arrays()
+        tallies = ContactTallies(system.contact_count, system.sliding_count)
+        system.backend.grain_body_forces(arrays, system.params, tallies)
+        system.add_contact_forces(arrays, tallies, system.dt, EVERY_PAIR, system.contacts.slabs)
+
+    def advance(self, system, substeps: int) -> None:
+        """`substeps` velocity-Verlet steps. Between two steps the closing half-kick of one and
+        the opening half-kick of the next are one kick by dt (the same arithmetic, one pass
+        over the grains less); velocities are whole-step again on return."""
+        dt = system.dt
+        for k in range(substeps):
+            system.drift_step(system.grains.arrays(), dt if k > 0 else 0.5 * dt, dt)
+            system.compute_forces()
+        system.kick(system.grains.arrays(), dt)
+
+    def swap_external(self, system, delta) -> None:
+        system.grains.force += delta
+
+    def after_build(self, system) -> None:
+        pass
+
+    def reorder(self, order) -> None:
+        pass
+
+    def saved_arrays(self) -> dict:
+        return {}
+
+    def restore(self, system, arrays, order) -> bool:
+        return True
+
+
+@dataclass
+class ForcePart:
+    """The slow or the fast part of the grains' forces, with its own energy and tallies."""
+    force: np.ndarray
+    torque: np.ndarray
+    energy: np.ndarray
+    contacts: np.ndarray
+    sliding: np.ndarray
+
+    @classmethod
+    def zeros(cls, n: int) -> "ForcePart":
+        return cls(np.zeros((n, 3)), np.zeros((n, 3)), np.zeros(n), np.zeros(n, np.int32),
+                   np.zeros(n, np.int32))
+
+    def bundle(self, arrays):
+        """The grains' bundle with this part's force, torque and energy in place of theirs."""
+        return arrays._replace(force=self.force, torque=self.torque, elastic_energy=self.energy)
+
+    def tallies(self) -> ContactTallies:
+        return ContactTallies(self.contacts, self.sliding)
+
+    def names(self):
+        return ("force", "torque", "energy", "contacts", "sliding")
+
+
+@njit(cache=True)
+def rows_with_fine_pairs(slab_grains, slab_start, table, counts, step_class, out_grains,
+                         out_start):
+    """The rows of the half list (slab by slab, in the list's order) that hold a pair with a fine
+    grain: the fine grains' own rows and the coarse rows with a fine partner. Returns their
+    count; out_start[s] is where slab s begins in out_grains."""
+    taken = 0
+    for slab in range(slab_start.shape[0] - 1):
+        out_start[slab] = taken
+        for a in range(slab_start[slab], slab_start[slab + 1]):
+            i = slab_grains[a]
+            keep = step_class[i] == FINE
+            k = 0
+            while not keep and k < counts[i]:
+                keep = step_class[table[i, k]] == FINE
+                k += 1
+            if keep:
+                out_grains[taken] = i
+                taken += 1
+    out_start[slab_start.shape[0] - 1] = taken
+    return taken
+
+
+@dataclass
+class FineSlabs:
+    """The part of the list's SlabLayout that the fast pass visits (drivers.add_grain_contacts
+    reads .grains and .start)."""
+    grains: np.ndarray
+    start: np.ndarray
+
+
+class BySize:
+    """A step per size class (module docstring): the grains with radius below `fine_radius` take
+    `inner_steps` fine steps per step of the system."""
+
+    def __init__(self, fine_radius: float, inner_steps: int):
+        if inner_steps < 2:
+            raise ValueError(f"a step by size class needs at least 2 fine steps per step (got "
+                             f"{inner_steps}): use the single step")
+        self.fine_radius = float(fine_radius)
+        self.inner_steps = int(inner_steps)
+        self.step_class = np.zeros(0, dtype=np.int8)
+        self.slow = ForcePart.zeros(0)
+        self.fast = ForcePart.zeros(0)
+        self.fine_slabs = None
+
+    # ---- classes and lists ------------------------------------------------------------------
+    def _fit(self, n: int) -> None:
+        if len(self.slow.force) != n:
+            self.slow = ForcePart.zeros(n)
+            self.fast = ForcePart.zeros(n)
+
+    def after_build(self, system) -> None:
+        """The classes from the radii, and the rows of the fast pass, at every list build."""
+        g = system.grains
+        if system.bond_partner.shape[1]:
+            raise ValueError("dem.substepping = 'by-size' does not step bonds: use "
+                             "dem.substepping = 'single' with bonds.enabled")
+        self._fit(len(g))
+        self.step_class = np.where(g.radius < self.fine_radius, FINE, COARSE).astype(np.int8)
+        slabs = system.contacts.slabs
+        rows = system.contacts.rows()
+        out_grains = np.empty_like(slabs.grains)
+        out_start = np.empty_like(slabs.start)
+        taken = rows_with_fine_pairs(slabs.grains, slabs.start, rows.table, rows.counts,
+                                     self.step_class, out_grains, out_start)
+        self.fine_slabs = FineSlabs(out_grains[:taken], out_start)
+
+    def reorder(self, order) -> None:
+        for part in (self.slow, self.fast):
+            if len(part.force) != len(order):
+                continue  # a restore replaces the parts next
+            for name in part.names():
+                setattr(part, name, np.ascontiguousarray(getattr(part, name)[order]))
+
+    # ---- forces -----------------------------------------------------------------------------
+    def slow_forces(self, system) -> None:
+        arrays = self.slow.bundle(system.grains.arrays())
+        tallies = self.slow.tallies()
+        system.backend.grain_body_forces(arrays, system.params, tallies)
+        system.add_contact_forces(arrays, tallies, system.dt,
+                                  PairSelection(self.step_class, COARSE), system.contacts.slabs)
+
+    def fast_forces(self, system) -> None:
+        arrays = self.fast.bundle(system.grains.arrays())
+        tallies = self.fast.tallies()
+        system.backend.grain_clear_forces(arrays, tallies)
+        system.add_contact_forces(arrays, tallies, system.dt / self.inner_steps,
+                                  PairSelection(self.step_class, FINE), self.fine_slabs)
+
+    def combine(self, system) -> None:
+        """The grains' force, torque, energy and tallies: the sum of the parts (what the
+        coupling, the gauges and the output read)."""
+        g = system.grains
+        np.add(self.slow.force, self.fast.force, out=g.force)
+        np.add(self.slow.torque, self.fast.torque, out=g.torque)
+        np.add(self.slow.energy, self.fast.energy, out=g.elastic_energy)
+        np.add(self.slow.contacts, self.fast.contacts, out=system.contact_count)
+        np.add(self.slow.sliding, self.fast.sliding, out=system.sliding_count)
+
+    def compute_forces(self, system) -> None:
+        self.slow_forces(system)
+        self.fast_forces(system)
+        self.combine(system)
+
+    def swap_external(self, system, delta) -> None:
+        self.slow.force += delta
+        system.grains.force += delta
+
+    # ---- the step ---------------------------------------------------------------------------
+    def advance(self, system, substeps: int) -> None:
+        """`substeps` steps of the system, each of inner_steps fine steps (module docstring);
+        the slow kicks that meet between two steps are one; velocities are whole-step on
+        return."""
+        n = self.inner_steps
+        dt = system.dt
+        fine_dt = dt / n
+        system.kick(self.slow.bundle(system.grains.arrays()), dt)
+        for k in range(substeps):
+            for s in range(n):
+                system.drift_step(self.fast.bundle(system.grains.arrays()),
+                                  fine_dt if s > 0 else 0.5 * fine_dt, fine_dt)
+                self.fast_forces(system)
+            system.kick(self.fast.bundle(system.grains.arrays()), fine_dt)
+            self.slow_forces(system)
+            system.kick(self.slow.bundle(system.grains.arrays()),
+                        2.0 * dt if k < substeps - 1 else dt)
+        self.combine(system)
+
+    # ---- checkpoints ------------------------------------------------------------------------
+    def saved_arrays(self) -> dict:
+        out = {}
+        for label, part in (("slow", self.slow), ("fast", self.fast)):
+            for name in part.names():
+                out[f"{label}_{name}"] = getattr(part, name)
+        return out
+
+    def restore(self, system, arrays, order) -> bool:
+        """The parts from a checkpoint (False when it holds none: it was written by the single
+        step, and the forces must be recomputed)."""
+        if "slow_force" not in arrays:
+            return False
+        self._fit(len(order))
+        for label, part in (("slow", self.slow), ("fast", self.fast)):
+            for name in part.names():
+                setattr(part, name, np.ascontiguousarray(arrays[f"{label}_{name}"])[order])
+        return True
