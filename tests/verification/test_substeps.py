@@ -98,7 +98,7 @@ def test_an_undamped_mixture_keeps_its_energy():
     """Frictionless, undamped coarse and fine grains in a closed box, no gravity: over thousands
     of collisions of every kind (coarse-coarse in the slow part, fine-fine and fine-coarse in
     the fast part, the walls of both) the energy stays within 0.1% (the scheme is symplectic;
-    2.4e-4 measured, 8.2e-5 at the single fine step)."""
+    2.1e-4 measured, 6.9e-5 at the single fine step)."""
     case = mixture_case("dem.normal_damping=0", "dem.friction=0")
     grains, walls = mixture(4)
     system = system_for(case, grains, walls)
