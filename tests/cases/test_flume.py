@@ -300,3 +300,51 @@ def test_the_wall_guard_puts_water_pressed_into_the_floor_back(flushing):
     assert z >= 0.0 and vz >= 0.0 and count == 1
     z_off, _, count_off = heights["false"]
     assert z_off < 0.0 and count_off == 0
+
+
+#: a wall jet small enough to build in seconds (2D, the coarse preset's 3 mm bed)
+SMALL_WALL_JET = ["case.preset=coarse", "geometry.reservoir_length=0.1",
+                  "geometry.water_depth=0.06", "geometry.flume_height=0.1",
+                  "geometry.gate_lift_height=0.02", "geometry.bed_length=0.04",
+                  "geometry.bed_height=0.012", "geometry.tail_length=0.02",
+                  "output.progress=false"]
+
+
+def test_a_fine_inflow_takes_its_own_substeps_and_lies_still():
+    """inflow.diameter finer than the bed (0.6 mm among the coarse preset's 3 mm, about the
+    paper's ratio 0.18/0.85): its 318 grains are the fine class, with ceil((d_min / d)^1.5) =
+    9 fine steps per grain step (Eq. 35 scales with sqrt(m); d_min the bed's smallest); their
+    volume is alpha_s0 of the reservoir water's (to one grain); the layer, laid on rows a small
+    gap apart, stays on the floor through the first 30 fluid steps (2 ms: 0.049 m/s at most,
+    as its rows settle). At the bed's step alone the same layer is thrown off (27 m/s)."""
+    from sphdem.dem.substeps import BySize
+    from sphdem.simulation import Simulation
+
+    alpha, diameter = 0.002, 6e-4
+    case = sphdem.load_case("wall-jet", SMALL_WALL_JET + [f"inflow.alpha_s0={alpha}",
+                                                          f"inflow.diameter={diameter}"])
+    sim = Simulation(case)
+    system = sim.grains
+    assert isinstance(system.stepper, BySize)
+    assert system.stepper.inner_steps == int(np.ceil(
+        (case.grains.smallest_diameter / diameter) ** 1.5))
+    fine = system.grains.radius < 0.5 * case.grains.smallest_diameter
+    g = case.geometry
+    water = g.reservoir_length * g.water_depth * case.grains.diameter  # the 2D slab: d50 thick
+    grain_volume = np.pi * diameter ** 3 / 6.0
+    assert abs(fine.sum() * grain_volume - alpha * water) <= grain_volume
+    for _ in range(30):
+        sim.advance()
+    g_now = system.grains
+    fine_now = g_now.radius < 0.5 * case.grains.smallest_diameter
+    speed = np.linalg.norm(g_now.vel[fine_now], axis=1)
+    assert speed.max() < 0.1, f"the fine layer moves at up to {speed.max():.3g} m/s"
+    assert (g_now.pos[fine_now, 2] - g_now.radius[fine_now]).min() > -0.05 * diameter
+    single = Simulation(sphdem.load_case("wall-jet", SMALL_WALL_JET + [
+        f"inflow.alpha_s0={alpha}", f"inflow.diameter={diameter}", "dem.substepping=single",
+        f"dem.dt={system.dt}"]))
+    assert single.grains.stepper.inner_steps == 1
+    for _ in range(30):
+        single.advance()
+    thrown = np.linalg.norm(single.grains.grains.vel, axis=1).max()
+    assert thrown > 1.0, "the bed's step alone should not hold the fine layer"
