@@ -41,7 +41,7 @@ def test_series_figures_read_d_over_l_at_the_nearest_output(tmp_path):
     assert figures["peak_alpha_s"] == 0.2
 
 
-def test_a_sweep_of_three_runs_on_dask_and_its_resume(tmp_path):
+def test_a_sweep_of_three_runs_on_dask_and_its_resume(tmp_path, figures_seen):
     path = tmp_path / "tiny.toml"
     path.write_text(SWEEP)
     sweep = read_sweep(path)
@@ -78,6 +78,20 @@ def test_a_sweep_of_three_runs_on_dask_and_its_resume(tmp_path):
     assert grains[0] < grains[1] < grains[2]
     again = run_sweep(sweep, tmp_path / "out")
     assert all(r["skipped"] for r in again)
+    # the figures plot the table's and the runs' own data
+    from sphdem.app.sweep import final_bed, plot_sweep
+
+    names = {f.name for f in plot_sweep(tmp_path / "out")}
+    assert names == {"peak_scour_vs_alpha.png", "final_profiles.png"}
+    profiles = figures_seen["final_profiles.png"][0]["lines"]
+    assert [label.split(" ")[0] for label, _, _ in profiles] == [r.name for r in sweep.runs]
+    for (_, x, z), run in zip(profiles, sweep.runs):
+        x_run, z_run = final_bed(tmp_path / "out" / run.name)
+        np.testing.assert_array_equal(x, x_run)
+        np.testing.assert_allclose(z, 1e3 * z_run, rtol=1e-12)
+    peaks = figures_seen["peak_scour_vs_alpha.png"][0]["lines"][0]
+    np.testing.assert_array_equal(peaks[1], [0.0, 0.002, 0.004])
+    np.testing.assert_allclose(peaks[2], [float(r["scour_depth_peak"]) for r in table])
 
 
 def test_a_bad_run_is_refused_before_the_sweep_starts(tmp_path):
@@ -100,5 +114,9 @@ def test_the_shipped_table2_sweeps_read(name):
     from pathlib import Path
 
     sweep = read_sweep(Path(__file__).parents[2] / "cases" / name)
-    assert [r.name for r in sweep.runs] == [f"case{k:02d}" for k in range(3, 12)]
+    cases = [r.name for r in sweep.runs if not r.name.startswith("case03-seed")]
+    assert cases == [f"case{k:02d}" for k in range(3, 12)]
     assert sweep.baseline == "case03"
+    # the coarse sweep's noise floor: case 3 again on beds that differ only in grains.seed
+    seeds = [r for r in sweep.runs if r.name.startswith("case03-seed")]
+    assert len(seeds) == (2 if name == "table2-coarse.toml" else 0)

@@ -29,6 +29,8 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from ..case.schema import CaseError, load_case
 
 #: the columns of the table: (heading, where it comes from in the run's summary)
@@ -279,8 +281,8 @@ def write_table(rows: list[dict], out: Path) -> None:
 
 
 def plot_sweep(sweep_dir: Path) -> list[Path]:
-    """The sweep's figure: peak scour depth against alpha_s0 (the paper's Fig. 16), one curve
-    per mu0."""
+    """The sweep's figures: peak scour depth against alpha_s0 (the paper's Fig. 16), one curve
+    per mu0; and every run's final bed profile (final_bed), the runs in the table's order."""
     from .plotting import plt, save_figure  # matplotlib is loaded only for a figure
 
     with (sweep_dir / "sweep.csv").open() as fh:
@@ -295,4 +297,16 @@ def plot_sweep(sweep_dir: Path) -> list[Path]:
     ax.set_xlabel("initial sediment volume fraction alpha_s0")
     ax.set_ylabel("peak scour depth [m]")
     ax.legend()
-    return [save_figure(fig, out / "peak_scour_vs_alpha.png")]
+    figures = [save_figure(fig, out / "peak_scour_vs_alpha.png")]
+    fig, ax = plt.subplots(figsize=(8, 4))
+    colours = plt.cm.tab20(np.linspace(0.0, 1.0, max(len(rows), 1)))  # more runs than tab10
+    for row, colour in zip(rows, colours):
+        if (sweep_dir / row["run"] / "profiles.csv").exists():
+            x, z = final_bed(sweep_dir / row["run"])
+            ax.plot(x, 1e3 * z, color=colour, lw=1.0, label=f"{row['run']} (alpha_s0 {float(row['alpha_s0']):g}, "
+                                      f"mu0 {float(row['mu0']):g})")
+    ax.set_xlabel("x from the bed's upstream edge [m]")
+    ax.set_ylabel("final bed elevation - initial [mm]")
+    ax.legend(fontsize=7)
+    figures.append(save_figure(fig, out / "final_profiles.png"))
+    return figures
