@@ -303,8 +303,9 @@ def plot_sweep(sweep_dir: Path) -> list[Path]:
     for row, colour in zip(rows, colours):
         if (sweep_dir / row["run"] / "profiles.csv").exists():
             x, z = final_bed(sweep_dir / row["run"])
-            ax.plot(x, 1e3 * z, color=colour, lw=1.0, label=f"{row['run']} (alpha_s0 {float(row['alpha_s0']):g}, "
-                                      f"mu0 {float(row['mu0']):g})")
+            label = (f"{row['run']} (alpha_s0 {float(row['alpha_s0']):g}, "
+                     f"mu0 {float(row['mu0']):g})")
+            ax.plot(x, 1e3 * z, color=colour, lw=1.0, label=label)
     ax.set_xlabel("x from the bed's upstream edge [m]")
     ax.set_ylabel("final bed elevation - initial [mm]")
     ax.legend(fontsize=7)

@@ -35,11 +35,11 @@ the grain->fluid table):
   grain_volume, mobilised_volume, alpha): alpha_s of Eq. 17.
 
 Grains (dem/system.py):
-- grain_contact_forces(grains, contact_list, box, dt, dem, contact_law, tallies): body forces
-  and every grain-grain contact;
-- grain_body_forces(grains, dem, tallies), grain_clear_forces(grains, tallies) and
-  add_grain_contacts(grains, slabs, rows, box, dt, dem, contact_law, tallies, selection): the
-  parts of a step by size class (dem/substeps.py; `selection` = dem/params.PairSelection);
+- grain_body_forces(grains, dem, tallies) (overwrites force, torque, energy and tallies),
+  grain_clear_forces(grains, tallies) (zeroes them) and add_grain_contacts(grains, slabs, rows,
+  box, dt, dem, contact_law, tallies, selection) (adds the grain-grain contacts of
+  `selection` = dem/params.PairSelection; drivers.EVERY_PAIR: all), which the steppers of
+  dem/substeps.py compose;
 - bond_forces(grains, bonds, index_of_pid, box, dt, dem, broken_tension);
 - wall_contact_forces(grains, walls, wall_rows, last_contact_duration, dt, dem, contact_law,
   tallies, selection);
@@ -49,7 +49,7 @@ Grains (dem/system.py):
 from ..coupling.drivers import (fluid_porosity, fluid_velocity_laplacian, grain_fluid_fields,
                                 grain_fluid_forces, grain_volume_near_fluid, spread_reaction,
                                 suspended_fraction_field)
-from ..dem.drivers import add_grain_contacts, bond_forces, grain_contact_forces
+from ..dem.drivers import add_grain_contacts, bond_forces
 from ..dem.drivers import body_forces as grain_body_forces
 from ..dem.drivers import clear_forces as grain_clear_forces
 from ..dem.integrator import first_half as grain_first_half
@@ -63,6 +63,6 @@ __all__ = ["fluid_pressure", "fluid_rates", "strain_rate_and_viscosity", "wall_s
            "viscous_parts",
            "fluid_porosity", "fluid_velocity_laplacian", "grain_fluid_fields", "grain_fluid_forces",
            "spread_reaction", "grain_volume_near_fluid", "suspended_fraction_field",
-           "grain_contact_forces", "grain_body_forces", "grain_clear_forces",
+           "grain_body_forces", "grain_clear_forces",
            "add_grain_contacts", "bond_forces", "wall_contact_forces", "integrate_fluid",
            "symplectic_predict", "symplectic_correct", "grain_first_half", "grain_second_half"]

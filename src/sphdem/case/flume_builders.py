@@ -164,8 +164,8 @@ def merge_states(a: dict, b: dict) -> dict:
 
 def inflow_grains(case, lay: FlumeLayout) -> Grains | None:
     """Sec. 4's sediment-laden inflow: alpha_s0 x the reservoir water's volume (per slab
-    thickness in 2D) in grains of inflow.diameter (default d50 with its spread), on rows along the reservoir floor from the gate back,
-    the last row partly filled at seeded random sites."""
+    thickness in 2D) in grains of inflow.diameter (default d50 with its spread), on rows along
+    the reservoir floor from the gate back, the last row partly filled at seeded random sites."""
     alpha = case.inflow.alpha_s0
     if alpha <= 0.0:
         return None

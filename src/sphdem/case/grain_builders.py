@@ -90,7 +90,8 @@ def grain_stepper(case, grains: Grains):
     single = (grain_time_step(case, grains), None)
     if dem.substepping == "single" or not len(grains):
         return single
-    fine = grains.radius < 0.5 * (dem.fine_diameter or case.grains.smallest_diameter)
+    fine_radius = 0.5 * (dem.fine_diameter or case.grains.smallest_diameter)
+    fine = grains.radius < fine_radius
     if fine.all() or not fine.any():
         return single
     density = case.grains.density
@@ -100,7 +101,7 @@ def grain_stepper(case, grains: Grains):
     if inner_steps < 2:
         return single
     dt = dem.dt if dem.dt is not None else dem.dt_factor * coarse_step
-    return dt, BySize(0.5 * (dem.fine_diameter or case.grains.smallest_diameter), inner_steps)
+    return dt, BySize(fine_radius, inner_steps)
 
 
 def box_walls(lo, hi, dim: int, names=("floor", "x-", "x+", "y-", "y+")) -> PlaneWalls:

@@ -244,16 +244,6 @@ GRAIN_PASSES = {linear_spring_dashpot: linear_contact_pass,
                 hertz_mindlin: hertz_mindlin_contact_pass}
 
 
-def grain_contact_forces(grains, contact_list, box, dt, prm, contact_law, tallies):
-    """Body forces plus every grain-grain contact of the half list: the slabs of colour 0, then
-    those of colour 1 (contacts.py), by the pass of `contact_law`. Overwrites the grains' force,
-    torque and elastic energy and the tallies (contacts, and those on the Coulomb limit); fixed
-    grains get zero."""
-    body_forces(grains, prm, tallies)
-    add_grain_contacts(grains, contact_list.slabs, contact_list.rows(), box, dt, prm, contact_law,
-                       tallies, EVERY_PAIR)
-
-
 def add_grain_contacts(grains, slabs, rows, box, dt, prm, contact_law, tallies, selection):
     """Adds the contacts of `selection` (PairSelection) in the rows of `slabs` (a SlabLayout: the
     list's own, or the part of it that holds the fine pairs), colour 0 then colour 1."""

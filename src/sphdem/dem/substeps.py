@@ -70,6 +70,10 @@ class SingleRate:
         return True
 
 
+#: the per-grain arrays of a ForcePart (re-sorted with the grains, saved in checkpoints)
+PART_FIELDS = ("force", "torque", "energy", "contacts", "sliding")
+
+
 @dataclass
 class ForcePart:
     """The slow or the fast part of the grains' forces, with its own energy and tallies."""
@@ -90,9 +94,6 @@ class ForcePart:
 
     def tallies(self) -> ContactTallies:
         return ContactTallies(self.contacts, self.sliding)
-
-    def names(self):
-        return ("force", "torque", "energy", "contacts", "sliding")
 
 
 @njit(cache=True)
@@ -167,7 +168,7 @@ class BySize:
         for part in (self.slow, self.fast):
             if len(part.force) != len(order):
                 continue  # a restore replaces the parts next
-            for name in part.names():
+            for name in PART_FIELDS:
                 setattr(part, name, np.ascontiguousarray(getattr(part, name)[order]))
 
     # ---- forces -----------------------------------------------------------------------------
@@ -228,7 +229,7 @@ class BySize:
     def saved_arrays(self) -> dict:
         out = {}
         for label, part in (("slow", self.slow), ("fast", self.fast)):
-            for name in part.names():
+            for name in PART_FIELDS:
                 out[f"{label}_{name}"] = getattr(part, name)
         return out
 
@@ -239,6 +240,6 @@ class BySize:
             return False
         self._fit(len(order))
         for label, part in (("slow", self.slow), ("fast", self.fast)):
-            for name in part.names():
+            for name in PART_FIELDS:
                 setattr(part, name, np.ascontiguousarray(arrays[f"{label}_{name}"])[order])
         return True
