@@ -5,7 +5,8 @@ from ..dem.packing import porosity
 
 GRAIN_DIAGNOSTIC_NAMES = ["n_grains", "grain_kinetic_energy", "grain_rotational_energy",
                           "grain_potential_energy", "grain_elastic_energy", "grain_max_speed",
-                          "contacts_per_grain", "broken_bonds"]
+                          "contacts_per_grain", "broken_bonds", "sleeping_grains",
+                          "grain_sleeps", "grain_wakes"]
 
 
 def grain_diagnostics(system) -> dict:
@@ -14,7 +15,10 @@ def grain_diagnostics(system) -> dict:
     return {"n_grains": int(free.sum()), **system.energies(),
             "grain_max_speed": float(speeds.max(initial=0.0)),
             "contacts_per_grain": float(system.contact_count[free].mean()) if free.any() else 0.0,
-            "broken_bonds": system.broken_bonds}
+            "broken_bonds": system.broken_bonds,
+            # dem.sleeping (dem/sleep.py): asleep now, and the sleeps and wakes so far
+            "sleeping_grains": system.sleep.sleeping, "grain_sleeps": system.sleep.sleeps,
+            "grain_wakes": system.sleep.wakes}
 
 
 def deposit_front(system, bin_width: float) -> float:

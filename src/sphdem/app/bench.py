@@ -40,7 +40,7 @@ def _block_3d(dx):
 
 #: (label, case, overrides, steps timed); the 2D dam breaks span 25k to 400k fluid particles
 CASES = [
-    ("dam-break-2d-reference-verlet", "dam-break", REFERENCE + ["time.scheme=\"verlet\""], 300),
+    ("dam-break-2d-reference-verlet", "dam-break", REFERENCE + ["time.scheme=\"verlet\""], 800),
     ("dam-break-2d-reference-symplectic", "dam-break", REFERENCE, 150),
     ("dam-break-2d-25k", "dam-break", _dam_break_2d(0.00894), 150),
     ("dam-break-2d-100k", "dam-break", _dam_break_2d(0.00447), 40),

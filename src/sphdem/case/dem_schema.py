@@ -86,6 +86,23 @@ class DemSection(Section):
                           "default grains.smallest_diameter (the inflow's fine sand, "
                           "inflow.diameter, among the bed's)")
     skin: Positive = Field(0.15, description="Verlet-list skin, in d50 (docs/performance.md)")
+    sleeping: Literal["never", "at-rest"] = Field(
+        "never", description="'at-rest': a grain at rest among grains at rest, its fluid force "
+                             "steady, is not integrated until a neighbour moves, its contact "
+                             "load or fluid force changes, or a moving wall nears "
+                             "(dem/sleep.py, docs/model.md); 'never': every grain integrated")
+    sleep_speed: Positive = Field(
+        1.0e-3, description="'at-rest': |v| and R|omega| below this [m/s] count as at rest")
+    wake_speed: Positive = Field(
+        2.0e-3, description="'at-rest': a listed partner faster than this [m/s] wakes a sleeper "
+                            "at once; at least dem.sleep_speed")
+    sleep_time: Positive = Field(0.02, description="'at-rest': time at rest before sleeping [s]")
+    wake_force_change: Positive = Field(
+        0.1, description="'at-rest': a sleeper wakes when its contacts' elastic normal load "
+                         "changes by this fraction of its value at sleep (or of m g, if larger), "
+                         "or its fluid force by this fraction of m g")
+    sleep_check_every: Annotated[int, Field(ge=1, le=10000)] = Field(
+        10, description="'at-rest': grain sub-steps between two sleep checks")
     substeps_per_call: Annotated[int, Field(ge=1, le=10000)] = Field(
         20, description="grain sub-steps per step of a grains-only run (output granularity)")
 
@@ -189,13 +206,17 @@ def critical_grain_step(dem, radius: float, density: float) -> tuple[float, str]
 
 def check_dem(case) -> None:
     """Choices that cannot run, with the key to change: a grain step above the critical one;
-    the linear law's fixed dashpot with Hertz-Mindlin."""
+    a wake speed below the sleep speed; the linear law's fixed dashpot with Hertz-Mindlin."""
     g, dem = case.grains, case.dem
     critical, name = critical_grain_step(dem, 0.5 * g.smallest_diameter, g.density)
     if dem.dt is not None and dem.dt > critical:
         raise ValueError(f"dem.dt = {dem.dt:g} s is above the critical step of {name}, "
                          f"{critical:.3g} s, for the lightest grain: lower dem.dt (or leave it "
                          "out to use dem.dt_factor)")
+    if dem.sleeping != "never" and dem.wake_speed < dem.sleep_speed:
+        raise ValueError(f"dem.wake_speed = {dem.wake_speed:g} m/s is below dem.sleep_speed = "
+                         f"{dem.sleep_speed:g} m/s: a grain at rest would wake its sleeping "
+                         "neighbours at once; raise dem.wake_speed to at least dem.sleep_speed")
     if dem.contact == "hertz-mindlin" and dem.normal_damping not in (None, 0.0):
         raise ValueError(f"dem.normal_damping = {dem.normal_damping} is a constant dashpot of "
                          "the linear law: with dem.contact = 'hertz-mindlin' set "

@@ -14,6 +14,7 @@ from ..dem.packing import (POROSITY_RANGE, SettledBed, cache_key, draw_radii, fi
                            load_cached, porosity, settle, start_lattice, store_cached,
                            unstable_grains)
 from ..dem.params import DemParams
+from ..dem.sleep import LOAD_PASSES, AtRest, NeverSleep, SleepParams
 from ..dem.substeps import BySize
 from ..dem.system import GrainSystem
 from ..dem.walls import PlaneWalls
@@ -117,9 +118,21 @@ def box_walls(lo, hi, dim: int, names=("floor", "x-", "x+", "y-", "y+")) -> Plan
     return walls
 
 
-def grain_system(case, grains, walls, lo, hi, global_damping=0.0, periodic=None) -> GrainSystem:
+def grain_sleep(case):
+    """The sleep policy of `dem.sleeping` (dem/sleep.py)."""
+    dem = case.dem
+    if dem.sleeping == "never":
+        return NeverSleep()
+    params = SleepParams(dem.sleep_speed, dem.wake_speed, dem.sleep_time, dem.wake_force_change,
+                         float(np.linalg.norm(case.gravity_vector())))
+    return AtRest(params, dem.sleep_check_every, LOAD_PASSES[CONTACT_LAWS[dem.contact]])
+
+
+def grain_system(case, grains, walls, lo, hi, global_damping=0.0, periodic=None,
+                 deposition=False) -> GrainSystem:
     """A GrainSystem for the grains in the walled region [lo, hi]: the escape box is the region
-    grown by ESCAPE_MARGIN on open axes; a periodic axis spans [lo, hi) exactly."""
+    grown by ESCAPE_MARGIN on open axes; a periodic axis spans [lo, hi) exactly. A deposition
+    (building a bed) lets no grain sleep: the bed must settle by its laws alone."""
     periodic = np.zeros(3, dtype=bool) if periodic is None else np.asarray(periodic, bool)
     span = float(np.max(np.asarray(hi) - np.asarray(lo)))
     margin = np.where(periodic, 0.0, ESCAPE_MARGIN * span)
@@ -131,18 +144,23 @@ def grain_system(case, grains, walls, lo, hi, global_damping=0.0, periodic=None)
     return GrainSystem(grains, dem_params(case, global_damping), walls, dt,
                        case.dem.skin * case.grains.diameter, lo, hi, periodic,
                        contact_law=CONTACT_LAWS[case.dem.contact],
-                       backend=backend(case.run.backend), stepper=stepper)
+                       backend=backend(case.run.backend), stepper=stepper,
+                       sleep=NeverSleep() if deposition else grain_sleep(case))
 
 
 #: the keys of the step by size class: with the default dem.fine_diameter a bed, of the grains.*
 #: sizes, is one class, stepped alike by both (an explicit fine_diameter keeps them in the key)
 STEPPING_KEYS = ("substepping", "fine_diameter")
+#: the keys of sleeping grains: a deposition never sleeps (grain_system), so none shapes a bed
+SLEEP_KEYS = ("sleeping", "sleep_speed", "wake_speed", "sleep_time", "wake_force_change",
+              "sleep_check_every")
 
 
 def _dem_key(dem) -> dict:
     """The DEM keys that shape a bed: a linear bed's key leaves the Hertz keys out, so that the
     beds cached before the Hertz-Mindlin law keep their keys (and every bed the stepping keys)."""
     exclude = set(STEPPING_KEYS) if dem.fine_diameter is None else set()
+    exclude |= set(SLEEP_KEYS)
     exclude |= set(HERTZ_KEYS) if dem.contact == "linear" else set()
     return dem.model_dump(exclude=exclude)
 
@@ -179,7 +197,7 @@ def deposit_bed(case, lo, hi, walls: PlaneWalls, periodic=None) -> SettledBed:
                             f"bed's top within bed.max_time = {bed.max_time:g} s): raise "
                             "bed.max_time")
         grains = Grains.spheres(g.pos[keep], g.radius[keep], gr.density)
-        system = grain_system(case, grains, walls, lo, hi, periodic=periodic)
+        system = grain_system(case, grains, walls, lo, hi, periodic=periodic, deposition=True)
         last_round = round_ == PRUNE_ROUNDS - 1
         settled = _damped_then_held(case, system, not last_round) and settled
         keep = ~unstable_grains(system)
@@ -233,7 +251,7 @@ def _rain(case, lo, hi, walls, periodic):
     grains = Grains.spheres(pts, draw_radii(len(pts), gr.diameter, gr.diameter_spread, rng),
                             gr.density)
     system = grain_system(case, grains, walls, lo, (hi[0], hi[1], top), bed.settling_damping,
-                          periodic)
+                          periodic, deposition=True)
     return system, settle(system, bed.rest_speed, bed.max_time, label=_label(case, "deposition"))
 
 
@@ -253,7 +271,7 @@ def _rain_tiled(case, lo, hi, walls, periodic, tile):
     radius = np.tile(g.radius, copies)
     inside = (pos[:, 0] - radius >= lo[0]) & (pos[:, 0] + radius <= hi[0])
     grains = Grains.spheres(pos[inside], radius[inside], case.grains.density)
-    system = grain_system(case, grains, walls, lo, hi, periodic=periodic)
+    system = grain_system(case, grains, walls, lo, hi, periodic=periodic, deposition=True)
     return system, tile_bed.settle_time
 
 

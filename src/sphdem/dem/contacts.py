@@ -60,6 +60,40 @@ def slab_layout(pos, grid, cell_order) -> SlabLayout:
     return SlabLayout(slab_of, cell_order[order], start, bool(periodic and n_slabs > 1))
 
 
+@njit(cache=True)
+def rows_with_marked(slab_grains, slab_start, table, counts, marked, out_grains, out_start):
+    """The rows of the half list (slab by slab, in the list's order) that hold a marked grain:
+    the marked grains' own rows and the rows with a marked partner. Returns their count;
+    out_start[s] is where slab s begins in out_grains."""
+    taken = 0
+    for slab in range(slab_start.shape[0] - 1):
+        out_start[slab] = taken
+        for a in range(slab_start[slab], slab_start[slab + 1]):
+            i = slab_grains[a]
+            keep = marked[i] != 0
+            k = 0
+            while not keep and k < counts[i]:
+                keep = marked[table[i, k]] != 0
+                k += 1
+            if keep:
+                out_grains[taken] = i
+                taken += 1
+    out_start[slab_start.shape[0] - 1] = taken
+    return taken
+
+
+class SlabRows:
+    """A part of the list's SlabLayout (the rows a pass visits): drivers.add_grain_contacts
+    reads .grains and .start."""
+
+    def __init__(self, slabs, table, counts, marked):
+        out_grains = np.empty_like(slabs.grains)
+        self.start = np.empty_like(slabs.start)
+        taken = rows_with_marked(slabs.grains, slabs.start, table, counts, marked, out_grains,
+                                 self.start)
+        self.grains = out_grains[:taken]
+
+
 @njit(cache=True, parallel=True)
 def slab_indices(pos, axis, origin, cell_size, n_cells, periodic_length, n_slabs, out):
     """out[i] = the slab of grain i: its cell coordinate along `axis`, modulo n_slabs."""

@@ -26,8 +26,8 @@ the coarse contacts, most of the work, are evaluated once per dt.
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
+from .contacts import SlabRows
 from .drivers import EVERY_PAIR
 from .params import COARSE, FINE, ContactTallies, PairSelection
 
@@ -38,11 +38,10 @@ class SingleRate:
     inner_steps = 1
 
     def compute_forces(self, system) -> None:
-        g = system.grains
-        arrays = g.arrays()
+        arrays = system.bundle()
         tallies = ContactTallies(system.contact_count, system.sliding_count)
         system.backend.grain_body_forces(arrays, system.params, tallies)
-        system.add_contact_forces(arrays, tallies, system.dt, EVERY_PAIR, system.contacts.slabs)
+        system.add_contact_forces(arrays, tallies, system.dt, EVERY_PAIR, system.contact_slabs)
 
     def advance(self, system, substeps: int) -> None:
         """`substeps` velocity-Verlet steps. Between two steps the closing half-kick of one and
@@ -50,9 +49,9 @@ class SingleRate:
         over the grains less); velocities are whole-step again on return."""
         dt = system.dt
         for k in range(substeps):
-            system.drift_step(system.grains.arrays(), dt if k > 0 else 0.5 * dt, dt)
+            system.drift_step(system.bundle(), dt if k > 0 else 0.5 * dt, dt)
             system.compute_forces()
-        system.kick(system.grains.arrays(), dt)
+        system.kick(system.bundle(), dt)
 
     def swap_external(self, system, delta) -> None:
         system.grains.force += delta
@@ -96,37 +95,6 @@ class ForcePart:
         return ContactTallies(self.contacts, self.sliding)
 
 
-@njit(cache=True)
-def rows_with_fine_pairs(slab_grains, slab_start, table, counts, step_class, out_grains,
-                         out_start):
-    """The rows of the half list (slab by slab, in the list's order) that hold a pair with a fine
-    grain: the fine grains' own rows and the coarse rows with a fine partner. Returns their
-    count; out_start[s] is where slab s begins in out_grains."""
-    taken = 0
-    for slab in range(slab_start.shape[0] - 1):
-        out_start[slab] = taken
-        for a in range(slab_start[slab], slab_start[slab + 1]):
-            i = slab_grains[a]
-            keep = step_class[i] == FINE
-            k = 0
-            while not keep and k < counts[i]:
-                keep = step_class[table[i, k]] == FINE
-                k += 1
-            if keep:
-                out_grains[taken] = i
-                taken += 1
-    out_start[slab_start.shape[0] - 1] = taken
-    return taken
-
-
-@dataclass
-class FineSlabs:
-    """The part of the list's SlabLayout that the fast pass visits (drivers.add_grain_contacts
-    reads .grains and .start)."""
-    grains: np.ndarray
-    start: np.ndarray
-
-
 class BySize:
     """A step per size class (module docstring): the grains with radius below `fine_radius` take
     `inner_steps` fine steps per step of the system."""
@@ -156,13 +124,9 @@ class BySize:
                              "dem.substepping = 'single' with bonds.enabled")
         self._fit(len(g))
         self.step_class = np.where(g.radius < self.fine_radius, FINE, COARSE).astype(np.int8)
-        slabs = system.contacts.slabs
         rows = system.contacts.rows()
-        out_grains = np.empty_like(slabs.grains)
-        out_start = np.empty_like(slabs.start)
-        taken = rows_with_fine_pairs(slabs.grains, slabs.start, rows.table, rows.counts,
-                                     self.step_class, out_grains, out_start)
-        self.fine_slabs = FineSlabs(out_grains[:taken], out_start)
+        self.fine_slabs = SlabRows(system.contacts.slabs, rows.table, rows.counts,
+                                   (self.step_class == FINE).view(np.uint8))
 
     def reorder(self, order) -> None:
         for part in (self.slow, self.fast):
@@ -173,14 +137,14 @@ class BySize:
 
     # ---- forces -----------------------------------------------------------------------------
     def slow_forces(self, system) -> None:
-        arrays = self.slow.bundle(system.grains.arrays())
+        arrays = self.slow.bundle(system.bundle())
         tallies = self.slow.tallies()
         system.backend.grain_body_forces(arrays, system.params, tallies)
         system.add_contact_forces(arrays, tallies, system.dt,
-                                  PairSelection(self.step_class, COARSE), system.contacts.slabs)
+                                  PairSelection(self.step_class, COARSE), system.contact_slabs)
 
     def fast_forces(self, system) -> None:
-        arrays = self.fast.bundle(system.grains.arrays())
+        arrays = self.fast.bundle(system.bundle())
         tallies = self.fast.tallies()
         system.backend.grain_clear_forces(arrays, tallies)
         system.add_contact_forces(arrays, tallies, system.dt / self.inner_steps,
@@ -213,15 +177,15 @@ class BySize:
         n = self.inner_steps
         dt = system.dt
         fine_dt = dt / n
-        system.kick(self.slow.bundle(system.grains.arrays()), dt)
+        system.kick(self.slow.bundle(system.bundle()), dt)
         for k in range(substeps):
             for s in range(n):
-                system.drift_step(self.fast.bundle(system.grains.arrays()),
+                system.drift_step(self.fast.bundle(system.bundle()),
                                   fine_dt if s > 0 else 0.5 * fine_dt, fine_dt)
                 self.fast_forces(system)
-            system.kick(self.fast.bundle(system.grains.arrays()), fine_dt)
+            system.kick(self.fast.bundle(system.bundle()), fine_dt)
             self.slow_forces(system)
-            system.kick(self.slow.bundle(system.grains.arrays()),
+            system.kick(self.slow.bundle(system.bundle()),
                         2.0 * dt if k < substeps - 1 else dt)
         self.combine(system)
 

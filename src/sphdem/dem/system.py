@@ -14,6 +14,7 @@ from ..timers import PhaseTimers
 from .contact import linear_spring_dashpot
 from .contacts import ContactList, slab_layout
 from .params import BondRows, DemParams
+from .sleep import NeverSleep
 from .substeps import SingleRate
 from .wall_contacts import WallContacts
 from .walls import PlaneWalls
@@ -33,16 +34,19 @@ WALL_HISTORY = ("wall_shear", "wall_contact_age")
 class GrainSystem:
     def __init__(self, grains: Grains, params: DemParams, walls: PlaneWalls, dt: float,
                  skin: float, domain_lo=None, domain_hi=None, periodic=None,
-                 contact_law=linear_spring_dashpot, backend=cpu_backend, stepper=None):
+                 contact_law=linear_spring_dashpot, backend=cpu_backend, stepper=None,
+                 sleep=None):
         """contact_law: one of contact.CONTACT_LAWS (`dem.contact`); the loops are compiled
         for it. backend: the module of run.backend that runs the loops (backends/). stepper:
-        substeps.SingleRate (default) or substeps.BySize (`dem.substepping`); dt is its step."""
+        substeps.SingleRate (default) or substeps.BySize (`dem.substepping`); dt is its step.
+        sleep: sleep.NeverSleep (default) or sleep.AtRest (`dem.sleeping`)."""
         self.grains = grains
         self.params = params
         self.contact_law = contact_law
         self.backend = backend
         self.walls = walls
         self.stepper = SingleRate() if stepper is None else stepper
+        self.sleep = NeverSleep() if sleep is None else sleep
         self.dt = float(dt)
         self.skin = float(skin)
         self.dim = params.dim
@@ -133,6 +137,7 @@ class GrainSystem:
                 setattr(self, name, np.ascontiguousarray(getattr(self, name)[order]))
             self.wall_contacts.reorder(order)
             self.stepper.reorder(order)
+            self.sleep.reorder(order)
             new_index = np.empty_like(order)
             new_index[order] = np.arange(len(g), dtype=np.int64)
             cell_order = new_index[cell_order]
@@ -142,6 +147,7 @@ class GrainSystem:
         self.contacts.build(g.pos, g.pid, grid, cell_start, self.cutoff, order, old_partners,
                             cell_order)
         self.stepper.after_build(self)
+        self.sleep.after_build(self)
         self.drift = 0.0
         # bonds name partners by id; ids only move here, so the lookup is built here, not per step
         self.index_of_pid = np.full(int(g.pid.max()) + 1 if len(g) else 0, -1, dtype=np.int32)
@@ -186,6 +192,15 @@ class GrainSystem:
         return self.bonds_created - self.intact_bonds
 
     # ---- forces and the sub-step --------------------------------------------------------
+    def bundle(self):
+        """The grains' bundle for the DEM loops: the sleepers (sleep.py) are fixed in it."""
+        return self.sleep.bundle(self)
+
+    @property
+    def contact_slabs(self):
+        """The rows of the list that a contact pass visits: all, or those with an awake grain."""
+        return self.sleep.contact_slabs(self)
+
     def compute_forces(self) -> None:
         """The forces at the current state, as the stepper splits them (substeps.py)."""
         self.stepper.compute_forces(self)
@@ -249,6 +264,7 @@ class GrainSystem:
         self.walls.move(self.time)
         if self.wall_contacts.stale(self.walls, self.skin):  # a moving wall closes in
             self.mark_wall_candidates()
+        self.sleep.after_drift(self, dt)
 
     def kick(self, arrays, dt: float) -> None:
         """A kick by dt/2 with the forces of the bundle `arrays`."""
@@ -265,19 +281,22 @@ class GrainSystem:
             self.time += substeps * self.dt
             self.substeps += substeps
             self.walls.move(self.time)
-            return
-        if not self.forces_current or self.drift == np.inf:
-            self.prepare()
-        self.stepper.advance(self, substeps)
+            self.sleep.idle(self, substeps * self.dt)  # the water may wake a sleeping bed
+        else:
+            if not self.forces_current or self.drift == np.inf:
+                self.prepare()
+            self.stepper.advance(self, substeps)
+        self.sleep.freeze(self)
 
     def substep(self) -> None:
         self.run(1)
 
     def motionless(self) -> bool:
-        """Every grain fixed and at rest (a held bed, as in the packed-bed and seepage checks):
-        no force can move any of them, so a sub-step changes nothing but the time."""
+        """Every grain fixed or asleep, and at rest (a held bed, as in the packed-bed and
+        seepage checks; a bed asleep): no force can move any of them, so a sub-step changes
+        nothing but the time."""
         g = self.grains
-        return not self.free().any() and not g.vel.any() and not g.omega.any()
+        return not self.sleep.awake_free(self).any() and not g.vel.any() and not g.omega.any()
 
     # ---- diagnostics --------------------------------------------------------------------
     def free(self) -> np.ndarray:
@@ -312,6 +331,7 @@ class GrainSystem:
             if name not in WALL_HISTORY:
                 out[name] = getattr(self, name)
         out.update(self.stepper.saved_arrays())
+        out.update(self.sleep.saved_arrays())
         return out
 
     def restore(self, arrays: dict, scalars: dict) -> None:
@@ -338,7 +358,9 @@ class GrainSystem:
         self.walls.move(self.time)
         self.mark_wall_candidates()
         self.forces_current = self.stepper.restore(self, arrays, order)
+        self.sleep.restore(arrays, scalars, order)
+        self.sleep.after_build(self)
 
     def scalars(self) -> dict:
         return {"bonds_created": self.bonds_created, "grain_time": self.time,
-                "grain_substeps": self.substeps}
+                "grain_substeps": self.substeps, **self.sleep.scalars()}

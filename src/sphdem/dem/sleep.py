@@ -1,0 +1,415 @@
+"""Sleeping grains (`dem.sleeping`): a grain at rest among grains at rest is not integrated.
+
+The paper holds the grains beyond 2h below the bed surface as a fixed boundary. sphdem reads that
+as rigid-body engines do (islands put to sleep):
+
+- "never": every free grain is integrated at every step;
+- "at-rest": every `dem.sleep_check_every` sub-steps, a free grain falls asleep when it has been
+  at rest for `dem.sleep_time` (|v| + R|omega| below `dem.sleep_speed`; its net force in
+  balance, |F| <= `dem.wake_force_change` x m g, so that a grain at rest that is about to fall,
+  as a column at its release, is not at rest; its fluid force steady, within the same bound of
+  its value when the rest began), and every grain touching it is at rest too (or asleep, or a
+  resting fixed grain).
+
+A sleeping grain is a fixed sphere for the loops (its motion kind is FIXED_GRAIN): it is not
+integrated, its velocity and spin are zero, a contact of two sleeping grains is not evaluated
+(its spring and force stay as they were: neither grain moves), and a contact with an awake grain
+acts on the awake grain only, with the sleeper's mass infinite in m*. Its contact count, sliding
+count and elastic energy stay as they were when it fell asleep (the gauges and the coupler's
+mobilisation rule read them). It wakes
+- at once (every sub-step, `wake_by_neighbours`) when a listed partner moves faster than
+  `dem.wake_speed`;
+- at the next check when the elastic normal load of its contacts, sum_j F_el(delta_ij), differs
+  from its value when it fell asleep by more than wake_force_change x max(that value, m g), or its
+  fluid force by more than wake_force_change x m g (the water reaches it), or a moving wall is
+  within the skin.
+Sleeping and waking are counted (`sleeps`, `wakes`), and the sleeping count is a gauge of
+series.csv (`sleeping_grains`).
+"""
+from collections import namedtuple
+
+import numpy as np
+from numba import njit, prange
+
+from ..state import FIXED_GRAIN
+from .contact import hertz_mindlin, linear_spring_dashpot
+from .contacts import SlabRows
+from .drivers import pair_separation
+from .hertz import hertz_normal_force
+
+#: the thresholds of "at-rest", passed to the loops by value
+SleepParams = namedtuple("SleepParams", [
+    "sleep_speed",  # m/s: |v| and R|omega| of a grain at rest
+    "wake_speed",  # m/s: a partner faster than this wakes a sleeper
+    "sleep_time",  # s at rest before sleeping
+    "wake_force_change",  # a fraction of the reference load (or of m g)
+    "weight_per_mass",  # |g| [m/s^2]: the floor of the load and fluid-force tests is m |g|
+])
+#: per-grain state of "at-rest" that travels with the grains (re-sorted, saved in checkpoints)
+SLEEP_FIELDS = ("asleep", "rest_time", "load_reference", "external_reference",
+                "frozen_contacts", "frozen_sliding", "frozen_energy")
+
+
+@njit(cache=True, inline="always")
+def linear_elastic_load(overlap, radius_eff, prm):
+    """The elastic normal force of the linear spring (Eq. 22 without its dashpot): K^n delta."""
+    return prm.normal_stiffness * overlap
+
+
+@njit(cache=True, inline="always")
+def hertz_elastic_load(overlap, radius_eff, prm):
+    """The elastic normal force of Hertz: (4/3) E* sqrt(R*) delta^(3/2) (hertz.py)."""
+    return hertz_normal_force(prm.contact_modulus, radius_eff, overlap)
+
+
+@njit(cache=True, inline="always")
+def contact_speed(i, vel, omega, radius):
+    """The fastest a point of grain i moves: |v| + R |omega|."""
+    v = np.sqrt(vel[i, 0] ** 2 + vel[i, 1] ** 2 + vel[i, 2] ** 2)
+    w = np.sqrt(omega[i, 0] ** 2 + omega[i, 1] ** 2 + omega[i, 2] ** 2)
+    return v + radius[i] * w
+
+
+@njit(cache=True, inline="always")
+def force_change(i, force, reference):
+    return np.sqrt((force[i, 0] - reference[i, 0]) ** 2 + (force[i, 1] - reference[i, 1]) ** 2
+                   + (force[i, 2] - reference[i, 2]) ** 2)
+
+
+@njit(cache=True, parallel=True)
+def wake_by_neighbours(slab_grains, table, counts, asleep, vel, omega, radius, wake_speed,
+                       woken):
+    """woken[s] = 1 for every sleeper s with a listed partner that is awake and moves faster than
+    wake_speed, over the rows `slab_grains` (the rows that hold an awake grain). Returns whether
+    any woke (several rows may mark one sleeper: the same value)."""
+    any_woken = 0
+    for a in prange(slab_grains.shape[0]):
+        i = slab_grains[a]
+        for k in range(counts[i]):
+            j = table[i, k]
+            if asleep[i] == asleep[j]:
+                continue
+            mover, sleeper = (j, i) if asleep[i] else (i, j)
+            if contact_speed(mover, vel, omega, radius) > wake_speed:
+                woken[sleeper] = 1
+                any_woken += 1
+    return any_woken > 0
+
+
+@njit(cache=True, parallel=True)
+def mark_resting(vel, omega, radius, mass, kind, force, external_force, asleep, rest_time,
+                 external_reference, elapsed, sp, resting):
+    """resting[i]: grain i at rest now (a sleeper is): slow, its net force within
+    wake_force_change x m g of balance, its fluid force steady. The rest time of the awake free
+    grains grows by `elapsed`, or restarts (with the fluid force's reference) when they are not
+    at rest."""
+    for i in prange(vel.shape[0]):
+        if asleep[i]:
+            resting[i] = 1
+            continue
+        still = contact_speed(i, vel, omega, radius) < sp.sleep_speed
+        if kind[i] == FIXED_GRAIN:
+            resting[i] = 1 if still else 0
+            continue
+        floor = sp.wake_force_change * mass[i] * sp.weight_per_mass
+        balanced = np.sqrt(force[i, 0] ** 2 + force[i, 1] ** 2 + force[i, 2] ** 2) <= floor
+        steady = force_change(i, external_force, external_reference) <= floor
+        if still and balanced and steady:
+            resting[i] = 1
+            rest_time[i] += elapsed
+        else:
+            resting[i] = 0
+            rest_time[i] = 0.0
+            for a in range(3):
+                external_reference[i, a] = external_force[i, a]
+
+
+@njit(inline="always")
+def load_pass(colour, slab_grains, slab_start, pos, radius, table, counts, box, prm, elastic_load,
+              resting, load, busy):
+    """load[i] += the elastic normal force of each touching pair, both grains; busy[i] = 1 when a
+    touching partner is not at rest. Slabs of one colour (drivers.grain_contact_pass says why
+    that is race-free)."""
+    n_slabs = slab_start.shape[0] - 1
+    for q in prange((n_slabs - colour + 1) // 2):
+        slab = colour + 2 * q
+        for a in range(slab_start[slab], slab_start[slab + 1]):
+            i = slab_grains[a]
+            for k in range(counts[i]):
+                j = table[i, k]
+                dx, dy, dz = pair_separation(i, j, pos, box)
+                reach = radius[i] + radius[j]
+                dist = np.sqrt(dx * dx + dy * dy + dz * dz)
+                if dist >= reach:
+                    continue
+                f = elastic_load(reach - dist, radius[i] * radius[j] / reach, prm)
+                load[i] += f
+                load[j] += f
+                if not resting[j]:
+                    busy[i] = 1
+                if not resting[i]:
+                    busy[j] = 1
+
+
+@njit(cache=True, parallel=True)
+def linear_load_pass(colour, slab_grains, slab_start, pos, radius, table, counts, box, prm,
+                     resting, load, busy):
+    """load_pass for the linear spring-dashpot."""
+    load_pass(colour, slab_grains, slab_start, pos, radius, table, counts, box, prm,
+              linear_elastic_load, resting, load, busy)
+
+
+@njit(cache=True, parallel=True)
+def hertz_load_pass(colour, slab_grains, slab_start, pos, radius, table, counts, box, prm,
+                    resting, load, busy):
+    """load_pass for Hertz-Mindlin."""
+    load_pass(colour, slab_grains, slab_start, pos, radius, table, counts, box, prm,
+              hertz_elastic_load, resting, load, busy)
+
+
+#: contact law -> its load pass (compiled with the law inlined, as drivers.GRAIN_PASSES)
+LOAD_PASSES = {linear_spring_dashpot: linear_load_pass, hertz_mindlin: hertz_load_pass}
+
+
+@njit(cache=True)
+def decide(vel, omega, mass, kind, external_force, near_moving_wall, asleep, rest_time, load,
+           busy, load_reference, external_reference, sp, contacts, sliding, energy,
+           frozen_contacts, frozen_sliding, frozen_energy):
+    """Each grain's sleep or wake by the tests of the module docstring; returns (fallen asleep,
+    woken)."""
+    slept = 0
+    woke = 0
+    for i in range(vel.shape[0]):
+        if kind[i] == FIXED_GRAIN:
+            continue
+        floor = mass[i] * sp.weight_per_mass
+        if asleep[i]:
+            loaded = abs(load[i] - load_reference[i]) > sp.wake_force_change * max(
+                load_reference[i], floor)
+            flowed = force_change(i, external_force, external_reference) > (
+                sp.wake_force_change * floor)
+            if loaded or flowed or near_moving_wall[i]:
+                asleep[i] = 0
+                rest_time[i] = 0.0
+                woke += 1
+        elif rest_time[i] >= sp.sleep_time and not busy[i] and not near_moving_wall[i]:
+            asleep[i] = 1
+            slept += 1
+            load_reference[i] = load[i]
+            frozen_contacts[i] = contacts[i]
+            frozen_sliding[i] = sliding[i]
+            frozen_energy[i] = energy[i]
+            for a in range(3):
+                vel[i, a] = 0.0
+                omega[i, a] = 0.0
+                external_reference[i, a] = external_force[i, a]
+    return slept, woke
+
+
+@njit(cache=True, parallel=True)
+def freeze_tallies(asleep, frozen_contacts, frozen_sliding, frozen_energy, contacts, sliding,
+                   energy):
+    """The sleepers' contact and sliding counts and elastic energy, as when they fell asleep."""
+    for i in prange(asleep.shape[0]):
+        if asleep[i]:
+            contacts[i] = frozen_contacts[i]
+            sliding[i] = frozen_sliding[i]
+            energy[i] = frozen_energy[i]
+
+
+class NeverSleep:
+    """dem.sleeping = "never": every free grain is integrated."""
+
+    sleeping = 0
+    sleeps = 0
+    wakes = 0
+
+    def bundle(self, system):
+        return system.grains.arrays()
+
+    def contact_slabs(self, system):
+        return system.contacts.slabs
+
+    def awake_free(self, system):
+        return system.free()
+
+    def after_drift(self, system, dt: float) -> None:
+        pass
+
+    def idle(self, system, elapsed: float) -> None:
+        pass
+
+    def after_build(self, system) -> None:
+        pass
+
+    def reorder(self, order) -> None:
+        pass
+
+    def freeze(self, system) -> None:
+        pass
+
+    def saved_arrays(self) -> dict:
+        return {}
+
+    def scalars(self) -> dict:
+        return {}
+
+    def restore(self, arrays, scalars, order) -> None:
+        pass
+
+
+class AtRest:
+    """dem.sleeping = "at-rest" (module docstring)."""
+
+    def __init__(self, params: SleepParams, check_every: int, elastic_load_pass):
+        self.params = params
+        self.check_every = int(check_every)
+        self.load_pass = elastic_load_pass
+        self.since_check = 0  # drifts since the last check
+        self.elapsed = 0.0  # time since the last check
+        self.sleeps = 0
+        self.wakes = 0
+        self.rows = None  # SlabRows of the awake grains
+        self.motion_kind = np.zeros(0, dtype=np.int8)
+        self.woken = np.zeros(0, dtype=np.uint8)  # wake_by_neighbours' marks, kept zeroed
+        self._fit(0)
+
+    def _fit(self, n: int) -> None:
+        self.asleep = np.zeros(n, dtype=np.uint8)
+        self.rest_time = np.zeros(n)
+        self.load_reference = np.zeros(n)
+        self.external_reference = np.zeros((n, 3))
+        self.frozen_contacts = np.zeros(n, dtype=np.int32)
+        self.frozen_sliding = np.zeros(n, dtype=np.int32)
+        self.frozen_energy = np.zeros(n)
+
+    @property
+    def sleeping(self) -> int:
+        return int(self.asleep.sum())
+
+    # ---- what the loops see -------------------------------------------------------------------
+    def _update(self, system) -> None:
+        """The motion kinds and the awake rows after the sleepers changed."""
+        g = system.grains
+        if len(self.asleep) != len(g):
+            self._fit(len(g))
+        self.motion_kind = np.where(self.asleep != 0, FIXED_GRAIN, g.kind).astype(g.kind.dtype)
+        if system.contacts.slabs is not None and len(system.contacts.counts) == len(g):
+            rows = system.contacts.rows()
+            self.rows = SlabRows(system.contacts.slabs, rows.table, rows.counts,
+                                 (self.asleep == 0).view(np.uint8))
+
+    def bundle(self, system):
+        """The grains' bundle with the sleepers fixed."""
+        if len(self.motion_kind) != len(system.grains):
+            self._update(system)
+        return system.grains.arrays()._replace(kind=self.motion_kind)
+
+    def contact_slabs(self, system):
+        if self.rows is None:
+            self._update(system)
+        return self.rows if self.rows is not None else system.contacts.slabs
+
+    def awake_free(self, system):
+        return system.free() & (self.asleep == 0)
+
+    # ---- the tests ----------------------------------------------------------------------------
+    def after_drift(self, system, dt: float) -> None:
+        """After each drift (sub-step, or fine step of a step by size class): a sleeper wakes at
+        once when an awake partner moves fast; every check_every drifts, the check."""
+        self.elapsed += dt
+        self.since_check += 1
+        if self.asleep.any():
+            rows = system.contacts.rows()
+            g = system.grains
+            if len(self.woken) != len(g):
+                self.woken = np.zeros(len(g), dtype=np.uint8)
+            slabs = self.contact_slabs(system)
+            if wake_by_neighbours(slabs.grains, rows.table, rows.counts, self.asleep, g.vel,
+                                  g.omega, g.radius, self.params.wake_speed, self.woken):
+                hit = self.woken != 0
+                self.woken[:] = 0
+                self.wakes += int(hit.sum())
+                self.asleep[hit] = 0
+                self.rest_time[hit] = 0.0
+                self._update(system)
+        if self.since_check >= self.check_every:
+            self.check(system, self.elapsed)
+
+    def idle(self, system, elapsed: float) -> None:
+        """No grain moved for `elapsed` (all asleep or fixed): the check, for the water's force."""
+        self.check(system, self.elapsed + elapsed)
+
+    def check(self, system, elapsed: float) -> None:
+        """The rest times, the loads, and who sleeps or wakes (module docstring)."""
+        g = system.grains
+        n = len(g)
+        if len(self.asleep) != n:
+            self._fit(n)
+        if system.contacts.slabs is None or len(system.contacts.counts) != n:
+            return  # no list yet
+        sp = self.params
+        resting = np.zeros(n, dtype=np.uint8)
+        mark_resting(g.vel, g.omega, g.radius, g.mass, g.kind, g.force, g.external_force,
+                     self.asleep,
+                     self.rest_time, self.external_reference, elapsed, sp, resting)
+        load = np.zeros(n)
+        busy = np.zeros(n, dtype=np.uint8)
+        rows = system.contacts.rows()
+        slabs = system.contacts.slabs
+        for colour in (0, 1):
+            self.load_pass(colour, slabs.grains, slabs.start, g.pos, g.radius, rows.table,
+                           rows.counts, system.box, system.params, resting, load, busy)
+        self.since_check = 0
+        self.elapsed = 0.0
+        slept, woke = decide(g.vel, g.omega, g.mass, g.kind, g.external_force,
+                             self._near_moving_wall(system), self.asleep, self.rest_time, load,
+                             busy, self.load_reference, self.external_reference, sp,
+                             system.contact_count, system.sliding_count, g.elastic_energy,
+                             self.frozen_contacts, self.frozen_sliding, self.frozen_energy)
+        self.sleeps += slept
+        self.wakes += woke
+        if slept or woke:
+            self._update(system)
+
+    @staticmethod
+    def _near_moving_wall(system) -> np.ndarray:
+        """The grains within the skin of a wall, when a wall moves (the gate)."""
+        if not system.walls.motions:
+            return np.zeros(len(system.grains), dtype=np.bool_)
+        return system.wall_contacts.row >= 0
+
+    # ---- lists, checkpoints -------------------------------------------------------------------
+    def after_build(self, system) -> None:
+        self._update(system)
+
+    def reorder(self, order) -> None:
+        if len(self.asleep) != len(order):
+            return  # a restore replaces the state next
+        for name in SLEEP_FIELDS:
+            setattr(self, name, np.ascontiguousarray(getattr(self, name)[order]))
+
+    def freeze(self, system) -> None:
+        """The sleepers' tallies and energy as when they fell asleep (after a run)."""
+        if self.asleep.any():
+            freeze_tallies(self.asleep, self.frozen_contacts, self.frozen_sliding,
+                           self.frozen_energy, system.contact_count, system.sliding_count,
+                           system.grains.elastic_energy)
+
+    def saved_arrays(self) -> dict:
+        return {f"sleep_{name}": getattr(self, name) for name in SLEEP_FIELDS}
+
+    def scalars(self) -> dict:
+        return {"sleep_since_check": self.since_check, "sleep_elapsed": self.elapsed,
+                "sleeps": self.sleeps, "wakes": self.wakes}
+
+    def restore(self, arrays, scalars, order) -> None:
+        """The state from a checkpoint (one written without sleeping leaves every grain awake)."""
+        self._fit(len(order))
+        if "sleep_asleep" in arrays:
+            for name in SLEEP_FIELDS:
+                setattr(self, name, np.ascontiguousarray(arrays[f"sleep_{name}"])[order])
+        self.since_check = int(scalars.get("sleep_since_check", 0))
+        self.elapsed = float(scalars.get("sleep_elapsed", 0.0))
+        self.sleeps = int(scalars.get("sleeps", 0))
+        self.wakes = int(scalars.get("wakes", 0))
