@@ -236,7 +236,10 @@ class NeverSleep:
     def after_drift(self, system, dt: float) -> None:
         pass
 
-    def idle(self, system, elapsed: float) -> None:
+    def idle_steps(self, substeps: int) -> int:
+        return substeps
+
+    def idle(self, system, substeps: int, elapsed: float) -> None:
         pass
 
     def after_build(self, system) -> None:
@@ -336,9 +339,17 @@ class AtRest:
         if self.since_check >= self.check_every:
             self.check(system, self.elapsed)
 
-    def idle(self, system, elapsed: float) -> None:
-        """No grain moved for `elapsed` (all asleep or fixed): the check, for the water's force."""
-        self.check(system, self.elapsed + elapsed)
+    def idle_steps(self, substeps: int) -> int:
+        """Sub-steps to the next check (of `substeps`)."""
+        return max(1, min(substeps, self.check_every - self.since_check))
+
+    def idle(self, system, substeps: int, elapsed: float) -> None:
+        """No grain moved for `substeps` sub-steps (all asleep or fixed): counted as drifts; the
+        check when it is due, for the water's force."""
+        self.since_check += substeps
+        self.elapsed += elapsed
+        if self.since_check >= self.check_every:
+            self.check(system, self.elapsed)
 
     def check(self, system, elapsed: float) -> None:
         """The rest times, the loads, and who sleeps or wakes (module docstring)."""

@@ -275,16 +275,20 @@ class GrainSystem:
     def run(self, substeps: int) -> None:
         """`substeps` steps of dt, by the stepper (substeps.py); velocities are whole-step
         again when run() returns."""
-        if substeps <= 0:
-            return
-        if self.motionless():  # nothing can move: the sub-steps would only advance the clock
-            self.time += substeps * self.dt
-            self.substeps += substeps
+        idled = False
+        while substeps > 0 and self.motionless():
+            # nothing can move: a sub-step only advances the clock, up to the next sleep check
+            # (the water may wake a sleeping bed there)
+            piece = self.sleep.idle_steps(substeps)
+            self.time += piece * self.dt
+            self.substeps += piece
             self.walls.move(self.time)
-            self.sleep.idle(self, substeps * self.dt)  # the water may wake a sleeping bed
-        else:
-            if not self.forces_current or self.drift == np.inf:
-                self.prepare()
+            self.sleep.idle(self, piece, piece * self.dt)
+            substeps -= piece
+            idled = True
+        if substeps > 0:
+            if idled or not self.forces_current or self.drift == np.inf:
+                self.prepare()  # every grain was at rest: no spring moves in the recomputation
             self.stepper.advance(self, substeps)
         self.sleep.freeze(self)
 
