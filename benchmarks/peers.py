@@ -51,6 +51,15 @@ def spread(values):
     return f"{statistics.median(values):.3f} [{min(values):.3f}, {max(values):.3f}]"
 
 
+def measure(label, unit, command, pattern):
+    """A function that runs `command` once, prints its figure and returns it."""
+    def once():
+        rate = run(command, pattern)
+        print(f"  {label:10s} {rate:.3f} {unit}", flush=True)
+        return rate
+    return once
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rounds", type=int, default=3)
@@ -60,34 +69,22 @@ def main(argv=None):
     args = parser.parse_args(argv)
     sphdem = ["sphdem"]
     if not args.skip_dem:
-        def lammps():
-            rate = run(["bash", str(PEERS / "lammps" / "bed_rate.sh"), args.lammps_dir],
-                       r"lammps: ([0-9.]+) M atom-steps/s")
-            print(f"  lammps  {rate:.3f} M atom-steps/s", flush=True)
-            return rate
-
-        def dem():
-            rate = run(sphdem + ["bench", "dem", "--only", "bed-3d-198k"],
-                       r"bed-3d-198k: ([0-9.]+) M grain-steps/s")
-            print(f"  sphdem  {rate:.3f} M grain-steps/s", flush=True)
-            return rate
-
+        lammps = measure("lammps", "M atom-steps/s",
+                         ["bash", str(PEERS / "lammps" / "bed_rate.sh"), args.lammps_dir],
+                         r"lammps: ([0-9.]+) M atom-steps/s")
+        dem = measure("sphdem", "M grain-steps/s",
+                      sphdem + ["bench", "dem", "--only", "bed-3d-198k"],
+                      r"bed-3d-198k: ([0-9.]+) M grain-steps/s")
         print("grains: LAMMPS and sphdem on the 3D bed of about 200k spheres", flush=True)
         _, _, ratios = interleave(lammps, dem, args.rounds)
         print(f"sphdem / LAMMPS (3D bed): {spread(ratios)}", flush=True)
     if not args.skip_sph:
-        def yardstick():
-            rate = run([sys.executable, str(PEERS / "yardstick" / "yardstick.py"),
-                        str(YARDSTICK_N)], r"Mpairs_per_s=([0-9.]+)")
-            print(f"  yardstick  {rate:.1f} Mpairs/s", flush=True)
-            return rate
-
-        def sph():
-            rate = run(sphdem + ["bench", "sph", "--only", "dam-break-2d-reference-verlet"],
-                       r"dam-break-2d-reference-verlet: ([0-9.]+) M particle-steps/s")
-            print(f"  sphdem     {rate:.3f} M particle-steps/s", flush=True)
-            return rate
-
+        yardstick = measure("yardstick", "Mpairs/s",
+                            [sys.executable, str(PEERS / "yardstick" / "yardstick.py"),
+                             str(YARDSTICK_N)], r"Mpairs_per_s=([0-9.]+)")
+        sph = measure("sphdem", "M particle-steps/s",
+                      sphdem + ["bench", "sph", "--only", "dam-break-2d-reference-verlet"],
+                      r"dam-break-2d-reference-verlet: ([0-9.]+) M particle-steps/s")
         print("fluid: the yardstick and sphdem's DualSPHysics reference case (Verlet)", flush=True)
         _, _, ratios = interleave(yardstick, sph, args.rounds)
         to_dualsphysics = [r / DUALSPHYSICS_PER_YARDSTICK for r in ratios]
