@@ -70,7 +70,7 @@ def test_loops_match_brute_force():
     np.testing.assert_array_equal(busy.astype(bool), (touching & (resting == 0)[None, :]).any(axis=1))
 
 
-@pytest.mark.long  # 36 s; the figures are in docs/validation.md
+@pytest.mark.long  # 65 s (fresh bed cache); the figures are in docs/validation.md
 def test_a_still_bed_falls_asleep_where_it_lay():
     """A/B: the settled bed for 2.5 x dem.sleep_time (0.025 s; the default 0.02 s doubles the
     test's time) with every grain awake and with sleeping. The sleeping run puts every grain to sleep and then skips its sub-steps, and ends
@@ -189,7 +189,7 @@ def column_run(tmp_path, label, extra):
     return case, summary["final"]
 
 
-@pytest.mark.long  # 56 s; the figures are in docs/validation.md
+@pytest.mark.long  # 72 s (fresh bed cache); the figures are in docs/validation.md
 def test_a_column_collapse_ends_as_with_every_grain_awake(tmp_path):
     """A/B: a 24 mm column of 2 mm grains to 0.4 s, awake and with sleeping: the same runout
     within 2% and the same final height within 0.1 d50 (the issue's bars); grains slept."""
