@@ -36,6 +36,7 @@ from .contact import hertz_mindlin, linear_spring_dashpot
 from .contacts import SlabRows
 from .drivers import pair_separation
 from .hertz import hertz_normal_force
+from .laws import spring_dashpot_force
 
 #: the thresholds of "at-rest", passed to the loops by value
 SleepParams = namedtuple("SleepParams", [
@@ -52,8 +53,9 @@ SLEEP_FIELDS = ("asleep", "rest_time", "load_reference", "external_reference",
 
 @njit(cache=True, inline="always")
 def linear_elastic_load(overlap, radius_eff, prm):
-    """The elastic normal force of the linear spring (Eq. 22 without its dashpot): K^n delta."""
-    return prm.normal_stiffness * overlap
+    """The elastic normal force of the linear spring: Eq. 22 (laws.spring_dashpot_force) without
+    its dashpot, K^n delta."""
+    return spring_dashpot_force(prm.normal_stiffness, 0.0, overlap, 0.0)
 
 
 @njit(cache=True, inline="always")
