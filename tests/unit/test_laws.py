@@ -59,3 +59,29 @@ def test_a_wall_pushes_the_averaged_water_and_never_pulls_it():
         assert p_i + wall_pair_pressure(p_i, p_w) == p_i + p_w
     for p_i, p_w in [(-252.0, 0.0), (-300.0, 100.0)]:
         assert p_i + wall_pair_pressure(p_i, p_w) == 0.0
+
+
+def _jump_exact(rest_density, stiffness_b, exponent, g_dot_r):
+    """rho0 [(1 + rho0 g.r/B)^(1/lambda) - 1] in 40-digit decimal arithmetic (the oracle)."""
+    from decimal import Decimal, getcontext
+    getcontext().prec = 40
+    base = 1 + Decimal(rest_density) * Decimal(g_dot_r) / Decimal(stiffness_b)
+    return float(Decimal(rest_density) * (base ** (1 / Decimal(exponent)) - 1))
+
+
+@pytest.mark.parametrize("exponent", [7.0, 1.0, 3.0])
+def test_hydrostatic_jump_against_a_40_digit_oracle(exponent):
+    """Fourtakas' rho^H_ji by its binomial series (|x| < 0.01) and by pow beyond: within 1e-13
+    of the exact value relative to the jump, on either side of the switch and far from it. The
+    pow form it replaces lost up to 6e-7 of the jump to cancellation at |x| = 1e-9."""
+    from sphdem.sph.laws import hydrostatic_density_jump
+    rho0, b = 1000.0, 1000.0 * 20.0**2 / 7.0
+    for x in (1e-9, -3e-7, 2.5e-4, -2.5e-4, 2e-3, -5e-3, 0.0099, -0.0099, 0.0101, -0.02, 0.3):
+        g_dot_r = x * b / rho0
+        exact = _jump_exact(rho0, b, exponent, g_dot_r)
+        error = abs(hydrostatic_density_jump(rho0, b, exponent, g_dot_r) - exact) / abs(exact)
+        assert error < 1e-13, (x, error)
+    g_dot_r = 1e-9 * b / rho0  # the negative control: pow(1 + x, a) - 1 at small x
+    pow_form = rho0 * ((1.0 + rho0 * g_dot_r / b) ** (1.0 / exponent) - 1.0)
+    exact = _jump_exact(rho0, b, exponent, g_dot_r)
+    assert abs(pow_form - exact) / abs(exact) > 1e-8

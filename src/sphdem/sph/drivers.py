@@ -20,6 +20,7 @@ from .params import (DIFFUSION_FOURTAKAS, DIFFUSION_NONE, MORRIS, PAIR_VISCOSITY
                      YIELD_CONSTANT, YIELD_MOHR_COULOMB)
 from .rheology import (bounded_viscosity, mixed_viscosity, mohr_coulomb_yield_stress,
                        papanastasiou_viscosity, shear_rate_from_strain_rate)
+from .specialise import Specialised, with_models, with_open_axes
 
 
 @njit(cache=True, parallel=True)
@@ -265,15 +266,18 @@ def fluid_pair_rates(i, j, rx, ry, rz, r2, f, fluid, prm):
     vdotr = vx * rx + vy * ry + vz * rz
     dr = continuity_term(m_j, vdotr, f)
     fluid_j = kind[j] == FLUID
-    if prm.diffusion_form != DIFFUSION_NONE and fluid_j:
+    if prm.diffusion_form != DIFFUSION_NONE:
+        # evaluated at every pair and kept between fluid particles only: a select, where a
+        # branch on the neighbour's kind costs more than the term
         jump = 0.0
         if prm.diffusion_form == DIFFUSION_FOURTAKAS:
             jump = hydrostatic_density_jump(prm.rest_density, prm.stiffness_b, prm.eos_exponent,
                                             -(prm.gx * rx + prm.gy * ry + prm.gz * rz))
         eps_i = porosity[i]
-        dr += eps_i * density_diffusion_term(prm.delta, h, c0, rho_i / eps_i,
-                                             intrinsic_density(rho_j, porosity[j], kind[j]),
-                                             jump, m_j / rho_j, f)
+        diffusion = eps_i * density_diffusion_term(prm.delta, h, c0, rho_i / eps_i,
+                                                   intrinsic_density(rho_j, porosity[j], kind[j]),
+                                                   jump, m_j / rho_j, f)
+        dr += diffusion if fluid_j else 0.0
     if prm.pressure_form == PRESSURE_DENSITY_PRODUCT:
         p_j = fluid.pressure[j]
         if not fluid_j:
@@ -295,46 +299,56 @@ def fluid_pair_rates(i, j, rx, ry, rz, r2, f, fluid, prm):
     return dr, px, py, pz, ax + lx, ay + ly, az + lz
 
 
-@njit(cache=True, parallel=True)
-def fluid_rates(fluid, pairs, box, prm):
+@Specialised
+def fluid_rates(models, periodic):
     """d rho/dt (Eq. 4 plus density diffusion) and dv/dt (Eq. 5: pressure, artificial viscosity,
     laminar viscosity in the Morris or the stress-tensor form, gravity) of every fluid particle;
     pressure_acc keeps the pressure term alone times eps_i, -grad P / rho with the water's
     intrinsic density (the coupling's buoyancy). Writes the fluid's acc, drho and pressure_acc.
-    The loop: each pair's terms are fluid_pair_rates."""
-    pos, kind = fluid.pos, fluid.kind
-    acc, drho, pressure_acc = fluid.acc, fluid.drho, fluid.pressure_acc
-    table, counts = pairs.table, pairs.counts
-    for i in prange(pos.shape[0]):
-        if kind[i] != FLUID:
-            continue
-        ax = prm.gx
-        ay = prm.gy
-        az = prm.gz
-        px = py = pz = 0.0
-        dr = 0.0
-        for k in range(counts[i]):
-            j = table[i, k]
-            rx, ry, rz, r2, f = pair_gradient(pos, i, pos, j, box, prm)
-            if f == 0.0:
+    The loop: each pair's terms are fluid_pair_rates; it is compiled for each set of model
+    choices and periodic axes (sph/specialise.py) and called as fluid_rates(fluid, pairs, box,
+    prm)."""
+
+    @njit(cache=True, parallel=True)
+    def fluid_rates_of(fluid, pairs, box, prm):
+        pos, kind = fluid.pos, fluid.kind
+        acc, drho, pressure_acc = fluid.acc, fluid.drho, fluid.pressure_acc
+        table, counts = pairs.table, pairs.counts
+        for i in prange(pos.shape[0]):
+            if kind[i] != FLUID:
                 continue
-            d_rho, d_px, d_py, d_pz, d_ax, d_ay, d_az = fluid_pair_rates(i, j, rx, ry, rz, r2,
-                                                                         f, fluid, prm)
-            dr += d_rho
-            px += d_px
-            py += d_py
-            pz += d_pz
-            ax += d_ax
-            ay += d_ay
-            az += d_az
-        acc[i, 0] = ax
-        acc[i, 1] = ay
-        acc[i, 2] = az
-        eps_i = fluid.porosity[i]
-        pressure_acc[i, 0] = eps_i * px
-        pressure_acc[i, 1] = eps_i * py
-        pressure_acc[i, 2] = eps_i * pz
-        drho[i] = dr
+            # inside the parallel body: what is set outside reaches it as a run-time argument
+            chosen = with_models(prm, models)
+            lengths = with_open_axes(box, periodic)
+            ax = chosen.gx
+            ay = chosen.gy
+            az = chosen.gz
+            px = py = pz = 0.0
+            dr = 0.0
+            for k in range(counts[i]):
+                j = table[i, k]
+                rx, ry, rz, r2, f = pair_gradient(pos, i, pos, j, lengths, chosen)
+                if f == 0.0:
+                    continue
+                d_rho, d_px, d_py, d_pz, d_ax, d_ay, d_az = fluid_pair_rates(
+                    i, j, rx, ry, rz, r2, f, fluid, chosen)
+                dr += d_rho
+                px += d_px
+                py += d_py
+                pz += d_pz
+                ax += d_ax
+                ay += d_ay
+                az += d_az
+            acc[i, 0] = ax
+            acc[i, 1] = ay
+            acc[i, 2] = az
+            eps_i = fluid.porosity[i]
+            pressure_acc[i, 0] = eps_i * px
+            pressure_acc[i, 1] = eps_i * py
+            pressure_acc[i, 2] = eps_i * pz
+            drho[i] = dr
+
+    return fluid_rates_of
 
 
 @njit(cache=True)

@@ -25,14 +25,39 @@ def density_diffusion_term(delta, h, sound_speed, rho_i, rho_j, hydrostatic_jump
         * grad_factor
 
 
+#: |x| below which (1 + x)^a - 1 is summed as its binomial series to the x^6 term (for
+#: 0 < a <= 1): the terms left out, below |binom(a, 7)| |x|^7 / (1 - |x|), are then under 1e-13
+#: of the result, where pow(1 + x, a) - 1 loses up to 6e-7 of it to cancellation at |x| = 1e-9
+#: (tests/unit/test_laws.py); and the series is cheaper than a pow (docs/performance.md)
+HYDROSTATIC_SERIES_LIMIT = 0.01
+
+
+@njit(cache=True, inline="always")
+def power_minus_one(x, a):
+    """(1 + x)^a - 1 for x > -1: the binomial series sum_{n=1..6} binom(a, n) x^n where
+    |x| < HYDROSTATIC_SERIES_LIMIT and 0 < a <= 1 (no cancellation against the 1), else
+    pow(1 + x, a) - 1. The coefficients depend on a alone, so a loop over pairs computes them
+    once."""
+    if a > 1.0 or abs(x) >= HYDROSTATIC_SERIES_LIMIT:
+        return (1.0 + x) ** a - 1.0
+    c1 = a
+    c2 = c1 * (a - 1.0) / 2.0
+    c3 = c2 * (a - 2.0) / 3.0
+    c4 = c3 * (a - 3.0) / 4.0
+    c5 = c4 * (a - 4.0) / 5.0
+    c6 = c5 * (a - 5.0) / 6.0
+    return x * (c1 + x * (c2 + x * (c3 + x * (c4 + x * (c5 + x * c6)))))
+
+
 @njit(cache=True, inline="always")
 def hydrostatic_density_jump(rest_density, stiffness_b, exponent, g_dot_rji):
     """rho^H_j - rho^H_i = rho0 [(1 + rho0 g.(x_j - x_i)/B)^(1/lambda) - 1] (Fourtakas 2019),
-    from the Tait law (Eq. 18) inverted for the hydrostatic pressure difference."""
-    base = 1.0 + rest_density * g_dot_rji / stiffness_b
-    if base < 1e-6:
-        base = 1e-6
-    return rest_density * (base ** (1.0 / exponent) - 1.0)
+    from the Tait law (Eq. 18) inverted for the hydrostatic pressure difference; the base is
+    floored at 1e-6 (a pair more than B/(rho0 g) apart vertically, never within 2h)."""
+    x = rest_density * g_dot_rji / stiffness_b
+    if x < 1e-6 - 1.0:
+        x = 1e-6 - 1.0
+    return rest_density * power_minus_one(x, 1.0 / exponent)
 
 
 @njit(cache=True, inline="always")

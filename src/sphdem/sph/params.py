@@ -43,13 +43,22 @@ YIELD_CONSTANT = 1
 YIELD_MOHR_COULOMB = 2
 YIELD_MODELS = {"none": YIELD_NONE, "constant": YIELD_CONSTANT, "mohr-coulomb": YIELD_MOHR_COULOMB}
 
+#: the fields of SphParams that pick a model, each a seam: a pair loop compiled for one set of
+#: them (sph/specialise.py) takes them as constants, so that the other models' branches fall
+#: away. They are SphParams' last fields.
+MODEL_FIELDS = ("kernel_id", "diffusion_form", "viscous_operator", "pressure_form",
+                "wall_body_force", "pair_viscosity")
+
 SphParams = namedtuple("SphParams", [
-    "kernel_id", "h", "alpha_d",
+    "h", "alpha_d",
     "rest_density", "stiffness_b", "eos_exponent", "sound_speed", "background_pressure",
-    "diffusion_form", "delta", "artificial_alpha", "viscous_operator",
+    "delta", "artificial_alpha",
     "gx", "gy", "gz",
-    "pressure_form", "wall_body_force", "pair_viscosity",
+    *MODEL_FIELDS,
 ], defaults=[PRESSURE_DENSITY_SQUARED, WALL_BODY_GRAVITY, PAIR_VISCOSITY_ARITHMETIC])
+
+#: the number of SphParams' fields before its model choices
+NUMBER_FIELDS = len(SphParams._fields) - len(MODEL_FIELDS)
 
 RheologyParams = namedtuple("RheologyParams", [
     "plastic_viscosity", "yield_model", "yield_stress", "regularisation",
