@@ -86,9 +86,11 @@ def main(argv=None):
                       sphdem + ["bench", "sph", "--only", "dam-break-2d-reference-verlet"],
                       r"dam-break-2d-reference-verlet: ([0-9.]+) M particle-steps/s")
         print("fluid: the yardstick and sphdem's DualSPHysics reference case (Verlet)", flush=True)
-        _, _, ratios = interleave(yardstick, sph, args.rounds)
+        _, sph_runs, ratios = interleave(yardstick, sph, args.rounds)
         to_dualsphysics = [r / DUALSPHYSICS_PER_YARDSTICK for r in ratios]
         print(f"sphdem / DualSPHysics (2D dam break, via the yardstick): {spread(to_dualsphysics)}",
+              flush=True)
+        print(f"sphdem's runs: largest / smallest - 1 = {max(sph_runs) / min(sph_runs) - 1:.1%}",
               flush=True)
 
 

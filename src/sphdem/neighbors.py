@@ -14,6 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
+from .compiled import PerChoice
+
 
 @dataclass
 class CellGrid:
@@ -153,6 +155,19 @@ def minimum_image(d, length):
     return d
 
 
+def periodic_axes(box_length) -> tuple:
+    """(x, y, z) periodic or not, from the box lengths (0: open): a compiled loop's key."""
+    return tuple(bool(length > 0.0) for length in box_length)
+
+
+@njit(cache=True, inline="always")
+def with_open_axes(box_length, periodic):
+    """The box lengths as a tuple, a constant 0 along the axes that the constant `periodic`
+    leaves open, so that minimum_image's test falls away there (compiled.PerChoice)."""
+    return (box_length[0] if periodic[0] else 0.0, box_length[1] if periodic[1] else 0.0,
+            box_length[2] if periodic[2] else 0.0)
+
+
 @njit(cache=True, inline="always")
 def separation(pos_a, i, pos_b, j, box_length):
     """pos_a[i] - pos_b[j], with the minimum image along the periodic axes."""
@@ -161,46 +176,56 @@ def separation(pos_a, i, pos_b, j, box_length):
             minimum_image(pos_a[i, 2] - pos_b[j, 2], box_length[2]))
 
 
-@njit(cache=True, parallel=True)
-def fill_neighbor_table(query_pos, target_pos, order, cell_start, origin, cell_size, shape,
-                        box_length, cutoff, exclude_self, table, counts):
-    """For each query point, the target indices closer than `cutoff` (strictly), via the cell list.
+def _fill_choices(query_pos, target_pos, order, cell_start, origin, cell_size, shape,
+                  box_length, *rest):
+    return (periodic_axes(box_length),)
 
-    Writes at most table.shape[1] entries per query and the true count into `counts`;
-    returns the largest count so that the caller can detect an overflow.
-    """
-    n_query = query_pos.shape[0]
-    capacity = table.shape[1]
-    cutoff2 = cutoff * cutoff
-    largest = 0
-    for i in prange(n_query):
-        xi = query_pos[i, 0]
-        yi = query_pos[i, 1]
-        zi = query_pos[i, 2]
-        cx = cell_coordinate(xi, origin[0], cell_size, shape[0], box_length[0])
-        cy = cell_coordinate(yi, origin[1], cell_size, shape[1], box_length[1])
-        cz = cell_coordinate(zi, origin[2], cell_size, shape[2], box_length[2])
-        found = 0
-        for offset in range(ADJACENT_CELLS):
-            cell = adjacent_cell(cx, cy, cz, offset, shape, box_length)
-            if cell < 0:
-                continue
-            for s in range(cell_start[cell], cell_start[cell + 1]):
-                j = order[s]
-                if exclude_self and j == i:
+
+def _fill_neighbor_table(periodic):
+    @njit(cache=True, parallel=True)
+    def fill(query_pos, target_pos, order, cell_start, origin, cell_size, shape, box_length,
+             cutoff, exclude_self, table, counts):
+        n_query = query_pos.shape[0]
+        capacity = table.shape[1]
+        cutoff2 = cutoff * cutoff
+        largest = 0
+        for i in prange(n_query):
+            lengths = with_open_axes(box_length, periodic)
+            xi = query_pos[i, 0]
+            yi = query_pos[i, 1]
+            zi = query_pos[i, 2]
+            cx = cell_coordinate(xi, origin[0], cell_size, shape[0], lengths[0])
+            cy = cell_coordinate(yi, origin[1], cell_size, shape[1], lengths[1])
+            cz = cell_coordinate(zi, origin[2], cell_size, shape[2], lengths[2])
+            found = 0
+            for offset in range(ADJACENT_CELLS):
+                cell = adjacent_cell(cx, cy, cz, offset, shape, lengths)
+                if cell < 0:
                     continue
-                rx = minimum_image(xi - target_pos[j, 0], box_length[0])
-                ry = minimum_image(yi - target_pos[j, 1], box_length[1])
-                rz = minimum_image(zi - target_pos[j, 2], box_length[2])
-                if rx * rx + ry * ry + rz * rz < cutoff2:
-                    if found < capacity:
-                        table[i, found] = j
-                    found += 1
-        counts[i] = found
-    for i in range(n_query):
-        if counts[i] > largest:
-            largest = counts[i]
-    return largest
+                for s in range(cell_start[cell], cell_start[cell + 1]):
+                    j = order[s]
+                    if exclude_self and j == i:
+                        continue
+                    rx, ry, rz = separation(query_pos, i, target_pos, j, lengths)
+                    if rx * rx + ry * ry + rz * rz < cutoff2:
+                        if found < capacity:
+                            table[i, found] = j
+                        found += 1
+            counts[i] = found
+        for i in range(n_query):
+            if counts[i] > largest:
+                largest = counts[i]
+        return largest
+
+    return fill
+
+
+#: For each query point, the target indices closer than `cutoff` (strictly), via the cell list:
+#: fill_neighbor_table(query_pos, target_pos, order, cell_start, origin, cell_size, shape,
+#: box_length, cutoff, exclude_self, table, counts). Writes at most table.shape[1] entries per
+#: query and the true count into `counts`; returns the largest count so that the caller can
+#: detect an overflow. Compiled once per set of periodic axes (compiled.PerChoice).
+fill_neighbor_table = PerChoice(_fill_neighbor_table, _fill_choices)
 
 
 #: a neighbour table as one argument of the loops: row i lists counts[i] partners in table[i]

@@ -145,8 +145,12 @@ class SphParticles:
                 setattr(self, f.name, np.ascontiguousarray(value[index]))
 
     def reorder(self, order: np.ndarray) -> None:
-        """Permute every array (persistent and work) by `order`."""
-        self._apply(order)
+        """Permute every array (persistent and work) by `order` (np.take: 3.5x faster than
+        fancy indexing on the 2D dam break's 23 arrays, docs/performance.md)."""
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, np.ndarray):
+                setattr(self, f.name, np.take(value, order, axis=0))
 
     def remove(self, keep: np.ndarray) -> None:
         """Keep only the particles where the boolean mask `keep` is true."""
@@ -237,7 +241,7 @@ class Grains:
         for f in fields(self):
             value = getattr(self, f.name)
             if isinstance(value, np.ndarray):
-                setattr(self, f.name, np.ascontiguousarray(value[order]))
+                setattr(self, f.name, np.take(value, order, axis=0))
 
     def persistent_arrays(self) -> dict:
         return {name: getattr(self, name) for name in self.PERSISTENT}

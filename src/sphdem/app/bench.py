@@ -38,9 +38,11 @@ def _block_3d(dx):
             "sph.artificial_viscosity=0.02", "sph.viscous_operator=\"none\""]
 
 
-#: (label, case, overrides, steps timed); the 2D dam breaks span 25k to 400k fluid particles
+#: (label, case, overrides, steps timed); the 2D dam breaks span 25k to 400k fluid particles.
+#: The reference case's 1,200 steps take 14-17 s on the 2-core machine of docs/performance.md:
+#: long enough for two runs in one window to agree within a few per cent
 CASES = [
-    ("dam-break-2d-reference-verlet", "dam-break", REFERENCE + ["time.scheme=\"verlet\""], 800),
+    ("dam-break-2d-reference-verlet", "dam-break", REFERENCE + ["time.scheme=\"verlet\""], 1200),
     ("dam-break-2d-reference-symplectic", "dam-break", REFERENCE, 150),
     ("dam-break-2d-25k", "dam-break", _dam_break_2d(0.00894), 150),
     ("dam-break-2d-100k", "dam-break", _dam_break_2d(0.00447), 40),

@@ -5,7 +5,7 @@ laws of laws.py, kernels.py, eos.py and rheology.py. No physical constant is wri
 import numpy as np
 from numba import njit, prange
 
-from ..neighbors import minimum_image
+from ..neighbors import minimum_image, with_open_axes
 from ..state import FLUID
 from .eos import tait_density, tait_pressure
 from .kernels import kernel_value
@@ -20,7 +20,7 @@ from .params import (DIFFUSION_FOURTAKAS, DIFFUSION_NONE, MORRIS, PAIR_VISCOSITY
                      YIELD_CONSTANT, YIELD_MOHR_COULOMB)
 from .rheology import (bounded_viscosity, mixed_viscosity, mohr_coulomb_yield_stress,
                        papanastasiou_viscosity, shear_rate_from_strain_rate)
-from .specialise import Specialised, with_models, with_open_axes
+from .specialise import Specialised, with_models
 
 
 @njit(cache=True, parallel=True)
