@@ -2,7 +2,7 @@
 
 A loop that reads its model choices (sph/params.MODEL_FIELDS) from the record at run time tests
 each of them at every pair, and its open axes test the minimum image at every pair too: on the
-2D dam break of `sphdem bench sph` these tests took a quarter of the fluid's rates
+2D dam break of `sphdem bench sph` these tests took a fifth of the fluid's rates
 (docs/performance.md, session 18). `Specialised(make)` is such a loop written as
 `make(models, periodic)`, called as `loop(fluid, pairs, box, prm, ...)`: compiled for the
 model fields of each call's `prm` and the periodic axes of its `box` (compiled.PerChoice), it
