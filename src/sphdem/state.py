@@ -32,6 +32,16 @@ GrainArrays = namedtuple("GrainArrays", [
     "external_force", "elastic_energy"])
 
 
+def take_rows(record, index: np.ndarray) -> None:
+    """Replace every array of the dataclass `record` by its rows `index` (integers), C-ordered:
+    np.take, 3.5x faster than fancy indexing on the 2D dam break's 23 arrays
+    (docs/performance.md, session 18)."""
+    for f in fields(record):
+        value = getattr(record, f.name)
+        if isinstance(value, np.ndarray):
+            setattr(record, f.name, np.take(value, index, axis=0))
+
+
 # ---- a grain's volume, mass and inertia (the state holds them per grain) ----------------
 @njit(cache=True, inline="always")
 def sphere_volume(radius):
@@ -138,23 +148,13 @@ class SphParticles:
     def __len__(self):
         return len(self.pos)
 
-    def _apply(self, index):
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, np.ndarray):
-                setattr(self, f.name, np.ascontiguousarray(value[index]))
-
     def reorder(self, order: np.ndarray) -> None:
-        """Permute every array (persistent and work) by `order` (np.take: 3.5x faster than
-        fancy indexing on the 2D dam break's 23 arrays, docs/performance.md)."""
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, np.ndarray):
-                setattr(self, f.name, np.take(value, order, axis=0))
+        """Permute every array (persistent and work) by `order`."""
+        take_rows(self, order)
 
     def remove(self, keep: np.ndarray) -> None:
         """Keep only the particles where the boolean mask `keep` is true."""
-        self._apply(keep)
+        take_rows(self, np.flatnonzero(keep))
 
     def append(self, other: "SphParticles") -> None:
         """Add the particles of `other` at the end, with new identities after the largest one."""
@@ -238,10 +238,7 @@ class Grains:
         return sphere_volume(self.radius)
 
     def reorder(self, order: np.ndarray) -> None:
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, np.ndarray):
-                setattr(self, f.name, np.take(value, order, axis=0))
+        take_rows(self, order)
 
     def persistent_arrays(self) -> dict:
         return {name: getattr(self, name) for name in self.PERSISTENT}

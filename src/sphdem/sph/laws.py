@@ -36,8 +36,8 @@ HYDROSTATIC_SERIES_LIMIT = 0.01
 def power_minus_one(x, a):
     """(1 + x)^a - 1 for x > -1: the binomial series sum_{n=1..6} binom(a, n) x^n where
     |x| < HYDROSTATIC_SERIES_LIMIT and 0 < a <= 1 (no cancellation against the 1), else
-    pow(1 + x, a) - 1. The coefficients depend on a alone, so a loop over pairs computes them
-    once."""
+    pow(1 + x, a) - 1. The coefficients depend on a alone, so that the compiler may hoist them
+    out of a loop over pairs."""
     if a > 1.0 or abs(x) >= HYDROSTATIC_SERIES_LIMIT:
         return (1.0 + x) ** a - 1.0
     c1 = a
