@@ -51,11 +51,12 @@ def fluid_arrays(pos, vel=None, rho=None, mass=None, pressure=None, viscosity=No
         porosity=np.ones(n), coupling_acc=zeros3.copy(), spin=zeros3.copy())
 
 
-def coupling_record(dim, bed_shelter=0, suspension_viscosity=0.0):
+def coupling_record(dim, bed_shelter=0, suspension_viscosity=0.0, viscous_term=0):
     from sphdem.coupling.laws import BUOYANCY_AUTO, POROSITY_KERNEL
     from sphdem.coupling.params import CouplingParams
 
-    return CouplingParams(dim=dim, buoyancy=1, buoyancy_mode=BUOYANCY_AUTO, viscous_term=0,
+    return CouplingParams(dim=dim, buoyancy=1, buoyancy_mode=BUOYANCY_AUTO,
+                          viscous_term=viscous_term,
                           porosity_floor=0.2, rest_density=RHO, displaced_weight=1,
                           fluid_side_scale=1.0, bed_shelter=bed_shelter,
                           porosity_form=POROSITY_KERNEL, drag_viscosity=0.0,
@@ -280,9 +281,13 @@ def test_velocity_laplacian_of_a_quadratic_field_at_a_grain():
     gf, *_ = _table(grain, pts, 2 * h, dim)
     out = grain_fields(1)
     grain_fluid_fields(np.arange(1), grain, water, lap, gf.pairs(), np.zeros(3), prm,
-                       coupling_record(dim), out, scratch())
+                       coupling_record(dim, viscous_term=1), out, scratch())
     assert out.laplacian_u[0, 0] == pytest.approx(2.0, rel=0.02)
     assert abs(out.laplacian_u[0, 2]) < 1e-9
+    # without Eq. 34 the loop is compiled without the Laplacian's sums: the field stays zero
+    grain_fluid_fields(np.arange(1), grain, water, lap, gf.pairs(), np.zeros(3), prm,
+                       coupling_record(dim), out, scratch())
+    assert np.all(out.laplacian_u == 0.0)
 
 
 def test_the_buoyancy_gradient_share_blends_by_how_full_of_water_the_support_is():

@@ -10,9 +10,13 @@ import math
 import numpy as np
 from numba import get_thread_id, njit, prange
 
-from ..neighbors import ADJACENT_CELLS, cell_coordinate, adjacent_cell, separation
+from ..compiled import PerChoice
+from ..neighbors import (ADJACENT_CELLS, adjacent_cell, cell_coordinate, periodic_axes,
+                         separation, with_open_axes)
 from ..sph.kernels import SUPPORT, kernel_cell_integral, kernel_value
 from ..sph.pairs import pair_gradient, pair_weight
+from ..sph.params import NUMBER_FIELDS
+from ..sph.specialise import with_models
 from ..sph.laws import laminar_viscosity_morris
 from ..sph.rheology import mixed_viscosity
 from ..state import BED_WALL, FLUID
@@ -71,9 +75,14 @@ def _solve_in_place(a, b, n):
     return True
 
 
-@njit(cache=True, parallel=True)
-def grain_fluid_fields(active, gpos, fluid, flaplacian, pairs, box, prm, cprm, fields,
-                       scratch):
+def fields_choices(active, gpos, fluid, flaplacian, pairs, box, prm, cprm, fields, scratch):
+    """The key of grain_fluid_fields: the fluid's model fields and periodic axes, the
+    dimension, and the coupling's switches that decide which sums the loop takes."""
+    return (tuple(prm[NUMBER_FIELDS:]), periodic_axes(box), cprm.dim == 3,
+            bool(cprm.viscous_term), bool(cprm.bed_shelter), cprm.suspension_viscosity > 0.0)
+
+
+def _grain_fluid_fields(models, periodic, three_d, viscous, bed_at_rest, suspension):
     """At each grain k = active[n], into row n of the fields, from the fluid particles i within
     2h (weights W_ki V_i, V_i = m_i/rho_i; row n of table/counts lists them, with boundary ones):
     sum_i W_ki V_i, the averaged velocity u_bar (Eq. 30), density and mixed viscosity (the
@@ -81,9 +90,9 @@ def grain_fluid_fields(active, gpos, fluid, flaplacian, pairs, box, prm, cprm, f
     particle's alpha_s: the suspension without the Bingham yield part), the
     pressure gradient of a weighted linear least-squares fit P ~ P_k + G.(x_i - x_k) (exact for a
     linear field, also where the support is cut by the bed or a free surface), and the Shepard
-    average of the fluid's eps (eps_bar, the averaged model's porosity at the grain) and of the
-    fluid's velocity Laplacian `flaplacian` (Eq. 34) and of its pressure
-    acceleration `fpressure_acc` (-grad P / rho by the fluid's own operator). With
+    average of the fluid's eps (eps_bar, the averaged model's porosity at the grain), of the
+    fluid's velocity Laplacian `flaplacian` (Eq. 34; zero with cprm.viscous_term off, which is
+    the term's only use) and of its pressure acceleration `fpressure_acc` (-grad P / rho by the fluid's own operator). With
     `bed_at_rest`, the bed's boundary particles (BED_WALL) count in u_bar as fluid at rest:
     u_bar = sum_fluid u_i W V_i / (sum_fluid W V_i + sum_bed W V_j), the velocity of the water
     and of the bed the water sees as solid (docs/model.md, sheltering). The fit carries
@@ -91,141 +100,159 @@ def grain_fluid_fields(active, gpos, fluid, flaplacian, pairs, box, prm, cprm, f
     fluid particles at the edge of its support gets the hydrostatic gradient, not an
     extrapolation of their pressure noise. scratch: (threads, 5, 4), one fit system per thread
     (allocating one per grain costs more than the fit). fields: GrainFluidFields, written;
-    pairs: the grain->fluid table; `bed_at_rest` is cprm.bed_shelter."""
-    fpos, fvel, frho, fmass, fkind = fluid.pos, fluid.vel, fluid.rho, fluid.mass, fluid.kind
-    fpressure, fviscosity, fpressure_acc = fluid.pressure, fluid.viscosity, fluid.pressure_acc
-    fporosity, fsediment = fluid.porosity, fluid.sediment_fraction
-    table, counts = pairs.table, pairs.counts
-    fluid_sum, u_bar, rho_bar, mu_bar = (fields.fluid_sum, fields.u_bar, fields.rho_bar,
-                                         fields.mu_bar)
-    grad_p, laplacian_u, pressure_acc_bar = fields.grad_p, fields.laplacian_u, fields.pressure_acc
-    fluid_neighbours = fields.fluid_neighbours
-    eps_bar = fields.eps_bar
-    bed_at_rest = cprm.bed_shelter
-    h = prm.h
-    axes = np.array([0, 2, 1])  # 2D fits x and z only
-    n_fit = cprm.dim + 1
-    for n in prange(active.shape[0]):
-        k = active[n]
-        # the fit's normal equations in scalars (registers, not the scratch rows); their
-        # (1, 1) entry and right-hand side's first entry are s_w and s_p
-        a_x = a_z = a_y = a_xx = a_xz = a_xy = a_zz = a_zy = a_yy = 0.0
-        b_x = b_z = b_y = 0.0
-        s_w = 0.0
-        svx = svy = svz = 0.0
-        slx = sly = slz = 0.0
-        sax = say = saz = 0.0
-        s_rho = 0.0
-        s_mu = 0.0
-        s_eps = 0.0
-        s_p = 0.0
-        found = 0
-        s_bed = 0.0
-        for m in range(counts[n]):
-            i = table[n, m]
-            if fkind[i] != FLUID:
-                if bed_at_rest and fkind[i] == BED_WALL:
-                    s_bed += pair_weight(fpos, i, gpos, k, box, prm)[3] * (fmass[i] / frho[i])
+    pairs: the grain->fluid table; `bed_at_rest` is cprm.bed_shelter. Compiled per
+    fields_choices (compiled.PerChoice): in 2D the y sums, without Eq. 34 the Laplacian's, fall
+    away."""
+
+    @njit(cache=True, parallel=True)
+    def grain_fluid_fields_of(active, gpos, fluid, flaplacian, pairs, box, prm, cprm, fields,
+                              scratch):
+        fpos, fvel, frho, fmass, fkind = fluid.pos, fluid.vel, fluid.rho, fluid.mass, fluid.kind
+        fpressure, fviscosity, fpressure_acc = fluid.pressure, fluid.viscosity, fluid.pressure_acc
+        fporosity, fsediment = fluid.porosity, fluid.sediment_fraction
+        table, counts = pairs.table, pairs.counts
+        fluid_sum, u_bar, rho_bar, mu_bar = (fields.fluid_sum, fields.u_bar, fields.rho_bar,
+                                             fields.mu_bar)
+        grad_p, laplacian_u = fields.grad_p, fields.laplacian_u
+        pressure_acc_bar = fields.pressure_acc
+        fluid_neighbours = fields.fluid_neighbours
+        eps_bar = fields.eps_bar
+        for n in prange(active.shape[0]):
+            # inside the parallel body: what is set outside reaches it as a run-time argument
+            chosen = with_models(prm, models)
+            lengths = with_open_axes(box, periodic)
+            h = chosen.h
+            n_fit = 4 if three_d else 3
+            k = active[n]
+            # the fit's normal equations in scalars (registers, not the scratch rows); their
+            # (1, 1) entry and right-hand side's first entry are s_w and s_p
+            a_x = a_z = a_y = a_xx = a_xz = a_xy = a_zz = a_zy = a_yy = 0.0
+            b_x = b_z = b_y = 0.0
+            s_w = 0.0
+            svx = svy = svz = 0.0
+            slx = sly = slz = 0.0
+            sax = say = saz = 0.0
+            s_rho = 0.0
+            s_mu = 0.0
+            s_eps = 0.0
+            s_p = 0.0
+            found = 0
+            s_bed = 0.0
+            for m in range(counts[n]):
+                i = table[n, m]
+                if fkind[i] != FLUID:
+                    if bed_at_rest and fkind[i] == BED_WALL:
+                        s_bed += (pair_weight(fpos, i, gpos, k, lengths, chosen)[3]
+                                  * (fmass[i] / frho[i]))
+                    continue
+                d0, d1, d2, wk = pair_weight(fpos, i, gpos, k, lengths, chosen)
+                if wk == 0.0:
+                    continue
+                w = wk * fmass[i] / frho[i]
+                found += 1
+                s_w += w
+                svx += w * fvel[i, 0]
+                svz += w * fvel[i, 2]
+                sax += w * fpressure_acc[i, 0]
+                saz += w * fpressure_acc[i, 2]
+                if viscous:
+                    slx += w * flaplacian[i, 0]
+                    slz += w * flaplacian[i, 2]
+                s_rho += w * frho[i] / fporosity[i]  # the water's intrinsic density
+                s_eps += w * fporosity[i]
+                if suspension:
+                    s_mu += w * mixed_viscosity(cprm.suspension_viscosity, fsediment[i])
+                else:
+                    s_mu += w * fviscosity[i]
+                w_p = w * fpressure[i]
+                s_p += w_p
+                # the fit in units of h keeps the normal matrix well scaled
+                x = d0 / h
+                z = d2 / h
+                a_x += w * x
+                a_z += w * z
+                a_xx += w * x * x
+                a_xz += w * x * z
+                a_zz += w * z * z
+                b_x += w_p * x
+                b_z += w_p * z
+                if three_d:  # in 2D every y is zero
+                    y = d1 / h
+                    svy += w * fvel[i, 1]
+                    say += w * fpressure_acc[i, 1]
+                    if viscous:
+                        sly += w * flaplacian[i, 1]
+                    a_y += w * y
+                    a_xy += w * x * y
+                    a_zy += w * z * y
+                    a_yy += w * y * y
+                    b_y += w_p * y
+            fluid_neighbours[n] = found
+            fluid_sum[n] = s_w
+            for ax in range(3):
+                grad_p[n, ax] = 0.0
+                laplacian_u[n, ax] = 0.0
+                pressure_acc_bar[n, ax] = 0.0
+                u_bar[n, ax] = 0.0
+            rho_bar[n] = 0.0
+            mu_bar[n] = 0.0
+            eps_bar[n] = 1.0
+            if s_w <= 0.0:
                 continue
-            d0, d1, d2, wk = pair_weight(fpos, i, gpos, k, box, prm)
-            if wk == 0.0:
-                continue
-            w = wk * fmass[i] / frho[i]
-            found += 1
-            s_w += w
-            svx += w * fvel[i, 0]
-            svy += w * fvel[i, 1]
-            svz += w * fvel[i, 2]
-            slx += w * flaplacian[i, 0]
-            sly += w * flaplacian[i, 1]
-            slz += w * flaplacian[i, 2]
-            sax += w * fpressure_acc[i, 0]
-            say += w * fpressure_acc[i, 1]
-            saz += w * fpressure_acc[i, 2]
-            s_rho += w * frho[i] / fporosity[i]  # the water's intrinsic density
-            s_eps += w * fporosity[i]
-            if cprm.suspension_viscosity > 0.0:
-                s_mu += w * mixed_viscosity(cprm.suspension_viscosity, fsediment[i])
-            else:
-                s_mu += w * fviscosity[i]
-            w_p = w * fpressure[i]
-            s_p += w_p
-            # the fit in units of h keeps the normal matrix well scaled
-            x = d0 / h
-            z = d2 / h
-            y = d1 / h
-            a_x += w * x
-            a_z += w * z
-            a_y += w * y
-            a_xx += w * x * x
-            a_xz += w * x * z
-            a_xy += w * x * y
-            a_zz += w * z * z
-            a_zy += w * z * y
-            a_yy += w * y * y
-            b_x += w_p * x
-            b_z += w_p * z
-            b_y += w_p * y
-        fluid_neighbours[n] = found
-        fluid_sum[n] = s_w
-        for ax in range(3):
-            grad_p[n, ax] = 0.0
-            laplacian_u[n, ax] = 0.0
-            pressure_acc_bar[n, ax] = 0.0
-            u_bar[n, ax] = 0.0
-        rho_bar[n] = 0.0
-        mu_bar[n] = 0.0
-        eps_bar[n] = 1.0
-        if s_w <= 0.0:
-            continue
-        eps_bar[n] = s_eps / s_w
-        u_bar[n, 0] = svx / (s_w + s_bed)
-        u_bar[n, 1] = svy / (s_w + s_bed)
-        u_bar[n, 2] = svz / (s_w + s_bed)
-        laplacian_u[n, 0] = slx / s_w
-        laplacian_u[n, 1] = sly / s_w
-        laplacian_u[n, 2] = slz / s_w
-        pressure_acc_bar[n, 0] = sax / s_w
-        pressure_acc_bar[n, 1] = say / s_w
-        pressure_acc_bar[n, 2] = saz / s_w
-        rho_bar[n] = s_rho / s_w
-        mu_bar[n] = s_mu / s_w
-        work = scratch[get_thread_id()]
-        a = work[:4]
-        b = work[4]
-        a[0, 0] = s_w
-        a[0, 1] = a[1, 0] = a_x
-        a[0, 2] = a[2, 0] = a_z
-        a[0, 3] = a[3, 0] = a_y
-        a[1, 1] = a_xx
-        a[1, 2] = a[2, 1] = a_xz
-        a[1, 3] = a[3, 1] = a_xy
-        a[2, 2] = a_zz
-        a[2, 3] = a[3, 2] = a_zy
-        a[3, 3] = a_yy
-        b[0] = s_p
-        b[1] = b_x
-        b[2] = b_z
-        b[3] = b_y
-        gravity = (prm.gx, prm.gz, prm.gy)  # in the order of the fit's slots
-        for slot in range(1, n_fit):
-            a[slot, slot] += HYDROSTATIC_PRIOR_WEIGHT
-            b[slot] += HYDROSTATIC_PRIOR_WEIGHT * rho_bar[n] * gravity[slot - 1] * h
-        fitted = found >= n_fit and _solve_in_place(a, b, n_fit)
-        if fitted:
+            eps_bar[n] = s_eps / s_w
+            u_bar[n, 0] = svx / (s_w + s_bed)
+            u_bar[n, 1] = svy / (s_w + s_bed)
+            u_bar[n, 2] = svz / (s_w + s_bed)
+            laplacian_u[n, 0] = slx / s_w
+            laplacian_u[n, 1] = sly / s_w
+            laplacian_u[n, 2] = slz / s_w
+            pressure_acc_bar[n, 0] = sax / s_w
+            pressure_acc_bar[n, 1] = say / s_w
+            pressure_acc_bar[n, 2] = saz / s_w
+            rho_bar[n] = s_rho / s_w
+            mu_bar[n] = s_mu / s_w
+            work = scratch[get_thread_id()]
+            a = work[:4]
+            b = work[4]
+            a[0, 0] = s_w
+            a[0, 1] = a[1, 0] = a_x
+            a[0, 2] = a[2, 0] = a_z
+            a[0, 3] = a[3, 0] = a_y
+            a[1, 1] = a_xx
+            a[1, 2] = a[2, 1] = a_xz
+            a[1, 3] = a[3, 1] = a_xy
+            a[2, 2] = a_zz
+            a[2, 3] = a[3, 2] = a_zy
+            a[3, 3] = a_yy
+            b[0] = s_p
+            b[1] = b_x
+            b[2] = b_z
+            b[3] = b_y
+            gravity = (chosen.gx, chosen.gz, chosen.gy)  # in the order of the fit's slots
+            axes = (0, 2, 1)  # 2D fits x and z only
             for slot in range(1, n_fit):
-                grad_p[n, axes[slot - 1]] = b[slot] / h
-            continue
-        p_k = s_p / s_w  # too few or collinear neighbours: the plain difference form
-        for m in range(counts[n]):
-            i = table[n, m]
-            if fkind[i] != FLUID:
+                a[slot, slot] += HYDROSTATIC_PRIOR_WEIGHT
+                b[slot] += HYDROSTATIC_PRIOR_WEIGHT * rho_bar[n] * gravity[slot - 1] * h
+            fitted = found >= n_fit and _solve_in_place(a, b, n_fit)
+            if fitted:
+                for slot in range(1, n_fit):
+                    grad_p[n, axes[slot - 1]] = b[slot] / h
                 continue
-            r0, r1, r2, _, f = pair_gradient(gpos, k, fpos, i, box, prm)
-            g = fmass[i] / frho[i] * (fpressure[i] - p_k) * f
-            grad_p[n, 0] -= g * r0
-            grad_p[n, 1] -= g * r1
-            grad_p[n, 2] -= g * r2
+            p_k = s_p / s_w  # too few or collinear neighbours: the plain difference form
+            for m in range(counts[n]):
+                i = table[n, m]
+                if fkind[i] != FLUID:
+                    continue
+                r0, r1, r2, _, f = pair_gradient(gpos, k, fpos, i, lengths, chosen)
+                g = fmass[i] / frho[i] * (fpressure[i] - p_k) * f
+                grad_p[n, 0] -= g * r0
+                grad_p[n, 1] -= g * r1
+                grad_p[n, 2] -= g * r2
+
+    return grain_fluid_fields_of
+
+
+grain_fluid_fields = PerChoice(_grain_fluid_fields, fields_choices)
 
 
 @njit(cache=True, parallel=True)
