@@ -94,8 +94,8 @@ def _grain_fluid_fields(models, periodic, three_d, viscous, bed_at_rest, suspens
     fluid's velocity Laplacian `flaplacian` (Eq. 34; zero with cprm.viscous_term off, which is
     the term's only use) and of its pressure acceleration `fpressure_acc` (-grad P / rho by the
     fluid's own operator). With `bed_at_rest`, the bed's boundary particles (BED_WALL) count in
-    u_bar as fluid at rest: u_bar = sum_fluid u_i W V_i / (sum_fluid W V_i + sum_bed W V_j), the velocity of the water
-    and of the bed the water sees as solid (docs/model.md, sheltering). The fit carries
+    u_bar as fluid at rest: u_bar = sum_fluid u_i W V_i / (sum_fluid W V_i + sum_bed W V_j),
+    the velocity of the water and of the bed the water sees as solid (docs/model.md, sheltering). The fit carries
     a weak prior G = rho_bar g (HYDROSTATIC_PRIOR_WEIGHT), so that a grain seen by a handful of
     fluid particles at the edge of its support gets the hydrostatic gradient, not an
     extrapolation of their pressure noise. scratch: (threads, 5, 4), one fit system per thread
