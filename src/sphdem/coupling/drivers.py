@@ -83,21 +83,21 @@ def fields_choices(active, gpos, fluid, flaplacian, pairs, box, prm, cprm, field
 
 
 def _grain_fluid_fields(models, periodic, three_d, viscous, bed_at_rest, suspension):
-    """At each grain k = active[n], into row n of the fields, from the fluid particles i within
-    2h (weights W_ki V_i, V_i = m_i/rho_i; row n of table/counts lists them, with boundary ones):
+    """At each grain k = active[n], into row n of the fields, from the fluid particles i within 2h
+    (weights W_ki V_i, V_i = m_i/rho_i; row n of table/counts lists them, with boundary ones):
     sum_i W_ki V_i, the averaged velocity u_bar (Eq. 30), density and mixed viscosity (the
     fluid's viscosity field, or with cprm.suspension_viscosity = mu0 > 0 Eq. 16 on mu0 at each
-    particle's alpha_s: the suspension without the Bingham yield part), the
-    pressure gradient of a weighted linear least-squares fit P ~ P_k + G.(x_i - x_k) (exact for a
-    linear field, also where the support is cut by the bed or a free surface), and the Shepard
-    average of the fluid's eps (eps_bar, the averaged model's porosity at the grain), of the
-    fluid's velocity Laplacian `flaplacian` (Eq. 34; zero with cprm.viscous_term off, which is
-    the term's only use) and of its pressure acceleration `fpressure_acc` (-grad P / rho by the
-    fluid's own operator). With `bed_at_rest`, the bed's boundary particles (BED_WALL) count in
-    u_bar as fluid at rest: u_bar = sum_fluid u_i W V_i / (sum_fluid W V_i + sum_bed W V_j),
-    the velocity of the water and of the bed the water sees as solid (docs/model.md, sheltering). The fit carries
-    a weak prior G = rho_bar g (HYDROSTATIC_PRIOR_WEIGHT), so that a grain seen by a handful of
-    fluid particles at the edge of its support gets the hydrostatic gradient, not an
+    particle's alpha_s: the suspension without the Bingham yield part), the pressure gradient of
+    a weighted linear least-squares fit P ~ P_k + G.(x_i - x_k) (exact for a linear field, also
+    where the support is cut by the bed or a free surface), and the Shepard average of the
+    fluid's eps (eps_bar, the averaged model's porosity at the grain), of the fluid's velocity
+    Laplacian `flaplacian` (Eq. 34; zero with cprm.viscous_term off, which is the term's only
+    use) and of its pressure acceleration `fpressure_acc` (-grad P / rho by the fluid's own
+    operator). With `bed_at_rest`, the bed's boundary particles (BED_WALL) count in u_bar as
+    fluid at rest: u_bar = sum_fluid u_i W V_i / (sum_fluid W V_i + sum_bed W V_j), the velocity
+    of the water and of the bed the water sees as solid (docs/model.md, sheltering). The fit
+    carries a weak prior G = rho_bar g (HYDROSTATIC_PRIOR_WEIGHT), so that a grain seen by a
+    handful of fluid particles at the edge of its support gets the hydrostatic gradient, not an
     extrapolation of their pressure noise. scratch: (threads, 5, 4), one fit system per thread
     (allocating one per grain costs more than the fit). fields: GrainFluidFields, written;
     pairs: the grain->fluid table; `bed_at_rest` is cprm.bed_shelter. Compiled per
