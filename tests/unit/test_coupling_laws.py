@@ -63,12 +63,12 @@ def coupling_record(dim, bed_shelter=0, suspension_viscosity=0.0, viscous_term=0
                           suspension_viscosity=suspension_viscosity)
 
 
-def grain_fields(n):
+def grain_fields(n, capacity):
     from sphdem.coupling.params import GrainFluidFields
 
     return GrainFluidFields(np.zeros(n), np.zeros((n, 3)), np.zeros(n), np.zeros(n),
                             np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3)),
-                            np.zeros(n, np.int32), np.ones(n))
+                            np.zeros(n, np.int32), np.ones(n), np.zeros((n, capacity)))
 
 
 @pytest.mark.parametrize("reynolds", [0.1, 1.0, 10.0, 100.0, 999.0])
@@ -145,8 +145,12 @@ def test_suspended_fraction_of_a_hand_made_arrangement():
     from sphdem.neighbors import Pairs
 
     water = fluid_arrays(fluid, rho=rho, mass=mass, kind=kind)
-    grain_volume_near_fluid(np.arange(len(grains)), grains, grain_volume, mobilised, water,
-                            gf.pairs(), np.zeros(3), prm, all_v, mob_v)
+    # the pair weights the scatter reads come from the fields pass at the same positions
+    fields = grain_fields(len(grains), gf.capacity)
+    grain_fluid_fields(np.arange(len(grains)), grains, water, np.zeros_like(fluid), gf.pairs(),
+                       np.zeros(3), prm, coupling_record(dim), fields, scratch())
+    grain_volume_near_fluid(np.arange(len(grains)), grain_volume, mobilised, gf.pairs(), fields,
+                            all_v, mob_v)
     suspended_fraction_field(water, Pairs(ff_table, ff_counts), np.zeros(3), prm, all_v, mob_v,
                              alpha)
     # particle 0 reaches fluid 1 (0.012) and 2 (0.015) and grains 0, 1, 3 (0.019 < 0.02,
@@ -211,7 +215,7 @@ def test_pressure_fit_is_exact_for_the_hydrostatic_field_and_close_for_any_linea
         if dim == 2:
             grad[1] = 0.0
         pressure = 500.0 + pts @ grad
-        out = grain_fields(1)
+        out = grain_fields(1, table.capacity)
         grain_fluid_fields(np.arange(1), grain,
                            fluid_arrays(pts, rho=rho, mass=mass, pressure=pressure, kind=kind),
                            np.zeros_like(pts), table.pairs(), np.zeros(3), prm,
@@ -241,7 +245,7 @@ def test_the_drag_viscosity_at_a_grain_is_the_mixture_or_the_suspension_by_hand(
     for mu0, mu_i in ((0.0, viscosity), (MU, suspension)):
         fluid = fluid_arrays(pts, mass=mass, viscosity=viscosity)._replace(
             sediment_fraction=alpha_s)
-        out = grain_fields(1)
+        out = grain_fields(1, table.capacity)
         grain_fluid_fields(np.arange(1), grain, fluid, np.zeros_like(pts), table.pairs(),
                            np.zeros(3), prm, coupling_record(dim, suspension_viscosity=mu0), out,
                            scratch())
@@ -279,7 +283,7 @@ def test_velocity_laplacian_of_a_quadratic_field_at_a_grain():
     fluid_velocity_laplacian(water, Pairs(table, counts), np.zeros(3), prm, lap)
     grain = np.array([[0.2 * dx, 0.0, -0.3 * dx]])
     gf, *_ = _table(grain, pts, 2 * h, dim)
-    out = grain_fields(1)
+    out = grain_fields(1, gf.capacity)
     grain_fluid_fields(np.arange(1), grain, water, lap, gf.pairs(), np.zeros(3), prm,
                        coupling_record(dim, viscous_term=1), out, scratch())
     assert out.laplacian_u[0, 0] == pytest.approx(2.0, rel=0.02)

@@ -26,12 +26,12 @@ the grain->fluid table):
   scratch): u_bar, rho_bar, mu_bar, grad P and the rest at the grains;
 - grain_fluid_forces(active, grains, volume, fields, grain_sum, drag_law, cprm, out): drag,
   buoyancy and the viscous term; returns the shortest drag relaxation time;
-- spread_reaction(active, grain_pos, force, volume, returns, fluid, pairs, fluid_sum, box, prm,
-  cprm, fluid_acc): Newton's third law onto the fluid (fluid_sum: the grains' sum W V);
+- spread_reaction(active, force, volume, returns, fluid, pairs, fields, prm, cprm, fluid_acc):
+  Newton's third law onto the fluid (fields: grain_fluid_fields' sums W V and pair weights W);
 - fluid_porosity(active, grain_pos, fluid_side_volume, fluid, grain_pairs, fluid_pairs, box,
   prm, cprm): eps at every SPH particle (the averaged model);
-- grain_volume_near_fluid(active, grain_pos, fluid_side_volume, mobilised, fluid, pairs, box,
-  prm, all_volume, mobilised_volume) and suspended_fraction_field(fluid, pairs, box, prm,
+- grain_volume_near_fluid(active, fluid_side_volume, mobilised, pairs, fields, all_volume,
+  mobilised_volume) and suspended_fraction_field(fluid, pairs, box, prm,
   grain_volume, mobilised_volume, alpha): alpha_s of Eq. 17.
 
 Grains (dem/system.py):

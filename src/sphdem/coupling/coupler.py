@@ -101,6 +101,7 @@ class Coupling:
         self.pressure_acc = np.zeros((n_active, 3))
         self.fluid_neighbours = np.zeros(n_active, dtype=np.int32)
         self.eps_bar = np.ones(n_active)  # the water's eps at the grain (averaged model)
+        self.pair_weight = np.zeros((n_active, self.table.capacity))
 
     def fields(self) -> GrainFluidFields:
         """The fields from the fluid as one bundle (ACTIVE_FIELDS, in order)."""
@@ -251,11 +252,10 @@ class Coupling:
             self.drag_exchange, self.params, self.forces())
         self.update_mobilised()
         returns = self.returns_to_fluid()
-        backend.spread_reaction(self.active, g.pos, self.force, self.volume, returns, fluid,
-                                grain_pairs, self.fluid_sum, sim.box, prm, self.params,
-                                p.coupling_acc)
+        backend.spread_reaction(self.active, self.force, self.volume, returns, fluid,
+                                grain_pairs, fields, prm, self.params, p.coupling_acc)
         system.set_external_force(self.force)
-        self._suspended_fraction(volume_fs, fluid, fluid_pairs, grain_pairs)
+        self._suspended_fraction(volume_fs, fluid, fluid_pairs, grain_pairs, fields)
 
     def _porosity_stale(self) -> bool:
         """The grain sums of the porosity are kept until the lists are rebuilt or a grain may
@@ -301,13 +301,12 @@ class Coupling:
         returns[self.active] = in_water
         return returns
 
-    def _suspended_fraction(self, volume_fs, fluid, fluid_pairs, grain_pairs) -> None:
+    def _suspended_fraction(self, volume_fs, fluid, fluid_pairs, grain_pairs, fields) -> None:
         sim = self.sim
         grains_all = np.zeros(len(fluid.pos))
         grains_mobilised = np.zeros(len(fluid.pos))
-        self.backend.grain_volume_near_fluid(self.active, sim.grains.grains.pos, volume_fs,
-                                             self.mobilised, fluid, grain_pairs, sim.box,
-                                             sim.sph_params, grains_all, grains_mobilised)
+        self.backend.grain_volume_near_fluid(self.active, volume_fs, self.mobilised, grain_pairs,
+                                             fields, grains_all, grains_mobilised)
         self.backend.suspended_fraction_field(fluid, fluid_pairs, sim.box, sim.sph_params,
                                               grains_all, grains_mobilised,
                                               fluid.sediment_fraction)

@@ -100,9 +100,10 @@ def _grain_fluid_fields(models, periodic, three_d, viscous, bed_at_rest, suspens
     handful of fluid particles at the edge of its support gets the hydrostatic gradient, not an
     extrapolation of their pressure noise. scratch: (threads, 5, 4), one fit system per thread
     (allocating one per grain costs more than the fit). fields: GrainFluidFields, written;
-    pairs: the grain->fluid table; `bed_at_rest` is cprm.bed_shelter. Compiled per
-    fields_choices (compiled.PerChoice): in 2D the y sums, without Eq. 34 the Laplacian's, fall
-    away."""
+    pairs: the grain->fluid table; `bed_at_rest` is cprm.bed_shelter; fields.pair_weight keeps
+    each fluid pair's W_ki (0 for boundary ones) for the scatters of the same update. Compiled
+    per fields_choices (compiled.PerChoice): in 2D the y sums, without Eq. 34 the Laplacian's,
+    fall away."""
 
     @njit(cache=True, parallel=True)
     def grain_fluid_fields_of(active, gpos, fluid, flaplacian, pairs, box, prm, cprm, fields,
@@ -117,6 +118,9 @@ def _grain_fluid_fields(models, periodic, three_d, viscous, bed_at_rest, suspens
         pressure_acc_bar = fields.pressure_acc
         fluid_neighbours = fields.fluid_neighbours
         eps_bar = fields.eps_bar
+        weights = fields.pair_weight
+        if weights.shape[0] < active.shape[0] or weights.shape[1] < table.shape[1]:
+            raise ValueError("fields.pair_weight must have the grain->fluid table's shape")
         for n in prange(active.shape[0]):
             # inside the parallel body: what is set outside reaches it as a run-time argument
             chosen = with_models(prm, models)
@@ -141,11 +145,13 @@ def _grain_fluid_fields(models, periodic, three_d, viscous, bed_at_rest, suspens
             for m in range(counts[n]):
                 i = table[n, m]
                 if fkind[i] != FLUID:
+                    weights[n, m] = 0.0
                     if bed_at_rest and fkind[i] == BED_WALL:
                         s_bed += (pair_weight(fpos, i, gpos, k, lengths, chosen)[3]
                                   * (fmass[i] / frho[i]))
                     continue
                 d0, d1, d2, wk = pair_weight(fpos, i, gpos, k, lengths, chosen)
+                weights[n, m] = wk
                 if wk == 0.0:
                     continue
                 w = wk * fmass[i] / frho[i]
@@ -407,19 +413,19 @@ def grain_fluid_forces(active, grains, gvolume, fields, grain_sum, drag_exchange
 
 
 @njit(cache=True, parallel=True)
-def spread_reaction(active, gpos, force, gvolume, returns, fluid, pairs, fluid_sum, box, prm,
-                    cprm, fluid_acc):
+def spread_reaction(active, force, gvolume, returns, fluid, pairs, fields, prm, cprm, fluid_acc):
     """Newton's third law (docs/paper_model.md 4.6): fluid particle i receives
     -F_k W_ki V_i / sum W V of each grain k = active[n] (its neighbours in row n of table) with
-    returns[k] (in 2D the force is per unit depth: fluid_side_scale = 1/t); sum W V is the
-    grain's fluid_sum[n] of grain_fluid_fields (the same sum over the same neighbours).
-    With `displaced_weight`, the water the grain displaces is taken off the water's weight:
-    the fluid receives -(F_k + rho0 V_k g) instead (docs/model.md). The grains scatter in
-    SCATTER_CHUNKS runs in parallel, each into its own partial sums, added in chunk order (the
-    same sums whatever the thread count). fluid_acc is overwritten. displaced_weight and
-    fluid_side_scale come from cprm."""
-    fpos, frho, fkind = fluid.pos, fluid.rho, fluid.kind
+    returns[k] (in 2D the force is per unit depth: fluid_side_scale = 1/t); W_ki and sum W V
+    are fields.pair_weight and fields.fluid_sum of grain_fluid_fields (the same sum over the
+    same neighbours, at the same positions). With `displaced_weight`, the water the grain
+    displaces is taken off the water's weight: the fluid receives -(F_k + rho0 V_k g) instead
+    (docs/model.md). The grains scatter in SCATTER_CHUNKS runs in parallel, each into its own
+    partial sums, added in chunk order (the same sums whatever the thread count). fluid_acc is
+    overwritten. displaced_weight and fluid_side_scale come from cprm."""
+    frho = fluid.rho
     table, counts = pairs.table, pairs.counts
+    fluid_sum, weights = fields.fluid_sum, fields.pair_weight
     displaced_weight, fluid_side_scale = cprm.displaced_weight, cprm.fluid_side_scale
     n_sph = fluid_acc.shape[0]
     partial = np.zeros((SCATTER_CHUNKS, n_sph, 3))
@@ -435,12 +441,10 @@ def spread_reaction(active, gpos, force, gvolume, returns, fluid, pairs, fluid_s
                 fx, fy, fz = displaced_water_relief(fx, fy, fz, prm.rest_density, gvolume[k],
                                                     prm.gx, prm.gy, prm.gz)
             for m in range(counts[n]):
+                wk = weights[n, m]
+                if wk == 0.0:  # a boundary particle, or beyond 2h
+                    continue
                 i = table[n, m]
-                if fkind[i] != FLUID:
-                    continue
-                wk = pair_weight(gpos, k, fpos, i, box, prm)[3]
-                if wk == 0.0:
-                    continue
                 # W V_i / (sum W V) / m_i: the acceleration per unit force
                 share = wk / frho[i] / s_w * fluid_side_scale
                 partial[chunk, i, 0] -= fx * share
@@ -454,23 +458,17 @@ def spread_reaction(active, gpos, force, gvolume, returns, fluid, pairs, fluid_s
             fluid_acc[i, ax] = total
 
 
-@njit(cache=True, inline="always")
-def _distance(gpos, k, fpos, i, box):
-    r0, r1, r2 = separation(gpos, k, fpos, i, box)
-    return math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
-
-
 @njit(cache=True, parallel=True)
-def grain_volume_near_fluid(active, gpos, fluid_side_volume, mobilised, fluid, pairs, box, prm,
-                            all_volume, mobilised_volume):
+def grain_volume_near_fluid(active, fluid_side_volume, mobilised, pairs, fields, all_volume,
+                            mobilised_volume):
     """Scatter: for every fluid particle, the volume of all grains and of the mobilised grains
-    (k = active[n], neighbours in row n of table) whose centre lies within 2h (the numerator
-    and part of the denominator of Eq. 17). The grains are split into SCATTER_CHUNKS runs, each
+    (k = active[n], neighbours in row n of table) whose centre lies within its support 2h
+    (fields.pair_weight > 0, from grain_fluid_fields at the same positions): the numerator and
+    part of the denominator of Eq. 17. The grains are split into SCATTER_CHUNKS runs, each
     scattered in parallel into its own partial sums, which are then added in chunk order: the
     same sums whatever the thread count."""
-    fpos, fkind = fluid.pos, fluid.kind
     table, counts = pairs.table, pairs.counts
-    reach = SUPPORT * prm.h
+    weights = fields.pair_weight
     n_fluid = all_volume.shape[0]
     partial = np.zeros((SCATTER_CHUNKS, 2, n_fluid))
     n_active = active.shape[0]
@@ -478,9 +476,9 @@ def grain_volume_near_fluid(active, gpos, fluid_side_volume, mobilised, fluid, p
         for n in range(chunk_start(chunk, n_active), chunk_start(chunk + 1, n_active)):
             k = active[n]
             for m in range(counts[n]):
-                i = table[n, m]
-                if fkind[i] != FLUID or _distance(gpos, k, fpos, i, box) >= reach:
+                if weights[n, m] == 0.0:  # a boundary particle, or beyond 2h
                     continue
+                i = table[n, m]
                 partial[chunk, 0, i] += fluid_side_volume[k]
                 if mobilised[k]:
                     partial[chunk, 1, i] += fluid_side_volume[k]
@@ -492,6 +490,12 @@ def grain_volume_near_fluid(active, gpos, fluid_side_volume, mobilised, fluid, p
             moving += partial[chunk, 1, i]
         all_volume[i] = total
         mobilised_volume[i] = moving
+
+
+@njit(cache=True, inline="always")
+def _distance(gpos, k, fpos, i, box):
+    r0, r1, r2 = separation(gpos, k, fpos, i, box)
+    return math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
 
 
 @njit(cache=True, parallel=True)

@@ -21,10 +21,12 @@ CouplingParams = namedtuple("CouplingParams", [
     "suspension_viscosity",
 ])
 
-#: the fields from the fluid at the grains with fluid in reach (row n is grain active[n])
+#: the fields from the fluid at the grains with fluid in reach (row n is grain active[n]);
+#: pair_weight[n, m] is W of the pair in slot m of row n of the grain->fluid table (0 for a
+#: boundary particle), taken once by grain_fluid_fields for the scatters of the same update
 GrainFluidFields = namedtuple("GrainFluidFields", [
     "fluid_sum", "u_bar", "rho_bar", "mu_bar", "grad_p", "laplacian_u", "pressure_acc",
-    "fluid_neighbours", "eps_bar"])
+    "fluid_neighbours", "eps_bar", "pair_weight"])
 
 #: the fluid's forces on every grain, and the parts kept for the outputs
 GrainFluidForces = namedtuple("GrainFluidForces", ["porosity", "slip", "buoyancy", "force"])
