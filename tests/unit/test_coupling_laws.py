@@ -369,3 +369,34 @@ def test_bed_permeabilities_by_hand():
     assert ergun_permeability(0.4, 0.2e-3) == pytest.approx(4.7407407e-11, rel=1e-7)
     assert kozeny_carman_permeability(0.4, 0.2e-3) == pytest.approx(3.9506173e-11, rel=1e-7)
     assert sauter_diameter(np.array([0.1e-3, 0.2e-3])) == pytest.approx(0.36e-3, rel=1e-12)
+
+
+@pytest.mark.parametrize("rule", ["sliding", "moving"])
+def test_mobilised_grains_follow_the_rule_of_docs_model(rule):
+    """The mobilisation loop against the rule written out with array operations on 2,000 random
+    grains: mobilised = exposed and not at rest (fixed, or free with a contact and none
+    sliding), and with 'moving' also without a contact or faster than mobilised_speed."""
+    from sphdem.coupling.coupler import MOBILISATION_RULES
+    from sphdem.coupling.drivers import grains_at_rest, mobilised_grains
+    from sphdem.state import FIXED_GRAIN, FREE_GRAIN
+
+    rng = np.random.default_rng(7)
+    n, speed_limit = 2000, 0.02
+    kind = rng.choice([FREE_GRAIN, FIXED_GRAIN], n, p=[0.8, 0.2]).astype(np.int8)
+    contacts = rng.integers(0, 4, n).astype(np.int32)
+    sliding = np.minimum(rng.integers(0, 2, n), contacts).astype(np.int32)
+    vel = rng.normal(0.0, 0.02, (n, 3))
+    exposed = rng.random(n) < 0.7
+    free = kind == FREE_GRAIN
+    at_rest = ~free | ((contacts > 0) & (sliding == 0))
+    expected = exposed & ~at_rest
+    if rule == "moving":
+        expected &= (contacts == 0) | (np.linalg.norm(vel, axis=1) > speed_limit)
+    got_rest = np.zeros(n, dtype=bool)
+    grains_at_rest(kind, contacts, sliding, got_rest)
+    got = np.zeros(n, dtype=bool)
+    mobilised_grains(exposed, kind, contacts, sliding, vel, MOBILISATION_RULES[rule], speed_limit,
+                     got)
+    assert np.array_equal(got_rest, at_rest)
+    assert np.array_equal(got, expected)
+    assert 50 < got.sum() < n - 50  # both outcomes occur

@@ -9,15 +9,16 @@ from ..neighbors import NeighborTable, cell_sort, fill_neighbor_table
 from ..sph.kernels import SUPPORT
 from ..state import BED_WALL, FLUID, FREE_GRAIN, SphParticles
 from .bed import BedLattice, SurfaceHold, bed_boundary_points, bed_surface, clear_of_fluid
-from .drivers import grain_solid_sums, grains_near_fluid
+from .drivers import grain_solid_sums, grains_at_rest, grains_near_fluid, mobilised_grains
 from .drag import drag_law
-from .laws import (BUOYANCY_AUTO, BUOYANCY_FIT, BUOYANCY_WATER, POROSITY_KERNEL,
-                   fluid_side_volume)
+from .laws import (BUOYANCY_AUTO, BUOYANCY_FIT, BUOYANCY_WATER, MOBILISED_MOVING,
+                   MOBILISED_SLIDING, POROSITY_KERNEL, fluid_side_volume)
 from .params import CouplingParams, GrainFluidFields, GrainFluidForces
 from .porosity_lattice import lattice_grain_sums
 
 
 BUOYANCY_MODES = {"fit": BUOYANCY_FIT, "water": BUOYANCY_WATER, "auto": BUOYANCY_AUTO}
+MOBILISATION_RULES = {"sliding": MOBILISED_SLIDING, "moving": MOBILISED_MOVING}
 #: the fields from the fluid, held for the grains of Coupling.active only
 ACTIVE_FIELDS = GrainFluidFields._fields
 
@@ -187,10 +188,12 @@ class Coupling:
         paper's water has none (eps = 1 throughout, the state's default)."""
 
     def resting(self) -> np.ndarray:
-        """Grains held in the bed: fixed, or free with a contact and none on the Coulomb limit."""
+        """Grains held in the bed: fixed, or free with a contact and none on the Coulomb limit
+        (laws.grain_at_rest)."""
         system = self.sim.grains
-        free = system.grains.kind == FREE_GRAIN
-        return ~free | ((system.contact_count > 0) & (system.sliding_count == 0))
+        at_rest = np.zeros(len(system.grains.kind), dtype=bool)
+        grains_at_rest(system.grains.kind, system.contact_count, system.sliding_count, at_rest)
+        return at_rest
 
     def in_bed(self) -> np.ndarray:
         """Grains that make the bed surface the fluid stands on (coupling.bed_rest_rule): the
@@ -209,14 +212,14 @@ class Coupling:
         """docs/paper_model.md 4.4: a grain is mobilised when a fluid particle lies within 2h
         (exposed) and it is free or yielding: no contact, or a contact on the Coulomb limit
         (coupling.mobilisation = 'sliding'), and with 'moving' only if it is also faster than
-        coupling.mobilised_speed (a resting bed flickers on the limit without moving)."""
-        yielding = ~self.resting()
-        if self.section.mobilisation == "moving":
-            system = self.sim.grains
-            in_contact = system.contact_count > 0
-            speed = np.linalg.norm(system.grains.vel, axis=1)
-            yielding &= ~in_contact | (speed > self.section.mobilised_speed)
-        self.mobilised = self.exposed & yielding
+        coupling.mobilised_speed (a resting bed flickers on the limit without moving):
+        laws.grain_mobilised."""
+        system = self.sim.grains
+        g = system.grains
+        rule = MOBILISATION_RULES[self.section.mobilisation]
+        self.mobilised = np.zeros(len(g.kind), dtype=bool)
+        mobilised_grains(self.exposed, g.kind, system.contact_count, system.sliding_count,
+                         g.vel, rule, self.section.mobilised_speed, self.mobilised)
 
     def update(self) -> None:
         """Fields and forces at the grains from the fluid at the current time, the reaction on

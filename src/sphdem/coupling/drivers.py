@@ -19,10 +19,10 @@ from ..sph.params import NUMBER_FIELDS
 from ..sph.specialise import with_models
 from ..sph.laws import laminar_viscosity_morris
 from ..sph.rheology import mixed_viscosity
-from ..state import BED_WALL, FLUID
+from ..state import BED_WALL, FLUID, FREE_GRAIN
 from .laws import (POROSITY_MIXTURE, displaced_water_relief, drag_relaxation_time,
-                   fluid_inertia_per_grain_volume, local_porosity, mixture_porosity,
-                   suspended_fraction, water_gradient_share)
+                   fluid_inertia_per_grain_volume, grain_at_rest, grain_mobilised,
+                   local_porosity, mixture_porosity, suspended_fraction, water_gradient_share)
 
 #: a pivot below this share of the largest one makes the linear pressure fit singular
 FIT_PIVOT_TOLERANCE = 1e-9
@@ -490,6 +490,24 @@ def grain_volume_near_fluid(active, fluid_side_volume, mobilised, pairs, fields,
             moving += partial[chunk, 1, i]
         all_volume[i] = total
         mobilised_volume[i] = moving
+
+
+@njit(cache=True, parallel=True)
+def grains_at_rest(kind, contact_count, sliding_count, at_rest):
+    """laws.grain_at_rest of every grain, into at_rest."""
+    for k in prange(kind.shape[0]):
+        at_rest[k] = grain_at_rest(kind[k] == FREE_GRAIN, contact_count[k], sliding_count[k])
+
+
+@njit(cache=True, parallel=True)
+def mobilised_grains(exposed, kind, contact_count, sliding_count, vel, rule, mobilised_speed,
+                     mobilised):
+    """laws.grain_mobilised of every grain (rule: laws.MOBILISED_SLIDING / _MOVING), into
+    mobilised."""
+    for k in prange(kind.shape[0]):
+        speed = math.sqrt(vel[k, 0] * vel[k, 0] + vel[k, 1] * vel[k, 1] + vel[k, 2] * vel[k, 2])
+        mobilised[k] = grain_mobilised(exposed[k], kind[k] == FREE_GRAIN, contact_count[k],
+                                       sliding_count[k], speed, rule, mobilised_speed)
 
 
 @njit(cache=True, inline="always")

@@ -26,6 +26,27 @@ BUOYANCY_FIT, BUOYANCY_WATER, BUOYANCY_AUTO = 0, 1, 2
 #: grains against the kernel's full volume (the paper's model), or the water's eps field at the
 #: grain (the averaged model, GrainFluidFields.eps_bar)
 POROSITY_KERNEL, POROSITY_MIXTURE = 0, 1
+#: coupling.mobilisation codes passed to the loops: a grain yielding in a contact counts as
+#: carried ("sliding", the paper's words), or only if it also moves ("moving")
+MOBILISED_SLIDING, MOBILISED_MOVING = 0, 1
+
+
+@njit(cache=True, inline="always")
+def grain_at_rest(free, contacts, sliding):
+    """A grain held in the bed (docs/paper_model.md 4.4): fixed, or free with a contact and
+    none on the Coulomb limit."""
+    return not free or (contacts > 0 and sliding == 0)
+
+
+@njit(cache=True, inline="always")
+def grain_mobilised(exposed, free, contacts, sliding, speed, rule, mobilised_speed):
+    """docs/paper_model.md 4.4: a grain counts in alpha_s (Eq. 17) when a fluid particle lies
+    within 2h (`exposed`) and it yields: not at rest (grain_at_rest). With rule =
+    MOBILISED_MOVING a yielding grain that still has a contact counts only if it is faster than
+    `mobilised_speed` (a resting bed flickers on the Coulomb limit without moving)."""
+    if not exposed or grain_at_rest(free, contacts, sliding):
+        return False
+    return rule != MOBILISED_MOVING or contacts == 0 or speed > mobilised_speed
 
 
 @njit(cache=True, inline="always")
