@@ -537,80 +537,102 @@ def suspended_fraction_field(fluid, pairs, box, prm, grain_volume, mobilised_vol
         alpha[i] = suspended_fraction(mobilised_volume[i], total)
 
 
-@njit(cache=True, parallel=True)
-def _kernel_solid_volume(active, gpos, fluid_side_volume, fpos, grain_pairs, box, prm):
-    """sum_k W_ik V_k at every SPH particle i, the grains k = active[n] (row n of grain_pairs)
-    scattered in SCATTER_CHUNKS partial sums added in chunk order (the same sums whatever the
-    thread count)."""
-    n_sph = fpos.shape[0]
-    partial = np.zeros((SCATTER_CHUNKS, n_sph))
-    n_active = active.shape[0]
-    for chunk in prange(SCATTER_CHUNKS):
-        for n in range(chunk_start(chunk, n_active), chunk_start(chunk + 1, n_active)):
-            k = active[n]
-            for m in range(grain_pairs.counts[n]):
-                i = grain_pairs.table[n, m]
-                partial[chunk, i] += pair_weight(fpos, i, gpos, k, box, prm)[3] \
-                    * fluid_side_volume[k]
-    solid = np.zeros(n_sph)
-    for i in prange(n_sph):
-        for chunk in range(SCATTER_CHUNKS):
-            solid[i] += partial[chunk, i]
-    return solid
+def porosity_choices(active, gpos, fluid_side_volume, fluid, grain_pairs, fluid_pairs, box, prm,
+                     cprm):
+    """The key of fluid_porosity: the fluid's model fields, the periodic axes, 2D or 3D."""
+    return tuple(prm[NUMBER_FIELDS:]), periodic_axes(box), cprm.dim
 
 
-@njit(cache=True, parallel=True)
-def fluid_porosity(active, gpos, fluid_side_volume, fluid, grain_pairs, fluid_pairs, box, prm,
-                   cprm):
+def _fluid_porosity(models, periodic, dim):
     """eps at every SPH particle (fluid and boundary) for the averaged model:
     eps_i = 1 - sum_k W_ik V_k / (1 - sum_w int_w W) (laws.mixture_porosity): the grains'
-    volume (scattered onto the particles, _kernel_solid_volume) over the part of the support
-    that is not wall, the kernel integrated over each boundary particle's cell of volume
-    m_w / rho0 (sph/kernels.kernel_cell_integral). That
-    part depends on the walls alone: a share taken from the fluid particles' own volumes would
-    make eps grow as the water compresses, and below eps = 0.5 the intrinsic density rho/eps
-    then falls as the water is squeezed (docs/model.md: an instability found that way). A
-    boundary particle takes the Shepard average of its fluid neighbours' eps. Writes
-    fluid.porosity."""
-    fpos = fluid.pos  # one name per line: see sph/drivers.fluid_pressure
-    frho = fluid.rho
-    fmass = fluid.mass
-    fkind = fluid.kind
-    eps = fluid.porosity
-    floor = cprm.porosity_floor
-    solid = _kernel_solid_volume(active, gpos, fluid_side_volume, fpos, grain_pairs, box, prm)
-    table, counts = fluid_pairs.table, fluid_pairs.counts
-    h = prm.h
-    dim = cprm.dim
-    for i in prange(fpos.shape[0]):
-        if fkind[i] != FLUID:
-            continue
-        walls = 0.0
-        for m in range(counts[i]):
-            j = table[i, m]
-            if fkind[j] == FLUID:
+    volume (the grains k = active[n], row n of grain_pairs, scattered onto the particles in
+    SCATTER_CHUNKS partial sums added in chunk order: the same sums whatever the thread count)
+    over the part of the support that is not wall, the kernel integrated over each boundary
+    particle's cell of volume m_w / rho0 (sph/kernels.kernel_cell_integral). That part depends
+    on the walls alone: a share taken from the fluid particles' own volumes would make eps grow
+    as the water compresses, and below eps = 0.5 the intrinsic density rho/eps then falls as
+    the water is squeezed (docs/model.md: an instability found that way). The walls' share is
+    taken over the fluid particles that have a wall neighbour, shared out among the threads by
+    those rows (in particle order they bunch in one thread's half). A boundary particle takes
+    the Shepard average of its fluid neighbours' eps. Writes fluid.porosity. Compiled per
+    porosity_choices (compiled.PerChoice)."""
+
+    @njit(cache=True, parallel=True)
+    def fluid_porosity_of(active, gpos, fluid_side_volume, fluid, grain_pairs, fluid_pairs, box,
+                          prm, cprm):
+        fpos = fluid.pos  # one name per line: see sph/drivers.fluid_pressure
+        frho = fluid.rho
+        fmass = fluid.mass
+        fkind = fluid.kind
+        eps = fluid.porosity
+        n_sph = fpos.shape[0]
+        partial = np.zeros((SCATTER_CHUNKS, n_sph))
+        n_active = active.shape[0]
+        for chunk in prange(SCATTER_CHUNKS):
+            chosen = with_models(prm, models)  # constants inside the parallel body
+            lengths = with_open_axes(box, periodic)
+            for n in range(chunk_start(chunk, n_active), chunk_start(chunk + 1, n_active)):
+                k = active[n]
+                for m in range(grain_pairs.counts[n]):
+                    i = grain_pairs.table[n, m]
+                    partial[chunk, i] += (pair_weight(fpos, i, gpos, k, lengths, chosen)[3]
+                                          * fluid_side_volume[k])
+        solid = np.zeros(n_sph)
+        for i in prange(n_sph):
+            for chunk in range(SCATTER_CHUNKS):
+                solid[i] += partial[chunk, i]
+        table, counts = fluid_pairs.table, fluid_pairs.counts
+        by_wall = np.zeros(n_sph, dtype=np.bool_)
+        for i in prange(n_sph):
+            if fkind[i] == FLUID:
+                for m in range(counts[i]):
+                    if fkind[table[i, m]] != FLUID:
+                        by_wall[i] = True
+                        break
+        rows = np.flatnonzero(by_wall)
+        walls = np.zeros(n_sph)
+        for r in prange(rows.shape[0]):
+            chosen = with_models(prm, models)
+            lengths = with_open_axes(box, periodic)
+            i = rows[r]
+            share = 0.0
+            for m in range(counts[i]):
+                j = table[i, m]
+                if fkind[j] == FLUID:
+                    continue
+                # the kernel integrated over the wall particle's cell, not sampled at its
+                # centre: a sampled share is a few % of a support off at h ~ dx, and the error,
+                # which changes as the water moves along the wall, is eps's
+                side = (fmass[j] / chosen.rest_density) ** (1.0 / dim)
+                rx, ry, rz = separation(fpos, i, fpos, j, lengths)
+                share += kernel_cell_integral(chosen.kernel_id, rx, ry, rz, side, dim,
+                                              chosen.alpha_d, chosen.h)
+            walls[i] = share
+        for i in prange(n_sph):
+            if fkind[i] == FLUID:
+                eps[i] = mixture_porosity(solid[i], 1.0 - walls[i], cprm.porosity_floor)
+        for w in prange(n_sph):
+            if fkind[w] == FLUID:
                 continue
-            # the kernel integrated over the wall particle's cell, not sampled at its centre:
-            # a sampled share is a few % of a support off at h ~ dx, and the error, which
-            # changes as the water moves along the wall, is eps's
-            side = (fmass[j] / prm.rest_density) ** (1.0 / dim)
-            rx, ry, rz = separation(fpos, i, fpos, j, box)
-            walls += kernel_cell_integral(prm.kernel_id, rx, ry, rz, side, dim, prm.alpha_d, h)
-        eps[i] = mixture_porosity(solid[i], 1.0 - walls, floor)
-    for w in prange(fpos.shape[0]):
-        if fkind[w] == FLUID:
-            continue
-        # a boundary particle stands for the water next to it: the Shepard average of the
-        # fluid's eps (the wall's own kernel sums are cut by the wall itself)
-        s_w = 0.0
-        s_eps = 0.0
-        for m in range(counts[w]):
-            j = table[w, m]
-            if fkind[j] != FLUID:
-                continue
-            wk = pair_weight(fpos, w, fpos, j, box, prm)[3]
-            if wk > 0.0:
-                weight = wk * fmass[j] / frho[j]
-                s_w += weight
-                s_eps += weight * eps[j]
-        eps[w] = s_eps / s_w if s_w > 0.0 else 1.0
+            chosen = with_models(prm, models)
+            lengths = with_open_axes(box, periodic)
+            # a boundary particle stands for the water next to it: the Shepard average of the
+            # fluid's eps (the wall's own kernel sums are cut by the wall itself)
+            s_w = 0.0
+            s_eps = 0.0
+            for m in range(counts[w]):
+                j = table[w, m]
+                if fkind[j] != FLUID:
+                    continue
+                wk = pair_weight(fpos, w, fpos, j, lengths, chosen)[3]
+                if wk > 0.0:
+                    weight = wk * fmass[j] / frho[j]
+                    s_w += weight
+                    s_eps += weight * eps[j]
+            eps[w] = s_eps / s_w if s_w > 0.0 else 1.0
+
+    return fluid_porosity_of
+
+
+fluid_porosity = PerChoice(_fluid_porosity, porosity_choices)
