@@ -552,10 +552,8 @@ def _fluid_porosity(models, periodic, dim):
     particle's cell of volume m_w / rho0 (sph/kernels.kernel_cell_integral). That part depends
     on the walls alone: a share taken from the fluid particles' own volumes would make eps grow
     as the water compresses, and below eps = 0.5 the intrinsic density rho/eps then falls as
-    the water is squeezed (docs/model.md: an instability found that way). The walls' share is
-    taken over the fluid particles that have a wall neighbour, shared out among the threads by
-    those rows (in particle order they bunch in one thread's half). A boundary particle takes
-    the Shepard average of its fluid neighbours' eps. Writes fluid.porosity. Compiled per
+    the water is squeezed (docs/model.md: an instability found that way). A boundary particle
+    takes the Shepard average of its fluid neighbours' eps. Writes fluid.porosity. Compiled per
     porosity_choices (compiled.PerChoice)."""
 
     @njit(cache=True, parallel=True)
@@ -578,25 +576,16 @@ def _fluid_porosity(models, periodic, dim):
                     i = grain_pairs.table[n, m]
                     partial[chunk, i] += (pair_weight(fpos, i, gpos, k, lengths, chosen)[3]
                                           * fluid_side_volume[k])
-        solid = np.zeros(n_sph)
-        for i in prange(n_sph):
-            for chunk in range(SCATTER_CHUNKS):
-                solid[i] += partial[chunk, i]
         table, counts = fluid_pairs.table, fluid_pairs.counts
-        by_wall = np.zeros(n_sph, dtype=np.bool_)
         for i in prange(n_sph):
-            if fkind[i] == FLUID:
-                for m in range(counts[i]):
-                    if fkind[table[i, m]] != FLUID:
-                        by_wall[i] = True
-                        break
-        rows = np.flatnonzero(by_wall)
-        walls = np.zeros(n_sph)
-        for r in prange(rows.shape[0]):
-            chosen = with_models(prm, models)
+            if fkind[i] != FLUID:
+                continue
+            chosen = with_models(prm, models)  # constants inside the parallel body
             lengths = with_open_axes(box, periodic)
-            i = rows[r]
-            share = 0.0
+            solid = 0.0
+            for chunk in range(SCATTER_CHUNKS):
+                solid += partial[chunk, i]
+            walls = 0.0
             for m in range(counts[i]):
                 j = table[i, m]
                 if fkind[j] == FLUID:
@@ -606,12 +595,9 @@ def _fluid_porosity(models, periodic, dim):
                 # which changes as the water moves along the wall, is eps's
                 side = (fmass[j] / chosen.rest_density) ** (1.0 / dim)
                 rx, ry, rz = separation(fpos, i, fpos, j, lengths)
-                share += kernel_cell_integral(chosen.kernel_id, rx, ry, rz, side, dim,
+                walls += kernel_cell_integral(chosen.kernel_id, rx, ry, rz, side, dim,
                                               chosen.alpha_d, chosen.h)
-            walls[i] = share
-        for i in prange(n_sph):
-            if fkind[i] == FLUID:
-                eps[i] = mixture_porosity(solid[i], 1.0 - walls[i], cprm.porosity_floor)
+            eps[i] = mixture_porosity(solid, 1.0 - walls, cprm.porosity_floor)
         for w in prange(n_sph):
             if fkind[w] == FLUID:
                 continue
