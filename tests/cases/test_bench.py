@@ -2,8 +2,11 @@
 docs/performance.md). A quick fluid case must report every phase of a step, and the scaling
 summary must be computed from the results as documented."""
 import json
+import statistics
 
-from sphdem.app.bench import run_benchmarks
+import pytest
+
+from sphdem.app.bench import TIMED_BLOCKS, run_benchmarks
 from sphdem.app.bench_plot import cost_per_particle_step, linearity, merged_results, plot_scaling, \
     scaling_series, write_results
 
@@ -11,6 +14,11 @@ from sphdem.app.bench_plot import cost_per_particle_step, linearity, merged_resu
 def test_quick_fluid_benchmark_reports_every_phase(tmp_path):
     (result,) = run_benchmarks(quick=True, only="reference-verlet")
     assert result["rate"] > 0 and result["pair_rate"] > 0
+    # the rate is the median of the timed blocks' rates; the mean is the steps over the wall time
+    assert len(result["block_rates"]) == min(TIMED_BLOCKS, result["steps"])
+    assert result["rate"] == pytest.approx(statistics.median(result["block_rates"]), rel=1e-12)
+    mean = result["n"] * result["steps"] / result["wall"]
+    assert result["mean_rate"] == pytest.approx(mean, rel=1e-12)
     assert {"neighbours", "fluid rates", "integration", "output (one)"} <= set(result["phases_ms"])
     # the phases of the timed steps cannot take longer than the steps themselves
     stepping = sum(v for k, v in result["phases_ms"].items() if k != "output (one)")

@@ -1,10 +1,12 @@
 """`sphdem bench sph`: throughput of a whole fluid step, pairs per second, memory per particle.
 
 Each case is built in-process, warmed up (JIT compile, first neighbour build), then timed over a
-fixed number of steps, split by the phases of step.py (neighbours, fluid rates, integration); the
-output phase is timed as one write of the VTK files and a checkpoint. Memory per particle is the
-solver's arrays plus the peak of a step's temporaries (a separate, traced pass), over N. Particle-steps count every SPH particle (fluid and boundary); pairs count
-the fluid-particle interactions within the support 2h, once per rate evaluation.
+fixed number of steps in TIMED_BLOCKS blocks (the rate is the median of the blocks' rates), split
+by the phases of step.py (neighbours, fluid rates, integration); the output phase is timed as one
+write of the VTK files and a checkpoint. Memory per particle is the solver's arrays plus the peak
+of a step's temporaries (a separate, traced pass), over N. Particle-steps count every SPH particle
+(fluid and boundary); pairs count the fluid-particle interactions within the support 2h, once per
+rate evaluation.
 """
 import tempfile
 import time
@@ -38,6 +40,9 @@ def _block_3d(dx):
             "sph.artificial_viscosity=0.02", "sph.viscous_operator=\"none\""]
 
 
+#: the timed steps run in this many blocks; a case's rate is the median of the blocks' rates,
+#: which a disturbance of the machine during a few of them does not move (the mean is printed too)
+TIMED_BLOCKS = 12
 #: (label, case, overrides, steps timed); the 2D dam breaks span 25k to 400k fluid particles.
 #: The reference case's 1,200 steps take 14-17 s on the 2-core machine of docs/performance.md:
 #: long enough for two runs in one window to agree within a few per cent
@@ -143,26 +148,34 @@ def bench_case(label, name, overrides, steps):
     pairs_per_eval = count_pairs(sim)
     evals = 2 if case.time.scheme == "symplectic" else 1
     sim.timers.seconds.clear()
-    start = time.perf_counter()
-    for _ in range(steps):
-        sim.advance()
-    wall = time.perf_counter() - start
+    n = len(sim.particles)
+    block_rates = []
+    wall = 0.0
+    for block_steps in np.diff(np.linspace(0, steps, min(TIMED_BLOCKS, steps) + 1).astype(int)):
+        start = time.perf_counter()
+        for _ in range(block_steps):
+            sim.advance()
+        seconds = time.perf_counter() - start
+        wall += seconds
+        block_rates.append(n * block_steps / seconds)
     phases = sim.timers.per_step(steps)
     phases["output (one)"] = output_seconds(sim)
-    n = len(sim.particles)
     bytes_per_particle = peak_bytes(sim, sim.advance) / n
-    rate = n * steps / wall
+    rate = float(np.median(block_rates))
     pairs = pairs_per_eval * evals * steps
     rates_seconds = phases.get("fluid rates", 0.0) * steps
     print(f"{label}: {rate / 1e6:.3f} M particle-steps/s, {pairs / wall / 1e6:.1f} M pairs/s, "
           f"{bytes_per_particle:.0f} B/particle   "
-          f"[N = {n} ({sim.n_fluid} fluid), {steps} steps in {wall:.2f} s, "
+          f"[median of {len(block_rates)} blocks, {min(block_rates) / 1e6:.3f}-"
+          f"{max(block_rates) / 1e6:.3f}; mean {n * steps / wall / 1e6:.3f}; "
+          f"N = {n} ({sim.n_fluid} fluid), {steps} steps in {wall:.2f} s, "
           f"{pairs_per_eval / sim.n_fluid:.1f} pairs/fluid particle, {evals} evaluations/step, "
           f"fluid-particle-steps {sim.n_fluid * steps / wall / 1e6:.3f} M/s]", flush=True)
     print(f"  per step: {format_phases(phases)}; fluid rates at "
           f"{pairs / max(rates_seconds, 1e-12) / 1e6:.1f} M pairs/s", flush=True)
     return {"suite": "sph", "label": label, "n": n, "n_fluid": sim.n_fluid, "dim": sim.dim,
-            "steps": steps, "wall": wall, "rate": rate, "pair_rate": pairs / wall,
+            "steps": steps, "wall": wall, "rate": rate, "mean_rate": n * steps / wall,
+            "block_rates": block_rates, "pair_rate": pairs / wall,
             "bytes_per_particle": bytes_per_particle, "phases_ms": phases_ms(phases)}
 
 
