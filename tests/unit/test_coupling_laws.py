@@ -52,6 +52,7 @@ def fluid_arrays(pos, vel=None, rho=None, mass=None, pressure=None, viscosity=No
 
 
 def coupling_record(dim, bed_shelter=0, suspension_viscosity=0.0, viscous_term=0):
+    from sphdem.coupling.drag import drag_code
     from sphdem.coupling.laws import BUOYANCY_AUTO, POROSITY_KERNEL
     from sphdem.coupling.params import CouplingParams
 
@@ -60,7 +61,8 @@ def coupling_record(dim, bed_shelter=0, suspension_viscosity=0.0, viscous_term=0
                           porosity_floor=0.2, rest_density=RHO, displaced_weight=1,
                           fluid_side_scale=1.0, bed_shelter=bed_shelter,
                           porosity_form=POROSITY_KERNEL, drag_viscosity=0.0,
-                          suspension_viscosity=suspension_viscosity)
+                          suspension_viscosity=suspension_viscosity,
+                          drag=drag_code("gidaspow"))
 
 
 def grain_fields(n, capacity):

@@ -7,8 +7,8 @@ import pytest
 from sphdem.analysis.references import _bisect, richardson_zaki_exponent, terminal_velocity
 from sphdem.case.coupled_schema import CouplingSection
 from sphdem.case.schema import load_case
-from sphdem.coupling.drag import (DRAG_LAWS, beetstra_exchange, di_felice_exchange, drag_law,
-                                  no_drag)
+from sphdem.coupling.drag import (DRAG_CODES, DRAG_LAWS, beetstra_exchange, di_felice_exchange,
+                                  drag_law, no_drag)
 from sphdem.coupling.laws import gidaspow_exchange
 
 RHO, MU = 1000.0, 1.0e-3
@@ -116,10 +116,24 @@ def test_the_schema_offers_exactly_the_registered_closures():
     import typing
 
     choices = typing.get_args(CouplingSection.model_fields["drag"].annotation)
-    assert set(choices) == set(DRAG_LAWS)
+    assert set(choices) == set(DRAG_LAWS) == set(DRAG_CODES)
+    assert len(set(DRAG_CODES.values())) == len(DRAG_CODES)
     assert drag_law("none") is no_drag and no_drag(0.5, 1.0, 1e-3, RHO, MU) == 0.0
     with pytest.raises(ValueError, match="gidaspow"):
         drag_law("stokes")
+
+
+@pytest.mark.parametrize("name", ["gidaspow", "di-felice", "beetstra", "none"])
+def test_the_force_loops_law_of_each_code_is_the_registered_closure(name):
+    """drag_exchange, which the force loop calls with its compiled-in code, is the closure of
+    DRAG_LAWS under the same name, at points on both sides of Gidaspow's switch and across Re."""
+    from sphdem.coupling.drag import drag_exchange
+
+    law = DRAG_LAWS[name]
+    for eps in (0.4, 0.79, 0.81, 0.95, 1.0):
+        for slip in (1e-4, 1e-2, 0.3):
+            args = (eps, slip, 8.5e-4, RHO, MU)
+            assert drag_exchange(DRAG_CODES[name], *args) == law(*args), (name, eps, slip)
 
 
 def test_the_old_boolean_drag_still_loads():

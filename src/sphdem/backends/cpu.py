@@ -24,7 +24,7 @@ the grain->fluid table):
 - fluid_velocity_laplacian(fluid, pairs, box, prm, laplacian);
 - grain_fluid_fields(active, grain_pos, fluid, laplacian, pairs, box, prm, cprm, fields,
   scratch): u_bar, rho_bar, mu_bar, grad P and the rest at the grains;
-- grain_fluid_forces(active, grains, volume, fields, grain_sum, drag_law, cprm, out): drag,
+- grain_fluid_forces(active, grains, volume, fields, grain_sum, cprm, out): drag (cprm.drag),
   buoyancy and the viscous term; returns the shortest drag relaxation time;
 - spread_reaction(active, force, volume, returns, fluid, pairs, fields, prm, cprm, fluid_acc):
   Newton's third law onto the fluid (fields: grain_fluid_fields' sums W V and pair weights W);

@@ -10,7 +10,7 @@ from ..sph.kernels import SUPPORT
 from ..state import BED_WALL, FLUID, FREE_GRAIN, SphParticles
 from .bed import BedLattice, SurfaceHold, bed_boundary_points, bed_surface, clear_of_fluid
 from .drivers import grain_solid_sums, grains_at_rest, grains_near_fluid, mobilised_grains
-from .drag import drag_law
+from .drag import drag_code
 from .laws import (BUOYANCY_AUTO, BUOYANCY_FIT, BUOYANCY_WATER, MOBILISED_MOVING,
                    MOBILISED_SLIDING, POROSITY_KERNEL, fluid_side_volume)
 from .params import CouplingParams, GrainFluidFields, GrainFluidForces
@@ -42,7 +42,7 @@ def coupling_params(section, dim: int, rest_density: float, fluid_side_scale: fl
         rest_density=rest_density, displaced_weight=int(section.displaced_weight),
         fluid_side_scale=fluid_side_scale, bed_shelter=int(section.bed_shelter),
         porosity_form=POROSITY_KERNEL, drag_viscosity=drag_viscosity,
-        suspension_viscosity=suspension_viscosity)
+        suspension_viscosity=suspension_viscosity, drag=drag_code(section.drag))
 
 
 class Coupling:
@@ -74,7 +74,6 @@ class Coupling:
         # padded so that two threads never share a cache line
         self.fit_scratch = np.zeros((numba.config.NUMBA_NUM_THREADS, 16, 4))
         self.drag_relaxation = math.inf
-        self.drag_exchange = drag_law(section.drag)  # the force loop is compiled for it
         self.backend = sim.backend
         self.params = coupling_params(section, self.dim, sim.case.fluid.rest_density,
                                       self.fluid_side_scale, sim.case.fluid.viscosity)
@@ -251,8 +250,8 @@ class Coupling:
         if self._porosity_stale():
             self._grain_sums(volume_fs)
         self.drag_relaxation = backend.grain_fluid_forces(
-            self.active, g.arrays(), self.volume, fields, self.grain_sum,
-            self.drag_exchange, self.params, self.forces())
+            self.active, g.arrays(), self.volume, fields, self.grain_sum, self.params,
+            self.forces())
         self.update_mobilised()
         returns = self.returns_to_fluid()
         backend.spread_reaction(self.active, self.force, self.volume, returns, fluid,

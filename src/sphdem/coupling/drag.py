@@ -2,9 +2,14 @@
 grain volume and unit slip, one scalar law each. The pressure-gradient (buoyancy) force is not
 part of any of them: it is Eq. 33's -V grad P, applied beside the drag.
 
-`coupling.drag` picks one by name from DRAG_LAWS; the force loop is compiled for the chosen law
-(it takes the law as an argument), so no switch is evaluated per grain. A new closure is its law
-here, its entry in DRAG_LAWS and its name in the schema's `coupling.drag`.
+`coupling.drag` picks one by name from DRAG_LAWS; the record carries its code (DRAG_CODES),
+drag_exchange calls the law of a code, and the force loop is compiled for each code it meets
+(compiled.PerChoice), so no switch is evaluated per grain. (A law passed to the loop as an
+argument, or held in a closure, makes the loop's key differ in every process, because a Numba
+dispatcher pickles with a random id: the disk cache then never matches, the loop is compiled
+again in every run, and its cache index grows until an old entry fails to pickle.) A new
+closure is its law here, its entries in DRAG_LAWS, DRAG_CODES and drag_exchange, and its name in
+the schema's `coupling.drag` (tests/unit/test_drag_closures.py holds the four equal).
 
 Reynolds numbers: Re = eps rho d |du| / mu (Eq. 31), the superficial slip's, in every closure."""
 import math
@@ -95,9 +100,34 @@ DRAG_LAWS = {"gidaspow": gidaspow_exchange, "di-felice": di_felice_exchange,
              "beetstra": beetstra_exchange, "none": no_drag}
 
 
-def drag_law(name: str):
-    """The law of coupling.drag = name."""
+#: each closure's code in CouplingParams.drag, as drag_exchange reads it
+GIDASPOW, DI_FELICE, BEETSTRA, NO_DRAG = range(4)
+DRAG_CODES = {"gidaspow": GIDASPOW, "di-felice": DI_FELICE, "beetstra": BEETSTRA,
+              "none": NO_DRAG}
+
+
+@njit(cache=True, inline="always")
+def drag_exchange(code, porosity, slip_speed, diameter, density, viscosity):
+    """zeta of the closure whose DRAG_CODES entry is `code` (a constant in the force loop, which
+    is compiled per code, so that the other branches fall away)."""
+    if code == GIDASPOW:
+        return gidaspow_exchange(porosity, slip_speed, diameter, density, viscosity)
+    if code == DI_FELICE:
+        return di_felice_exchange(porosity, slip_speed, diameter, density, viscosity)
+    if code == BEETSTRA:
+        return beetstra_exchange(porosity, slip_speed, diameter, density, viscosity)
+    return no_drag(porosity, slip_speed, diameter, density, viscosity)
+
+
+def drag_code(name: str) -> int:
+    """CouplingParams.drag of coupling.drag = name."""
     try:
-        return DRAG_LAWS[name]
+        return DRAG_CODES[name]
     except KeyError:
         raise ValueError(f"coupling.drag = {name!r}: one of {', '.join(DRAG_LAWS)}") from None
+
+
+def drag_law(name: str):
+    """The law of coupling.drag = name."""
+    drag_code(name)  # the error names the choices
+    return DRAG_LAWS[name]

@@ -20,6 +20,7 @@ from ..sph.specialise import with_models
 from ..sph.laws import laminar_viscosity_morris
 from ..sph.rheology import mixed_viscosity
 from ..state import BED_WALL, FLUID, FREE_GRAIN
+from .drag import drag_exchange
 from .laws import (POROSITY_MIXTURE, displaced_water_relief, drag_relaxation_time,
                    fluid_inertia_per_grain_volume, grain_at_rest, grain_mobilised,
                    local_porosity, mixture_porosity, suspended_fraction, water_gradient_share)
@@ -339,10 +340,14 @@ def grain_solid_sums(gpos, fluid_side_volume, needed, order, cell_start, origin,
         grain_sum[k] = total
 
 
-@njit(cache=True, parallel=True)
-def grain_fluid_forces(active, grains, gvolume, fields, grain_sum, drag_exchange, cprm, out):
+def forces_choices(active, grains, gvolume, fields, grain_sum, cprm, out):
+    """The key of grain_fluid_forces: the drag closure's code."""
+    return (cprm.drag,)
+
+
+def _grain_fluid_forces(drag):
     """F_k = F_d + F_b (+ the viscous term): F_d = V_k zeta (u_bar - u_k), zeta by the drag
-    closure `drag_exchange` (a law of drag.py; Gidaspow's is Eqs. 28-32),
+    closure of cprm.drag (drag.DRAG_CODES; Gidaspow's is Eqs. 28-32),
     F_b = -V_k (rho0 / rho_bar) grad P (Eq. 33 without the share of the weakly compressible
     water's artificial compression, which would lift a grain as dense as water: docs/model.md),
     grad P / rho_bar from the linear fit, from the water's own pressure acceleration
@@ -359,57 +364,67 @@ def grain_fluid_forces(active, grains, gvolume, fields, grain_sum, drag_exchange
     buoyancy_force[k] are kept for the outputs; returns the shortest drag relaxation time,
     min(rho_s, rho_f) / zeta (averaged model: also rho_f eps / (1 - eps) / zeta, the pore
     water's), for the step. out: GrainFluidForces, written; the switches and
-    constants come from cprm (CouplingParams)."""
-    gvel, gradius, gmass = grains.vel, grains.radius, grains.mass
-    fluid_sum, u_bar, rho_bar, mu_bar = (fields.fluid_sum, fields.u_bar, fields.rho_bar,
-                                         fields.mu_bar)
-    grad_p, pressure_acc_bar, laplacian_u = fields.grad_p, fields.pressure_acc, fields.laplacian_u
-    porosity, slip_speed, buoyancy_force, force = out.porosity, out.slip, out.buoyancy, out.force
-    use_buoyancy, buoyancy_mode, use_viscous = (cprm.buoyancy, cprm.buoyancy_mode,
-                                                cprm.viscous_term)
-    porosity_floor, rest_density = cprm.porosity_floor, cprm.rest_density
-    shortest = math.inf
-    for n in prange(active.shape[0]):
-        k = active[n]
-        for ax in range(3):
-            force[k, ax] = 0.0
-            buoyancy_force[k, ax] = 0.0
-        if cprm.porosity_form == POROSITY_MIXTURE:
-            eps = max(fields.eps_bar[n], porosity_floor)
-        else:
-            eps = local_porosity(grain_sum[k], porosity_floor)
-        porosity[k] = eps
-        slip_speed[k] = 0.0
-        if fluid_sum[n] <= 0.0:
-            continue
-        volume = gvolume[k]
-        sx = u_bar[n, 0] - gvel[k, 0]
-        sy = u_bar[n, 1] - gvel[k, 1]
-        sz = u_bar[n, 2] - gvel[k, 2]
-        slip = math.sqrt(sx * sx + sy * sy + sz * sz)
-        slip_speed[k] = slip
-        mu_drag = mu_bar[n] if cprm.drag_viscosity <= 0.0 else cprm.drag_viscosity
-        zeta = drag_exchange(eps, slip, 2.0 * gradius[k], rho_bar[n], mu_drag)
-        force[k, 0] += volume * zeta * sx
-        force[k, 1] += volume * zeta * sy
-        force[k, 2] += volume * zeta * sz
-        lighter = min(gmass[k] / volume, rho_bar[n])
-        if cprm.porosity_form == POROSITY_MIXTURE and eps < 1.0:
-            lighter = min(lighter, fluid_inertia_per_grain_volume(rho_bar[n], eps))
-        shortest = min(shortest, drag_relaxation_time(lighter, zeta))
-        if use_buoyancy:
-            share = water_gradient_share(buoyancy_mode, fluid_sum[n])
-            incompressible = (1.0 - share) * volume * rest_density / rho_bar[n]
-            displaced = share * volume * rest_density
+    constants come from cprm (CouplingParams). Compiled for each drag closure it meets
+    (compiled.PerChoice): drag.py says why the law is not an argument."""
+    @njit(cache=True, parallel=True)
+    def grain_fluid_forces_of(active, grains, gvolume, fields, grain_sum, cprm, out):
+        gvel, gradius, gmass = grains.vel, grains.radius, grains.mass
+        fluid_sum, u_bar, rho_bar, mu_bar = (fields.fluid_sum, fields.u_bar, fields.rho_bar,
+                                             fields.mu_bar)
+        grad_p, pressure_acc_bar = fields.grad_p, fields.pressure_acc
+        laplacian_u = fields.laplacian_u
+        porosity, slip_speed, buoyancy_force = out.porosity, out.slip, out.buoyancy
+        force = out.force
+        use_buoyancy, buoyancy_mode, use_viscous = (cprm.buoyancy, cprm.buoyancy_mode,
+                                                    cprm.viscous_term)
+        porosity_floor, rest_density = cprm.porosity_floor, cprm.rest_density
+        shortest = math.inf
+        for n in prange(active.shape[0]):
+            k = active[n]
             for ax in range(3):
-                buoyancy = displaced * pressure_acc_bar[n, ax] - incompressible * grad_p[n, ax]
-                buoyancy_force[k, ax] = buoyancy
-                force[k, ax] += buoyancy
-        if use_viscous:
-            force[k, 0] += volume * mu_bar[n] * laplacian_u[n, 0]
-            force[k, 1] += volume * mu_bar[n] * laplacian_u[n, 1]
-            force[k, 2] += volume * mu_bar[n] * laplacian_u[n, 2]
-    return shortest
+                force[k, ax] = 0.0
+                buoyancy_force[k, ax] = 0.0
+            if cprm.porosity_form == POROSITY_MIXTURE:
+                eps = max(fields.eps_bar[n], porosity_floor)
+            else:
+                eps = local_porosity(grain_sum[k], porosity_floor)
+            porosity[k] = eps
+            slip_speed[k] = 0.0
+            if fluid_sum[n] <= 0.0:
+                continue
+            volume = gvolume[k]
+            sx = u_bar[n, 0] - gvel[k, 0]
+            sy = u_bar[n, 1] - gvel[k, 1]
+            sz = u_bar[n, 2] - gvel[k, 2]
+            slip = math.sqrt(sx * sx + sy * sy + sz * sz)
+            slip_speed[k] = slip
+            mu_drag = mu_bar[n] if cprm.drag_viscosity <= 0.0 else cprm.drag_viscosity
+            zeta = drag_exchange(drag, eps, slip, 2.0 * gradius[k], rho_bar[n], mu_drag)
+            force[k, 0] += volume * zeta * sx
+            force[k, 1] += volume * zeta * sy
+            force[k, 2] += volume * zeta * sz
+            lighter = min(gmass[k] / volume, rho_bar[n])
+            if cprm.porosity_form == POROSITY_MIXTURE and eps < 1.0:
+                lighter = min(lighter, fluid_inertia_per_grain_volume(rho_bar[n], eps))
+            shortest = min(shortest, drag_relaxation_time(lighter, zeta))
+            if use_buoyancy:
+                share = water_gradient_share(buoyancy_mode, fluid_sum[n])
+                incompressible = (1.0 - share) * volume * rest_density / rho_bar[n]
+                displaced = share * volume * rest_density
+                for ax in range(3):
+                    buoyancy = displaced * pressure_acc_bar[n, ax] - incompressible * grad_p[n, ax]
+                    buoyancy_force[k, ax] = buoyancy
+                    force[k, ax] += buoyancy
+            if use_viscous:
+                force[k, 0] += volume * mu_bar[n] * laplacian_u[n, 0]
+                force[k, 1] += volume * mu_bar[n] * laplacian_u[n, 1]
+                force[k, 2] += volume * mu_bar[n] * laplacian_u[n, 2]
+        return shortest
+
+    return grain_fluid_forces_of
+
+
+grain_fluid_forces = PerChoice(_grain_fluid_forces, forces_choices)
 
 
 @njit(cache=True, parallel=True)

@@ -19,6 +19,7 @@ CouplingParams = namedtuple("CouplingParams", [
     # > 0: mu_bar is the suspension's, the kernel mean of Eq. 16 with mu_eff = this mu0
     # (no yield part); 0: the kernel mean of the fluid's own viscosity field
     "suspension_viscosity",
+    "drag",  # drag.DRAG_CODES: the closure the force loop is compiled for
 ])
 
 #: the fields from the fluid at the grains with fluid in reach (row n is grain active[n]);
