@@ -88,11 +88,9 @@ def bingham_errors(out):
     return plug_error, width_error, ideal, regularised
 
 
-@pytest.mark.long  # 85 and 90 s in a cold CI cache (session 15)
-@pytest.mark.parametrize("operator", ["morris", "stress"])
-def test_bingham_plug(run_case, operator):
-    summary, out = run_case("bingham-poiseuille", "output.vtk=false",
-                            f"sph.viscous_operator={operator}")
+def assert_bingham_plug(summary, out):
+    """Issue 19's bars for the plug at 10 particles per half-width: plug velocity and plug
+    half-width within 3% of the ideal Bingham fluid's, the profile's L2 below 5%."""
     assert summary["status"] == "completed"
     plug, width, ideal, regularised = bingham_errors(out)
     assert abs(plug) < 0.03, plug
@@ -100,6 +98,25 @@ def test_bingham_plug(run_case, operator):
     assert ideal < 0.05, ideal
     # the regularised model's own profile: 8% above the ideal in the plug at m G d/mu_p = 50
     assert regularised < 0.08, regularised
+
+
+@pytest.mark.long  # 85 and 90 s in a cold CI cache (session 15)
+@pytest.mark.parametrize("operator", ["morris", "stress"])
+def test_bingham_plug(run_case, operator):
+    assert_bingham_plug(*run_case("bingham-poiseuille", "output.vtk=false",
+                                  f"sph.viscous_operator={operator}"))
+
+
+#: a slab of 9 x 9 particles across the periodic x and y (the case's h needs 3 radii, 8.6 mm)
+BINGHAM_3D = ("case.dim=3", "geometry.length=0.009", "geometry.depth=0.009")
+
+
+@pytest.mark.long  # 9.5 min with a warm cache (session 19: 29,253 steps of 1,620 fluid particles)
+def test_bingham_plug_3d(run_case):
+    """The stress operator in 3D with the Adami walls (issue 19, item 1): measured +2.37% plug
+    velocity, -2.06% plug half-width, L2 3.86% (session 19)."""
+    assert_bingham_plug(*run_case("bingham-poiseuille", "output.vtk=false",
+                                  "sph.viscous_operator=stress", *BINGHAM_3D))
 
 
 @pytest.mark.slow
