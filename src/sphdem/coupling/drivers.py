@@ -11,12 +11,11 @@ import numpy as np
 from numba import get_thread_id, njit, prange
 
 from ..compiled import PerChoice
-from ..neighbors import (ADJACENT_CELLS, adjacent_cell, cell_coordinate, periodic_axes,
-                         separation, with_open_axes)
+from ..neighbors import (ADJACENT_CELLS, adjacent_cell, cell_coordinate, separation,
+                         with_open_axes)
 from ..sph.kernels import SUPPORT, kernel_cell_integral, kernel_value
 from ..sph.pairs import pair_gradient, pair_weight
-from ..sph.params import NUMBER_FIELDS
-from ..sph.specialise import with_models
+from ..sph.specialise import model_key, with_models
 from ..sph.laws import laminar_viscosity_morris
 from ..sph.rheology import mixed_viscosity
 from ..state import BED_WALL, FLUID, FREE_GRAIN
@@ -79,8 +78,8 @@ def _solve_in_place(a, b, n):
 def fields_choices(active, gpos, fluid, flaplacian, pairs, box, prm, cprm, fields, scratch):
     """The key of grain_fluid_fields: the fluid's model fields and periodic axes, the
     dimension, and the coupling's switches that decide which sums the loop takes."""
-    return (tuple(prm[NUMBER_FIELDS:]), periodic_axes(box), cprm.dim == 3,
-            bool(cprm.viscous_term), bool(cprm.bed_shelter), cprm.suspension_viscosity > 0.0)
+    return model_key(prm, box) + (cprm.dim == 3, bool(cprm.viscous_term),
+                                  bool(cprm.bed_shelter), cprm.suspension_viscosity > 0.0)
 
 
 def _grain_fluid_fields(models, periodic, three_d, viscous, bed_at_rest, suspension):
@@ -555,7 +554,7 @@ def suspended_fraction_field(fluid, pairs, box, prm, grain_volume, mobilised_vol
 def porosity_choices(active, gpos, fluid_side_volume, fluid, grain_pairs, fluid_pairs, box, prm,
                      cprm):
     """The key of fluid_porosity: the fluid's model fields, the periodic axes, 2D or 3D."""
-    return tuple(prm[NUMBER_FIELDS:]), periodic_axes(box), cprm.dim
+    return model_key(prm, box) + (cprm.dim,)
 
 
 def _fluid_porosity(models, periodic, dim):

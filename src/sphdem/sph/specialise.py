@@ -21,9 +21,15 @@ def with_models(prm, models):
     return SphParams(*(prm[:NUMBER_FIELDS] + models))
 
 
-def models_and_axes(fluid, pairs, box, prm, *rest):
-    """The key of a fluid loop: prm's model fields and box's periodic axes."""
+def model_key(prm, box) -> tuple:
+    """prm's model fields and box's periodic axes: the key part of every loop compiled for the
+    fluid's model choices (here and in coupling/drivers.py)."""
     return tuple(prm[NUMBER_FIELDS:]), periodic_axes(box)
+
+
+def models_and_axes(fluid, pairs, box, prm, *rest):
+    """The key of a fluid loop: model_key."""
+    return model_key(prm, box)
 
 
 def Specialised(make):
