@@ -1,6 +1,12 @@
 """Plane-wall geometry shared by the water's wall guard (sph/) and the grains' wall contacts (dem/):
-one plane projection and one box test, below both."""
+one plane projection and one box test, below both; and the simulation domain as one record."""
+from collections import namedtuple
+
 from numba import njit
+
+#: the simulation domain: its bounds, which axes are periodic (a periodic axis spans [lo, hi)
+#: exactly) and the dimension
+Domain = namedtuple("Domain", ["lo", "hi", "periodic", "dim"])
 
 
 @njit(cache=True, inline="always")

@@ -30,6 +30,12 @@ class CellGrid:
     def count(self) -> int:
         return int(np.prod(self.shape))
 
+    def sorted_cells(self, order, cell_start) -> "SortedCells":
+        """The grid with a point set sorted on it (cell_sort's order and cell_start), as one
+        argument of the loops."""
+        return SortedCells(order, cell_start, self.origin, self.cell_size, self.shape,
+                           self.box_length)
+
 
 def make_grid(pos: np.ndarray, cell_size: float, domain_lo: np.ndarray, domain_hi: np.ndarray,
               periodic: np.ndarray, dim: int) -> CellGrid:
@@ -176,15 +182,23 @@ def separation(pos_a, i, pos_b, j, box_length):
             minimum_image(pos_a[i, 2] - pos_b[j, 2], box_length[2]))
 
 
-def _fill_choices(query_pos, target_pos, order, cell_start, origin, cell_size, shape,
-                  box_length, *rest):
-    return (periodic_axes(box_length),)
+#: a point set sorted on a cell grid, as one argument of the loops: the points of cell c are
+#: order[cell_start[c]:cell_start[c + 1]]; the grid is CellGrid's (CellGrid.sorted_cells)
+SortedCells = namedtuple("SortedCells", ["order", "cell_start", "origin", "cell_size", "shape",
+                                         "box_length"])
+
+
+def _fill_choices(query_pos, target_pos, cells, *rest):
+    return (periodic_axes(cells.box_length),)
 
 
 def _fill_neighbor_table(periodic):
     @njit(cache=True, parallel=True)
-    def fill(query_pos, target_pos, order, cell_start, origin, cell_size, shape, box_length,
-             cutoff, exclude_self, table, counts):
+    def fill(query_pos, target_pos, cells, cutoff, exclude_self, pairs):
+        order, cell_start, origin, cell_size, shape, box_length = (
+            cells.order, cells.cell_start, cells.origin, cells.cell_size, cells.shape,
+            cells.box_length)
+        table, counts = pairs.table, pairs.counts
         n_query = query_pos.shape[0]
         capacity = table.shape[1]
         cutoff2 = cutoff * cutoff
@@ -221,10 +235,10 @@ def _fill_neighbor_table(periodic):
 
 
 #: For each query point, the target indices closer than `cutoff` (strictly), via the cell list:
-#: fill_neighbor_table(query_pos, target_pos, order, cell_start, origin, cell_size, shape,
-#: box_length, cutoff, exclude_self, table, counts). Writes at most table.shape[1] entries per
-#: query and the true count into `counts`; returns the largest count so that the caller can
-#: detect an overflow. Compiled once per set of periodic axes (compiled.PerChoice).
+#: fill_neighbor_table(query_pos, target_pos, cells, cutoff, exclude_self, pairs), the targets
+#: sorted on `cells` (SortedCells). Writes at most pairs.table.shape[1] entries per query and the
+#: true count into pairs.counts; returns the largest count so that the caller can detect an
+#: overflow. Compiled once per set of periodic axes (compiled.PerChoice).
 fill_neighbor_table = PerChoice(_fill_neighbor_table, _fill_choices)
 
 
@@ -250,9 +264,9 @@ class NeighborTable:
             if self.table.shape != (n, capacity):
                 self.table = np.zeros((n, capacity), dtype=np.int32)
                 self.counts = np.zeros(n, dtype=np.int32)
-            largest = fill_neighbor_table(query_pos, target_pos, order, cell_start, grid.origin,
-                                          grid.cell_size, grid.shape, grid.box_length, cutoff,
-                                          exclude_self, self.table, self.counts)
+            largest = fill_neighbor_table(query_pos, target_pos,
+                                          grid.sorted_cells(order, cell_start), cutoff,
+                                          exclude_self, self.pairs())
             if largest <= capacity:
                 break
             capacity = int(largest * 1.25) + 4  # grow and rebuild: never truncate

@@ -112,6 +112,7 @@ class Simulation:
 
     def _coupling(self):
         from .coupling.bed import BedLattice
+        from .case.records import coupling_record
         from .coupling.models import coupling_model
 
         info = self.grain_scene.info
@@ -125,7 +126,8 @@ class Simulation:
                                  floor_z=info.get("bed_floor", 0.0),
                                  tolerance=self.case.grains.diameter, dim=self.dim,
                                  x_range=tuple(x_range))
-        return coupling_model(self.case.coupling.model)(self, self.case.coupling, lattice)
+        return coupling_model(self.case.coupling.model)(self, self.case.coupling, lattice,
+                                                        coupling_record(self.case))
 
     # ---- neighbours ---------------------------------------------------------------------
     def neighbours_stale(self) -> bool:
@@ -207,8 +209,7 @@ class Simulation:
             self._guard_flags = np.zeros(len(p), dtype=np.uint8)
         depth = self.case.sph.wall_layers * self.case.sph.dx
         self.fluid_wall_corrections += keep_fluid_out_of_walls(
-            p.pos, p.vel, p.kind, walls.point, walls.normal, walls.velocity, walls.lo, walls.hi,
-            walls.solid, depth, self._guard_flags)
+            p.arrays(), walls.arrays(), walls.solid, depth, self._guard_flags)
 
     # ---- stepping and failures ----------------------------------------------------------
     def advance(self) -> float:

@@ -54,7 +54,7 @@ def fluid_arrays(pos, vel=None, rho=None, mass=None, pressure=None, viscosity=No
 def coupling_record(dim, bed_shelter=0, suspension_viscosity=0.0, viscous_term=0):
     from sphdem.coupling.drag import drag_code
     from sphdem.coupling.laws import BUOYANCY_AUTO, POROSITY_KERNEL
-    from sphdem.coupling.params import CouplingParams
+    from sphdem.case.records import CouplingParams
 
     return CouplingParams(dim=dim, buoyancy=1, buoyancy_mode=BUOYANCY_AUTO,
                           viscous_term=viscous_term,
@@ -180,8 +180,8 @@ def test_porosity_of_a_hexagonal_monolayer():
     ids = cell_ids(pos, grid.origin, grid.cell_size, grid.shape, grid.box_length)
     order, start = counting_sort(ids, grid.count)
     sums = np.zeros(len(pos))
-    grain_solid_sums(pos, volume, np.ones(len(pos), bool), order, start, grid.origin,
-                     grid.cell_size, grid.shape, grid.box_length, prm, sums)
+    grain_solid_sums(pos, volume, np.ones(len(pos), bool), grid.sorted_cells(order, start), prm,
+                     sums)
     centre = int(np.argmin(np.linalg.norm(pos, axis=1)))
     r = np.linalg.norm(pos - pos[centre], axis=1)
     brute = sum(kernel_value(CUBIC_SPLINE, q, prm.alpha_d) * v

@@ -7,7 +7,7 @@ import pytest
 from sphdem.dem.laws import (analytic_restitution, contact_duration, coulomb_scale,
                              critical_time_step, dashpot_coefficient,
                              restitution_damping_factor)
-from sphdem.dem.params import DemParams
+from sphdem.case.records import DemParams
 from sphdem.dem.system import GrainSystem
 from sphdem.dem.walls import PlaneWalls
 from sphdem.neighbors import brute_force_pairs

@@ -6,6 +6,7 @@ import pytest
 
 from sphdem.coupling.drivers import grain_solid_sums
 from sphdem.coupling.porosity_lattice import lattice_grain_sums
+from sphdem.geometry import Domain
 from sphdem.neighbors import cell_sort
 from sphdem.sph.kernels import CUBIC_SPLINE, WENDLAND_C2, kernel_normalisation
 from sphdem.sph.params import SphParams
@@ -33,11 +34,9 @@ def both_sums(pos, volume, needed, kernel_id, h, dim, cells, lo, hi, periodic):
     prm = params(kernel_id, h, dim)
     grid, order, start = cell_sort(pos, 2 * h, lo, hi, periodic, dim)
     pairs = np.zeros(len(pos))
-    grain_solid_sums(pos, volume, needed, order, start, grid.origin, grid.cell_size, grid.shape,
-                     grid.box_length, prm, pairs)
+    grain_solid_sums(pos, volume, needed, grid.sorted_cells(order, start), prm, pairs)
     lattice = np.zeros(len(pos))
-    lattice_grain_sums(pos, volume, needed, h / cells, kernel_id, prm.alpha_d, h, dim, lo, hi,
-                       periodic, lattice)
+    lattice_grain_sums(pos, volume, needed, h / cells, prm, Domain(lo, hi, periodic, dim), lattice)
     return pairs, lattice
 
 
@@ -88,8 +87,8 @@ def test_a_lone_grain_sees_no_other_grain_on_the_lattice():
     h = 5 * D
     prm = params(CUBIC_SPLINE, h, 2)
     out = np.ones(1)
-    lattice_grain_sums(pos, np.full(1, 5e-7), np.ones(1, bool), h / 8, CUBIC_SPLINE, prm.alpha_d,
-                       h, 2, np.full(3, -1.0), np.full(3, 1.0), np.zeros(3, bool), out)
+    lattice_grain_sums(pos, np.full(1, 5e-7), np.ones(1, bool), h / 8, prm,
+                       Domain(np.full(3, -1.0), np.full(3, 1.0), np.zeros(3, bool), 2), out)
     assert abs(out[0]) < 1e-12 * 5e-7 * prm.alpha_d
 
 
@@ -98,6 +97,6 @@ def test_a_periodic_side_shorter_than_the_support_is_refused():
     h = 2 * D
     prm = params(CUBIC_SPLINE, h, 3)
     with pytest.raises(ValueError, match="porosity_sum = 'pairs'"):
-        lattice_grain_sums(pos, np.ones(1), np.ones(1, bool), h / 8, CUBIC_SPLINE, prm.alpha_d, h,
-                           3, np.zeros(3), np.array([0.006, 1.0, 1.0]),
-                           np.array([True, False, False]), np.zeros(1))
+        lattice_grain_sums(pos, np.ones(1), np.ones(1, bool), h / 8, prm,
+                           Domain(np.zeros(3), np.array([0.006, 1.0, 1.0]),
+                                  np.array([True, False, False]), 3), np.zeros(1))

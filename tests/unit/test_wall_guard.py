@@ -3,7 +3,7 @@ import numpy as np
 
 from sphdem.dem.walls import PlaneWalls
 from sphdem.sph.wall_guard import keep_fluid_out_of_walls
-from sphdem.state import FLUID
+from sphdem.state import FLUID, FluidArrays
 
 DEPTH = 0.015
 
@@ -11,9 +11,12 @@ DEPTH = 0.015
 def guard(pos, vel, kind, walls):
     pos, vel = np.array(pos, float), np.array(vel, float)
     flags = np.zeros(len(pos), dtype=np.uint8)
-    count = keep_fluid_out_of_walls(pos, vel, np.array(kind, dtype=np.int8), walls.point,
-                                    walls.normal, walls.velocity, walls.lo, walls.hi,
-                                    walls.solid, DEPTH, flags)
+    # the library's bundle (a type defined in a test would enter the loop's disk cache, which
+    # a run outside the tests then cannot read); the guard reads pos, vel and kind only
+    unread = np.zeros(0)
+    fluid = FluidArrays(*[unread] * len(FluidArrays._fields))._replace(
+        pos=pos, vel=vel, kind=np.array(kind, dtype=np.int8))
+    count = keep_fluid_out_of_walls(fluid, walls.arrays(), walls.solid, DEPTH, flags)
     return pos, vel, flags, count
 
 

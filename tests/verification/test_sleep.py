@@ -8,7 +8,7 @@ import pytest
 import sphdem
 from sphdem.case.registry import build_grain_scene
 from sphdem.dem.contacts import SlabRows
-from sphdem.dem.sleep import AtRest, linear_load_pass, wake_by_neighbours
+from sphdem.dem.sleep import AtRest, CheckArrays, linear_load_pass, wake_by_neighbours
 
 #: the settled 2D bed of test_dem.py (the same cache key): 0.85 mm sand, 30 mm x 10 mm
 BED = ["grains.diameter_spread=0.2", "geometry.bed_length=0.03", "geometry.bed_height=0.01"]
@@ -46,7 +46,7 @@ def test_loops_match_brute_force():
     rows = system.contacts.rows()
     slabs = SlabRows(system.contacts.slabs, rows.table, rows.counts, (asleep == 0).view(np.uint8))
     woken = np.zeros(n, dtype=np.uint8)
-    wake_by_neighbours(slabs.grains, rows.table, rows.counts, asleep, vel, omega, g.radius,
+    wake_by_neighbours(slabs.grains, rows, g.arrays()._replace(vel=vel, omega=omega), asleep,
                        wake_speed, woken)
     # brute force: every pair within the list's cutoff (the list holds exactly those)
     d = np.linalg.norm(g.pos[:, None, :] - g.pos[None, :, :], axis=2)
@@ -63,9 +63,9 @@ def test_loops_match_brute_force():
     load = np.zeros(n)
     busy = np.zeros(n, dtype=np.uint8)
     for colour in (0, 1):
-        linear_load_pass(colour, system.contacts.slabs.grains, system.contacts.slabs.start, g.pos,
-                         g.radius, rows.table, rows.counts, system.box, system.params, resting,
-                         load, busy)
+        linear_load_pass(colour, system.contacts.slabs.order(), g.arrays(), rows, system.box,
+                         system.params,
+                         CheckArrays(resting, load, busy))
     np.testing.assert_allclose(load, expected_load, rtol=1e-12, atol=1e-12 * expected_load.max())
     np.testing.assert_array_equal(busy.astype(bool), (touching & (resting == 0)[None, :]).any(axis=1))
 

@@ -160,7 +160,7 @@ class FlumeGauges:
         if case.case.dim == 3:
             ny = max(1, int(round(self.lay.depth / width)))
             self.y_edges = np.linspace(0.0, self.lay.depth, ny + 1)
-        self.slab = case.coupling.slab_thickness or self.d50
+        self.slab = case.coupling.slab(self.d50)
         self.smoothing_bins = case.scour.bed_smoothing_bins
         self.initial = self.profile(sim)
 

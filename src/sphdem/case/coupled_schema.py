@@ -7,7 +7,7 @@ from typing import Annotated, Literal
 from pydantic import Field, field_validator
 
 from .flume_schema import FLUME_GEOMETRIES, check_flume
-from .schema_base import NonNegative, Positive, Section
+from .schema_base import LOOPS, NonNegative, Positive, Section
 
 #: the unresolved coupling needs the fluid's support to hold several grains: h >= 2 d50
 MIN_H_OVER_D50 = 2.0
@@ -47,7 +47,7 @@ class CouplingSection(Section):
                             "as 'mixture' for a Newtonian fluid), 'water' (fluid.viscosity), "
                             "'auto': 'suspension' for model = 'paper', 'water' for "
                             "'averaged' (docs/model.md)")
-    buoyancy: bool = Field(True, description="-V grad P, Eq. 33")
+    buoyancy: bool = Field(True, description="-V grad P, Eq. 33", json_schema_extra=LOOPS)
     buoyancy_gradient: Literal["auto", "fit", "water"] = Field(
         "auto", description="grad P for Eq. 33: 'fit', a linear least-squares fit of P (exact "
                             "for a linear field, also where a bed or the surface cuts the "
@@ -55,7 +55,8 @@ class CouplingSection(Section):
                             "grain (exact for water at rest, noisy where the support is cut); "
                             "'auto', the water's where it fills the support, the fit where the "
                             "support is cut (docs/model.md)")
-    viscous_term: bool = Field(False, description="V mu_mix lap(u), Eq. 34 (Morris Laplacian)")
+    viscous_term: bool = Field(False, description="V mu_mix lap(u), Eq. 34 (Morris Laplacian)",
+                               json_schema_extra=LOOPS)
     bed_boundary: bool = Field(
         True, description="resting bed grains are a fixed boundary for the fluid (docs/paper_model.md 4.5)")
     bed_rest_rule: Literal["no-sliding", "slow"] = Field(
@@ -80,17 +81,20 @@ class CouplingSection(Section):
     bed_shelter: bool = Field(
         True, description="the bed's boundary particles count as water at rest in the fluid "
                           "velocity at a grain (u_bar): grains inside the bed are sheltered from "
-                          "the flow above it (docs/model.md); false: Eq. 30 over the water only")
+                          "the flow above it (docs/model.md); false: Eq. 30 over the water only",
+        json_schema_extra=LOOPS)
     porosity_floor: Annotated[float, Field(gt=0, lt=1, allow_inf_nan=False)] = Field(
         0.2, description="the local porosity is kept at least this (a kernel sum can overshoot "
-                         "in dense packings; random close packing leaves 0.36)")
+                         "in dense packings; random close packing leaves 0.36)",
+        json_schema_extra=LOOPS)
     porosity_refresh: Annotated[float, Field(gt=0, allow_inf_nan=False)] = Field(
         0.25, description="the grain sums of the porosity are taken again once a grain may have "
                           "moved this many d50 (and at every list rebuild)")
     displaced_weight: bool = Field(
         True, description="the water a grain in the water displaces is taken off the water's "
                           "weight (the fluid gets -(F_k + rho0 V_k g) back, docs/model.md); "
-                          "false: -F_k, so the water also carries the grains' volume of water")
+                          "false: -F_k, so the water also carries the grains' volume of water",
+        json_schema_extra=LOOPS)
     porosity_sum: Literal["pairs", "lattice"] = Field(
         "pairs", description="how the grain sums of the porosity are taken: 'pairs' (over every "
                              "grain within 2h) or 'lattice' (grain volumes spread on a lattice "
@@ -98,6 +102,10 @@ class CouplingSection(Section):
                              "docs/model.md)")
     porosity_lattice_cells: Annotated[int, Field(ge=2, le=32)] = Field(
         8, description="with porosity_sum = 'lattice': lattice nodes per smoothing length h")
+
+    def slab(self, diameter: float) -> float:
+        """The 2D slab t a grain monolayer fills: slab_thickness, default d50 (`diameter`)."""
+        return self.slab_thickness or diameter
     drag_step_factor: Annotated[float, Field(gt=0, le=1, allow_inf_nan=False)] = Field(
         0.5, description="the fluid step is at most this x the shortest drag relaxation time "
                          "rho / zeta, since the drag is held fixed through a step")

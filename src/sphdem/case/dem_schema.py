@@ -8,7 +8,7 @@ from typing import Annotated, Literal
 
 from pydantic import Field
 
-from .schema_base import NonNegative, Positive, Section
+from .schema_base import LOOPS, NonNegative, Positive, Section
 
 Fraction = Annotated[float, Field(gt=0, le=1, allow_inf_nan=False)]
 
@@ -31,10 +31,14 @@ class GrainsSection(Section):
 
 class BondsSection(Section):
     enabled: bool = Field(False, description="bond the grains that touch when the case starts")
-    normal_stiffness: Positive = Field(1.0e3, description="bond normal stiffness [N/m]")
-    shear_stiffness: Positive = Field(1.0e3, description="bond shear stiffness [N/m]")
-    normal_strength: Positive = Field(1.0e-3, description="tension that breaks a bond [N]")
-    shear_strength: Positive = Field(1.0e-3, description="shear force that breaks a bond [N]")
+    normal_stiffness: Positive = Field(
+        1.0e3, description="bond normal stiffness [N/m]", json_schema_extra=LOOPS)
+    shear_stiffness: Positive = Field(
+        1.0e3, description="bond shear stiffness [N/m]", json_schema_extra=LOOPS)
+    normal_strength: Positive = Field(
+        1.0e-3, description="tension that breaks a bond [N]", json_schema_extra=LOOPS)
+    shear_strength: Positive = Field(
+        1.0e-3, description="shear force that breaks a bond [N]", json_schema_extra=LOOPS)
     tolerance: NonNegative = Field(0.01, description="largest gap still bonded, in d50")
 
 
@@ -58,18 +62,24 @@ class DemSection(Section):
         200.0e9, description="hertz-mindlin: the walls' Young's modulus [Pa] (Table 1)")
     wall_poisson_ratio: Poisson = Field(
         0.25, description="hertz-mindlin: the walls' Poisson ratio (Table 1)")
-    normal_stiffness: Positive = Field(1.0e3, description="K^n of Eq. 22 [N/m] (Table 1)")
+    normal_stiffness: Positive = Field(1.0e3, description="K^n of Eq. 22 [N/m] (Table 1)",
+                                       json_schema_extra=LOOPS)
     tangential_stiffness: Positive | None = Field(
         None, description="K^s of Eq. 23 [N/m]; default: K^n (Table 1)")
     restitution: Fraction = Field(0.5, description="e, sets the normal dashpot (docs/paper_model.md 3)")
     normal_damping: NonNegative | None = Field(
         None, description="eta^n [N s/m] given directly; overrides restitution (Table 1: 0)")
     tangential_damping_ratio: NonNegative = Field(
-        1.0, description="eta^s / eta^n (Table 1 gives both the same value)")
-    friction: NonNegative = Field(0.6, description="mu, the Coulomb limit of Eq. 23 (Table 1)")
-    rolling_friction: NonNegative = Field(0.0, description="mu_r of the rolling resistance; 0: off")
-    limit_damping: bool = Field(False, description="never let the normal force pull (clamp at 0)")
-    rotation: bool = Field(True, description="integrate the spin (Eq. 20); false locks it")
+        1.0, description="eta^s / eta^n (Table 1 gives both the same value)",
+        json_schema_extra=LOOPS)
+    friction: NonNegative = Field(0.6, description="mu, the Coulomb limit of Eq. 23 (Table 1)",
+                                  json_schema_extra=LOOPS)
+    rolling_friction: NonNegative = Field(
+        0.0, description="mu_r of the rolling resistance; 0: off", json_schema_extra=LOOPS)
+    limit_damping: bool = Field(
+        False, description="never let the normal force pull (clamp at 0)", json_schema_extra=LOOPS)
+    rotation: bool = Field(True, description="integrate the spin (Eq. 20); false locks it",
+                           json_schema_extra=LOOPS)
     dt_factor: Annotated[float, Field(gt=0, le=1)] = Field(
         0.05, description="dt = dt_factor x the critical step of the contact law: Eq. 35 for "
                           "'linear' (0.05 gives t_c/50), the Rayleigh step for 'hertz-mindlin'")

@@ -13,7 +13,6 @@ from ..dem.laws import restitution_damping_factor
 from ..dem.packing import (POROSITY_RANGE, SettledBed, cache_key, draw_radii, fill_height,
                            load_cached, porosity, settle, start_lattice, store_cached,
                            unstable_grains)
-from ..dem.params import DemParams
 from ..dem.sleep import LOAD_PASSES, AtRest, NeverSleep, SleepParams
 from ..dem.substeps import BySize
 from ..dem.system import GrainSystem
@@ -21,6 +20,7 @@ from ..dem.walls import PlaneWalls
 from ..state import Grains
 from .dem_schema import (HERTZ_KEYS, BedGeometry, ColumnCollapseGeometry, GrainImpactGeometry,
                          InclineGeometry, critical_grain_step)
+from .records import DemParams, dem_record
 from .schema_base import CaseError
 
 #: grains-only domains: how far past the walls a grain may go before it counts as escaped,
@@ -55,20 +55,17 @@ def hertz_params(dem) -> dict:
 
 
 def dem_params(case, global_damping: float = 0.0) -> DemParams:
+    """The DEM's record: the keys the schema marks LOOPS as given (case/records.py), and the
+    fields derived from keys (dem/params.DEM_DERIVED_FIELDS), here."""
     dem = case.dem
     g = case.gravity
-    b = case.bonds
-    return DemParams(**hertz_params(dem),
-        normal_stiffness=dem.normal_stiffness,
+    return dem_record(case, dict(
+        **hertz_params(dem),
         tangential_stiffness=dem.resolved_tangential_stiffness(),
         damping_factor=restitution_damping_factor(dem.restitution),
         fixed_dashpot=-1.0 if dem.normal_damping is None else dem.normal_damping,
-        tangential_damping_ratio=dem.tangential_damping_ratio, friction=dem.friction,
-        rolling_friction=dem.rolling_friction, limit_damping=int(dem.limit_damping),
-        rotation=int(dem.rotation), dim=case.case.dim, gx=g.x, gy=g.y if case.case.dim == 3 else 0.0,
-        gz=g.z, global_damping=global_damping,
-        bond_normal_stiffness=b.normal_stiffness, bond_shear_stiffness=b.shear_stiffness,
-        bond_normal_strength=b.normal_strength, bond_shear_strength=b.shear_strength)
+        dim=case.case.dim, gx=g.x, gy=g.y if case.case.dim == 3 else 0.0, gz=g.z,
+        global_damping=global_damping))
 
 
 def grain_time_step(case, grains: Grains) -> float:

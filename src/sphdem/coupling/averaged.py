@@ -6,19 +6,17 @@ sheltering: the bed's resistance is the drag (docs/model.md, "The averaged model
 import numpy as np
 
 from ..state import FLUID
-from .coupler import Coupling, coupling_params
+from .coupler import Coupling
 from .laws import POROSITY_MIXTURE
 
 
 class AveragedCoupling(Coupling):
     """The paper's coupling with the water's equations averaged over the grains' volume."""
 
-    def __init__(self, sim, section, bed_lattice):
-        super().__init__(sim, section, None)  # the sand is grains: no bed boundary
-        self.params = coupling_params(section, self.dim, sim.case.fluid.rest_density,
-                                      self.fluid_side_scale, sim.case.fluid.viscosity,
-                                      averaged=True)._replace(
-            displaced_weight=0, bed_shelter=0, porosity_form=POROSITY_MIXTURE)
+    def __init__(self, sim, section, bed_lattice, params):
+        # the sand is grains: no bed boundary, no displaced weight, no shelter
+        super().__init__(sim, section, None, params._replace(
+            displaced_weight=0, bed_shelter=0, porosity_form=POROSITY_MIXTURE))
 
     def update_fluid_porosity(self) -> None:
         """eps at every SPH particle from the grains at the current positions (the fluid's,

@@ -5,44 +5,19 @@ import math
 import numba
 import numpy as np
 
-from ..neighbors import NeighborTable, cell_sort, fill_neighbor_table
+from ..neighbors import NeighborTable, Pairs, cell_sort, fill_neighbor_table
 from ..sph.kernels import SUPPORT
 from ..state import BED_WALL, FLUID, FREE_GRAIN, SphParticles
 from .bed import BedLattice, SurfaceHold, bed_boundary_points, bed_surface, clear_of_fluid
 from .drivers import grain_solid_sums, grains_at_rest, grains_near_fluid, mobilised_grains
-from .drag import drag_code
-from .laws import (BUOYANCY_AUTO, BUOYANCY_FIT, BUOYANCY_WATER, MOBILISED_MOVING,
-                   MOBILISED_SLIDING, POROSITY_KERNEL, fluid_side_volume)
-from .params import CouplingParams, GrainFluidFields, GrainFluidForces
+from .laws import MOBILISED_MOVING, MOBILISED_SLIDING, fluid_side_volume
+from .params import GrainFluidFields, GrainFluidForces
 from .porosity_lattice import lattice_grain_sums
 
 
-BUOYANCY_MODES = {"fit": BUOYANCY_FIT, "water": BUOYANCY_WATER, "auto": BUOYANCY_AUTO}
 MOBILISATION_RULES = {"sliding": MOBILISED_SLIDING, "moving": MOBILISED_MOVING}
 #: the fields from the fluid, held for the grains of Coupling.active only
 ACTIVE_FIELDS = GrainFluidFields._fields
-
-
-def coupling_params(section, dim: int, rest_density: float, fluid_side_scale: float,
-                    water_viscosity: float, averaged: bool = False):
-    """The record the coupling's loops take, from the [coupling] section. drag_viscosity
-    'auto' is the suspension's for the paper's model (Eq. 31 with Eq. 16 on mu0: the same as
-    'mixture' for a Newtonian fluid) and the water's for the averaged one, whose equations
-    carry the grains themselves: mu_mix in the drag would count the suspension's hindrance
-    twice (docs/model.md)."""
-    choice = section.drag_viscosity
-    if choice == "auto":
-        choice = "water" if averaged else "suspension"
-    drag_viscosity = water_viscosity if choice == "water" else 0.0
-    suspension_viscosity = water_viscosity if choice == "suspension" else 0.0
-    return CouplingParams(
-        dim=dim, buoyancy=int(section.buoyancy),
-        buoyancy_mode=BUOYANCY_MODES[section.buoyancy_gradient],
-        viscous_term=int(section.viscous_term), porosity_floor=section.porosity_floor,
-        rest_density=rest_density, displaced_weight=int(section.displaced_weight),
-        fluid_side_scale=fluid_side_scale, bed_shelter=int(section.bed_shelter),
-        porosity_form=POROSITY_KERNEL, drag_viscosity=drag_viscosity,
-        suspension_viscosity=suspension_viscosity, drag=drag_code(section.drag))
 
 
 class Coupling:
@@ -51,13 +26,14 @@ class Coupling:
     volume and the resting bed is a boundary (docs/paper_model.md 4). averaged.py holds the
     locally averaged model, built on this one."""
 
-    def __init__(self, sim, section, bed_lattice: BedLattice | None):
+    def __init__(self, sim, section, bed_lattice: BedLattice | None, params):
+        """params: the coupling's record (case/records.coupling_record)."""
         self.sim = sim
         self.dim = sim.dim
         self.section = section
         grains = sim.grains.grains
-        self.slab = section.slab_thickness or sim.case.grains.diameter
-        self.fluid_side_scale = 1.0 / self.slab if self.dim == 2 else 1.0
+        self.slab = section.slab(sim.case.grains.diameter)
+        self.fluid_side_scale = params.fluid_side_scale
         self.bed_lattice = bed_lattice if section.bed_boundary else None
         self.surface = None  # of the resting grains, set with the bed boundary particles
         self.hold = SurfaceHold(section.bed_hold_time) if section.bed_hold_time > 0 else None
@@ -75,8 +51,7 @@ class Coupling:
         self.fit_scratch = np.zeros((numba.config.NUMBA_NUM_THREADS, 16, 4))
         self.drag_relaxation = math.inf
         self.backend = sim.backend
-        self.params = coupling_params(section, self.dim, sim.case.fluid.rest_density,
-                                      self.fluid_side_scale, sim.case.fluid.viscosity)
+        self.params = params
         self.built_at_resort = -1
         n = len(grains)
         self.mobilised = np.zeros(n, dtype=bool)
@@ -156,9 +131,8 @@ class Coupling:
         # counting pass finds those with any particle in reach, their rows are filled, and the
         # rows without a fluid particle are dropped
         in_reach = np.zeros(len(g), dtype=np.int32)
-        fill_neighbor_table(g.pos, p.pos, identity, cell_start, grid.origin, grid.cell_size,
-                            grid.shape, grid.box_length, self.cutoff, False,
-                            np.zeros((len(g), 0), dtype=np.int32), in_reach)
+        fill_neighbor_table(g.pos, p.pos, grid.sorted_cells(identity, cell_start), self.cutoff,
+                            False, Pairs(np.zeros((len(g), 0), dtype=np.int32), in_reach))
         candidates = np.flatnonzero(in_reach)
         del in_reach
         self.table.table = np.zeros((0, self.table.capacity), dtype=np.int32)  # free the old rows
@@ -273,17 +247,14 @@ class Coupling:
         system = sim.grains
         g = system.grains
         if self.section.porosity_sum == "lattice":
-            prm = sim.sph_params
             lattice_grain_sums(g.pos, volume_fs, self.near_fluid,
-                               sim.h / self.section.porosity_lattice_cells, prm.kernel_id,
-                               prm.alpha_d, sim.h, self.dim, system.domain_lo, system.domain_hi,
-                               system.periodic, self.grain_sum)
+                               sim.h / self.section.porosity_lattice_cells, sim.sph_params,
+                               system.domain(), self.grain_sum)
         else:
             grid, order, cell_start = cell_sort(g.pos, SUPPORT * sim.h, system.domain_lo,
                                                 system.domain_hi, system.periodic, self.dim)
-            grain_solid_sums(g.pos, volume_fs, self.near_fluid, order, cell_start, grid.origin,
-                             grid.cell_size, grid.shape, grid.box_length, sim.sph_params,
-                             self.grain_sum)
+            grain_solid_sums(g.pos, volume_fs, self.near_fluid,
+                             grid.sorted_cells(order, cell_start), sim.sph_params, self.grain_sum)
         self.porosity_due = False
         self.travel_at_porosity = system.travel
         self.porosity_updates += 1

@@ -305,12 +305,15 @@ def grains_near_fluid(table, counts, fkind):
 
 
 @njit(cache=True, parallel=True)
-def grain_solid_sums(gpos, fluid_side_volume, needed, order, cell_start, origin, cell_size, shape,
-                     box, prm, grain_sum):
+def grain_solid_sums(gpos, fluid_side_volume, needed, cells, prm, grain_sum):
     """sum_l W_kl V_l over every other grain l within 2h of grain k, for the grains marked
-    `needed`; the grains are binned in cells no smaller than 2h (order, cell_start). The grain
+    `needed`; the grains are sorted on cells no smaller than 2h (cells: neighbors.SortedCells,
+    its box lengths the periodic ones). The grain
     itself is left out: a lone grain then sees eps = 1 and the drag reduces to the single-sphere
     law, and in a uniform suspension the sum estimates phi without a bias of W(0) V_k."""
+    order, cell_start, origin, cell_size, shape, box = (
+        cells.order, cells.cell_start, cells.origin, cells.cell_size, cells.shape,
+        cells.box_length)
     h = prm.h
     reach2 = (SUPPORT * h) ** 2  # most candidates of the cell walk lie beyond 2h: no sqrt
     for k in prange(gpos.shape[0]):

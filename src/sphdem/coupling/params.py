@@ -1,26 +1,24 @@
-"""The coupling's record and bundles, as Numba passes them: the constants and switches of
-[coupling] (built once from the case), the fields from the fluid at the grains, and the forces
-on the grains."""
+"""The coupling's bundles, as Numba passes them, and the derived fields of its record: the
+constants and switches of [coupling] (built once from the case, case/records.py), the fields
+from the fluid at the grains, and the forces on the grains."""
 from collections import namedtuple
 
-#: [coupling] as the loops take it (coupler.coupling_params builds it from the section)
-CouplingParams = namedtuple("CouplingParams", [
+#: the fields of the coupling's record (case/records.CouplingParams) that are not [coupling]
+#: keys as given: each is derived from keys or comes from another section. The record's other
+#: fields are the [coupling] keys that the schema marks LOOPS (buoyancy, viscous_term,
+#: bed_shelter, porosity_floor, displaced_weight), under their own names
+COUPLING_DERIVED_FIELDS = (
     "dim",
-    "buoyancy",  # 1: Eq. 33 on
-    "buoyancy_mode",  # laws.BUOYANCY_FIT / _WATER / _AUTO
-    "viscous_term",  # 1: Eq. 34 on
-    "porosity_floor",
-    "rest_density",  # rho0 of the water [kg/m^3]
-    "displaced_weight",  # 1: the water a grain displaces is taken off the water's weight
-    "fluid_side_scale",  # 1/t in 2D (per unit depth), 1 in 3D
-    "bed_shelter",  # 1: the bed's boundary particles count as water at rest in u_bar
+    "buoyancy_mode",  # laws.BUOYANCY_FIT / _WATER / _AUTO, from coupling.buoyancy_gradient
+    "rest_density",  # rho0 of the water [kg/m^3], fluid.rest_density
+    "fluid_side_scale",  # 1/t in 2D (per unit depth, t = coupling.slab_thickness), 1 in 3D
     "porosity_form",  # laws.POROSITY_KERNEL (paper) / POROSITY_MIXTURE (averaged)
     "drag_viscosity",  # 0: the drag takes mu_bar at the grain (Eq. 31); > 0: this [Pa s]
     # > 0: mu_bar is the suspension's, the kernel mean of Eq. 16 with mu_eff = this mu0
     # (no yield part); 0: the kernel mean of the fluid's own viscosity field
     "suspension_viscosity",
     "drag",  # drag.DRAG_CODES: the closure the force loop is compiled for
-])
+)
 
 #: the fields from the fluid at the grains with fluid in reach (row n is grain active[n]);
 #: pair_weight[n, m] is W of the pair in slot m of row n of the grain->fluid table (0 for a

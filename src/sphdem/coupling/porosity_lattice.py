@@ -16,6 +16,7 @@ uniform packing they agree to the lattice's quadrature error. docs/model.md give
 difference. In 2D the lattice spans x and z (the grains are a monolayer at one y).
 """
 import math
+from collections import namedtuple
 
 import numpy as np
 from numba import njit, prange
@@ -24,12 +25,16 @@ from ..sph.kernels import SUPPORT, kernel_value
 
 #: a lattice larger than this many nodes is refused (the pair form is then the cheaper one)
 MAX_LATTICE_NODES = 50_000_000
+#: the lattice's geometry as one argument of the loops: lower corner, spacing, node counts and
+#: periodic flags per axis
+LatticeNodes = namedtuple("LatticeNodes", ["origin", "step", "shape", "wrap"])
 
 
 class PorosityLattice:
     """Lattice geometry for one call: origin, spacing, node counts and periodic flags per axis."""
 
-    def __init__(self, pos, spacing, dim, domain_lo, domain_hi, periodic):
+    def __init__(self, pos, spacing, domain):
+        dim, domain_lo, domain_hi, periodic = domain.dim, domain.lo, domain.hi, domain.periodic
         origin = np.zeros(3)
         shape = np.ones(3, dtype=np.int64)
         step = np.full(3, float(spacing))
@@ -55,6 +60,9 @@ class PorosityLattice:
                 f"{MAX_LATTICE_NODES:,}); lower coupling.porosity_lattice_cells or use "
                 f"coupling.porosity_sum = 'pairs'")
         self.origin, self.shape, self.step, self.wrap = origin, shape, step, wrap
+
+    def nodes(self) -> LatticeNodes:
+        return LatticeNodes(self.origin, self.step, self.shape, self.wrap)
 
 
 def kernel_stencil(kernel_id, alpha_d, h, step, shape, wrap, dim):
@@ -130,8 +138,9 @@ def _corner_node(corner, ix, iy, iz, shape, wrap):
 
 
 @njit(cache=True)
-def spread_volumes(gpos, volume, origin, step, shape, wrap, lattice):
-    """M_n = sum_l w_ln V_l (serial: grains share nodes)."""
+def spread_volumes(gpos, volume, nodes, lattice):
+    """M_n = sum_l w_ln V_l (serial: grains share nodes); nodes: LatticeNodes."""
+    origin, step, shape, wrap = nodes.origin, nodes.step, nodes.shape, nodes.wrap
     lattice[:] = 0.0
     for k in range(gpos.shape[0]):
         ix, ux = _lower_node(gpos[k, 0], origin[0], step[0], shape[0], wrap[0])
@@ -147,8 +156,9 @@ def spread_volumes(gpos, volume, origin, step, shape, wrap, lattice):
 
 
 @njit(cache=True)
-def mark_read_nodes(gpos, needed, origin, step, shape, wrap, read):
+def mark_read_nodes(gpos, needed, nodes, read):
     """The nodes that a needed grain reads back from."""
+    origin, step, shape, wrap = nodes.origin, nodes.step, nodes.shape, nodes.wrap
     read[:] = False
     for k in range(gpos.shape[0]):
         if not needed[k]:
@@ -190,9 +200,9 @@ def smooth_lattice(lattice, stencil, reach, shape, wrap, read, smoothed):
 
 
 @njit(cache=True, parallel=True)
-def read_grain_sums(gpos, volume, needed, origin, step, shape, wrap, stencil, reach, smoothed,
-                    grain_sum):
+def read_grain_sums(gpos, volume, needed, nodes, stencil, reach, smoothed, grain_sum):
     """S_k from the smoothed field at the grain's nodes, less its own share (module docstring)."""
+    origin, step, shape, wrap = nodes.origin, nodes.step, nodes.shape, nodes.wrap
     for k in prange(gpos.shape[0]):
         grain_sum[k] = 0.0
         if not needed[k]:
@@ -220,18 +230,19 @@ def read_grain_sums(gpos, volume, needed, origin, step, shape, wrap, stencil, re
         grain_sum[k] = total - volume[k] * own
 
 
-def lattice_grain_sums(gpos, volume, needed, spacing, kernel_id, alpha_d, h, dim, domain_lo,
-                       domain_hi, periodic, grain_sum):
-    """sum_{l != k} W_kl V_l for the grains marked `needed`, through the lattice."""
-    grid = PorosityLattice(gpos, spacing, dim, domain_lo, domain_hi, periodic)
-    stencil, reach = kernel_stencil(kernel_id, alpha_d, h, grid.step, grid.shape, grid.wrap,
-                                    dim)
+def lattice_grain_sums(gpos, volume, needed, spacing, prm, domain, grain_sum):
+    """sum_{l != k} W_kl V_l for the grains marked `needed`, through the lattice of this
+    spacing, with the kernel of prm (h, kernel_id, alpha_d: sph/params.SphParams) over the
+    domain (geometry.Domain)."""
+    grid = PorosityLattice(gpos, spacing, domain)
+    stencil, reach = kernel_stencil(prm.kernel_id, prm.alpha_d, prm.h, grid.step, grid.shape,
+                                    grid.wrap, domain.dim)
     shape = tuple(int(n) for n in grid.shape)
     lattice = np.zeros(shape)
     read = np.zeros(shape, dtype=np.bool_)
     smoothed = np.zeros(shape)
-    spread_volumes(gpos, volume, grid.origin, grid.step, grid.shape, grid.wrap, lattice)
-    mark_read_nodes(gpos, needed, grid.origin, grid.step, grid.shape, grid.wrap, read)
+    nodes = grid.nodes()
+    spread_volumes(gpos, volume, nodes, lattice)
+    mark_read_nodes(gpos, needed, nodes, read)
     smooth_lattice(lattice, stencil, reach, grid.shape, grid.wrap, read, smoothed)
-    read_grain_sums(gpos, volume, needed, grid.origin, grid.step, grid.shape, grid.wrap, stencil,
-                    reach, smoothed, grain_sum)
+    read_grain_sums(gpos, volume, needed, nodes, stencil, reach, smoothed, grain_sum)

@@ -16,8 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
-from ..neighbors import cell_coordinate, cell_sort, counting_sort, fill_neighbor_table
-from .params import ContactRows
+from ..neighbors import Pairs, cell_coordinate, cell_sort, counting_sort, fill_neighbor_table
+from .params import ContactRows, SlabOrder
 
 #: the fewest slabs around a periodic axis that two colours can share without a race (an even
 #: count of at least 4: with 2 the next slab is also the previous one)
@@ -36,6 +36,9 @@ class SlabLayout:
     @property
     def count(self) -> int:
         return len(self.start) - 1
+
+    def order(self) -> SlabOrder:
+        return SlabOrder(self.grains, self.start)
 
 
 def slab_layout(pos, grid, cell_order) -> SlabLayout:
@@ -93,6 +96,9 @@ class SlabRows:
                                  self.start)
         self.grains = out_grains[:taken]
 
+    def order(self) -> SlabOrder:
+        return SlabOrder(self.grains, self.start)
+
 
 @njit(cache=True, parallel=True)
 def slab_indices(pos, axis, origin, cell_size, n_cells, periodic_length, n_slabs, out):
@@ -144,11 +150,13 @@ def _copy_spring(old_shear, old_row, m, sign, new_shear, i, k):
 
 
 @njit(cache=True, parallel=True)
-def transfer_history(order, new_table, new_counts, new_pid, old_partner_pid, old_counts,
-                     old_shear, old_active, new_shear, new_active):
-    """new_shear[i, k] = the old spring of the same pair, found by partner id in i's old row,
+def transfer_history(order, new_pid, old, new):
+    """new.shear[i, k] = the old spring of the same pair, found by partner id in i's old row,
     or else in the partner's old row (negated: that row saw the pair from the other side);
-    inactive if neither held it. order[i] is the old row of the grain now at i (-1: none)."""
+    inactive if neither held it. order[i] is the old row of the grain now at i (-1: none).
+    old, new: params.ContactRows; old.table holds the partners' ids, new.table their rows."""
+    old_partner_pid, old_counts, old_shear, old_active = old.table, old.counts, old.shear, old.active
+    new_table, new_counts, new_shear, new_active = new.table, new.counts, new.shear, new.active
     for i in prange(new_table.shape[0]):
         old_row = order[i]
         for k in range(new_counts[i]):
@@ -235,9 +243,8 @@ class ContactList:
                               np.empty(n, dtype=np.int32))
             table, counts = self._full
             # writes every count, and every table entry below it
-            largest = fill_neighbor_table(pos, pos, cell_order, cell_start, grid.origin,
-                                          grid.cell_size, grid.shape, grid.box_length, cutoff,
-                                          True, table, counts)
+            largest = fill_neighbor_table(pos, pos, grid.sorted_cells(cell_order, cell_start),
+                                          cutoff, True, Pairs(table, counts))
             if largest <= self.full_width:
                 return table, counts
             self.full_width = int(largest * 1.25) + 2  # grow and rebuild: never truncate
@@ -270,8 +277,9 @@ class ContactList:
             # a little more, since every entry of the width costs its spring's memory
             capacity = largest + 1
         if old_partner_pid is not None and len(old_counts):
-            transfer_history(order_from_old, table, counts, pid, old_partner_pid, old_counts,
-                             old_shear, old_active, shear, active)
+            transfer_history(order_from_old, pid,
+                             ContactRows(old_partner_pid, old_counts, old_shear, old_active),
+                             ContactRows(table, counts, shear, active))
         else:
             shear[:] = 0.0
             active[:] = 0

@@ -113,9 +113,9 @@ def energy_shares(e_pair, fixed_i, fixed_j):
 
 
 @njit(inline="always")
-def grain_contact_pass(colour, slab_grains, slab_start, grains, rows, box, dt, prm, contact_law,
-                       tallies, selection):
-    """Adds every grain-grain contact of the slabs of one colour (slab = colour + 2q) to both
+def grain_contact_pass(colour, slabs, grains, rows, box, dt, prm, contact_law, tallies, selection):
+    """Adds every grain-grain contact of the slabs (params.SlabOrder) of one colour
+    (slab = colour + 2q) to both
     grains of the pair: +F to the row's grain i, -F to its partner j (which lies in i's slab or
     the next, so two slabs of one colour never write one grain), F by `contact_law` (one of
     contact.CONTACT_LAWS: the loop is compiled for it). active[i, k] marks the list
@@ -130,6 +130,7 @@ def grain_contact_pass(colour, slab_grains, slab_start, grains, rows, box, dt, p
     force, torque, energy = grains.force, grains.torque, grains.elastic_energy
     table, counts, shear, active = rows.table, rows.counts, rows.shear, rows.active
     contacts, sliding = tallies.contacts, tallies.sliding
+    slab_grains, slab_start = slabs.grains, slabs.start
     n_slabs = slab_start.shape[0] - 1
     for q in prange((n_slabs - colour + 1) // 2):
         slab = colour + 2 * q
@@ -221,19 +222,17 @@ def grain_contact_pass(colour, slab_grains, slab_start, grains, rows, box, dt, p
 
 
 @njit(cache=True, parallel=True)
-def linear_contact_pass(colour, slab_grains, slab_start, grains, rows, box, dt, prm, tallies,
-                        selection):
+def linear_contact_pass(colour, slabs, grains, rows, box, dt, prm, tallies, selection):
     """grain_contact_pass compiled for the linear spring-dashpot."""
-    grain_contact_pass(colour, slab_grains, slab_start, grains, rows, box, dt, prm,
-                       linear_spring_dashpot, tallies, selection)
+    grain_contact_pass(colour, slabs, grains, rows, box, dt, prm, linear_spring_dashpot, tallies,
+                       selection)
 
 
 @njit(cache=True, parallel=True)
-def hertz_mindlin_contact_pass(colour, slab_grains, slab_start, grains, rows, box, dt, prm,
-                               tallies, selection):
+def hertz_mindlin_contact_pass(colour, slabs, grains, rows, box, dt, prm, tallies, selection):
     """grain_contact_pass compiled for Hertz-Mindlin."""
-    grain_contact_pass(colour, slab_grains, slab_start, grains, rows, box, dt, prm, hertz_mindlin,
-                       tallies, selection)
+    grain_contact_pass(colour, slabs, grains, rows, box, dt, prm, hertz_mindlin, tallies,
+                       selection)
 
 
 #: contact law -> the contact pass compiled for it. A law handed to a parallel loop as an
@@ -248,9 +247,9 @@ def add_grain_contacts(grains, slabs, rows, box, dt, prm, contact_law, tallies, 
     """Adds the contacts of `selection` (PairSelection) in the rows of `slabs` (a SlabLayout: the
     list's own, or the part of it that holds the fine pairs), colour 0 then colour 1."""
     contact_pass = GRAIN_PASSES[contact_law]
+    order = slabs.order()
     for colour in (0, 1):
-        contact_pass(colour, slabs.grains, slabs.start, grains, rows, box, dt, prm, tallies,
-                     selection)
+        contact_pass(colour, order, grains, rows, box, dt, prm, tallies, selection)
 
 
 @njit(cache=True, parallel=True)

@@ -6,6 +6,9 @@ from collections import namedtuple
 ContactTallies = namedtuple("ContactTallies", ["contacts", "sliding"])
 #: the half contact list: partners, their tangential springs and whether a spring holds a value
 ContactRows = namedtuple("ContactRows", ["table", "counts", "shear", "active"])
+#: the rows of the half contact list a pass visits, slab by slab: the grains of slab s are
+#: grains[start[s]:start[s + 1]] (contacts.SlabLayout.order, SlabRows.order)
+SlabOrder = namedtuple("SlabOrder", ["grains", "start"])
 #: the plane walls: a point, the inward normal, the velocity and the box of each wall
 WallArrays = namedtuple("WallArrays", ["point", "normal", "velocity", "lo", "hi"])
 #: the wall springs of the grains near a wall: the row of each grain (-1: none), and per row and
@@ -22,23 +25,22 @@ FINE = 1
 #: the bonds: per grain, its partners' ids (-1: none), rest lengths, intact flags, shear springs
 BondRows = namedtuple("BondRows", ["partner", "length", "intact", "shear"])
 
-DemParams = namedtuple("DemParams", [
-    "normal_stiffness",  # K^n [N/m]
-    "tangential_stiffness",  # K^s [N/m]
-    "damping_factor",  # beta of the restitution law; used when fixed_dashpot < 0
-    "fixed_dashpot",  # eta^n [N s/m] given directly (>= 0), or -1: from the restitution
-    "tangential_damping_ratio",  # eta^s / eta^n
-    "friction",  # mu
-    "rolling_friction",  # mu_r (0: off)
-    "limit_damping",  # 1: the normal force never pulls (clamped at 0)
-    "rotation",  # 1: grains rotate; 0: rotation locked
-    "dim",
-    "gx", "gy", "gz",
+#: the fields of the DEM's record (case/records.DemParams) that are not keys as given: each is
+#: derived from keys (its comment says how) or comes from another section. The record's other
+#: fields are the [dem] and [bonds] keys that the schema marks LOOPS, under their own names
+#: (bonds: "bond_" + key), so that such a key is written once, in case/dem_schema.py
+DEM_DERIVED_FIELDS = (
+    "tangential_stiffness",  # K^s [N/m]: dem.tangential_stiffness, default K^n
+    "damping_factor",  # beta of the restitution law, from dem.restitution; used when
+    # fixed_dashpot < 0
+    "fixed_dashpot",  # eta^n [N s/m]: dem.normal_damping (>= 0), or -1: from the restitution
+    "dim",  # case.dim
+    "gx", "gy", "gz",  # [gravity]; gy = 0 in 2D
     "global_damping",  # c of a force -c m v [1/s]; only the bed builder uses it
-    "bond_normal_stiffness", "bond_shear_stiffness",  # [N/m]
-    "bond_normal_strength", "bond_shear_strength",  # [N]
     # dem.contact = "hertz-mindlin" (hertz.py); zero for the linear law
     "contact_modulus", "contact_shear_modulus",  # E*, G* of two grains [Pa]
     "wall_contact_modulus", "wall_contact_shear_modulus",  # E*, G* of a grain and a wall [Pa]
     "hertz_damping",  # alpha of the Tsuji damping, from the restitution
-], defaults=(0.0, 0.0, 0.0, 0.0, 0.0))
+)
+#: the defaults of the last derived fields (the Hertz-Mindlin ones: zero for the linear law)
+DEM_DERIVED_DEFAULTS = (0.0, 0.0, 0.0, 0.0, 0.0)

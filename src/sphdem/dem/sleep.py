@@ -46,9 +46,16 @@ SleepParams = namedtuple("SleepParams", [
     "wake_force_change",  # a fraction of the reference load (or of m g)
     "weight_per_mass",  # |g| [m/s^2]: the floor of the load and fluid-force tests is m |g|
 ])
-#: per-grain state of "at-rest" that travels with the grains (re-sorted, saved in checkpoints)
-SLEEP_FIELDS = ("asleep", "rest_time", "load_reference", "external_reference",
-                "frozen_contacts", "frozen_sliding", "frozen_energy")
+#: per-grain state of "at-rest" that travels with the grains (re-sorted, saved in checkpoints),
+#: as one bundle for the loops: the sleep flag, the time at rest, the contact load and the fluid
+#: force when the rest began, and the tallies and elastic energy frozen at sleep
+SleepArrays = namedtuple("SleepArrays", [
+    "asleep", "rest_time", "load_reference", "external_reference",
+    "frozen_contacts", "frozen_sliding", "frozen_energy"])
+SLEEP_FIELDS = SleepArrays._fields
+#: what a check gathers before it decides: who is at rest now, the elastic normal load of each
+#: grain's contacts, and whether a touching partner is not at rest
+CheckArrays = namedtuple("CheckArrays", ["resting", "load", "busy"])
 
 
 @njit(cache=True, inline="always")
@@ -79,11 +86,13 @@ def force_change(i, force, reference):
 
 
 @njit(cache=True, parallel=True)
-def wake_by_neighbours(slab_grains, table, counts, asleep, vel, omega, radius, wake_speed,
-                       woken):
+def wake_by_neighbours(slab_grains, rows, grains, asleep, wake_speed, woken):
     """woken[s] = 1 for every sleeper s with a listed partner that is awake and moves faster than
-    wake_speed, over the rows `slab_grains` (the rows that hold an awake grain). Returns whether
-    any woke (several rows may mark one sleeper: the same value)."""
+    wake_speed, over the rows `slab_grains` (the rows that hold an awake grain) of the contact
+    list `rows` (ContactRows). Returns whether any woke (several rows may mark one sleeper: the
+    same value)."""
+    table, counts = rows.table, rows.counts
+    vel, omega, radius = grains.vel, grains.omega, grains.radius
     any_woken = 0
     for a in prange(slab_grains.shape[0]):
         i = slab_grains[a]
@@ -99,12 +108,16 @@ def wake_by_neighbours(slab_grains, table, counts, asleep, vel, omega, radius, w
 
 
 @njit(cache=True, parallel=True)
-def mark_resting(vel, omega, radius, mass, kind, force, external_force, asleep, rest_time,
-                 external_reference, elapsed, sp, resting):
+def mark_resting(grains, sleep, elapsed, sp, resting):
     """resting[i]: grain i at rest now (a sleeper is): slow, its net force within
     wake_force_change x m g of balance, its fluid force steady. The rest time of the awake free
     grains grows by `elapsed`, or restarts (with the fluid force's reference) when they are not
-    at rest."""
+    at rest. grains: state.GrainArrays (the grains' own motion kinds); sleep: SleepArrays."""
+    vel, omega, radius, mass, kind = (grains.vel, grains.omega, grains.radius, grains.mass,
+                                      grains.kind)
+    force, external_force = grains.force, grains.external_force
+    asleep, rest_time, external_reference = (sleep.asleep, sleep.rest_time,
+                                             sleep.external_reference)
     for i in prange(vel.shape[0]):
         if asleep[i]:
             resting[i] = 1
@@ -127,11 +140,15 @@ def mark_resting(vel, omega, radius, mass, kind, force, external_force, asleep, 
 
 
 @njit(inline="always")
-def load_pass(colour, slab_grains, slab_start, pos, radius, table, counts, box, prm, elastic_load,
-              resting, load, busy):
-    """load[i] += the elastic normal force of each touching pair, both grains; busy[i] = 1 when a
-    touching partner is not at rest. Slabs of one colour (drivers.grain_contact_pass says why
-    that is race-free)."""
+def load_pass(colour, slabs, grains, rows, box, prm, elastic_load, check):
+    """check.load[i] += the elastic normal force of each touching pair, both grains;
+    check.busy[i] = 1 when a touching partner is not at rest (check: CheckArrays; rows:
+    ContactRows; slabs: params.SlabOrder). Slabs of one colour (drivers.grain_contact_pass says why that is
+    race-free)."""
+    pos, radius = grains.pos, grains.radius
+    table, counts = rows.table, rows.counts
+    resting, load, busy = check.resting, check.load, check.busy
+    slab_grains, slab_start = slabs.grains, slabs.start
     n_slabs = slab_start.shape[0] - 1
     for q in prange((n_slabs - colour + 1) // 2):
         slab = colour + 2 * q
@@ -154,19 +171,15 @@ def load_pass(colour, slab_grains, slab_start, pos, radius, table, counts, box, 
 
 
 @njit(cache=True, parallel=True)
-def linear_load_pass(colour, slab_grains, slab_start, pos, radius, table, counts, box, prm,
-                     resting, load, busy):
+def linear_load_pass(colour, slabs, grains, rows, box, prm, check):
     """load_pass for the linear spring-dashpot."""
-    load_pass(colour, slab_grains, slab_start, pos, radius, table, counts, box, prm,
-              linear_elastic_load, resting, load, busy)
+    load_pass(colour, slabs, grains, rows, box, prm, linear_elastic_load, check)
 
 
 @njit(cache=True, parallel=True)
-def hertz_load_pass(colour, slab_grains, slab_start, pos, radius, table, counts, box, prm,
-                    resting, load, busy):
+def hertz_load_pass(colour, slabs, grains, rows, box, prm, check):
     """load_pass for Hertz-Mindlin."""
-    load_pass(colour, slab_grains, slab_start, pos, radius, table, counts, box, prm,
-              hertz_elastic_load, resting, load, busy)
+    load_pass(colour, slabs, grains, rows, box, prm, hertz_elastic_load, check)
 
 
 #: contact law -> its load pass (compiled with the law inlined, as drivers.GRAIN_PASSES)
@@ -174,11 +187,18 @@ LOAD_PASSES = {linear_spring_dashpot: linear_load_pass, hertz_mindlin: hertz_loa
 
 
 @njit(cache=True)
-def decide(vel, omega, mass, kind, external_force, near_moving_wall, asleep, rest_time, load,
-           busy, load_reference, external_reference, sp, contacts, sliding, energy,
-           frozen_contacts, frozen_sliding, frozen_energy):
+def decide(grains, tallies, near_moving_wall, sleep, check, sp):
     """Each grain's sleep or wake by the tests of the module docstring; returns (fallen asleep,
-    woken)."""
+    woken). grains: state.GrainArrays (own motion kinds); tallies: params.ContactTallies;
+    sleep: SleepArrays; check: CheckArrays."""
+    vel, omega, mass, kind = grains.vel, grains.omega, grains.mass, grains.kind
+    external_force, energy = grains.external_force, grains.elastic_energy
+    contacts, sliding = tallies.contacts, tallies.sliding
+    asleep, rest_time, load_reference, external_reference = (
+        sleep.asleep, sleep.rest_time, sleep.load_reference, sleep.external_reference)
+    frozen_contacts, frozen_sliding, frozen_energy = (
+        sleep.frozen_contacts, sleep.frozen_sliding, sleep.frozen_energy)
+    load, busy = check.load, check.busy
     slept = 0
     woke = 0
     for i in range(vel.shape[0]):
@@ -209,9 +229,12 @@ def decide(vel, omega, mass, kind, external_force, near_moving_wall, asleep, res
 
 
 @njit(cache=True, parallel=True)
-def freeze_tallies(asleep, frozen_contacts, frozen_sliding, frozen_energy, contacts, sliding,
-                   energy):
-    """The sleepers' contact and sliding counts and elastic energy, as when they fell asleep."""
+def freeze_tallies(sleep, tallies, energy):
+    """The sleepers' contact and sliding counts (tallies: params.ContactTallies) and elastic
+    energy, as when they fell asleep (sleep: SleepArrays)."""
+    asleep, frozen_contacts, frozen_sliding, frozen_energy = (
+        sleep.asleep, sleep.frozen_contacts, sleep.frozen_sliding, sleep.frozen_energy)
+    contacts, sliding = tallies.contacts, tallies.sliding
     for i in prange(asleep.shape[0]):
         if asleep[i]:
             contacts[i] = frozen_contacts[i]
@@ -292,6 +315,10 @@ class AtRest:
     def sleeping(self) -> int:
         return int(self.asleep.sum())
 
+    def arrays(self) -> SleepArrays:
+        """The per-grain state as one bundle for the loops (taken anew after a re-sort)."""
+        return SleepArrays(*(getattr(self, name) for name in SLEEP_FIELDS))
+
     # ---- what the loops see -------------------------------------------------------------------
     def _update(self, system) -> None:
         """The motion kinds and the awake rows after the sleepers changed."""
@@ -330,8 +357,8 @@ class AtRest:
             if len(self.woken) != len(g):
                 self.woken = np.zeros(len(g), dtype=np.uint8)
             slabs = self.contact_slabs(system)
-            if wake_by_neighbours(slabs.grains, rows.table, rows.counts, self.asleep, g.vel,
-                                  g.omega, g.radius, self.params.wake_speed, self.woken):
+            if wake_by_neighbours(slabs.grains, rows, g.arrays(), self.asleep,
+                                  self.params.wake_speed, self.woken):
                 hit = self.woken != 0
                 self.woken[:] = 0
                 self.wakes += int(hit.sum())
@@ -362,24 +389,17 @@ class AtRest:
         if system.contacts.slabs is None or len(system.contacts.counts) != n:
             return  # no list yet
         sp = self.params
-        resting = np.zeros(n, dtype=np.uint8)
-        mark_resting(g.vel, g.omega, g.radius, g.mass, g.kind, g.force, g.external_force,
-                     self.asleep,
-                     self.rest_time, self.external_reference, elapsed, sp, resting)
-        load = np.zeros(n)
-        busy = np.zeros(n, dtype=np.uint8)
+        grains, sleep = g.arrays(), self.arrays()
+        check = CheckArrays(np.zeros(n, dtype=np.uint8), np.zeros(n), np.zeros(n, dtype=np.uint8))
+        mark_resting(grains, sleep, elapsed, sp, check.resting)
         rows = system.contacts.rows()
         slabs = system.contacts.slabs
         for colour in (0, 1):
-            self.load_pass(colour, slabs.grains, slabs.start, g.pos, g.radius, rows.table,
-                           rows.counts, system.box, system.params, resting, load, busy)
+            self.load_pass(colour, slabs.order(), grains, rows, system.box, system.params, check)
         self.since_check = 0
         self.elapsed = 0.0
-        slept, woke = decide(g.vel, g.omega, g.mass, g.kind, g.external_force,
-                             self._near_moving_wall(system), self.asleep, self.rest_time, load,
-                             busy, self.load_reference, self.external_reference, sp,
-                             system.contact_count, system.sliding_count, g.elastic_energy,
-                             self.frozen_contacts, self.frozen_sliding, self.frozen_energy)
+        slept, woke = decide(grains, system.tallies(), self._near_moving_wall(system), sleep,
+                             check, sp)
         self.sleeps += slept
         self.wakes += woke
         if slept or woke:
@@ -405,9 +425,7 @@ class AtRest:
     def freeze(self, system) -> None:
         """The sleepers' tallies and energy as when they fell asleep (after a run)."""
         if self.asleep.any():
-            freeze_tallies(self.asleep, self.frozen_contacts, self.frozen_sliding,
-                           self.frozen_energy, system.contact_count, system.sliding_count,
-                           system.grains.elastic_energy)
+            freeze_tallies(self.arrays(), system.tallies(), system.grains.elastic_energy)
 
     def saved_arrays(self) -> dict:
         return {f"sleep_{name}": getattr(self, name) for name in SLEEP_FIELDS}

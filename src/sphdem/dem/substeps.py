@@ -39,7 +39,7 @@ class SingleRate:
 
     def compute_forces(self, system) -> None:
         arrays = system.bundle()
-        tallies = ContactTallies(system.contact_count, system.sliding_count)
+        tallies = system.tallies()
         system.backend.grain_body_forces(arrays, system.params, tallies)
         system.add_contact_forces(arrays, tallies, system.dt, EVERY_PAIR, system.contact_slabs)
 

@@ -9,11 +9,12 @@ import time
 import numpy as np
 
 from ..backends import cpu as cpu_backend
+from ..geometry import Domain
 from ..state import FIXED_GRAIN, Grains
 from ..timers import PhaseTimers
 from .contact import linear_spring_dashpot
 from .contacts import ContactList, slab_layout
-from .params import BondRows, DemParams
+from .params import BondRows, ContactTallies
 from .sleep import NeverSleep
 from .substeps import SingleRate
 from .wall_contacts import WallContacts
@@ -32,11 +33,12 @@ WALL_HISTORY = ("wall_shear", "wall_contact_age")
 
 
 class GrainSystem:
-    def __init__(self, grains: Grains, params: DemParams, walls: PlaneWalls, dt: float,
+    def __init__(self, grains: Grains, params, walls: PlaneWalls, dt: float,
                  skin: float, domain_lo=None, domain_hi=None, periodic=None,
                  contact_law=linear_spring_dashpot, backend=cpu_backend, stepper=None,
                  sleep=None):
-        """contact_law: one of contact.CONTACT_LAWS (`dem.contact`); the loops are compiled
+        """params: the DEM record (case/records.DemParams). contact_law: one of
+        contact.CONTACT_LAWS (`dem.contact`); the loops are compiled
         for it. backend: the module of run.backend that runs the loops (backends/). stepper:
         substeps.SingleRate (default) or substeps.BySize (`dem.substepping`); dt is its step.
         sleep: sleep.NeverSleep (default) or sleep.AtRest (`dem.sleeping`)."""
@@ -195,6 +197,14 @@ class GrainSystem:
     def bundle(self):
         """The grains' bundle for the DEM loops: the sleepers (sleep.py) are fixed in it."""
         return self.sleep.bundle(self)
+
+    def domain(self) -> Domain:
+        """The domain's bounds, periodic axes and dimension as one record."""
+        return Domain(self.domain_lo, self.domain_hi, self.periodic, self.dim)
+
+    def tallies(self) -> ContactTallies:
+        """The per-grain contact and sliding counts as one bundle for the loops."""
+        return ContactTallies(self.contact_count, self.sliding_count)
 
     @property
     def contact_slabs(self):

@@ -63,35 +63,36 @@ def wall_overlaps(pos, radius, wall_point, wall_normal, wall_lo, wall_hi):
 
 
 @njit(cache=True, inline="always")
-def wall_is_near(pos, i, radius, margin, wall_point, wall_normal, wall_lo, wall_hi, w):
-    """Grain i lies within `margin` of wall w (its sphere grown by the margin touches it)."""
+def wall_is_near(pos, i, radius, margin, walls, w):
+    """Grain i lies within `margin` of wall w (its sphere grown by the margin touches it);
+    walls: params.WallArrays."""
     return finite_plane_contact(pos[i, 0], pos[i, 1], pos[i, 2], radius[i] + margin,
-                                wall_point[w], wall_normal[w], wall_lo[w], wall_hi[w])[3] > 0.0
+                                walls.point[w], walls.normal[w], walls.lo[w], walls.hi[w])[3] > 0.0
 
 
 @njit(cache=True, parallel=True)
-def count_near_walls(pos, radius, wall_point, wall_normal, wall_lo, wall_hi, margin, near_count):
+def count_near_walls(pos, radius, walls, margin, near_count):
     """near_count[i]: the walls grain i lies within `margin` of."""
     for i in prange(pos.shape[0]):
         found = 0
-        for w in range(wall_point.shape[0]):
-            if wall_is_near(pos, i, radius, margin, wall_point, wall_normal, wall_lo, wall_hi, w):
+        for w in range(walls.point.shape[0]):
+            if wall_is_near(pos, i, radius, margin, walls, w):
                 found += 1
         near_count[i] = found
 
 
 @njit(cache=True, parallel=True)
-def carry_wall_springs(pos, radius, wall_point, wall_normal, wall_lo, wall_hi, margin, old_row,
-                       old_shear, old_age, new_row, new_shear, new_age, new_near,
-                       last_contact_duration):
-    """The new rows (new_row, from count_near_walls): each near pair keeps its spring and age
-    from the old rows; a contact on a pair no longer near is closed (its duration recorded)."""
+def carry_wall_springs(pos, radius, walls, margin, old, new, last_contact_duration):
+    """The new rows (new.row, from count_near_walls): each near pair keeps its spring and age
+    from the old rows; a contact on a pair no longer near is closed (its duration recorded).
+    old, new: params.WallRows (old.near is not read)."""
+    old_row, old_shear, old_age = old.row, old.shear, old.age
+    new_row, new_shear, new_age, new_near = new.row, new.shear, new.age, new.near
     for i in prange(pos.shape[0]):
         before = old_row[i]
         after = new_row[i]
-        for w in range(wall_point.shape[0]):
-            near = after != NO_ROW and wall_is_near(pos, i, radius, margin, wall_point,
-                                                    wall_normal, wall_lo, wall_hi, w)
+        for w in range(walls.point.shape[0]):
+            near = after != NO_ROW and wall_is_near(pos, i, radius, margin, walls, w)
             if after != NO_ROW:
                 new_near[after, w] = near
             if before == NO_ROW:
@@ -231,8 +232,8 @@ class WallContacts:
     def mark(self, pos, radius, walls, margin: float, last_contact_duration) -> None:
         """Rows for the grains within `margin` of a wall, with the springs they held."""
         near_count = np.zeros(len(pos), dtype=np.int32)
-        count_near_walls(pos, radius, walls.point, walls.normal, walls.lo, walls.hi, margin,
-                         near_count)
+        bundle = walls.arrays()
+        count_near_walls(pos, radius, bundle, margin, near_count)
         has_row = near_count > 0
         new_row = np.full(len(pos), NO_ROW, dtype=np.int32)
         new_row[has_row] = np.arange(int(has_row.sum()), dtype=np.int32)
@@ -241,9 +242,8 @@ class WallContacts:
         shear = np.zeros((rows, self.n_walls, 3))
         age = np.zeros((rows, self.n_walls))
         near = np.zeros((rows, self.n_walls), dtype=np.bool_)
-        carry_wall_springs(pos, radius, walls.point, walls.normal, walls.lo, walls.hi, margin,
-                           self.row, self.shear, self.age, new_row, shear, age, near,
-                           last_contact_duration)
+        carry_wall_springs(pos, radius, bundle, margin, self.rows(),
+                           WallRows(new_row, near, shear, age), last_contact_duration)
         self.row, self.shear, self.age, self.near = new_row, shear, age, near
         self.grain_travel = 0.0
         self.wall_point_at_mark = walls.point.copy()

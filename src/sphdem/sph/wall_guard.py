@@ -26,11 +26,14 @@ def behind_solid_face(px, py, pz, point, normal, lo, hi, depth):
 
 
 @njit(cache=True, parallel=True)
-def keep_fluid_out_of_walls(pos, vel, kind, wall_point, wall_normal, wall_velocity, wall_lo,
-                            wall_hi, solid, depth, corrected):
+def keep_fluid_out_of_walls(fluid, walls, solid, depth, corrected):
     """For every fluid particle and every solid wall (solid[w]): a particle behind the face is
     moved onto it, and its normal velocity relative to the wall, if it points into the wall, is
-    set to zero. corrected[i] = 1 where particle i was moved; returns their count."""
+    set to zero. corrected[i] = 1 where particle i was moved; returns their count.
+    fluid: state.FluidArrays; walls: dem/params.WallArrays (the same plane walls)."""
+    pos, vel, kind = fluid.pos, fluid.vel, fluid.kind
+    wall_point, wall_normal, wall_velocity, wall_lo, wall_hi = (
+        walls.point, walls.normal, walls.velocity, walls.lo, walls.hi)
     for i in prange(pos.shape[0]):
         corrected[i] = 0
         if kind[i] != FLUID:
