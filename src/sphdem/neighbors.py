@@ -252,7 +252,10 @@ class NeighborTable:
     def pairs(self) -> Pairs:
         return Pairs(self.table, self.counts)
 
-    def __init__(self, capacity: int = 48):
+    def __init__(self, capacity: int = 48, fill=None):
+        """fill: the loop that fills the rows, a backend's fill_neighbor_table (default: this
+        module's, the CPU's)."""
+        self.fill = fill_neighbor_table if fill is None else fill
         self.table = np.zeros((0, capacity), dtype=np.int32)
         self.counts = np.zeros(0, dtype=np.int32)
 
@@ -264,9 +267,8 @@ class NeighborTable:
             if self.table.shape != (n, capacity):
                 self.table = np.zeros((n, capacity), dtype=np.int32)
                 self.counts = np.zeros(n, dtype=np.int32)
-            largest = fill_neighbor_table(query_pos, target_pos,
-                                          grid.sorted_cells(order, cell_start), cutoff,
-                                          exclude_self, self.pairs())
+            largest = self.fill(query_pos, target_pos, grid.sorted_cells(order, cell_start),
+                                cutoff, exclude_self, self.pairs())
             if largest <= capacity:
                 break
             capacity = int(largest * 1.25) + 4  # grow and rebuild: never truncate

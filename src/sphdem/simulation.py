@@ -7,10 +7,9 @@ from .case.builders import empty_scene
 from .case.registry import build_grain_scene, build_scene
 from .case.schema import Case
 from .dem.checks import first_non_finite, first_outside
-from .neighbors import NeighborTable, cell_sort
+from .neighbors import NeighborTable
 from .sph.eos import tait_stiffness
 from .sph.kernels import KERNEL_IDS, SUPPORT, kernel_normalisation
-from .sph.wall_guard import keep_fluid_out_of_walls
 from .sph.params import (DIFFUSION_FORMS, PAIR_VISCOSITIES, PRESSURE_DENSITY_PRODUCT,
                          PRESSURE_DENSITY_SQUARED, STRESS_OPERATORS, VISCOUS_OPERATORS,
                          WALL_BODY_ALL, WALL_BODY_GRAVITY, YIELD_MODELS, RheologyParams,
@@ -53,8 +52,8 @@ class Simulation:
         self.particles.viscosity[:] = case.fluid.viscosity
         self.cutoff = SUPPORT * self.h * (1.0 + case.sph.skin)
         self.skin_length = SUPPORT * self.h * case.sph.skin
-        self.nbr = NeighborTable()
         self.backend = backend(case.run.backend)  # the loops every phase calls
+        self.nbr = NeighborTable(fill=self.backend.fill_neighbor_table)
         self.wall_acc = np.zeros((len(self.particles), 3))
         self.time = 0.0
         self.step = 0
@@ -141,8 +140,8 @@ class Simulation:
             self.coupling.regenerate_bed()
             self.wall_acc = np.zeros((len(self.particles), 3))
         p = self.particles
-        grid, order, cell_start = cell_sort(p.pos, self.cutoff, self.domain_lo, self.domain_hi,
-                                            self.periodic, self.dim)
+        grid, order, cell_start = self.backend.cell_sort(p.pos, self.cutoff, self.domain_lo,
+                                                         self.domain_hi, self.periodic, self.dim)
         p.reorder(order)  # locality: neighbours in memory are neighbours in space
         identity = np.arange(len(p), dtype=np.int64)
         self.nbr.build(p.pos, p.pos, grid, identity, cell_start, self.cutoff, exclude_self=True)
@@ -208,7 +207,7 @@ class Simulation:
         if len(self._guard_flags) != len(p):
             self._guard_flags = np.zeros(len(p), dtype=np.uint8)
         depth = self.case.sph.wall_layers * self.case.sph.dx
-        self.fluid_wall_corrections += keep_fluid_out_of_walls(
+        self.fluid_wall_corrections += self.backend.keep_fluid_out_of_walls(
             p.arrays(), walls.arrays(), walls.solid, depth, self._guard_flags)
 
     # ---- stepping and failures ----------------------------------------------------------

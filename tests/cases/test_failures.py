@@ -37,7 +37,7 @@ def _lose_grain(sim):
     system.grains.reorder(keep)
     for name in system._per_grain():
         setattr(system, name, getattr(system, name)[keep])
-    system.contacts = ContactList()
+    system.contacts = ContactList(system.backend)
     system.rebuild()
 
 

@@ -7,7 +7,12 @@ The interface (a second backend implements the same names with the same argument
 coupling/params.CouplingParams, `dem` = dem/params.DemParams; `fields` =
 coupling/params.GrainFluidFields, `out` = coupling/params.GrainFluidForces.
 
-Fluid (step.py):
+Neighbours (simulation.py, coupling/coupler.py, dem/contacts.ContactList):
+- cell_sort(pos, cell_size, domain_lo, domain_hi, periodic, dim) -> (grid, order, cell_start);
+- fill_neighbor_table(query_pos, target_pos, cells, cutoff, exclude_self, pairs): the rows of
+  a neighbour table (`cells` = neighbors.SortedCells); returns the largest count.
+
+Fluid (step.py, simulation.py):
 - fluid_pressure(fluid, prm): P from the Tait law;
 - wall_state(fluid, pairs, box, wall_acc, prm): the boundary particles' pressure, density and
   ghost velocity;
@@ -17,7 +22,9 @@ Fluid (step.py):
   artificial and of the laminar viscosity apart, at the particles `rows`;
 - integrate_fluid(fluid, previous, dt, euler, lo, box): the Verlet update (`previous` =
   state.LevelArrays, level n - 1); symplectic_predict(fluid, start, dt, lo, box) and
-  symplectic_correct(fluid, start, dt, lo, box) (`start`: level n).
+  symplectic_correct(fluid, start, dt, lo, box) (`start`: level n);
+- keep_fluid_out_of_walls(fluid, walls, solid, depth, corrected): the wall guard; returns the
+  count of corrections.
 
 Coupling (coupling/coupler.py; `active` the grains with fluid in reach, `pairs` their rows of
 the grain->fluid table):
@@ -32,7 +39,13 @@ the grain->fluid table):
   prm, cprm): eps at every SPH particle (the averaged model);
 - grain_volume_near_fluid(active, fluid_side_volume, mobilised, pairs, fields, all_volume,
   mobilised_volume) and suspended_fraction_field(fluid, pairs, box, prm,
-  grain_volume, mobilised_volume, alpha): alpha_s of Eq. 17.
+  grain_volume, mobilised_volume, alpha): alpha_s of Eq. 17;
+- grains_near_fluid(table, counts, fluid_kind) -> the rows with a fluid particle;
+- grain_solid_sums(grain_pos, fluid_side_volume, needed, cells, prm, grain_sum) and
+  lattice_grain_sums(grain_pos, fluid_side_volume, needed, spacing, prm, domain, grain_sum):
+  the grain sums of Eq. 30's porosity (`domain` = geometry.Domain);
+- grains_at_rest(kind, contacts, sliding, out) and mobilised_grains(exposed, kind, contacts,
+  sliding, vel, rule, speed, out): the bed's and alpha_s's rules (coupling/laws.py).
 
 Grains (dem/system.py):
 - grain_body_forces(grains, dem, tallies) (overwrites force, torque, energy and tallies),
@@ -44,20 +57,40 @@ Grains (dem/system.py):
 - wall_contact_forces(grains, walls, wall_rows, last_contact_duration, dt, dem, contact_law,
   tallies, selection);
 - grain_first_half(grains, kick_dt, dt, dem, domain_lo, box): kick and drift, returns the
-  largest speed; grain_second_half(grains, dt, dem): the closing half-kick.
+  largest speed; grain_second_half(grains, dt, dem): the closing half-kick;
+- the contact list (dem/contacts.ContactList): slab_layout(pos, grid, cell_order),
+  keep_half(full_table, full_counts, slab_of, n_slabs, wrap, table, counts),
+  transfer_history(order, new_pid, old_rows, new_rows), partner_ids(table, counts, pid, out),
+  slab_rows(slabs, table, counts, marked) (the rows a pass visits);
+- the wall springs (dem/wall_contacts.WallContacts): count_near_walls(pos, radius, walls,
+  margin, near_count), carry_wall_springs(pos, radius, walls, margin, old_rows, new_rows,
+  last_contact_duration);
+- sleeping grains (dem/sleep.AtRest; `sleep` = SleepArrays, `check` = CheckArrays):
+  wake_by_neighbours(slab_grains, rows, grains, asleep, wake_speed, woken),
+  mark_resting(grains, sleep, elapsed, sp, resting), add_contact_loads(slabs, grains, rows,
+  box, dem, contact_law, check), sleep_decide(grains, tallies, near_moving_wall, sleep, check,
+  sp), freeze_tallies(sleep, tallies, energy).
 """
 from ..coupling.drivers import (fluid_porosity, fluid_velocity_laplacian, grain_fluid_fields,
-                                grain_fluid_forces, grain_volume_near_fluid, spread_reaction,
-                                suspended_fraction_field)
+                                grain_fluid_forces, grain_solid_sums, grain_volume_near_fluid,
+                                grains_at_rest, grains_near_fluid, mobilised_grains,
+                                spread_reaction, suspended_fraction_field)
+from ..coupling.porosity_lattice import lattice_grain_sums
+from ..dem.contacts import SlabRows as slab_rows
+from ..dem.contacts import keep_half, partner_ids, slab_layout, transfer_history
 from ..dem.drivers import add_grain_contacts, bond_forces
 from ..dem.drivers import body_forces as grain_body_forces
 from ..dem.drivers import clear_forces as grain_clear_forces
 from ..dem.integrator import first_half as grain_first_half
 from ..dem.integrator import second_half as grain_second_half
-from ..dem.wall_contacts import wall_contact_forces
+from ..dem.sleep import add_contact_loads, freeze_tallies, mark_resting, wake_by_neighbours
+from ..dem.sleep import decide as sleep_decide
+from ..dem.wall_contacts import carry_wall_springs, count_near_walls, wall_contact_forces
+from ..neighbors import cell_sort, fill_neighbor_table
 from ..sph.drivers import (fluid_pressure, fluid_rates, strain_rate_and_viscosity, viscous_parts,
                            wall_state)
 from ..sph.integrators import integrate_fluid, symplectic_correct, symplectic_predict
+from ..sph.wall_guard import keep_fluid_out_of_walls
 
 __all__ = ["fluid_pressure", "fluid_rates", "strain_rate_and_viscosity", "wall_state",
            "viscous_parts",
@@ -65,4 +98,11 @@ __all__ = ["fluid_pressure", "fluid_rates", "strain_rate_and_viscosity", "wall_s
            "spread_reaction", "grain_volume_near_fluid", "suspended_fraction_field",
            "grain_body_forces", "grain_clear_forces",
            "add_grain_contacts", "bond_forces", "wall_contact_forces", "integrate_fluid",
-           "symplectic_predict", "symplectic_correct", "grain_first_half", "grain_second_half"]
+           "symplectic_predict", "symplectic_correct", "grain_first_half", "grain_second_half",
+           "cell_sort", "fill_neighbor_table", "keep_fluid_out_of_walls",
+           "grains_near_fluid", "grain_solid_sums", "lattice_grain_sums", "grains_at_rest",
+           "mobilised_grains",
+           "slab_layout", "keep_half", "transfer_history", "partner_ids", "slab_rows",
+           "count_near_walls", "carry_wall_springs",
+           "wake_by_neighbours", "mark_resting", "add_contact_loads", "sleep_decide",
+           "freeze_tallies"]

@@ -13,7 +13,7 @@ from ..dem.laws import restitution_damping_factor
 from ..dem.packing import (POROSITY_RANGE, SettledBed, cache_key, draw_radii, fill_height,
                            load_cached, porosity, settle, start_lattice, store_cached,
                            unstable_grains)
-from ..dem.sleep import LOAD_PASSES, AtRest, NeverSleep, SleepParams
+from ..dem.sleep import AtRest, NeverSleep, SleepParams
 from ..dem.substeps import BySize
 from ..dem.system import GrainSystem
 from ..dem.walls import PlaneWalls
@@ -122,7 +122,7 @@ def grain_sleep(case):
         return NeverSleep()
     params = SleepParams(dem.sleep_speed, dem.wake_speed, dem.sleep_time, dem.wake_force_change,
                          float(np.linalg.norm(case.gravity_vector())))
-    return AtRest(params, dem.sleep_check_every, LOAD_PASSES[CONTACT_LAWS[dem.contact]])
+    return AtRest(params, dem.sleep_check_every)
 
 
 def grain_system(case, grains, walls, lo, hi, global_damping=0.0, periodic=None,

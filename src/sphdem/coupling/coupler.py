@@ -5,14 +5,12 @@ import math
 import numba
 import numpy as np
 
-from ..neighbors import NeighborTable, Pairs, cell_sort, fill_neighbor_table
+from ..neighbors import NeighborTable, Pairs
 from ..sph.kernels import SUPPORT
 from ..state import BED_WALL, FLUID, FREE_GRAIN, SphParticles
 from .bed import BedLattice, SurfaceHold, bed_boundary_points, bed_surface, clear_of_fluid
-from .drivers import grain_solid_sums, grains_at_rest, grains_near_fluid, mobilised_grains
 from .laws import MOBILISED_MOVING, MOBILISED_SLIDING, fluid_side_volume
 from .params import GrainFluidFields, GrainFluidForces
-from .porosity_lattice import lattice_grain_sums
 
 
 MOBILISATION_RULES = {"sliding": MOBILISED_SLIDING, "moving": MOBILISED_MOVING}
@@ -38,7 +36,8 @@ class Coupling:
         self.surface = None  # of the resting grains, set with the bed boundary particles
         self.hold = SurfaceHold(section.bed_hold_time) if section.bed_hold_time > 0 else None
         self.cutoff = sim.cutoff  # the fluid list's reach: 2h (1 + skin)
-        self.table = NeighborTable(capacity=32)
+        self.backend = sim.backend
+        self.table = NeighborTable(capacity=32, fill=self.backend.fill_neighbor_table)
         self.grain_step = sim.grains.dt  # the grain step of Eq. 35 with its safety factor
         self.substeps = 1
         self.d50 = sim.case.grains.diameter
@@ -50,7 +49,6 @@ class Coupling:
         # padded so that two threads never share a cache line
         self.fit_scratch = np.zeros((numba.config.NUMBA_NUM_THREADS, 16, 4))
         self.drag_relaxation = math.inf
-        self.backend = sim.backend
         self.params = params
         self.built_at_resort = -1
         n = len(grains)
@@ -131,14 +129,15 @@ class Coupling:
         # counting pass finds those with any particle in reach, their rows are filled, and the
         # rows without a fluid particle are dropped
         in_reach = np.zeros(len(g), dtype=np.int32)
-        fill_neighbor_table(g.pos, p.pos, grid.sorted_cells(identity, cell_start), self.cutoff,
-                            False, Pairs(np.zeros((len(g), 0), dtype=np.int32), in_reach))
+        self.backend.fill_neighbor_table(
+            g.pos, p.pos, grid.sorted_cells(identity, cell_start), self.cutoff, False,
+            Pairs(np.zeros((len(g), 0), dtype=np.int32), in_reach))
         candidates = np.flatnonzero(in_reach)
         del in_reach
         self.table.table = np.zeros((0, self.table.capacity), dtype=np.int32)  # free the old rows
         self.table.build(g.pos[candidates], p.pos, grid, identity, cell_start, self.cutoff,
                          exclude_self=False)
-        keep = grains_near_fluid(self.table.table, self.table.counts, p.kind)
+        keep = self.backend.grains_near_fluid(self.table.table, self.table.counts, p.kind)
         if not keep.all():
             self.table.table = self.table.table[keep]
             self.table.counts = self.table.counts[keep]
@@ -165,7 +164,8 @@ class Coupling:
         (laws.grain_at_rest)."""
         system = self.sim.grains
         at_rest = np.zeros(len(system.grains.kind), dtype=bool)
-        grains_at_rest(system.grains.kind, system.contact_count, system.sliding_count, at_rest)
+        self.backend.grains_at_rest(system.grains.kind, system.contact_count,
+                                    system.sliding_count, at_rest)
         return at_rest
 
     def in_bed(self) -> np.ndarray:
@@ -191,8 +191,9 @@ class Coupling:
         g = system.grains
         rule = MOBILISATION_RULES[self.section.mobilisation]
         self.mobilised = np.zeros(len(g.kind), dtype=bool)
-        mobilised_grains(self.exposed, g.kind, system.contact_count, system.sliding_count,
-                         g.vel, rule, self.section.mobilised_speed, self.mobilised)
+        self.backend.mobilised_grains(self.exposed, g.kind, system.contact_count,
+                                      system.sliding_count, g.vel, rule,
+                                      self.section.mobilised_speed, self.mobilised)
 
     def update(self) -> None:
         """Fields and forces at the grains from the fluid at the current time, the reaction on
@@ -247,14 +248,16 @@ class Coupling:
         system = sim.grains
         g = system.grains
         if self.section.porosity_sum == "lattice":
-            lattice_grain_sums(g.pos, volume_fs, self.near_fluid,
-                               sim.h / self.section.porosity_lattice_cells, sim.sph_params,
-                               system.domain(), self.grain_sum)
+            self.backend.lattice_grain_sums(g.pos, volume_fs, self.near_fluid,
+                                            sim.h / self.section.porosity_lattice_cells,
+                                            sim.sph_params, system.domain(), self.grain_sum)
         else:
-            grid, order, cell_start = cell_sort(g.pos, SUPPORT * sim.h, system.domain_lo,
-                                                system.domain_hi, system.periodic, self.dim)
-            grain_solid_sums(g.pos, volume_fs, self.near_fluid,
-                             grid.sorted_cells(order, cell_start), sim.sph_params, self.grain_sum)
+            grid, order, cell_start = self.backend.cell_sort(
+                g.pos, SUPPORT * sim.h, system.domain_lo, system.domain_hi, system.periodic,
+                self.dim)
+            self.backend.grain_solid_sums(g.pos, volume_fs, self.near_fluid,
+                                          grid.sorted_cells(order, cell_start), sim.sph_params,
+                                          self.grain_sum)
         self.porosity_due = False
         self.travel_at_porosity = system.travel
         self.porosity_updates += 1

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
-from ..neighbors import Pairs, cell_coordinate, cell_sort, counting_sort, fill_neighbor_table
+from ..neighbors import Pairs, cell_coordinate, counting_sort
 from .params import ContactRows, SlabOrder
 
 #: the fewest slabs around a periodic axis that two colours can share without a race (an even
@@ -192,7 +192,9 @@ class ContactList:
     Only the entries below a row's count hold a partner and a spring; the ones past it are
     left over from earlier builds (the arrays are reused) and are never read."""
 
-    def __init__(self, capacity: int = 8):
+    def __init__(self, backend, capacity: int = 8):
+        """backend: the module of run.backend whose loops build the list (backends/)."""
+        self.backend = backend
         self.table = np.zeros((0, capacity), dtype=np.int32)
         self.counts = np.zeros(0, dtype=np.int32)
         self.shear = np.zeros((0, capacity, 3))
@@ -213,7 +215,7 @@ class ContactList:
         """Partner ids per row, -1 past each row's count (int32: they are taken at every build,
         next to both lists' springs, and count in the step's peak memory)."""
         out = np.empty(self.table.shape, dtype=np.int32)
-        partner_ids(self.table, self.counts, pid, out)
+        self.backend.partner_ids(self.table, self.counts, pid, out)
         return out
 
     def spring(self, pid: np.ndarray, a: int, b: int):
@@ -243,15 +245,16 @@ class ContactList:
                               np.empty(n, dtype=np.int32))
             table, counts = self._full
             # writes every count, and every table entry below it
-            largest = fill_neighbor_table(pos, pos, grid.sorted_cells(cell_order, cell_start),
-                                          cutoff, True, Pairs(table, counts))
+            largest = self.backend.fill_neighbor_table(
+                pos, pos, grid.sorted_cells(cell_order, cell_start), cutoff, True,
+                Pairs(table, counts))
             if largest <= self.full_width:
                 return table, counts
             self.full_width = int(largest * 1.25) + 2  # grow and rebuild: never truncate
 
     def sort_order(self, pos, cutoff, domain_lo, domain_hi, periodic, dim):
         """The cell grid and the permutation that sorts the grains by cell."""
-        return cell_sort(pos, cutoff, domain_lo, domain_hi, periodic, dim)
+        return self.backend.cell_sort(pos, cutoff, domain_lo, domain_hi, periodic, dim)
 
     def build(self, pos, pid, grid, cell_start, cutoff, order_from_old, old_partner_pid,
               cell_order=None):
@@ -266,20 +269,20 @@ class ContactList:
         old_active = self.active
         self.table = np.empty((0, capacity), dtype=np.int32)  # the old partners are not read
         full_table, full_counts = self._full_rows(pos, grid, cell_start, cutoff, cell_order)
-        slabs = slab_layout(pos, grid, cell_order)
+        slabs = self.backend.slab_layout(pos, grid, cell_order)
         while True:
             table, counts, shear, active = self._buffers(n, capacity)
-            largest = keep_half(full_table, full_counts, slabs.slab_of, slabs.count, slabs.wrap,
-                                table, counts)
+            largest = self.backend.keep_half(full_table, full_counts, slabs.slab_of, slabs.count,
+                                             slabs.wrap, table, counts)
             if largest <= capacity:
                 break
             # a regrow repeats only keep_half (the full rows are there): grow to fit, and
             # a little more, since every entry of the width costs its spring's memory
             capacity = largest + 1
         if old_partner_pid is not None and len(old_counts):
-            transfer_history(order_from_old, pid,
-                             ContactRows(old_partner_pid, old_counts, old_shear, old_active),
-                             ContactRows(table, counts, shear, active))
+            self.backend.transfer_history(
+                order_from_old, pid, ContactRows(old_partner_pid, old_counts, old_shear, old_active),
+                ContactRows(table, counts, shear, active))
         else:
             shear[:] = 0.0
             active[:] = 0

@@ -33,7 +33,6 @@ from numba import njit, prange
 
 from ..state import FIXED_GRAIN
 from .contact import hertz_mindlin, linear_spring_dashpot
-from .contacts import SlabRows
 from .drivers import pair_separation
 from .hertz import hertz_normal_force
 from .laws import spring_dashpot_force
@@ -186,6 +185,15 @@ def hertz_load_pass(colour, slabs, grains, rows, box, prm, check):
 LOAD_PASSES = {linear_spring_dashpot: linear_load_pass, hertz_mindlin: hertz_load_pass}
 
 
+def add_contact_loads(slabs, grains, rows, box, prm, contact_law, check):
+    """check.load and check.busy (CheckArrays) from the touching pairs of the list's `slabs`
+    (a SlabLayout) by the load pass of `contact_law`, colour 0 then colour 1."""
+    load_pass = LOAD_PASSES[contact_law]
+    order = slabs.order()
+    for colour in (0, 1):
+        load_pass(colour, order, grains, rows, box, prm, check)
+
+
 @njit(cache=True)
 def decide(grains, tallies, near_moving_wall, sleep, check, sp):
     """Each grain's sleep or wake by the tests of the module docstring; returns (fallen asleep,
@@ -289,10 +297,10 @@ class NeverSleep:
 class AtRest:
     """dem.sleeping = "at-rest" (module docstring)."""
 
-    def __init__(self, params: SleepParams, check_every: int, elastic_load_pass):
+    def __init__(self, params: SleepParams, check_every: int):
+        """The loops are the grain system's backend's, the elastic load its contact law's."""
         self.params = params
         self.check_every = int(check_every)
-        self.load_pass = elastic_load_pass
         self.since_check = 0  # drifts since the last check
         self.elapsed = 0.0  # time since the last check
         self.sleeps = 0
@@ -328,8 +336,8 @@ class AtRest:
         self.motion_kind = np.where(self.asleep != 0, FIXED_GRAIN, g.kind).astype(g.kind.dtype)
         if system.contacts.slabs is not None and len(system.contacts.counts) == len(g):
             rows = system.contacts.rows()
-            self.rows = SlabRows(system.contacts.slabs, rows.table, rows.counts,
-                                 (self.asleep == 0).view(np.uint8))
+            self.rows = system.backend.slab_rows(system.contacts.slabs, rows.table, rows.counts,
+                                                 (self.asleep == 0).view(np.uint8))
 
     def bundle(self, system):
         """The grains' bundle with the sleepers fixed."""
@@ -357,8 +365,8 @@ class AtRest:
             if len(self.woken) != len(g):
                 self.woken = np.zeros(len(g), dtype=np.uint8)
             slabs = self.contact_slabs(system)
-            if wake_by_neighbours(slabs.grains, rows, g.arrays(), self.asleep,
-                                  self.params.wake_speed, self.woken):
+            if system.backend.wake_by_neighbours(slabs.grains, rows, g.arrays(), self.asleep,
+                                                 self.params.wake_speed, self.woken):
                 hit = self.woken != 0
                 self.woken[:] = 0
                 self.wakes += int(hit.sum())
@@ -391,15 +399,14 @@ class AtRest:
         sp = self.params
         grains, sleep = g.arrays(), self.arrays()
         check = CheckArrays(np.zeros(n, dtype=np.uint8), np.zeros(n), np.zeros(n, dtype=np.uint8))
-        mark_resting(grains, sleep, elapsed, sp, check.resting)
-        rows = system.contacts.rows()
-        slabs = system.contacts.slabs
-        for colour in (0, 1):
-            self.load_pass(colour, slabs.order(), grains, rows, system.box, system.params, check)
+        backend = system.backend
+        backend.mark_resting(grains, sleep, elapsed, sp, check.resting)
+        backend.add_contact_loads(system.contacts.slabs, grains, system.contacts.rows(),
+                                  system.box, system.params, system.contact_law, check)
         self.since_check = 0
         self.elapsed = 0.0
-        slept, woke = decide(grains, system.tallies(), self._near_moving_wall(system), sleep,
-                             check, sp)
+        slept, woke = backend.sleep_decide(grains, system.tallies(),
+                                           self._near_moving_wall(system), sleep, check, sp)
         self.sleeps += slept
         self.wakes += woke
         if slept or woke:
@@ -425,7 +432,8 @@ class AtRest:
     def freeze(self, system) -> None:
         """The sleepers' tallies and energy as when they fell asleep (after a run)."""
         if self.asleep.any():
-            freeze_tallies(self.arrays(), system.tallies(), system.grains.elastic_energy)
+            system.backend.freeze_tallies(self.arrays(), system.tallies(),
+                                          system.grains.elastic_energy)
 
     def saved_arrays(self) -> dict:
         return {f"sleep_{name}": getattr(self, name) for name in SLEEP_FIELDS}

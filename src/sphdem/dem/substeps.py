@@ -27,7 +27,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .contacts import SlabRows
 from .drivers import EVERY_PAIR
 from .params import COARSE, FINE, ContactTallies, PairSelection
 
@@ -125,8 +124,9 @@ class BySize:
         self._fit(len(g))
         self.step_class = np.where(g.radius < self.fine_radius, FINE, COARSE).astype(np.int8)
         rows = system.contacts.rows()
-        self.fine_slabs = SlabRows(system.contacts.slabs, rows.table, rows.counts,
-                                   (self.step_class == FINE).view(np.uint8))
+        self.fine_slabs = system.backend.slab_rows(system.contacts.slabs, rows.table,
+                                                   rows.counts,
+                                                   (self.step_class == FINE).view(np.uint8))
 
     def reorder(self, order) -> None:
         for part in (self.slow, self.fast):

@@ -13,7 +13,7 @@ from ..geometry import Domain
 from ..state import FIXED_GRAIN, Grains
 from ..timers import PhaseTimers
 from .contact import linear_spring_dashpot
-from .contacts import ContactList, slab_layout
+from .contacts import ContactList
 from .params import BondRows, ContactTallies
 from .sleep import NeverSleep
 from .substeps import SingleRate
@@ -59,13 +59,14 @@ class GrainSystem:
         # a periodic axis spans [domain_lo, domain_hi) exactly; grains wrap around it
         self.periodic = np.zeros(3, dtype=bool) if periodic is None else np.asarray(periodic, bool)
         self.box = np.where(self.periodic, self.domain_hi - self.domain_lo, 0.0)
-        self.contacts = ContactList(INITIAL_WIDTH[self.dim])
+        self.contacts = ContactList(self.backend, INITIAL_WIDTH[self.dim])
         self.contact_count = np.zeros(n, dtype=np.int32)
         self.sliding_count = np.zeros(n, dtype=np.int32)  # contacts on the Coulomb limit
         self.travel = 0.0  # largest distance a grain may have moved since the coupling's lists
         self.resorts = 0  # grain indices change at each re-sort; the coupling's lists follow
         self.builds_since_sort = 0
-        self.wall_contacts = WallContacts(n, len(walls))  # marked at every list build
+        # marked at every list build
+        self.wall_contacts = WallContacts(n, len(walls), self.backend)
         self.last_contact_duration = np.zeros(n)
         self.bond_partner = np.full((n, 0), -1, dtype=np.int64)
         self.bond_length = np.zeros((n, 0))
@@ -110,7 +111,8 @@ class GrainSystem:
         g = self.grains
         w = self.walls
         if not self.wall_contacts.fits(len(g), len(w)):
-            self.wall_contacts = WallContacts(len(g), len(w))  # grains or walls were replaced
+            # grains or walls were replaced
+            self.wall_contacts = WallContacts(len(g), len(w), self.backend)
         self.wall_contacts.mark(g.pos, g.radius, w, self.skin, self.last_contact_duration)
 
     @property
@@ -131,7 +133,7 @@ class GrainSystem:
             g.pos, self.cutoff, self.domain_lo, self.domain_hi, self.periodic, self.dim)
         if resort:
             # slab by slab, by cell within a slab: the order the contact passes visit them
-            order = slab_layout(g.pos, grid, cell_order).grains
+            order = self.backend.slab_layout(g.pos, grid, cell_order).grains
             g.reorder(order)
             self.resorts += 1
             self.builds_since_sort = 0
@@ -355,13 +357,13 @@ class GrainSystem:
             if name not in WALL_HISTORY:
                 setattr(self, name, np.ascontiguousarray(arrays[name]))
         n = len(self.grains)
-        self.wall_contacts = WallContacts(n, len(self.walls))
+        self.wall_contacts = WallContacts(n, len(self.walls), self.backend)
         self.wall_contacts.set_dense(arrays["wall_shear"], arrays["wall_contact_age"])
         self.broken_tension = np.zeros(n)
         self.bonds_created = int(scalars.get("bonds_created", 0))
         self.time = float(scalars.get("grain_time", 0.0))
         self.substeps = int(scalars.get("grain_substeps", 0))
-        self.contacts = ContactList(INITIAL_WIDTH[self.dim])
+        self.contacts = ContactList(self.backend, INITIAL_WIDTH[self.dim])
         self.contacts.counts = np.ascontiguousarray(arrays["contact_counts"])
         self.contacts.shear = np.ascontiguousarray(arrays["contact_shear"])
         self.contacts.active = np.ascontiguousarray(arrays["contact_active"])

@@ -215,7 +215,9 @@ class WallContacts:
     def rows(self) -> WallRows:
         return WallRows(self.row, self.near, self.shear, self.age)
 
-    def __init__(self, n_grains: int, n_walls: int):
+    def __init__(self, n_grains: int, n_walls: int, backend):
+        """backend: the module of run.backend whose loops mark the rows (backends/)."""
+        self.backend = backend
         self.n_walls = n_walls
         self.row = np.full(n_grains, NO_ROW, dtype=np.int32)
         self.shear = np.zeros((0, n_walls, 3))
@@ -233,7 +235,7 @@ class WallContacts:
         """Rows for the grains within `margin` of a wall, with the springs they held."""
         near_count = np.zeros(len(pos), dtype=np.int32)
         bundle = walls.arrays()
-        count_near_walls(pos, radius, bundle, margin, near_count)
+        self.backend.count_near_walls(pos, radius, bundle, margin, near_count)
         has_row = near_count > 0
         new_row = np.full(len(pos), NO_ROW, dtype=np.int32)
         new_row[has_row] = np.arange(int(has_row.sum()), dtype=np.int32)
@@ -242,8 +244,9 @@ class WallContacts:
         shear = np.zeros((rows, self.n_walls, 3))
         age = np.zeros((rows, self.n_walls))
         near = np.zeros((rows, self.n_walls), dtype=np.bool_)
-        carry_wall_springs(pos, radius, bundle, margin, self.rows(),
-                           WallRows(new_row, near, shear, age), last_contact_duration)
+        self.backend.carry_wall_springs(pos, radius, bundle, margin, self.rows(),
+                                        WallRows(new_row, near, shear, age),
+                                        last_contact_duration)
         self.row, self.shear, self.age, self.near = new_row, shear, age, near
         self.grain_travel = 0.0
         self.wall_point_at_mark = walls.point.copy()
