@@ -6,7 +6,6 @@ from .backends import backend
 from .case.builders import empty_scene
 from .case.registry import build_grain_scene, build_scene
 from .case.schema import Case
-from .dem.checks import first_non_finite, first_outside
 from .neighbors import NeighborTable
 from .sph.eos import tait_stiffness
 from .sph.kernels import KERNEL_IDS, SUPPORT, kernel_normalisation
@@ -245,12 +244,12 @@ class Simulation:
         """Stop on a non-finite grain state or a grain outside the domain."""
         system = self.grains
         g = system.grains
-        i = first_non_finite(g.pos, g.vel)
+        i = self.backend.first_non_finite(g.pos, g.vel)
         if i >= 0:
             self.fail(f"non-finite value (NaN or inf) at grain {int(g.pid[i])}, t = "
                       f"{self.time:.6g} s, step {self.step}: the grain step dem.dt may be too "
                       "large for the contact stiffness")
-        i = first_outside(g.pos, system.domain_lo, system.domain_hi)
+        i = self.backend.first_outside(g.pos, system.domain_lo, system.domain_hi)
         if i >= 0:
             self.fail(f"grain {int(g.pid[i])} escaped the domain at x = "
                       f"{g.pos[i].round(6).tolist()} (t = {self.time:.6g} s, step {self.step})")

@@ -17,7 +17,7 @@ bond forces -> half kick), followed by the grain checks (non-finite state, escap
 """
 import numpy as np
 
-from .timestep import fluid_extrema, fluid_step_limits
+from .timestep import fluid_step_limits
 
 #: every this many steps the Verlet scheme takes an Euler step (DualSPHysics' default, 40)
 VERLET_EULER_PERIOD = 40
@@ -100,7 +100,8 @@ def advance(sim) -> float:
             p.acc += p.coupling_acc
     with timers("integration"):
         sim.fault_hook()
-        a_max, v_max, nu_max = fluid_extrema(p.acc, p.vel, p.viscosity, p.rho, p.kind)
+        a_max, v_max, nu_max = sim.backend.fluid_extrema(p.acc, p.vel, p.viscosity, p.rho,
+                                                           p.kind)
         if not (np.isfinite(a_max) and np.isfinite(v_max)):
             sim.fail_non_finite()
         limits = fluid_step_limits(sim.h, sim.case.time.cfl, a_max, v_max, sim.sound_speed, nu_max)

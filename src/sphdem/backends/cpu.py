@@ -24,7 +24,10 @@ Fluid (step.py, simulation.py):
   state.LevelArrays, level n - 1); symplectic_predict(fluid, start, dt, lo, box) and
   symplectic_correct(fluid, start, dt, lo, box) (`start`: level n);
 - keep_fluid_out_of_walls(fluid, walls, solid, depth, corrected): the wall guard; returns the
-  count of corrections.
+  count of corrections;
+- fluid_extrema(acc, vel, viscosity, rho, kind) -> (max |a|, max |v|, max nu) for the step's
+  limits; first_non_finite(pos, vel) and first_outside(pos, lo, hi) -> the first particle or
+  grain that fails the run's checks (-1: none).
 
 Coupling (coupling/coupler.py; `active` the grains with fluid in reach, `pairs` their rows of
 the grain->fluid table):
@@ -76,6 +79,7 @@ from ..coupling.drivers import (fluid_porosity, fluid_velocity_laplacian, grain_
                                 grains_at_rest, grains_near_fluid, mobilised_grains,
                                 spread_reaction, suspended_fraction_field)
 from ..coupling.porosity_lattice import lattice_grain_sums
+from ..dem.checks import first_non_finite, first_outside
 from ..dem.contacts import SlabRows as slab_rows
 from ..dem.contacts import keep_half, partner_ids, slab_layout, transfer_history
 from ..dem.drivers import add_grain_contacts, bond_forces
@@ -91,6 +95,7 @@ from ..sph.drivers import (fluid_pressure, fluid_rates, strain_rate_and_viscosit
                            wall_state)
 from ..sph.integrators import integrate_fluid, symplectic_correct, symplectic_predict
 from ..sph.wall_guard import keep_fluid_out_of_walls
+from ..timestep import fluid_extrema
 
 __all__ = ["fluid_pressure", "fluid_rates", "strain_rate_and_viscosity", "wall_state",
            "viscous_parts",
@@ -99,7 +104,8 @@ __all__ = ["fluid_pressure", "fluid_rates", "strain_rate_and_viscosity", "wall_s
            "grain_body_forces", "grain_clear_forces",
            "add_grain_contacts", "bond_forces", "wall_contact_forces", "integrate_fluid",
            "symplectic_predict", "symplectic_correct", "grain_first_half", "grain_second_half",
-           "cell_sort", "fill_neighbor_table", "keep_fluid_out_of_walls",
+           "cell_sort", "fill_neighbor_table", "keep_fluid_out_of_walls", "fluid_extrema",
+           "first_non_finite", "first_outside",
            "grains_near_fluid", "grain_solid_sums", "lattice_grain_sums", "grains_at_rest",
            "mobilised_grains",
            "slab_layout", "keep_half", "transfer_history", "partner_ids", "slab_rows",
