@@ -39,25 +39,44 @@ def fluid_pressure(fluid, prm):
                                         prm.eos_exponent, prm.background_pressure)
 
 
+@njit(cache=True, inline="always")
+def wall_pair_sums(w, j, ga_x, ga_y, ga_z, fluid, box, prm):
+    """What boundary particle w takes from fluid particle j for its state (wall_state): the
+    kernel weight W, the extrapolated pressure P_j + rho_j (g - a_w).(x_w - x_j) times W
+    (Adami et al. 2012, Eq. 27; with prm.wall_body_force = WALL_BODY_ALL the grains' reaction
+    f_j joins g - a_w and rho_j is the superficial density, else rho_j is the intrinsic one),
+    and v_j W. The pair body of wall_state; (0, 0, 0, 0, 0) beyond the support."""
+    rx, ry, rz, wk = pair_weight(fluid.pos, w, fluid.pos, j, box, prm)
+    if wk == 0.0:
+        return 0.0, 0.0, 0.0, 0.0, 0.0
+    pressure, rho, vel = fluid.pressure, fluid.rho, fluid.vel
+    if prm.wall_body_force == WALL_BODY_ALL:
+        coupling_acc = fluid.coupling_acc
+        share = hydrostatic_extrapolation(
+            pressure[j], rho[j], (ga_x + coupling_acc[j, 0]) * rx
+            + (ga_y + coupling_acc[j, 1]) * ry + (ga_z + coupling_acc[j, 2]) * rz)
+    else:
+        share = hydrostatic_extrapolation(pressure[j], rho[j] / fluid.porosity[j],
+                                          ga_x * rx + ga_y * ry + ga_z * rz)
+    return wk, share * wk, vel[j, 0] * wk, vel[j, 1] * wk, vel[j, 2] * wk
+
+
 @njit(cache=True, parallel=True)
 def wall_state(fluid, pairs, box, wall_acc, prm):
     """Boundary particles (Adami et al. 2012): pressure extrapolated from the fluid with the
-    hydrostatic correction (Eq. 27 there), density from the inverse Tait law, and the no-slip
-    ghost velocity 2 v_w - <v_fluid> used by the viscous terms. The wall pressure is floored at
-    the background pressure (no tension at walls). A boundary particle with no fluid
-    in reach keeps P = 0, rho = rho0 and its own velocity. The hydrostatic correction takes the
-    water's intrinsic density (rho_j / eps_j) and so does the wall's rho. With
-    prm.wall_body_force = WALL_BODY_ALL the correction takes every body force on the water,
-    P_w = P_j + rho_j (g + f_j - a_w).(x_w - x_j), f_j the grains' reaction (coupling_acc) and
-    rho_j the superficial density: the balance of the averaged momentum equation at rest,
-    grad P = eps rho (g + f) (docs/model.md)."""
-    pos, vel, rho, pressure, kind = fluid.pos, fluid.vel, fluid.rho, fluid.pressure, fluid.kind
-    porosity = fluid.porosity
-    coupling_acc = fluid.coupling_acc
-    all_forces = prm.wall_body_force == WALL_BODY_ALL
+    hydrostatic correction (Eq. 27 there; wall_pair_sums, the pair body), density from the
+    inverse Tait law, and the no-slip ghost velocity 2 v_w - <v_fluid> used by the viscous
+    terms. The wall pressure is floored at the background pressure (no tension at walls). A
+    boundary particle with no fluid in reach keeps P = 0, rho = rho0 and its own velocity. The
+    hydrostatic correction takes the water's intrinsic density (rho_j / eps_j) and so does the
+    wall's rho. With prm.wall_body_force = WALL_BODY_ALL the correction takes every body force
+    on the water, P_w = P_j + rho_j (g + f_j - a_w).(x_w - x_j), f_j the grains' reaction
+    (coupling_acc) and rho_j the superficial density: the balance of the averaged momentum
+    equation at rest, grad P = eps rho (g + f) (docs/model.md)."""
+    vel, rho, pressure, kind = fluid.vel, fluid.rho, fluid.pressure, fluid.kind
     ghost_vel = fluid.ghost_vel
     table, counts = pairs.table, pairs.counts
-    for w in prange(pos.shape[0]):
+    for w in prange(vel.shape[0]):
         if kind[w] == FLUID:
             continue
         sum_w = 0.0
@@ -72,21 +91,14 @@ def wall_state(fluid, pairs, box, wall_acc, prm):
             j = table[w, k]
             if kind[j] != FLUID:
                 continue
-            rx, ry, rz, wk = pair_weight(pos, w, pos, j, box, prm)
+            wk, pk, vxk, vyk, vzk = wall_pair_sums(w, j, gax, gay, gaz, fluid, box, prm)
             if wk == 0.0:
                 continue
             sum_w += wk
-            if all_forces:
-                share = hydrostatic_extrapolation(
-                    pressure[j], rho[j], (gax + coupling_acc[j, 0]) * rx
-                    + (gay + coupling_acc[j, 1]) * ry + (gaz + coupling_acc[j, 2]) * rz)
-            else:
-                share = hydrostatic_extrapolation(pressure[j], rho[j] / porosity[j],
-                                                  gax * rx + gay * ry + gaz * rz)
-            sum_p += share * wk
-            svx += vel[j, 0] * wk
-            svy += vel[j, 1] * wk
-            svz += vel[j, 2] * wk
+            sum_p += pk
+            svx += vxk
+            svy += vyk
+            svz += vzk
         if sum_w > 0.0:
             # no tension at a wall: a free surface near the wall would otherwise suck fluid in
             pressure[w] = max(sum_p / sum_w, prm.background_pressure)
@@ -103,14 +115,52 @@ def wall_state(fluid, pairs, box, wall_acc, prm):
             ghost_vel[w, 2] = vel[w, 2]
 
 
+@njit(cache=True, inline="always")
+def velocity_gradient_pair(j, vi0, vi1, vi2, f, vel, ghost_vel, kind, mass, rho):
+    """Particle j's weighted velocity difference in Eq. 13's sum for grad v at i,
+    (m_j / rho_j) F_ij (v_j - v_i), v_j the ghost velocity of a boundary neighbour and
+    v_i = (vi0, vi1, vi2) i's own (or its ghost's); the loop takes its outer product with
+    r = x_i - x_j. The pair body of strain_rate_and_viscosity."""
+    if kind[j] == FLUID:
+        dv0 = vel[j, 0] - vi0
+        dv1 = vel[j, 1] - vi1
+        dv2 = vel[j, 2] - vi2
+    else:
+        dv0 = ghost_vel[j, 0] - vi0
+        dv1 = ghost_vel[j, 1] - vi1
+        dv2 = ghost_vel[j, 2] - vi2
+    vf = mass[j] / rho[j] * f
+    return vf * dv0, vf * dv1, vf * dv2
+
+
+@njit(cache=True, inline="always")
+def viscosity_of_strain(i, g00, g11, g22, exy, exz, eyz, fluid, rhe):
+    """(shear rate, viscosity) of particle i from its strain rate: Eq. 14's shear rate, the
+    yield stress of rheology.yield_model (constant, or Mohr-Coulomb on alpha_s and P:
+    docs/paper_model.md 2), Eq. 15's regularised viscosity, Eq. 16's mixed viscosity, bounded
+    by rheology.max_viscosity. The particle body of strain_rate_and_viscosity."""
+    rate = shear_rate_from_strain_rate(g00, g11, g22, exy, exz, eyz)
+    if rhe.yield_model == YIELD_CONSTANT:
+        tau_y = rhe.yield_stress
+    elif rhe.yield_model == YIELD_MOHR_COULOMB:
+        tau_y = mohr_coulomb_yield_stress(fluid.sediment_fraction[i], fluid.pressure[i],
+                                          rhe.cohesion, rhe.friction_coefficient)
+    else:
+        tau_y = 0.0
+    mu = papanastasiou_viscosity(rate, tau_y, rhe.plastic_viscosity, rhe.regularisation)
+    return rate, bounded_viscosity(mixed_viscosity(mu, fluid.sediment_fraction[i]),
+                                   rhe.max_viscosity)
+
+
 @njit(cache=True, parallel=True)
 def strain_rate_and_viscosity(fluid, pairs, box, prm, rhe):
     """Strain rate (Eq. 13), shear rate (Eq. 14), effective viscosity (Eq. 15 with the yield
     stress of docs/paper_model.md 2), mixed viscosity (Eq. 16), viscous stress tau = 2 mu e (Eq. 8)
     and the spin w = (grad v - grad v^T)/2, for fluid and boundary particles (the boundary uses
-    its ghost velocity). Writes the fluid's shear_rate, viscosity, stress and spin."""
-    pos, vel, ghost_vel, rho, mass = fluid.pos, fluid.vel, fluid.ghost_vel, fluid.rho, fluid.mass
-    pressure, sediment_fraction, kind = fluid.pressure, fluid.sediment_fraction, fluid.kind
+    its ghost velocity). Writes the fluid's shear_rate, viscosity, stress and spin. The bodies:
+    velocity_gradient_pair per pair, viscosity_of_strain per particle."""
+    pos, vel, ghost_vel, kind = fluid.pos, fluid.vel, fluid.ghost_vel, fluid.kind
+    mass, rho = fluid.mass, fluid.rho
     shear_rate, viscosity, stress = fluid.shear_rate, fluid.viscosity, fluid.stress
     spin = fluid.spin
     table, counts = pairs.table, pairs.counts
@@ -132,37 +182,20 @@ def strain_rate_and_viscosity(fluid, pairs, box, prm, rhe):
             rx, ry, rz, _, f = pair_gradient(pos, i, pos, j, box, prm)
             if f == 0.0:
                 continue
-            if kind[j] == FLUID:
-                dv0 = vel[j, 0] - vi0
-                dv1 = vel[j, 1] - vi1
-                dv2 = vel[j, 2] - vi2
-            else:
-                dv0 = ghost_vel[j, 0] - vi0
-                dv1 = ghost_vel[j, 1] - vi1
-                dv2 = ghost_vel[j, 2] - vi2
-            vf = mass[j] / rho[j] * f
-            g00 += vf * dv0 * rx
-            g01 += vf * dv0 * ry
-            g02 += vf * dv0 * rz
-            g10 += vf * dv1 * rx
-            g11 += vf * dv1 * ry
-            g12 += vf * dv1 * rz
-            g20 += vf * dv2 * rx
-            g21 += vf * dv2 * ry
-            g22 += vf * dv2 * rz
+            w0, w1, w2 = velocity_gradient_pair(j, vi0, vi1, vi2, f, vel, ghost_vel, kind, mass, rho)
+            g00 += w0 * rx
+            g01 += w0 * ry
+            g02 += w0 * rz
+            g10 += w1 * rx
+            g11 += w1 * ry
+            g12 += w1 * rz
+            g20 += w2 * rx
+            g21 += w2 * ry
+            g22 += w2 * rz
         exy = 0.5 * (g01 + g10)
         exz = 0.5 * (g02 + g20)
         eyz = 0.5 * (g12 + g21)
-        rate = shear_rate_from_strain_rate(g00, g11, g22, exy, exz, eyz)
-        if rhe.yield_model == YIELD_CONSTANT:
-            tau_y = rhe.yield_stress
-        elif rhe.yield_model == YIELD_MOHR_COULOMB:
-            tau_y = mohr_coulomb_yield_stress(sediment_fraction[i], pressure[i], rhe.cohesion,
-                                              rhe.friction_coefficient)
-        else:
-            tau_y = 0.0
-        mu = papanastasiou_viscosity(rate, tau_y, rhe.plastic_viscosity, rhe.regularisation)
-        mu = bounded_viscosity(mixed_viscosity(mu, sediment_fraction[i]), rhe.max_viscosity)
+        rate, mu = viscosity_of_strain(i, g00, g11, g22, exy, exz, eyz, fluid, rhe)
         shear_rate[i] = rate
         viscosity[i] = mu
         stress[i, 0] = 2.0 * mu * g00

@@ -1,0 +1,127 @@
+"""A loop of another revision against this tree's, in one process, on copies of one state, in
+alternating blocks, and whether the two copies stay bit-identical:
+
+    git show REV:src/sphdem/sph/drivers.py > /tmp/old_sph_drivers.py
+    python benchmarks/loop_ab.py fluid /tmp/old_sph_drivers.py [dam|wall-jet] [both|wall|strain]
+    git show REV:src/sphdem/dem/drivers.py > /tmp/old_dem_drivers.py
+    python benchmarks/loop_ab.py grains /tmp/old_dem_drivers.py
+
+`fluid`: wall_state and strain_rate_and_viscosity on the 28k 2D dam break of `sphdem bench sph`
+(or the coarse wall jet) after 3 steps, 9 blocks of 20 calls; `grains`: the linear contact pass
+(both colours) on the 2D 50k bed of `sphdem bench dem`, 9 blocks of 50 passes. The old file is
+loaded as a module of the same package, so its relative imports resolve against this tree.
+Prints each side's median and minimum [ms] and the per-block ratio new / old, median [min, max]."""
+import importlib.util
+import sys
+import time
+
+import numpy as np
+
+import sphdem
+from sphdem.app.bench import _dam_break_2d
+from sphdem.app.bench_dem import tiled_bed
+from sphdem.case.grain_builders import grain_system
+from sphdem.dem.drivers import EVERY_PAIR
+from sphdem.state import Grains
+
+BLOCKS = 9
+
+
+def load_old(path: str, package: str):
+    name = f"{package}._loop_ab_old"
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def fluid_case(which_case: str, old_path: str, which: str):
+    from sphdem.sph import drivers as new
+    old = load_old(old_path, "sphdem.sph")
+    overrides = ["output.progress=false"]
+    if which_case == "dam":
+        sim = sphdem.Simulation(sphdem.load_case("dam-break", _dam_break_2d(0.00894) + overrides))
+    else:
+        sim = sphdem.Simulation(sphdem.load_case("wall-jet", ["case.preset=coarse",
+                                                             "output.vtk=false"] + overrides))
+    for _ in range(3):
+        sim.advance()
+    base = sim.particles.arrays()
+
+    def state():
+        return base._replace(pressure=base.pressure.copy(), rho=base.rho.copy(),
+                             ghost_vel=base.ghost_vel.copy(), shear_rate=base.shear_rate.copy(),
+                             viscosity=base.viscosity.copy(), stress=base.stress.copy(),
+                             spin=base.spin.copy())
+
+    pairs, box, prm = sim.nbr.pairs(), sim.box, sim.sph_params
+
+    def run(module, fluid):
+        if which in ("both", "wall"):
+            module.wall_state(fluid, pairs, box, sim.wall_acc, prm)
+        if which in ("both", "strain"):
+            module.strain_rate_and_viscosity(fluid, pairs, box, prm, sim.rheology_params)
+
+    return old, new, state, run, 20, lambda a, b: all(np.array_equal(x, y) for x, y in zip(a, b))
+
+
+def grains_case(old_path: str):
+    from sphdem.dem import drivers as new
+    old = load_old(old_path, "sphdem.dem")
+    case, saved, walls, lo, hi, periodic = tiled_bed(2, 25, 1)
+    system = grain_system(case, Grains.from_persistent(saved), walls, lo, hi, periodic=periodic)
+    system.restore(saved, {})
+    system.run(20)
+    order = system.contacts.slabs.order()
+
+    def state():
+        g = system.bundle()
+        r = system.contacts.rows()
+        t = system.tallies()
+        return (g._replace(force=g.force.copy(), torque=g.torque.copy(),
+                           elastic_energy=g.elastic_energy.copy()),
+                r._replace(shear=r.shear.copy(), active=r.active.copy()),
+                t._replace(contacts=t.contacts.copy(), sliding=t.sliding.copy()))
+
+    def run(module, st):
+        for colour in (0, 1):
+            # before session 20 the pass took the slabs' two arrays, not params.SlabOrder
+            slabs = (order,) if module.linear_contact_pass.py_func.__code__.co_argcount == 9 \
+                else tuple(order)
+            module.linear_contact_pass(colour, *slabs, st[0], st[1], system.box, system.dt,
+                                       system.params, st[2], EVERY_PAIR)
+
+    def same(a, b):
+        return all(np.array_equal(x, y) for part_a, part_b in zip(a, b)
+                   for x, y in zip(part_a, part_b))
+
+    return old, new, state, run, 50, same
+
+
+def main(argv) -> None:
+    if argv[0] == "fluid":
+        old, new, state, run, calls, same = fluid_case(argv[2] if len(argv) > 2 else "dam",
+                                                      argv[1], argv[3] if len(argv) > 3 else "both")
+    else:
+        old, new, state, run, calls, same = grains_case(argv[1])
+    a, b = state(), state()
+    run(old, a)
+    run(new, b)  # compiled; one call each
+    times = {"old": [], "new": []}
+    for block in range(BLOCKS):
+        sides = [("old", old, a), ("new", new, b)]
+        for label, module, st in sides if block % 2 == 0 else sides[::-1]:
+            start = time.perf_counter()
+            for _ in range(calls):
+                run(module, st)
+            times[label].append((time.perf_counter() - start) / calls * 1e3)
+    ratio = [n / o for o, n in zip(times["old"], times["new"])]
+    for label, values in times.items():
+        print(f"{label} ms: median {np.median(values):.3f}  min {min(values):.3f}")
+    print(f"new / old per block: median {np.median(ratio):.3f} [{min(ratio):.3f}, "
+          f"{max(ratio):.3f}]  bit-identical: {same(a, b)}")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
