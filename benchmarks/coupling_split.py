@@ -4,21 +4,23 @@
 
 (KEY=VALUE: overrides such as coupling.porosity_sum='"lattice"', as a restart would take them.)
 
-Every coupling driver and Coupling method listed below is wrapped in a timer; the fluid step's
-phases and the grain sub-steps' phases come from the simulation's own timers. A/B: run it on
-two checkouts in the same window."""
+Every coupling loop of the backend (the coupler calls them as backend.NAME), bed helper and
+Coupling method listed below is wrapped in a timer (cell_sort: every caller's, the fluid's list
+rebuild too); the fluid step's phases and the grain sub-steps' phases come from the
+simulation's own timers. A/B: run it on two checkouts in the same window."""
 import collections
 import sys
 import time
 
+import sphdem.backends.cpu as backend
 import sphdem.coupling.coupler as coupler
 from sphdem.app.bench_coupled import coupled_simulation
 
 DRIVERS = ["fluid_velocity_laplacian", "grain_fluid_fields", "grain_solid_sums",
            "lattice_grain_sums",
            "grain_fluid_forces", "spread_reaction", "grain_volume_near_fluid",
-           "suspended_fraction_field", "grains_near_fluid", "cell_sort", "bed_surface",
-           "bed_boundary_points", "clear_of_fluid"]
+           "suspended_fraction_field", "grains_near_fluid", "cell_sort"]
+BED_HELPERS = ["bed_surface", "bed_boundary_points", "clear_of_fluid"]
 METHODS = ["rebuild", "regenerate_bed", "update_mobilised", "returns_to_fluid"]
 #: fluid steps taken before the timing starts (compilation, the first lists)
 WARM_UP_STEPS = 5
@@ -40,6 +42,8 @@ def timed(function, label):
 
 if __name__ == "__main__":
     for name in DRIVERS:
+        setattr(backend, name, timed(getattr(backend, name), name))
+    for name in BED_HELPERS:
         setattr(coupler, name, timed(getattr(coupler, name), name))
     for name in METHODS:
         setattr(coupler.Coupling, name, timed(getattr(coupler.Coupling, name), "M." + name))

@@ -83,6 +83,24 @@ def test_contact_detection_equals_brute_force(dim):
     assert overlap.sum() > len(g)  # the packing is dense enough to test something
 
 
+def test_a_checkpoints_springs_past_each_rows_count_are_zero():
+    """The list's buffers past a row's count hold what np.empty gave: the checkpoint's copy
+    writes zeros there and keeps every entry within the counts."""
+    system = GrainSystem(random_packing(2, 300, np.random.default_rng(3)), params(2),
+                         PlaneWalls(), 1e-7, skin=0.2e-3)
+    system.prepare()
+    system.run(3)
+    c = system.contacts
+    past = np.arange(c.capacity)[None, :] >= c.counts[:, None]
+    assert past.any() and (~past).any()
+    c.shear[past] = np.nan  # what a reused buffer may hold
+    c.active[past] = 7
+    saved = c.arrays(system.grains.pid)
+    assert np.all(saved["shear"][past] == 0.0) and np.all(saved["active"][past] == 0)
+    assert np.array_equal(saved["shear"][~past], c.shear[~past])
+    assert np.array_equal(saved["active"][~past], c.active[~past])
+
+
 def test_tangential_history_survives_rebuild_and_reorder():
     """Two grains pressed together and sheared: the spring is carried by partner id through
     a rebuild that re-sorts the grains, and dropped when the contact opens."""

@@ -292,6 +292,11 @@ class ContactList:
 
     def arrays(self, pid) -> dict:
         """For checkpoints: partners by id and their springs (copies: the list's buffers are
-        reused by later builds)."""
+        reused by later builds). The entries past a row's count are zero (the buffers hold
+        whatever np.empty gave there), so that two runs of one case write the same arrays."""
+        shear, active = self.shear.copy(), self.active.copy()
+        past = np.arange(self.capacity)[None, :] >= self.counts[:, None]
+        shear[past] = 0.0
+        active[past] = 0
         return {"partner_pid": self.partner_pids(pid), "counts": self.counts.copy(),
-                "shear": self.shear.copy(), "active": self.active.copy()}
+                "shear": shear, "active": active}
