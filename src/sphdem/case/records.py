@@ -5,7 +5,7 @@ schema module; it becomes the record's field of the same name ("bond_" + key for
 The records' other fields are derived from keys (dem/params.DEM_DERIVED_FIELDS,
 coupling/params.COUPLING_DERIVED_FIELDS) and are filled here and by grain_builders.dem_params.
 Such a key is written once, in the schema, plus where a loop reads it (docs/architecture.md,
-"One way for parameters to travel")."""
+"Bundles and records")."""
 from collections import namedtuple
 
 from ..coupling.drag import drag_code
