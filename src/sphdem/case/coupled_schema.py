@@ -102,13 +102,13 @@ class CouplingSection(Section):
                              "docs/model.md)")
     porosity_lattice_cells: Annotated[int, Field(ge=2, le=32)] = Field(
         8, description="with porosity_sum = 'lattice': lattice nodes per smoothing length h")
+    drag_step_factor: Annotated[float, Field(gt=0, le=1, allow_inf_nan=False)] = Field(
+        0.5, description="the fluid step is at most this x the shortest drag relaxation time "
+                         "rho / zeta, since the drag is held fixed through a step")
 
     def slab(self, diameter: float) -> float:
         """The 2D slab t a grain monolayer fills: slab_thickness, default d50 (`diameter`)."""
         return self.slab_thickness or diameter
-    drag_step_factor: Annotated[float, Field(gt=0, le=1, allow_inf_nan=False)] = Field(
-        0.5, description="the fluid step is at most this x the shortest drag relaxation time "
-                         "rho / zeta, since the drag is held fixed through a step")
 
 
 class SettlingGrainGeometry(Section):

@@ -155,7 +155,8 @@ def transfer_history(order, new_pid, old, new):
     or else in the partner's old row (negated: that row saw the pair from the other side);
     inactive if neither held it. order[i] is the old row of the grain now at i (-1: none).
     old, new: params.ContactRows; old.table holds the partners' ids, new.table their rows."""
-    old_partner_pid, old_counts, old_shear, old_active = old.table, old.counts, old.shear, old.active
+    old_partner_pid, old_counts = old.table, old.counts
+    old_shear, old_active = old.shear, old.active
     new_table, new_counts, new_shear, new_active = new.table, new.counts, new.shear, new.active
     for i in prange(new_table.shape[0]):
         old_row = order[i]
@@ -280,9 +281,9 @@ class ContactList:
             # a little more, since every entry of the width costs its spring's memory
             capacity = largest + 1
         if old_partner_pid is not None and len(old_counts):
-            self.backend.transfer_history(
-                order_from_old, pid, ContactRows(old_partner_pid, old_counts, old_shear, old_active),
-                ContactRows(table, counts, shear, active))
+            old_rows = ContactRows(old_partner_pid, old_counts, old_shear, old_active)
+            self.backend.transfer_history(order_from_old, pid, old_rows,
+                                          ContactRows(table, counts, shear, active))
         else:
             shear[:] = 0.0
             active[:] = 0

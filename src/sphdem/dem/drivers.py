@@ -114,13 +114,12 @@ def energy_shares(e_pair, fixed_i, fixed_j):
 
 @njit(inline="always")
 def grain_contact_pass(colour, slabs, grains, rows, box, dt, prm, contact_law, tallies, selection):
-    """Adds every grain-grain contact of the slabs (params.SlabOrder) of one colour
-    (slab = colour + 2q) to both
-    grains of the pair: +F to the row's grain i, -F to its partner j (which lies in i's slab or
-    the next, so two slabs of one colour never write one grain), F by `contact_law` (one of
-    contact.CONTACT_LAWS: the loop is compiled for it). active[i, k] marks the list
-    entries whose spring holds a value: the springs of entries that do not touch are never
-    read (the list is mostly such entries). rows: ContactRows; tallies: ContactTallies;
+    """Adds every grain-grain contact of the slabs (params.SlabOrder) of one colour (slab =
+    colour + 2q) to both grains of the pair: +F to the row's grain i, -F to its partner j (which
+    lies in i's slab or the next, so two slabs of one colour never write one grain), F by
+    `contact_law` (one of contact.CONTACT_LAWS: the loop is compiled for it). active[i, k] marks
+    the list entries whose spring holds a value: the springs of entries that do not touch are
+    never read (the list is mostly such entries). rows: ContactRows; tallies: ContactTallies;
     selection: PairSelection (the pairs of other classes are skipped, their springs untouched).
     Inlined into one parallel loop per contact law (GRAIN_PASSES), where the law is a constant
     and is inlined too."""

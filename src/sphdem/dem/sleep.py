@@ -142,8 +142,8 @@ def mark_resting(grains, sleep, elapsed, sp, resting):
 def load_pass(colour, slabs, grains, rows, box, prm, elastic_load, check):
     """check.load[i] += the elastic normal force of each touching pair, both grains;
     check.busy[i] = 1 when a touching partner is not at rest (check: CheckArrays; rows:
-    ContactRows; slabs: params.SlabOrder). Slabs of one colour (drivers.grain_contact_pass says why that is
-    race-free)."""
+    ContactRows; slabs: params.SlabOrder). Slabs of one colour (drivers.grain_contact_pass
+    says why that is race-free)."""
     pos, radius = grains.pos, grains.radius
     table, counts = rows.table, rows.counts
     resting, load, busy = check.resting, check.load, check.busy

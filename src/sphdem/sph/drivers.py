@@ -182,7 +182,8 @@ def strain_rate_and_viscosity(fluid, pairs, box, prm, rhe):
             rx, ry, rz, _, f = pair_gradient(pos, i, pos, j, box, prm)
             if f == 0.0:
                 continue
-            w0, w1, w2 = velocity_gradient_pair(j, vi0, vi1, vi2, f, vel, ghost_vel, kind, mass, rho)
+            w0, w1, w2 = velocity_gradient_pair(j, vi0, vi1, vi2, f, vel, ghost_vel, kind, mass,
+                                                rho)
             g00 += w0 * rx
             g01 += w0 * ry
             g02 += w0 * rz
