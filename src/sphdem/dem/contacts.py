@@ -85,6 +85,15 @@ def rows_with_marked(slab_grains, slab_start, table, counts, marked, out_grains,
     return taken
 
 
+def in_two_colours(slab_pass, slabs, *args) -> None:
+    """Runs slab_pass(colour, slabs.order(), *args) for colour 0, then colour 1: a pass over the
+    half list that writes both grains of a pair visits the slabs of one colour at a time (module
+    docstring). slabs: a SlabLayout or SlabRows."""
+    order = slabs.order()
+    for colour in (0, 1):
+        slab_pass(colour, order, *args)
+
+
 class SlabRows:
     """A part of the list's SlabLayout (the rows a pass visits): drivers.add_grain_contacts
     reads .grains and .start."""

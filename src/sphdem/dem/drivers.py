@@ -14,6 +14,7 @@ from ..neighbors import separation
 from ..state import FIXED_GRAIN
 from .contact import (contact_point_velocity, contact_torque, hertz_mindlin,
                       linear_spring_dashpot, normal_dashpot, rolling_resistance)
+from .contacts import in_two_colours
 from .laws import bond_breaks, effective_mass
 from .params import ALL_PAIRS, PairSelection
 
@@ -245,10 +246,8 @@ GRAIN_PASSES = {linear_spring_dashpot: linear_contact_pass,
 def add_grain_contacts(grains, slabs, rows, box, dt, prm, contact_law, tallies, selection):
     """Adds the contacts of `selection` (PairSelection) in the rows of `slabs` (a SlabLayout: the
     list's own, or the part of it that holds the fine pairs), colour 0 then colour 1."""
-    contact_pass = GRAIN_PASSES[contact_law]
-    order = slabs.order()
-    for colour in (0, 1):
-        contact_pass(colour, order, grains, rows, box, dt, prm, tallies, selection)
+    in_two_colours(GRAIN_PASSES[contact_law], slabs, grains, rows, box, dt, prm, tallies,
+                   selection)
 
 
 @njit(cache=True, parallel=True)

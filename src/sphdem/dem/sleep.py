@@ -33,6 +33,7 @@ from numba import njit, prange
 
 from ..state import FIXED_GRAIN
 from .contact import hertz_mindlin, linear_spring_dashpot
+from .contacts import in_two_colours
 from .drivers import pair_separation
 from .hertz import hertz_normal_force
 from .laws import spring_dashpot_force
@@ -188,10 +189,7 @@ LOAD_PASSES = {linear_spring_dashpot: linear_load_pass, hertz_mindlin: hertz_loa
 def add_contact_loads(slabs, grains, rows, box, prm, contact_law, check):
     """check.load and check.busy (CheckArrays) from the touching pairs of the list's `slabs`
     (a SlabLayout) by the load pass of `contact_law`, colour 0 then colour 1."""
-    load_pass = LOAD_PASSES[contact_law]
-    order = slabs.order()
-    for colour in (0, 1):
-        load_pass(colour, order, grains, rows, box, prm, check)
+    in_two_colours(LOAD_PASSES[contact_law], slabs, grains, rows, box, prm, check)
 
 
 @njit(cache=True)
