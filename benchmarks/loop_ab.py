@@ -2,11 +2,11 @@
 alternating blocks, and whether the two copies stay bit-identical:
 
     git show REV:src/sphdem/sph/drivers.py > /tmp/old_sph_drivers.py
-    python benchmarks/loop_ab.py fluid /tmp/old_sph_drivers.py [dam|wall-jet] [both|wall|strain]
+    python benchmarks/loop_ab.py fluid /tmp/old_sph_drivers.py [dam|wall-jet] [both|wall|strain|rates]
     git show REV:src/sphdem/dem/drivers.py > /tmp/old_dem_drivers.py
     python benchmarks/loop_ab.py grains /tmp/old_dem_drivers.py
 
-`fluid`: wall_state and strain_rate_and_viscosity on the 28k 2D dam break of `sphdem bench sph`
+`fluid`: wall_state and strain_rate_and_viscosity (both), one of them, or fluid_rates (rates) on the 28k 2D dam break of `sphdem bench sph`
 (or the coarse wall jet) after 3 steps, 9 blocks of 20 calls; `grains`: the linear contact pass
 (both colours) on the 2D 50k bed of `sphdem bench dem`, 9 blocks of 50 passes. The old file is
 loaded as a module of the same package, so its relative imports resolve against this tree.
@@ -53,7 +53,8 @@ def fluid_case(which_case: str, old_path: str, which: str):
         return base._replace(pressure=base.pressure.copy(), rho=base.rho.copy(),
                              ghost_vel=base.ghost_vel.copy(), shear_rate=base.shear_rate.copy(),
                              viscosity=base.viscosity.copy(), stress=base.stress.copy(),
-                             spin=base.spin.copy())
+                             spin=base.spin.copy(), acc=base.acc.copy(),
+                             drho=base.drho.copy(), pressure_acc=base.pressure_acc.copy())
 
     pairs, box, prm = sim.nbr.pairs(), sim.box, sim.sph_params
 
@@ -62,6 +63,8 @@ def fluid_case(which_case: str, old_path: str, which: str):
             module.wall_state(fluid, pairs, box, sim.wall_acc, prm)
         if which in ("both", "strain"):
             module.strain_rate_and_viscosity(fluid, pairs, box, prm, sim.rheology_params)
+        if which == "rates":
+            module.fluid_rates(fluid, pairs, box, prm)
 
     return old, new, state, run, 20, lambda a, b: all(np.array_equal(x, y) for x, y in zip(a, b))
 

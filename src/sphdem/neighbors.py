@@ -192,41 +192,48 @@ def _fill_choices(query_pos, target_pos, cells, *rest):
     return (periodic_axes(cells.box_length),)
 
 
+@njit(cache=True, inline="always")
+def fill_row(i, query_pos, target_pos, cells, lengths, cutoff2, exclude_self, table):
+    """Row i of a neighbour table: the targets in the 27 cells around query point i closer than
+    sqrt(cutoff2), written to table[i] up to its width; returns their count (which may exceed
+    the width: the caller grows the table). `lengths`: the box lengths (0 on open axes). The
+    row body of fill_neighbor_table, which a backend's loop calls once per query point."""
+    order, cell_start, origin, cell_size, shape = (cells.order, cells.cell_start, cells.origin,
+                                                   cells.cell_size, cells.shape)
+    capacity = table.shape[1]
+    cx = cell_coordinate(query_pos[i, 0], origin[0], cell_size, shape[0], lengths[0])
+    cy = cell_coordinate(query_pos[i, 1], origin[1], cell_size, shape[1], lengths[1])
+    cz = cell_coordinate(query_pos[i, 2], origin[2], cell_size, shape[2], lengths[2])
+    found = 0
+    for offset in range(ADJACENT_CELLS):
+        cell = adjacent_cell(cx, cy, cz, offset, shape, lengths)
+        if cell < 0:
+            continue
+        for s in range(cell_start[cell], cell_start[cell + 1]):
+            j = order[s]
+            if exclude_self and j == i:
+                continue
+            rx, ry, rz = separation(query_pos, i, target_pos, j, lengths)
+            if rx * rx + ry * ry + rz * rz < cutoff2:
+                if found < capacity:
+                    table[i, found] = j
+                found += 1
+    return found
+
+
 def _fill_neighbor_table(periodic):
     @njit(cache=True, parallel=True)
     def fill(query_pos, target_pos, cells, cutoff, exclude_self, pairs):
-        order, cell_start, origin, cell_size, shape, box_length = (
-            cells.order, cells.cell_start, cells.origin, cells.cell_size, cells.shape,
-            cells.box_length)
-        table, counts = pairs.table, pairs.counts
-        n_query = query_pos.shape[0]
-        capacity = table.shape[1]
+        table = pairs.table
+        counts = pairs.counts
+        box_length = cells.box_length
         cutoff2 = cutoff * cutoff
-        largest = 0
-        for i in prange(n_query):
+        for i in prange(query_pos.shape[0]):
             lengths = with_open_axes(box_length, periodic)
-            xi = query_pos[i, 0]
-            yi = query_pos[i, 1]
-            zi = query_pos[i, 2]
-            cx = cell_coordinate(xi, origin[0], cell_size, shape[0], lengths[0])
-            cy = cell_coordinate(yi, origin[1], cell_size, shape[1], lengths[1])
-            cz = cell_coordinate(zi, origin[2], cell_size, shape[2], lengths[2])
-            found = 0
-            for offset in range(ADJACENT_CELLS):
-                cell = adjacent_cell(cx, cy, cz, offset, shape, lengths)
-                if cell < 0:
-                    continue
-                for s in range(cell_start[cell], cell_start[cell + 1]):
-                    j = order[s]
-                    if exclude_self and j == i:
-                        continue
-                    rx, ry, rz = separation(query_pos, i, target_pos, j, lengths)
-                    if rx * rx + ry * ry + rz * rz < cutoff2:
-                        if found < capacity:
-                            table[i, found] = j
-                        found += 1
-            counts[i] = found
-        for i in range(n_query):
+            counts[i] = fill_row(i, query_pos, target_pos, cells, lengths, cutoff2, exclude_self,
+                                 table)
+        largest = 0
+        for i in range(query_pos.shape[0]):
             if counts[i] > largest:
                 largest = counts[i]
         return largest

@@ -61,6 +61,44 @@ def wall_pair_sums(w, j, ga_x, ga_y, ga_z, fluid, box, prm):
     return wk, share * wk, vel[j, 0] * wk, vel[j, 1] * wk, vel[j, 2] * wk
 
 
+@njit(cache=True, inline="always")
+def wall_particle_state(w, fluid, pairs, box, wall_acc, prm):
+    """Boundary particle w's (pressure, density, ghost velocity x, y, z) from the fluid in its
+    row of `pairs`: Adami et al. 2012's extrapolation (wall_pair_sums per pair), the density
+    from the inverse Tait law and the ghost velocity 2 v_w - <v_fluid>. The particle body of
+    wall_state, which a backend's loop calls once per boundary particle."""
+    vel, kind = fluid.vel, fluid.kind
+    table, counts = pairs.table, pairs.counts
+    sum_w = 0.0
+    sum_p = 0.0
+    svx = 0.0
+    svy = 0.0
+    svz = 0.0
+    gax = prm.gx - wall_acc[w, 0]
+    gay = prm.gy - wall_acc[w, 1]
+    gaz = prm.gz - wall_acc[w, 2]
+    for k in range(counts[w]):
+        j = table[w, k]
+        if kind[j] != FLUID:
+            continue
+        wk, pk, vxk, vyk, vzk = wall_pair_sums(w, j, gax, gay, gaz, fluid, box, prm)
+        if wk == 0.0:
+            continue
+        sum_w += wk
+        sum_p += pk
+        svx += vxk
+        svy += vyk
+        svz += vzk
+    if sum_w > 0.0:
+        # no tension at a wall: a free surface near the wall would otherwise suck fluid in
+        p_w = max(sum_p / sum_w, prm.background_pressure)
+        rho_w = tait_density(p_w, prm.rest_density, prm.stiffness_b, prm.eos_exponent,
+                             prm.background_pressure)
+        return (p_w, rho_w, 2.0 * vel[w, 0] - svx / sum_w, 2.0 * vel[w, 1] - svy / sum_w,
+                2.0 * vel[w, 2] - svz / sum_w)
+    return prm.background_pressure, prm.rest_density, vel[w, 0], vel[w, 1], vel[w, 2]
+
+
 @njit(cache=True, parallel=True)
 def wall_state(fluid, pairs, box, wall_acc, prm):
     """Boundary particles (Adami et al. 2012): pressure extrapolated from the fluid with the
@@ -72,47 +110,20 @@ def wall_state(fluid, pairs, box, wall_acc, prm):
     wall's rho. With prm.wall_body_force = WALL_BODY_ALL the correction takes every body force
     on the water, P_w = P_j + rho_j (g + f_j - a_w).(x_w - x_j), f_j the grains' reaction
     (coupling_acc) and rho_j the superficial density: the balance of the averaged momentum
-    equation at rest, grad P = eps rho (g + f) (docs/model.md)."""
-    vel, rho, pressure, kind = fluid.vel, fluid.rho, fluid.pressure, fluid.kind
+    equation at rest, grad P = eps rho (g + f) (docs/model.md). The body: wall_particle_state."""
+    rho = fluid.rho  # one name per line: see fluid_rates
+    pressure = fluid.pressure
+    kind = fluid.kind
     ghost_vel = fluid.ghost_vel
-    table, counts = pairs.table, pairs.counts
-    for w in prange(vel.shape[0]):
+    for w in prange(rho.shape[0]):
         if kind[w] == FLUID:
             continue
-        sum_w = 0.0
-        sum_p = 0.0
-        svx = 0.0
-        svy = 0.0
-        svz = 0.0
-        gax = prm.gx - wall_acc[w, 0]
-        gay = prm.gy - wall_acc[w, 1]
-        gaz = prm.gz - wall_acc[w, 2]
-        for k in range(counts[w]):
-            j = table[w, k]
-            if kind[j] != FLUID:
-                continue
-            wk, pk, vxk, vyk, vzk = wall_pair_sums(w, j, gax, gay, gaz, fluid, box, prm)
-            if wk == 0.0:
-                continue
-            sum_w += wk
-            sum_p += pk
-            svx += vxk
-            svy += vyk
-            svz += vzk
-        if sum_w > 0.0:
-            # no tension at a wall: a free surface near the wall would otherwise suck fluid in
-            pressure[w] = max(sum_p / sum_w, prm.background_pressure)
-            rho[w] = tait_density(pressure[w], prm.rest_density, prm.stiffness_b, prm.eos_exponent,
-                                  prm.background_pressure)
-            ghost_vel[w, 0] = 2.0 * vel[w, 0] - svx / sum_w
-            ghost_vel[w, 1] = 2.0 * vel[w, 1] - svy / sum_w
-            ghost_vel[w, 2] = 2.0 * vel[w, 2] - svz / sum_w
-        else:
-            pressure[w] = prm.background_pressure
-            rho[w] = prm.rest_density
-            ghost_vel[w, 0] = vel[w, 0]
-            ghost_vel[w, 1] = vel[w, 1]
-            ghost_vel[w, 2] = vel[w, 2]
+        p_w, rho_w, gx, gy, gz = wall_particle_state(w, fluid, pairs, box, wall_acc, prm)
+        pressure[w] = p_w
+        rho[w] = rho_w
+        ghost_vel[w, 0] = gx
+        ghost_vel[w, 1] = gy
+        ghost_vel[w, 2] = gz
 
 
 @njit(cache=True, inline="always")
@@ -152,62 +163,78 @@ def viscosity_of_strain(i, g00, g11, g22, exy, exz, eyz, fluid, rhe):
                                    rhe.max_viscosity)
 
 
+@njit(cache=True, inline="always")
+def particle_viscous_state(i, fluid, pairs, box, prm, rhe):
+    """Particle i's (shear rate, viscosity, stress xx, yy, zz, xy, xz, yz, spin xy, xz, yz)
+    from the velocity gradient of Eq. 13 over its row of `pairs` (velocity_gradient_pair per
+    pair; a boundary particle takes its ghost velocity): Eq. 14's shear rate and the viscosity
+    of viscosity_of_strain, tau = 2 mu e (Eq. 8) and w = (grad v - grad v^T) / 2. The particle
+    body of strain_rate_and_viscosity."""
+    pos, vel, ghost_vel, kind = fluid.pos, fluid.vel, fluid.ghost_vel, fluid.kind
+    mass, rho = fluid.mass, fluid.rho
+    table, counts = pairs.table, pairs.counts
+    vi0 = vel[i, 0] if kind[i] == FLUID else ghost_vel[i, 0]
+    vi1 = vel[i, 1] if kind[i] == FLUID else ghost_vel[i, 1]
+    vi2 = vel[i, 2] if kind[i] == FLUID else ghost_vel[i, 2]
+    g00 = 0.0
+    g01 = 0.0
+    g02 = 0.0
+    g10 = 0.0
+    g11 = 0.0
+    g12 = 0.0
+    g20 = 0.0
+    g21 = 0.0
+    g22 = 0.0
+    for k in range(counts[i]):
+        j = table[i, k]
+        rx, ry, rz, _, f = pair_gradient(pos, i, pos, j, box, prm)
+        if f == 0.0:
+            continue
+        w0, w1, w2 = velocity_gradient_pair(j, vi0, vi1, vi2, f, vel, ghost_vel, kind, mass, rho)
+        g00 += w0 * rx
+        g01 += w0 * ry
+        g02 += w0 * rz
+        g10 += w1 * rx
+        g11 += w1 * ry
+        g12 += w1 * rz
+        g20 += w2 * rx
+        g21 += w2 * ry
+        g22 += w2 * rz
+    exy = 0.5 * (g01 + g10)
+    exz = 0.5 * (g02 + g20)
+    eyz = 0.5 * (g12 + g21)
+    rate, mu = viscosity_of_strain(i, g00, g11, g22, exy, exz, eyz, fluid, rhe)
+    return (rate, mu, 2.0 * mu * g00, 2.0 * mu * g11, 2.0 * mu * g22, 2.0 * mu * exy,
+            2.0 * mu * exz, 2.0 * mu * eyz, 0.5 * (g01 - g10), 0.5 * (g02 - g20),
+            0.5 * (g12 - g21))
+
+
 @njit(cache=True, parallel=True)
 def strain_rate_and_viscosity(fluid, pairs, box, prm, rhe):
     """Strain rate (Eq. 13), shear rate (Eq. 14), effective viscosity (Eq. 15 with the yield
     stress of docs/paper_model.md 2), mixed viscosity (Eq. 16), viscous stress tau = 2 mu e (Eq. 8)
     and the spin w = (grad v - grad v^T)/2, for fluid and boundary particles (the boundary uses
     its ghost velocity). Writes the fluid's shear_rate, viscosity, stress and spin. The bodies:
-    velocity_gradient_pair per pair, viscosity_of_strain per particle."""
-    pos, vel, ghost_vel, kind = fluid.pos, fluid.vel, fluid.ghost_vel, fluid.kind
-    mass, rho = fluid.mass, fluid.rho
-    shear_rate, viscosity, stress = fluid.shear_rate, fluid.viscosity, fluid.stress
+    particle_viscous_state per particle, with velocity_gradient_pair per pair and
+    viscosity_of_strain."""
+    shear_rate = fluid.shear_rate  # one name per line: see fluid_rates
+    viscosity = fluid.viscosity
+    stress = fluid.stress
     spin = fluid.spin
-    table, counts = pairs.table, pairs.counts
-    for i in prange(pos.shape[0]):
-        vi0 = vel[i, 0] if kind[i] == FLUID else ghost_vel[i, 0]
-        vi1 = vel[i, 1] if kind[i] == FLUID else ghost_vel[i, 1]
-        vi2 = vel[i, 2] if kind[i] == FLUID else ghost_vel[i, 2]
-        g00 = 0.0
-        g01 = 0.0
-        g02 = 0.0
-        g10 = 0.0
-        g11 = 0.0
-        g12 = 0.0
-        g20 = 0.0
-        g21 = 0.0
-        g22 = 0.0
-        for k in range(counts[i]):
-            j = table[i, k]
-            rx, ry, rz, _, f = pair_gradient(pos, i, pos, j, box, prm)
-            if f == 0.0:
-                continue
-            w0, w1, w2 = velocity_gradient_pair(j, vi0, vi1, vi2, f, vel, ghost_vel, kind, mass,
-                                                rho)
-            g00 += w0 * rx
-            g01 += w0 * ry
-            g02 += w0 * rz
-            g10 += w1 * rx
-            g11 += w1 * ry
-            g12 += w1 * rz
-            g20 += w2 * rx
-            g21 += w2 * ry
-            g22 += w2 * rz
-        exy = 0.5 * (g01 + g10)
-        exz = 0.5 * (g02 + g20)
-        eyz = 0.5 * (g12 + g21)
-        rate, mu = viscosity_of_strain(i, g00, g11, g22, exy, exz, eyz, fluid, rhe)
+    for i in prange(shear_rate.shape[0]):
+        (rate, mu, sxx, syy, szz, sxy, sxz, syz, wxy, wxz,
+         wyz) = particle_viscous_state(i, fluid, pairs, box, prm, rhe)
         shear_rate[i] = rate
         viscosity[i] = mu
-        stress[i, 0] = 2.0 * mu * g00
-        stress[i, 1] = 2.0 * mu * g11
-        stress[i, 2] = 2.0 * mu * g22
-        stress[i, 3] = 2.0 * mu * exy
-        stress[i, 4] = 2.0 * mu * exz
-        stress[i, 5] = 2.0 * mu * eyz
-        spin[i, 0] = 0.5 * (g01 - g10)
-        spin[i, 1] = 0.5 * (g02 - g20)
-        spin[i, 2] = 0.5 * (g12 - g21)
+        stress[i, 0] = sxx
+        stress[i, 1] = syy
+        stress[i, 2] = szz
+        stress[i, 3] = sxy
+        stress[i, 4] = sxz
+        stress[i, 5] = syz
+        spin[i, 0] = wxy
+        spin[i, 1] = wxz
+        spin[i, 2] = wyz
 
 
 @njit(cache=True, inline="always")
@@ -333,53 +360,67 @@ def fluid_pair_rates(i, j, rx, ry, rz, r2, f, fluid, prm):
     return dr, px, py, pz, ax + lx, ay + ly, az + lz
 
 
+@njit(cache=True, inline="always")
+def particle_rates(i, fluid, pairs, box, prm):
+    """Fluid particle i's (d rho/dt, dv/dt x, y, z, and the pressure part of dv/dt times eps_i
+    x, y, z): gravity plus fluid_pair_rates summed over its row of `pairs`. The particle body
+    of fluid_rates."""
+    pos = fluid.pos
+    table, counts = pairs.table, pairs.counts
+    ax = prm.gx
+    ay = prm.gy
+    az = prm.gz
+    px = py = pz = 0.0
+    dr = 0.0
+    for k in range(counts[i]):
+        j = table[i, k]
+        rx, ry, rz, r2, f = pair_gradient(pos, i, pos, j, box, prm)
+        if f == 0.0:
+            continue
+        d_rho, d_px, d_py, d_pz, d_ax, d_ay, d_az = fluid_pair_rates(i, j, rx, ry, rz, r2, f,
+                                                                     fluid, prm)
+        dr += d_rho
+        px += d_px
+        py += d_py
+        pz += d_pz
+        ax += d_ax
+        ay += d_ay
+        az += d_az
+    eps_i = fluid.porosity[i]
+    return dr, ax, ay, az, eps_i * px, eps_i * py, eps_i * pz
+
+
 @Specialised
 def fluid_rates(models, periodic):
     """d rho/dt (Eq. 4 plus density diffusion) and dv/dt (Eq. 5: pressure, artificial viscosity,
     laminar viscosity in the Morris or the stress-tensor form, gravity) of every fluid particle;
     pressure_acc keeps the pressure term alone times eps_i, -grad P / rho with the water's
     intrinsic density (the coupling's buoyancy). Writes the fluid's acc, drho and pressure_acc.
-    The loop: each pair's terms are fluid_pair_rates; it is compiled for each set of model
-    choices and periodic axes (sph/specialise.py) and called as fluid_rates(fluid, pairs, box,
-    prm)."""
+    The loop: each particle's rates are particle_rates, each pair's terms fluid_pair_rates; it
+    is compiled for each set of model choices and periodic axes (sph/specialise.py) and called
+    as fluid_rates(fluid, pairs, box, prm)."""
 
     @njit(cache=True, parallel=True)
     def fluid_rates_of(fluid, pairs, box, prm):
-        pos, kind = fluid.pos, fluid.kind
-        acc, drho, pressure_acc = fluid.acc, fluid.drho, fluid.pressure_acc
-        table, counts = pairs.table, pairs.counts
-        for i in prange(pos.shape[0]):
+        # one name per line: the writes to drho were lost (Numba 0.68's parfor lowering) when
+        # the four were taken in one tuple unpack, as in fluid_pressure
+        kind = fluid.kind
+        acc = fluid.acc
+        drho = fluid.drho
+        pressure_acc = fluid.pressure_acc
+        for i in prange(kind.shape[0]):
             if kind[i] != FLUID:
                 continue
             # inside the parallel body: what is set outside reaches it as a run-time argument
             chosen = with_models(prm, models)
             lengths = with_open_axes(box, periodic)
-            ax = chosen.gx
-            ay = chosen.gy
-            az = chosen.gz
-            px = py = pz = 0.0
-            dr = 0.0
-            for k in range(counts[i]):
-                j = table[i, k]
-                rx, ry, rz, r2, f = pair_gradient(pos, i, pos, j, lengths, chosen)
-                if f == 0.0:
-                    continue
-                d_rho, d_px, d_py, d_pz, d_ax, d_ay, d_az = fluid_pair_rates(
-                    i, j, rx, ry, rz, r2, f, fluid, chosen)
-                dr += d_rho
-                px += d_px
-                py += d_py
-                pz += d_pz
-                ax += d_ax
-                ay += d_ay
-                az += d_az
+            dr, ax, ay, az, pax, pay, paz = particle_rates(i, fluid, pairs, lengths, chosen)
             acc[i, 0] = ax
             acc[i, 1] = ay
             acc[i, 2] = az
-            eps_i = fluid.porosity[i]
-            pressure_acc[i, 0] = eps_i * px
-            pressure_acc[i, 1] = eps_i * py
-            pressure_acc[i, 2] = eps_i * pz
+            pressure_acc[i, 0] = pax
+            pressure_acc[i, 1] = pay
+            pressure_acc[i, 2] = paz
             drho[i] = dr
 
     return fluid_rates_of
