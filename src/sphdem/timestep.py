@@ -29,17 +29,27 @@ class StepLimits:
                    ("viscous", self.viscous), ("drag", self.drag), key=lambda p: p[1])[0]
 
 
+@njit(cache=True, inline="always")
+def particle_extrema(i, acc, vel, viscosity, rho):
+    """|a_i|, |v_i| and the kinematic viscosity mu_i / rho_i: particle i's part of the step's
+    limits (fluid_extrema's body)."""
+    return (math.sqrt(acc[i, 0] ** 2 + acc[i, 1] ** 2 + acc[i, 2] ** 2),
+            math.sqrt(vel[i, 0] ** 2 + vel[i, 1] ** 2 + vel[i, 2] ** 2), viscosity[i] / rho[i])
+
+
 @njit(cache=True, parallel=True)
 def fluid_extrema(acc, vel, viscosity, rho, kind):
-    """Largest |a|, |v| and mu/rho over the fluid particles (parallel max reductions)."""
+    """Largest |a|, |v| and mu/rho over the fluid particles (parallel max reductions of
+    particle_extrema)."""
     a_max = 0.0
     v_max = 0.0
     nu_max = 0.0
     for i in prange(acc.shape[0]):
         if kind[i] == FLUID:
-            a_max = max(a_max, math.sqrt(acc[i, 0] ** 2 + acc[i, 1] ** 2 + acc[i, 2] ** 2))
-            v_max = max(v_max, math.sqrt(vel[i, 0] ** 2 + vel[i, 1] ** 2 + vel[i, 2] ** 2))
-            nu_max = max(nu_max, viscosity[i] / rho[i])
+            a_i, v_i, nu_i = particle_extrema(i, acc, vel, viscosity, rho)
+            a_max = max(a_max, a_i)
+            v_max = max(v_max, v_i)
+            nu_max = max(nu_max, nu_i)
     return a_max, v_max, nu_max
 
 
