@@ -1,6 +1,12 @@
-import pytest
+import os
 
-import sphdem
+# Numba reads this when it is first imported: the CUDA backend's tests run on Numba's CUDA
+# simulator unless the caller asks for the device (NUMBA_ENABLE_CUDASIM=0 on a GPU machine)
+os.environ.setdefault("NUMBA_ENABLE_CUDASIM", "1")
+
+import pytest  # noqa: E402
+
+import sphdem  # noqa: E402
 
 
 def run(name, tmp_path, *overrides, progress=False):

@@ -8,6 +8,7 @@ The neighbour list is a fixed-width table (N, capacity). When a particle has mor
 the capacity, the build reports the largest count and the caller grows the table and builds again:
 nothing is ever dropped silently.
 """
+import math
 from collections import namedtuple
 from dataclasses import dataclass
 
@@ -72,7 +73,9 @@ def make_grid(pos: np.ndarray, cell_size: float, domain_lo: np.ndarray, domain_h
 
 @njit(cache=True)
 def cell_coordinate(x, origin, cell_size, n, periodic_length):
-    c = int(np.floor((x - origin) / cell_size))
+    """The cell index of coordinate x along one axis, wrapped on a periodic axis and clamped
+    to the grid on an open one (math.floor: a device function takes no NumPy ufunc)."""
+    c = int(math.floor((x - origin) / cell_size))
     if periodic_length > 0.0:
         c = c % n
     elif c < 0:

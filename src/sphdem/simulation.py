@@ -2,7 +2,7 @@
 The order of a step is in step.py; outputs and the run loop in runner.py."""
 import numpy as np
 
-from .backends import backend
+from .backends import backend_for
 from .case.builders import empty_scene
 from .case.registry import build_grain_scene, build_scene
 from .case.schema import Case
@@ -51,7 +51,7 @@ class Simulation:
         self.particles.viscosity[:] = case.fluid.viscosity
         self.cutoff = SUPPORT * self.h * (1.0 + case.sph.skin)
         self.skin_length = SUPPORT * self.h * case.sph.skin
-        self.backend = backend(case.run.backend)  # the loops every phase calls
+        self.backend = backend_for(case)  # the loops every phase calls
         self.nbr = NeighborTable(fill=self.backend.fill_neighbor_table)
         self.wall_acc = np.zeros((len(self.particles), 3))
         self.time = 0.0

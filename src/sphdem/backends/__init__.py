@@ -1,12 +1,15 @@
 """Backends: the loops that run the laws, behind one interface (backends/cpu.py documents it).
 
 `step.py`, `dem/system.py` and `coupling/coupler.py` call `backend.NAME(...)` on the backend
-that `run.backend` names; a second backend (numba-cuda kernels, one thread per particle)
-implements the same names and reuses every scalar law."""
+that `run.backend` names; a second backend (backends/cuda.py: numba-cuda kernels, one thread
+per particle) implements the same names and reuses every scalar law and particle body. Each
+backend says which phases of a step it runs (PHASES); a case that needs another is refused."""
 from importlib import import_module
 
+from ..errors import CaseError
+
 #: run.backend -> the module that implements the interface
-BACKENDS = {"cpu": "sphdem.backends.cpu"}
+BACKENDS = {"cpu": "sphdem.backends.cpu", "cuda": "sphdem.backends.cuda"}
 
 
 def backend(name: str):
@@ -15,3 +18,28 @@ def backend(name: str):
         return import_module(BACKENDS[name])
     except KeyError:
         raise ValueError(f"run.backend = {name!r}: one of {', '.join(BACKENDS)}") from None
+
+
+def phases_of(case) -> set:
+    """The phases a case's steps need: fluid, grains, coupling."""
+    needed = set()
+    if case.has_fluid:
+        needed.add("fluid")
+    if case.has_grains:
+        needed.add("grains")
+    if case.is_coupled:
+        needed.add("coupling")
+    return needed
+
+
+def backend_for(case):
+    """The module of the case's run.backend, which must run every phase the case needs."""
+    module = backend(case.run.backend)
+    if hasattr(module, "check_ready"):
+        module.check_ready()  # a GPU backend without a GPU says what to do
+    missing = phases_of(case) - module.PHASES
+    if missing:
+        raise CaseError(f"run.backend = {case.run.backend!r} does not run the "
+                        f"{' and '.join(sorted(missing))} of this case yet (it runs the "
+                        f"{' and '.join(sorted(module.PHASES))}): set run.backend = 'cpu'")
+    return module

@@ -97,6 +97,10 @@ from ..sph.integrators import integrate_fluid, symplectic_correct, symplectic_pr
 from ..sph.wall_guard import keep_fluid_out_of_walls
 from ..timestep import fluid_extrema
 
+#: the phases of a step this backend runs: all of them (a backend that runs fewer says so, and
+#: a case that needs the others is refused: simulation.py)
+PHASES = frozenset({"fluid", "grains", "coupling"})
+
 __all__ = ["fluid_pressure", "fluid_rates", "strain_rate_and_viscosity", "wall_state",
            "viscous_parts",
            "fluid_porosity", "fluid_velocity_laplacian", "grain_fluid_fields", "grain_fluid_forces",

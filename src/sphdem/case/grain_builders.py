@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 
-from ..backends import backend
+from ..backends import backend_for
 from ..dem.wall_contacts import wall_overlaps
 from ..dem.contact import CONTACT_LAWS
 from ..dem.hertz import effective_modulus, effective_shear_modulus, hertz_damping_factor
@@ -141,7 +141,7 @@ def grain_system(case, grains, walls, lo, hi, global_damping=0.0, periodic=None,
     return GrainSystem(grains, dem_params(case, global_damping), walls, dt,
                        case.dem.skin * case.grains.diameter, lo, hi, periodic,
                        contact_law=CONTACT_LAWS[case.dem.contact],
-                       backend=backend(case.run.backend), stepper=stepper,
+                       backend=backend_for(case), stepper=stepper,
                        sleep=NeverSleep() if deposition else grain_sleep(case))
 
 

@@ -128,8 +128,9 @@ class TimeSection(Section):
 
 
 class RunSection(Section):
-    backend: Literal["cpu"] = Field(
-        "cpu", description="which backend runs the loops: 'cpu' (Numba, parallel threads); "
+    backend: Literal["cpu", "cuda"] = Field(
+        "cpu", description="which backend runs the loops: 'cpu' (Numba, parallel threads) or "
+                           "'cuda' (numba-cuda, an NVIDIA GPU; the fluid only so far); "
                            "docs/architecture.md, backends")
 
 

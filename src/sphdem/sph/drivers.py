@@ -23,20 +23,25 @@ from .rheology import (bounded_viscosity, mixed_viscosity, mohr_coulomb_yield_st
 from .specialise import Specialised, with_models
 
 
+@njit(cache=True, inline="always")
+def particle_pressure(i, fluid, prm):
+    """P_i from the Tait law (Eq. 18) of the intrinsic density rho_i / eps_i: the particle
+    body of fluid_pressure."""
+    return tait_pressure(fluid.rho[i] / fluid.porosity[i], prm.rest_density, prm.stiffness_b,
+                         prm.eos_exponent, prm.background_pressure)
+
+
 @njit(cache=True, parallel=True)
 def fluid_pressure(fluid, prm):
     """P_i from the Tait law (Eq. 18) of the intrinsic density rho_i / eps_i for every fluid
-    particle (eps = 1 but in the averaged coupling)."""
+    particle (eps = 1 but in the averaged coupling). The body: particle_pressure."""
     # one name per line: under Numba 0.68's parfor lowering, this loop's writes to `pressure`
     # were lost when the four were taken in one tuple unpack that included `porosity`
-    rho = fluid.rho
     kind = fluid.kind
     pressure = fluid.pressure
-    porosity = fluid.porosity
-    for i in prange(rho.shape[0]):
+    for i in prange(kind.shape[0]):
         if kind[i] == FLUID:
-            pressure[i] = tait_pressure(rho[i] / porosity[i], prm.rest_density, prm.stiffness_b,
-                                        prm.eos_exponent, prm.background_pressure)
+            pressure[i] = particle_pressure(i, fluid, prm)
 
 
 @njit(cache=True, inline="always")

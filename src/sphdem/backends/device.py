@@ -1,0 +1,100 @@
+"""What the CUDA backend needs from numba-cuda, apart from its kernels: the import with a clear
+error, the particle bodies as device functions, launch sizes, and the copies between host and
+device.
+
+On a GPU, a kernel calls the CPU backend's bodies (`@njit(inline="always")` functions of sph/,
+neighbors.py, timestep.py) as they are: numba-cuda compiles a CPU dispatcher met in a kernel
+as a device function from its Python source, with the laws it calls in turn. The scalar laws
+and bodies are therefore written once. Under Numba's CUDA simulator (NUMBA_ENABLE_CUDASIM=1,
+for tests on machines without a GPU) a kernel is plain Python whose arrays are the
+simulator's, which a CPU dispatcher cannot take: `device_body` then gives the body's Python,
+with every compiled function it calls replaced by its Python in turn.
+"""
+import os
+import types
+
+import numpy as np
+
+from ..errors import CaseError
+
+#: threads per block of every kernel (a multiple of the warp's 32)
+THREADS_PER_BLOCK = 128
+
+INSTALL_HINT = "pip install 'sphdem[cuda]'"
+
+
+def cuda_module():
+    """numba.cuda, or a CaseError that says how to install it."""
+    try:
+        from numba import cuda
+    except ImportError as err:
+        raise CaseError(f"run.backend = 'cuda' needs numba-cuda ({err}): {INSTALL_HINT}, or "
+                        "set run.backend = 'cpu'") from None
+    return cuda
+
+
+def require_gpu(cuda) -> None:
+    """A CaseError that says what to do where no GPU is visible (the simulator passes)."""
+    if not simulated() and not cuda.is_available():
+        raise CaseError("run.backend = 'cuda': no CUDA GPU is visible (numba.cuda.is_available() "
+                        "is False). Run on a machine with an NVIDIA GPU and its driver, set "
+                        "run.backend = 'cpu', or set NUMBA_ENABLE_CUDASIM=1 to run the kernels "
+                        "on Numba's CUDA simulator (slow: for tests)")
+
+
+def simulated() -> bool:
+    """Whether numba.cuda is Numba's CUDA simulator (NUMBA_ENABLE_CUDASIM=1)."""
+    return os.environ.get("NUMBA_ENABLE_CUDASIM", "0") == "1"
+
+
+def _python_of(dispatcher, done: dict):
+    """The Python of a compiled function, its globals' compiled functions replaced in turn."""
+    if dispatcher in done:
+        return done[dispatcher]
+    source = dispatcher.py_func
+    scope = dict(source.__globals__)
+    python = types.FunctionType(source.__code__, scope, source.__name__, source.__defaults__,
+                                source.__closure__)
+    done[dispatcher] = python
+    for name in source.__code__.co_names:
+        value = scope.get(name)
+        if hasattr(value, "py_func"):
+            scope[name] = _python_of(value, done)
+    return python
+
+
+def device_body(body):
+    """A CPU body as the kernels call it: itself on a GPU, its Python on the simulator."""
+    return _python_of(body, {}) if simulated() else body
+
+
+def blocks(n: int) -> int:
+    """The blocks of THREADS_PER_BLOCK threads that cover n items (at least one)."""
+    return max(1, -(-n // THREADS_PER_BLOCK))
+
+
+class Transfers:
+    """The device copies of one call's host arrays: each host array is copied once, however
+    often the call's bundles hold it, and the arrays the kernels wrote are copied back."""
+
+    def __init__(self, cuda):
+        self.cuda = cuda
+        self.copies = {}
+
+    def to_device(self, value):
+        """value with each NumPy array in it (in bundles and tuples too) replaced by its copy."""
+        if isinstance(value, np.ndarray):
+            entry = self.copies.get(id(value))
+            if entry is None:
+                entry = self.copies[id(value)] = (value, self.cuda.to_device(value))
+            return entry[1]
+        if isinstance(value, tuple) and hasattr(value, "_fields"):
+            return type(value)(*(self.to_device(v) for v in value))
+        if isinstance(value, tuple):
+            return tuple(self.to_device(v) for v in value)
+        return value
+
+    def to_host(self, *written) -> None:
+        """Copy the device copies of the host arrays `written` back into them."""
+        for host in written:
+            self.copies[id(host)][1].copy_to_host(host)

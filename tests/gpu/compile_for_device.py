@@ -1,0 +1,91 @@
+"""Compile every kernel of the CUDA backend to PTX for a real device (sm_90, the H100), on a
+machine with no GPU: `python tests/gpu/compile_for_device.py` prints each kernel and the size
+of its PTX, and exits 1 if one fails. The simulator runs kernels as Python and checks no types;
+this compiles them as numba-cuda would on the device, the CPU bodies and laws they call
+included. It needs numba-cuda with NVVM (the [cuda] extra) and NUMBA_ENABLE_CUDASIM unset.
+
+The kernels' argument types come from one call of each interface function on a small dam break
+(the stress-tensor operator and density diffusion on, so that their branches compile too), with
+the launches recorded instead of run. numba-cuda asks the current device for its compute
+capability when it compiles a device function; with no device, this script answers 9.0."""
+import os
+import sys
+from types import SimpleNamespace
+
+os.environ["NUMBA_ENABLE_CUDASIM"] = "0"
+
+import numba  # noqa: E402
+import numba.cuda.dispatcher as cuda_dispatcher  # noqa: E402
+from numba import cuda  # noqa: E402
+
+import sphdem  # noqa: E402
+from sphdem.backends import cpu  # noqa: E402
+from sphdem.backends import cuda as gpu  # noqa: E402
+from sphdem.backends import device  # noqa: E402
+
+COMPUTE_CAPABILITY = (9, 0)
+CALLS = ["fluid_pressure", "wall_state", "strain_rate_and_viscosity", "fluid_rates",
+         "integrate_fluid", "symplectic_predict", "symplectic_correct", "fluid_extrema",
+         "fill_neighbor_table"]
+
+
+class Recorder:
+    """Stands for a kernel: records the arguments of its launch."""
+
+    launches = {}
+
+    def __init__(self, name, kernel):
+        self.name, self.kernel = name, kernel
+
+    def __getitem__(self, config):
+        def launch(*args):
+            Recorder.launches[self.name] = (self.kernel, args)
+        return launch
+
+
+def main() -> int:
+    cuda_dispatcher.get_current_device = lambda: SimpleNamespace(
+        compute_capability=COMPUTE_CAPABILITY)
+    device.Transfers.to_device = lambda self, value: value
+    device.Transfers.to_host = lambda self, *written: None
+    for name in dir(gpu):
+        if name.endswith("_kernel"):
+            setattr(gpu, name, Recorder(name, getattr(gpu, name)))
+    case = sphdem.load_case("dam-break", ["sph.dx=0.1", "sph.viscous_operator=stress",
+                                          "output.progress=false", "output.vtk=false"])
+    sim = sphdem.Simulation(case)
+    sim.advance()
+    p, pairs = sim.particles, sim.nbr.pairs()
+    fluid, level = p.arrays(), p.saved_level()
+    arguments = {
+        "fluid_pressure": (fluid, sim.sph_params),
+        "wall_state": (fluid, pairs, sim.box, sim.wall_acc, sim.sph_params),
+        "strain_rate_and_viscosity": (fluid, pairs, sim.box, sim.sph_params,
+                                      sim.rheology_params),
+        "fluid_rates": (fluid, pairs, sim.box, sim.sph_params),
+        "integrate_fluid": (fluid, level, 1e-5, False, sim.domain_lo, sim.box),
+        "symplectic_predict": (fluid, level, 1e-5, sim.domain_lo, sim.box),
+        "symplectic_correct": (fluid, level, 1e-5, sim.domain_lo, sim.box),
+        "fluid_extrema": (p.acc, p.vel, p.viscosity, p.rho, p.kind),
+    }
+    grid, order, cell_start = cpu.cell_sort(p.pos, sim.cutoff, sim.domain_lo, sim.domain_hi,
+                                            sim.periodic, sim.dim)
+    arguments["fill_neighbor_table"] = (p.pos, p.pos, grid.sorted_cells(order, cell_start),
+                                        sim.cutoff, True, pairs)
+    for name in CALLS:
+        getattr(gpu, name)(*arguments[name])
+    failed = 0
+    for name, (kernel, args) in sorted(Recorder.launches.items()):
+        types = tuple(numba.typeof(a) for a in args)
+        try:
+            ptx, _ = cuda.compile_ptx(kernel.py_func, types, cc=COMPUTE_CAPABILITY)
+            print(f"{name:24s} PTX {len(ptx):8d} characters")
+        except Exception as err:  # report every kernel, then fail
+            failed += 1
+            print(f"{name:24s} FAILED: {type(err).__name__}: {str(err)[:2000]}")
+    print(f"{len(Recorder.launches)} kernels, {failed} failed")
+    return 1 if failed or len(Recorder.launches) < len(CALLS) else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

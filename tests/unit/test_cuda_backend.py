@@ -1,0 +1,163 @@
+"""The CUDA backend against the CPU backend, on Numba's CUDA simulator (no GPU needed; on a GPU
+machine, NUMBA_ENABLE_CUDASIM=0 runs the same tests on the device). Each kernel takes copies of
+one state and must give the CPU loop's arrays within 1e-12 of each field's largest value, and a
+short run must follow the CPU run's. tests/gpu/compile_for_device.py compiles every kernel for
+sm_90, which the simulator does not. tests/conftest.py turns the simulator on."""
+import os
+import subprocess
+import sys
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+pytest.importorskip("numba.cuda", reason="numba-cuda is not installed (the [cuda] extra)")
+
+import sphdem  # noqa: E402
+from sphdem.backends import cpu, device  # noqa: E402
+from sphdem.errors import CaseError  # noqa: E402
+
+gpu = pytest.importorskip("sphdem.backends.cuda")
+
+TOLERANCE = 1e-12
+# a coarse dam break (482 particles) with the stress-tensor operator, so that the viscous pass
+# runs, and density diffusion on (the case's default)
+CASE = ["sph.dx=0.1", "sph.viscous_operator=stress", "output.progress=false", "output.vtk=false"]
+
+
+def _copy(bundle):
+    return type(bundle)(*(np.array(a, copy=True) if isinstance(a, np.ndarray) else a
+                          for a in bundle))
+
+
+def _assert_close(a, b, label):
+    for name, x, y in zip(a._fields, a, b):
+        if not isinstance(x, np.ndarray):
+            continue
+        if x.dtype.kind == "f":
+            scale = max(float(np.abs(x).max(initial=0.0)), 1e-300)
+            err = float(np.abs(x - y).max(initial=0.0)) / scale
+            assert err <= TOLERANCE, f"{label}: {name} differs by {err:.3g} of its largest value"
+        else:
+            np.testing.assert_array_equal(x, y, err_msg=f"{label}: {name}")
+
+
+@pytest.fixture(scope="module")
+def state():
+    sim = sphdem.Simulation(sphdem.load_case("dam-break", CASE))
+    for _ in range(2):
+        sim.advance()
+    assert sim.needs_viscosity_pass
+    return sim
+
+
+def _calls(sim):
+    """name -> (arguments, which of them the call writes): the fluid's interface."""
+    p, pairs, prm = sim.particles, sim.nbr.pairs(), sim.sph_params
+    fluid, level = p.arrays(), p.saved_level()
+    return {
+        "fluid_pressure": ((fluid, prm), (0,)),
+        "wall_state": ((fluid, pairs, sim.box, sim.wall_acc, prm), (0,)),
+        "strain_rate_and_viscosity": ((fluid, pairs, sim.box, prm, sim.rheology_params), (0,)),
+        "fluid_rates": ((fluid, pairs, sim.box, prm), (0,)),
+        "integrate_fluid": ((fluid, level, 2e-4, False, sim.domain_lo, sim.box), (0, 1)),
+        "symplectic_predict": ((fluid, level, 2e-4, sim.domain_lo, sim.box), (0, 1)),
+        "symplectic_correct": ((fluid, level, 2e-4, sim.domain_lo, sim.box), (0, 1)),
+    }
+
+
+@pytest.mark.parametrize("name", ["fluid_pressure", "wall_state", "strain_rate_and_viscosity",
+                                  "fluid_rates", "integrate_fluid", "symplectic_predict",
+                                  "symplectic_correct"])
+def test_each_kernel_matches_the_cpu_loop(state, name):
+    args, written = _calls(state)[name]
+    sides = []
+    for module in (cpu, gpu):
+        copied = tuple(_copy(a) if i in written else a for i, a in enumerate(args))
+        getattr(module, name)(*copied)
+        sides.append(copied)
+    for i in written:
+        _assert_close(sides[0][i], sides[1][i], name)
+    # the call changed something: a kernel that wrote nothing would pass the comparison
+    assert any(not np.array_equal(x, y) for i in written
+               for x, y in zip(args[i], sides[1][i]) if isinstance(x, np.ndarray))
+
+
+def test_extrema_and_neighbour_table_match_the_cpu(state):
+    p = state.particles
+    a = cpu.fluid_extrema(p.acc, p.vel, p.viscosity, p.rho, p.kind)
+    b = gpu.fluid_extrema(p.acc, p.vel, p.viscosity, p.rho, p.kind)
+    np.testing.assert_allclose(b, a, rtol=TOLERANCE)
+    assert min(a) > 0.0
+    grid, order, cell_start = gpu.cell_sort(p.pos, state.cutoff, state.domain_lo,
+                                            state.domain_hi, state.periodic, state.dim)
+    cells = grid.sorted_cells(order, cell_start)
+    tables = []
+    for module in (cpu, gpu):
+        pairs = state.nbr.pairs()._replace(table=np.full_like(state.nbr.table, -1),
+                                           counts=np.zeros_like(state.nbr.counts))
+        largest = module.fill_neighbor_table(p.pos, p.pos, cells, state.cutoff, True, pairs)
+        tables.append((largest, pairs))
+    assert tables[0][0] == tables[1][0] > 0
+    np.testing.assert_array_equal(tables[0][1].counts, tables[1][1].counts)
+    np.testing.assert_array_equal(tables[0][1].table, tables[1][1].table)
+
+
+@pytest.mark.parametrize("scheme", ["symplectic", "verlet"])
+def test_a_short_run_follows_the_cpu_run(scheme):
+    runs = []
+    for backend in ("cpu", "cuda"):
+        sim = sphdem.Simulation(sphdem.load_case(
+            "dam-break", CASE + [f"time.scheme={scheme}", f"run.backend={backend}"]))
+        assert sim.backend.__name__.endswith(backend)
+        for _ in range(3):
+            sim.advance()
+        runs.append(sim)
+    cpu_run, gpu_run = runs
+    assert gpu_run.time == pytest.approx(cpu_run.time, rel=TOLERANCE)
+    _assert_close(cpu_run.particles.arrays(), gpu_run.particles.arrays(), scheme)
+    assert np.abs(cpu_run.particles.vel).max() > 0.0  # the water moved
+
+
+def test_a_case_with_grains_is_refused_by_name():
+    with pytest.raises(CaseError, match="run.backend = 'cuda' does not run the grains"):
+        sphdem.Simulation(sphdem.load_case("bed", ["case.preset=coarse", "run.backend=cuda",
+                                                   "output.progress=false"]))
+
+
+def test_no_gpu_says_what_to_do(monkeypatch):
+    monkeypatch.setattr(device, "simulated", lambda: False)
+    with pytest.raises(CaseError, match="NUMBA_ENABLE_CUDASIM=1.*simulator"):
+        device.require_gpu(SimpleNamespace(is_available=lambda: False))
+    device.require_gpu(SimpleNamespace(is_available=lambda: True))
+
+
+def _has_nvvm() -> bool:
+    probe = "from cuda.pathfinder import load_nvidia_dynamic_lib as f; f('nvvm')"
+    return subprocess.run([sys.executable, "-c", probe], capture_output=True).returncode == 0
+
+
+@pytest.mark.skipif(not _has_nvvm(), reason="NVVM is not installed (the [cuda] extra)")
+def test_every_kernel_compiles_for_the_h100():
+    script = Path(__file__).parents[1] / "gpu" / "compile_for_device.py"
+    env = dict(os.environ, NUMBA_ENABLE_CUDASIM="0")
+    done = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, env=env,
+                          timeout=1200)
+    assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
+    assert "9 kernels, 0 failed" in done.stdout
+
+
+def test_the_kernels_take_the_interface_arguments():
+    """Each name of the CUDA backend is a name of the CPU backend's interface, called with the
+    same parameters."""
+    import inspect
+
+    assert set(gpu.__all__) <= set(cpu.__all__)
+    for name in gpu.__all__:
+        theirs = getattr(cpu, name)
+        theirs = getattr(theirs, "py_func", theirs)
+        if hasattr(theirs, "make"):  # compiled.PerChoice: the signature is in the docs
+            continue
+        assert list(inspect.signature(getattr(gpu, name)).parameters) == \
+            list(inspect.signature(theirs).parameters), name
