@@ -243,6 +243,7 @@ class Runner:
 
     def _write_output(self) -> None:
         sim = self.sim
+        sim.state_on_host()
         sim.check_conservation()
         row = diagnostics(sim)
         row.update(self.gauges())
@@ -275,6 +276,7 @@ class Runner:
         """A checkpoint of the current state; when the run is going on, the lists are rebuilt
         after it exactly as a restart from it would (bit-identical restarts)."""
         sim = self.sim
+        sim.state_on_host()
         scalars = dict(sim.state_scalars(), output_index=self.output_index,
                        next_output=self.next_output, next_checkpoint=self.next_checkpoint,
                        wall_seconds=self.wall_seconds(), derived_keys=derived_keys(self.case),
@@ -300,6 +302,7 @@ class Runner:
 
     def write_summary(self) -> dict:
         sim = self.sim
+        sim.state_on_host()
         # one instant for every rate: the final gauges below may take seconds (a loop's first
         # compilation), and must not count in the throughputs
         elapsed = max(time.perf_counter() - self.start_wall, 1e-9)

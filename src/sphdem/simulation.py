@@ -135,6 +135,7 @@ class Simulation:
             self.coupling is not None and self.coupling.stale())
 
     def rebuild_neighbours(self) -> None:
+        self.backend.to_host()  # the re-sort reads the positions and reorders every array
         if self.coupling is not None:
             self.coupling.regenerate_bed()
             self.wall_acc = np.zeros((len(self.particles), 3))
@@ -153,9 +154,9 @@ class Simulation:
     def move_boundaries(self, t: float) -> None:
         p = self.particles
         for body, motion in self.scene.motions.items():
-            mask = p.body == body
-            p.pos[mask] = p.pos_ref[mask] + motion.offset(t)
-            p.vel[mask] = motion.velocity(t)
+            self.backend.move_body(p.pos, p.vel, p.pos_ref, p.body, body,
+                                   np.asarray(motion.offset(t), dtype=float),
+                                   np.asarray(motion.velocity(t), dtype=float))
 
     def boundary_speed(self) -> float:
         speeds = [np.linalg.norm(m.velocity(self.time)) for m in self.scene.motions.values()]
@@ -165,6 +166,9 @@ class Simulation:
         """Fluid beyond an outflow face, or inside one of the scene's drains, is removed and
         counted; fluid beyond any other face of the domain has escaped, which stops the run."""
         p = self.particles
+        if not self.scene.drains and self._fluid_inside():
+            return
+        self.backend.to_host()
         fluid = p.kind == FLUID
         drained = np.zeros(len(p), dtype=bool)
         for lo, hi in self.scene.drains:
@@ -196,6 +200,20 @@ class Simulation:
             self.wall_acc = np.zeros((len(p), 3))
             self.drift = np.inf  # indices changed: rebuild before the next step
 
+    def _fluid_inside(self) -> bool:
+        """Whether the fluid's bounding box lies inside the domain along every open axis."""
+        lo, hi = np.empty(3), np.empty(3)
+        self.backend.fluid_bounds(self.particles.pos, self.particles.kind, lo, hi)
+        axes = (0, 2) if self.dim == 2 else (0, 1, 2)
+        return all(self.periodic[a] or (lo[a] >= self.domain_lo[a] and hi[a] <= self.domain_hi[a])
+                   for a in axes)
+
+    def state_on_host(self) -> None:
+        """Bring the state back to the host's arrays (a GPU backend holds it on the device
+        between steps): before host code reads it or changes it (outputs, checkpoints,
+        failures)."""
+        self.backend.to_host()
+
     def guard_walls(self) -> None:
         """The water's wall guard (sph/wall_guard.py) on the solid faces of the grains' walls
         (the flume's floors and end walls), as deep as the boundary layers."""
@@ -218,6 +236,7 @@ class Simulation:
             self.fault[1](self)
 
     def fail(self, message: str) -> None:
+        self.state_on_host()
         if self.on_failure is not None:
             message += self.on_failure(message)
         raise InstabilityError(message)
@@ -255,6 +274,7 @@ class Simulation:
                       f"{g.pos[i].round(6).tolist()} (t = {self.time:.6g} s, step {self.step})")
 
     def fail_non_finite(self) -> None:
+        self.state_on_host()
         p = self.particles
         bad = ~(np.isfinite(p.acc).all(axis=1) & np.isfinite(p.drho) & np.isfinite(p.vel).all(axis=1))
         i = int(np.flatnonzero(bad & (p.kind == FLUID))[0]) if (bad & (p.kind == FLUID)).any() else 0

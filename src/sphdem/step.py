@@ -77,7 +77,7 @@ def _integrate_fluid(sim, dt: float) -> None:
     with timers("integration"):
         if sim.coupling is not None:
             p.acc += p.coupling_acc  # the grains' reaction stays fixed through the step
-        if not np.isfinite(p.acc).all():
+        if backend.first_non_finite(p.acc, p.vel) >= 0:
             sim.fail_non_finite()
         backend.symplectic_correct(p.arrays(), p.saved_level(), dt, sim.domain_lo, sim.box)
 

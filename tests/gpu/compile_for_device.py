@@ -15,6 +15,7 @@ from types import SimpleNamespace
 os.environ["NUMBA_ENABLE_CUDASIM"] = "0"
 
 import numba  # noqa: E402
+import numpy as np  # noqa: E402
 import numba.cuda.dispatcher as cuda_dispatcher  # noqa: E402
 from numba import cuda  # noqa: E402
 
@@ -26,7 +27,7 @@ from sphdem.backends import device  # noqa: E402
 COMPUTE_CAPABILITY = (9, 0)
 CALLS = ["fluid_pressure", "wall_state", "strain_rate_and_viscosity", "fluid_rates",
          "integrate_fluid", "symplectic_predict", "symplectic_correct", "fluid_extrema",
-         "fill_neighbor_table"]
+         "fill_neighbor_table", "move_body", "fluid_bounds", "first_non_finite"]
 
 
 class Recorder:
@@ -46,8 +47,14 @@ class Recorder:
 def main() -> int:
     cuda_dispatcher.get_current_device = lambda: SimpleNamespace(
         compute_capability=COMPUTE_CAPABILITY)
-    device.Transfers.to_device = lambda self, value: value
-    device.Transfers.to_host = lambda self, *written: None
+    device.DeviceMirror.device = lambda self, value: value
+    device.DeviceMirror.wrote = lambda self, *written: None
+
+    def reduced(kernel, n, args, start):
+        gpu._launch(kernel, n)(*args, np.asarray(start))
+        return np.asarray(start)
+
+    gpu._reduced = reduced
     for name in dir(gpu):
         if name.endswith("_kernel"):
             setattr(gpu, name, Recorder(name, getattr(gpu, name)))
@@ -72,6 +79,9 @@ def main() -> int:
                                             sim.periodic, sim.dim)
     arguments["fill_neighbor_table"] = (p.pos, p.pos, grid.sorted_cells(order, cell_start),
                                         sim.cutoff, True, pairs)
+    arguments["move_body"] = (p.pos, p.vel, p.pos_ref, p.body, 0, np.zeros(3), np.zeros(3))
+    arguments["fluid_bounds"] = (p.pos, p.kind, np.empty(3), np.empty(3))
+    arguments["first_non_finite"] = (p.acc, p.vel)
     for name in CALLS:
         getattr(gpu, name)(*arguments[name])
     failed = 0

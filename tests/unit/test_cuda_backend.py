@@ -76,6 +76,7 @@ def test_each_kernel_matches_the_cpu_loop(state, name):
     for module in (cpu, gpu):
         copied = tuple(_copy(a) if i in written else a for i, a in enumerate(args))
         getattr(module, name)(*copied)
+        module.to_host()  # the CUDA backend keeps what it wrote on the device until asked
         sides.append(copied)
     for i in written:
         _assert_close(sides[0][i], sides[1][i], name)
@@ -98,6 +99,7 @@ def test_extrema_and_neighbour_table_match_the_cpu(state):
         pairs = state.nbr.pairs()._replace(table=np.full_like(state.nbr.table, -1),
                                            counts=np.zeros_like(state.nbr.counts))
         largest = module.fill_neighbor_table(p.pos, p.pos, cells, state.cutoff, True, pairs)
+        module.to_host()
         tables.append((largest, pairs))
     assert tables[0][0] == tables[1][0] > 0
     np.testing.assert_array_equal(tables[0][1].counts, tables[1][1].counts)
@@ -115,9 +117,77 @@ def test_a_short_run_follows_the_cpu_run(scheme):
             sim.advance()
         runs.append(sim)
     cpu_run, gpu_run = runs
+    gpu_run.state_on_host()
     assert gpu_run.time == pytest.approx(cpu_run.time, rel=TOLERANCE)
     _assert_close(cpu_run.particles.arrays(), gpu_run.particles.arrays(), scheme)
     assert np.abs(cpu_run.particles.vel).max() > 0.0  # the water moved
+
+
+def test_the_checks_and_a_moving_body_match_the_cpu(state):
+    p = state.particles
+    bounds = []
+    for module in (cpu, gpu):
+        lo, hi = np.empty(3), np.empty(3)
+        module.fluid_bounds(p.pos, p.kind, lo, hi)
+        bounds.append((lo, hi))
+    fluid = p.pos[p.kind == 0]
+    for lo, hi in bounds:  # against NumPy's
+        np.testing.assert_array_equal(lo, fluid.min(axis=0))
+        np.testing.assert_array_equal(hi, fluid.max(axis=0))
+    acc = p.acc.copy()
+    assert cpu.first_non_finite(acc, p.vel) == gpu.first_non_finite(acc, p.vel) == -1
+    gpu.to_host()  # host code that changes an array asks for the state first (to_host)
+    rows = np.flatnonzero(p.kind == 0)[[9, 4]]  # two fluid particles
+    acc[rows, 1] = np.nan
+    assert cpu.first_non_finite(acc, p.vel) == gpu.first_non_finite(acc, p.vel) == rows.min()
+    assert np.isnan(gpu.fluid_extrema(acc, p.vel, p.viscosity, p.rho, p.kind)[0])
+    moved = []
+    body = np.where(p.kind != 0, 0, -1).astype(np.int16)  # every boundary particle: body 0
+    for module in (cpu, gpu):
+        pos, vel = p.pos.copy(), p.vel.copy()
+        module.move_body(pos, vel, p.pos_ref, body, 0, np.array([0.0, 0.0, 0.25]),
+                         np.array([0.0, 0.0, 5.0]))
+        module.to_host()
+        moved.append((pos, vel))
+    np.testing.assert_array_equal(moved[0][0], moved[1][0])
+    np.testing.assert_array_equal(moved[0][1], moved[1][1])
+    wall = body == 0
+    np.testing.assert_array_equal(moved[1][0][wall], p.pos_ref[wall] + [0.0, 0.0, 0.25])
+    np.testing.assert_array_equal(moved[1][0][~wall], p.pos[~wall])
+
+
+GATED = ["geometry.column_width=0.1", "geometry.column_height=0.1", "geometry.tank_length=0.3",
+         "geometry.gate=true", "geometry.gate_lift_height=0.1", "geometry.gate_lift_duration=0.05",
+         "sph.dx=0.02", "time.max_steps=12", "time.output_interval=0.001",
+         "time.checkpoint_interval=0.002", "output.progress=false"]
+
+
+def test_a_run_with_a_gate_outputs_and_checkpoints_matches_the_cpu_run(tmp_path):
+    """The state lives on the device between steps: the gate's motion, the re-sorts, the
+    outputs (series.csv, VTK) and the checkpoints must see what the kernels computed."""
+    from sphdem.io.checkpoint import latest_valid_checkpoint, read_checkpoint
+    from sphdem.io.series import read_series_columns
+
+    results = []
+    for backend in ("cpu", "cuda"):
+        out = tmp_path / backend
+        summary = sphdem.run_case(sphdem.load_case("dam-break", GATED + [
+            f"run.backend={backend}"]), out)
+        arrays, scalars, _ = read_checkpoint(latest_valid_checkpoint(out / "checkpoints"))
+        results.append((summary, read_series_columns(out / "series.csv"), arrays["sph"]))
+    (s_cpu, rows_cpu, sph_cpu), (s_gpu, rows_gpu, sph_gpu) = results
+    assert s_cpu["steps"] == s_gpu["steps"] == 12
+    assert len(rows_cpu["time"]) == len(rows_gpu["time"]) >= 5
+    for column, values in rows_cpu.items():
+        if column in ("wall_time", "steps_per_second"):
+            continue
+        np.testing.assert_allclose(rows_gpu[column], values, rtol=TOLERANCE, atol=1e-300,
+                                   err_msg=column)
+    for name in ("pos", "vel", "rho", "pid"):
+        np.testing.assert_allclose(sph_gpu[name], sph_cpu[name], rtol=TOLERANCE, atol=1e-15,
+                                   err_msg=name)
+    gate = sph_cpu["kind"] == 2
+    assert gate.any() and np.abs(sph_gpu["vel"][gate, 2]).max() > 0.0  # the gate was lifting
 
 
 def test_a_case_with_grains_is_refused_by_name():
@@ -145,7 +215,7 @@ def test_every_kernel_compiles_for_the_h100():
     done = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, env=env,
                           timeout=1200)
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
-    assert "9 kernels, 0 failed" in done.stdout
+    assert "12 kernels, 0 failed" in done.stdout
 
 
 def test_the_kernels_take_the_interface_arguments():

@@ -25,9 +25,17 @@ Fluid (step.py, simulation.py):
   symplectic_correct(fluid, start, dt, lo, box) (`start`: level n);
 - keep_fluid_out_of_walls(fluid, walls, solid, depth, corrected): the wall guard; returns the
   count of corrections;
+- move_body(pos, vel, pos_ref, body, which, offset, velocity): the boundary particles of moving
+  body `which` at x_ref + offset with velocity v (a gate's prescribed motion);
+- fluid_bounds(pos, kind, lo, hi): the fluid's bounding box into lo and hi (the outflow check);
 - fluid_extrema(acc, vel, viscosity, rho, kind) -> (max |a|, max |v|, max nu) for the step's
   limits; first_non_finite(pos, vel) and first_outside(pos, lo, hi) -> the first particle or
   grain that fails the run's checks (-1: none).
+
+Where the state lives (simulation.py, runner.py):
+- to_host(): the host's arrays hold the state on return, and host code may change them; a GPU
+  backend copies back what its kernels wrote and copies anew at the next kernel (here: nothing
+  to do, the loops work on the host's arrays).
 
 Coupling (coupling/coupler.py; `active` the grains with fluid in reach, `pairs` their rows of
 the grain->fluid table):
@@ -93,7 +101,8 @@ from ..dem.wall_contacts import carry_wall_springs, count_near_walls, wall_conta
 from ..neighbors import cell_sort, fill_neighbor_table
 from ..sph.drivers import (fluid_pressure, fluid_rates, strain_rate_and_viscosity, viscous_parts,
                            wall_state)
-from ..sph.integrators import integrate_fluid, symplectic_correct, symplectic_predict
+from ..sph.checks import fluid_bounds
+from ..sph.integrators import integrate_fluid, move_body, symplectic_correct, symplectic_predict
 from ..sph.wall_guard import keep_fluid_out_of_walls
 from ..timestep import fluid_extrema
 
@@ -115,4 +124,8 @@ __all__ = ["fluid_pressure", "fluid_rates", "strain_rate_and_viscosity", "wall_s
            "slab_layout", "keep_half", "transfer_history", "partner_ids", "slab_rows",
            "count_near_walls", "carry_wall_springs",
            "wake_by_neighbours", "mark_resting", "add_contact_loads", "sleep_decide",
-           "freeze_tallies"]
+           "freeze_tallies", "move_body", "fluid_bounds", "to_host"]
+
+
+def to_host() -> None:
+    """The state is always on the host here: nothing to copy."""

@@ -1,15 +1,18 @@
 """The CUDA backend (numba-cuda): one GPU thread per particle, running the CPU backend's
 particle bodies and laws (backends/device.py says how they are reused, not copied).
 
-It implements the fluid's names of the interface (backends/cpu.py): fluid_pressure,
-wall_state, strain_rate_and_viscosity, fluid_rates, integrate_fluid, symplectic_predict,
-symplectic_correct, fluid_extrema, cell_sort and fill_neighbor_table. PHASES says so, and a
-case with grains on this backend is refused when the simulation is built (simulation.py).
+It implements the fluid's names of the interface (backends/cpu.py, `__all__` below). PHASES
+says so, and a case with grains on this backend is refused when the simulation is built
+(backends.backend_for).
 
-Where the data live: each call copies its arrays to the device and the arrays it writes back
-(device.Transfers). The cell sort (a counting sort) runs on the host and its result is copied.
-Keeping the state on the device between outputs is the next step (docs/architecture.md).
+Where the data live: on the device, from one kernel to the next (device.DeviceMirror). A step
+with no neighbour rebuild and no fluid near an open face copies nothing but a few numbers
+(the step's extrema, the fluid's bounding box, the non-finite check). `to_host()` brings the
+state back for host code: the re-sort of a rebuild (the counting sort runs on the host), the
+outputs, checkpoints and failures.
 """
+import math
+
 import numpy as np
 
 from ..neighbors import cell_sort, fill_row
@@ -19,7 +22,7 @@ from ..sph.integrators import (correct_particle, predict_particle, verlet_partic
                                wrap_periodic)
 from ..state import FLUID
 from ..timestep import particle_extrema
-from .device import (THREADS_PER_BLOCK, Transfers, blocks, cuda_module, device_body,
+from .device import (THREADS_PER_BLOCK, DeviceMirror, blocks, cuda_module, device_body,
                      require_gpu)
 
 cuda = cuda_module()
@@ -47,7 +50,11 @@ _fill_row = device_body(fill_row)
 #: the interface names this backend implements (backends/cpu.py documents them)
 __all__ = ["fluid_pressure", "wall_state", "strain_rate_and_viscosity", "fluid_rates",
            "integrate_fluid", "symplectic_predict", "symplectic_correct", "fluid_extrema",
-           "cell_sort", "fill_neighbor_table"]
+           "cell_sort", "fill_neighbor_table", "move_body", "fluid_bounds", "first_non_finite",
+           "to_host"]
+
+#: the device copies of the state, kept between calls
+MIRROR = DeviceMirror(cuda)
 
 
 # ---- kernels: thread i runs particle i's body and stores what it returns -------------------
@@ -151,20 +158,54 @@ def _correct_kernel(fluid, start, dt, lo, box):
 
 @cuda.jit
 def _extrema_kernel(acc, vel, viscosity, rho, kind, largest):
+    """largest[0:3] = max |a|, |v|, nu; largest[3] = 1 where one of them is not finite (an
+    atomic max would pass a NaN over)."""
     i = cuda.grid(1)
     if i < kind.shape[0] and kind[i] == FLUID:
         a_i, v_i, nu_i = _extrema(i, acc, vel, viscosity, rho)
+        if not (math.isfinite(a_i) and math.isfinite(v_i)):
+            largest[3] = 1.0
         cuda.atomic.max(largest, 0, a_i)
         cuda.atomic.max(largest, 1, v_i)
         cuda.atomic.max(largest, 2, nu_i)
 
 
 @cuda.jit
-def _fill_kernel(query_pos, target_pos, cells, cutoff2, exclude_self, pairs):
+def _fill_kernel(query_pos, target_pos, cells, cutoff2, exclude_self, pairs, largest):
     i = cuda.grid(1)
     if i < query_pos.shape[0]:
-        pairs.counts[i] = _fill_row(i, query_pos, target_pos, cells, cells.box_length, cutoff2,
-                                    exclude_self, pairs.table)
+        found = _fill_row(i, query_pos, target_pos, cells, cells.box_length, cutoff2,
+                          exclude_self, pairs.table)
+        pairs.counts[i] = found
+        cuda.atomic.max(largest, 0, found)
+
+
+@cuda.jit
+def _move_body_kernel(pos, vel, pos_ref, body, which, offset, velocity):
+    i = cuda.grid(1)
+    if i < pos.shape[0] and body[i] == which:
+        for d in range(3):
+            pos[i, d] = pos_ref[i, d] + offset[d]
+            vel[i, d] = velocity[d]
+
+
+@cuda.jit
+def _bounds_kernel(pos, kind, bounds):
+    """bounds[0:3] = -min, bounds[3:6] = max of the fluid's coordinates (one atomic max)."""
+    i = cuda.grid(1)
+    if i < pos.shape[0] and kind[i] == FLUID:
+        for d in range(3):
+            cuda.atomic.max(bounds, d, -pos[i, d])
+            cuda.atomic.max(bounds, 3 + d, pos[i, d])
+
+
+@cuda.jit
+def _non_finite_kernel(pos, vel, first):
+    i = cuda.grid(1)
+    if i < pos.shape[0]:
+        for d in range(3):
+            if not (math.isfinite(pos[i, d]) and math.isfinite(vel[i, d])):
+                cuda.atomic.min(first, 0, i)
 
 
 # ---- the interface --------------------------------------------------------------------------
@@ -177,64 +218,88 @@ def _n(fluid) -> int:
     return fluid.kind.shape[0]
 
 
+def to_host() -> None:
+    """Copy back what the kernels wrote; the next kernel copies the host's arrays anew."""
+    MIRROR.to_host()
+
+
+def _run(kernel, n, args, written=()):
+    """Launch `kernel` over n items on the device copies of `args`; `written`: the host arrays
+    whose copies it writes."""
+    _launch(kernel, n)(*MIRROR.device(args))
+    MIRROR.wrote(*written)
+
+
 def fluid_pressure(fluid, prm):
-    t = Transfers(cuda)
-    _launch(_pressure_kernel, _n(fluid))(t.to_device(fluid), prm)
-    t.to_host(fluid.pressure)
+    _run(_pressure_kernel, _n(fluid), (fluid, prm), (fluid.pressure,))
 
 
 def wall_state(fluid, pairs, box, wall_acc, prm):
-    t = Transfers(cuda)
-    _launch(_wall_kernel, _n(fluid))(*t.to_device((fluid, pairs, box, wall_acc)), prm)
-    t.to_host(fluid.pressure, fluid.rho, fluid.ghost_vel)
+    _run(_wall_kernel, _n(fluid), (fluid, pairs, box, wall_acc, prm),
+         (fluid.pressure, fluid.rho, fluid.ghost_vel))
 
 
 def strain_rate_and_viscosity(fluid, pairs, box, prm, rhe):
-    t = Transfers(cuda)
-    _launch(_viscous_kernel, _n(fluid))(*t.to_device((fluid, pairs, box)), prm, rhe)
-    t.to_host(fluid.shear_rate, fluid.viscosity, fluid.stress, fluid.spin)
+    _run(_viscous_kernel, _n(fluid), (fluid, pairs, box, prm, rhe),
+         (fluid.shear_rate, fluid.viscosity, fluid.stress, fluid.spin))
 
 
 def fluid_rates(fluid, pairs, box, prm):
-    t = Transfers(cuda)
-    _launch(_rates_kernel, _n(fluid))(*t.to_device((fluid, pairs, box)), prm)
-    t.to_host(fluid.drho, fluid.acc, fluid.pressure_acc)
+    _run(_rates_kernel, _n(fluid), (fluid, pairs, box, prm),
+         (fluid.drho, fluid.acc, fluid.pressure_acc))
 
 
 def integrate_fluid(fluid, previous, dt, euler, lo, box):
-    t = Transfers(cuda)
-    fluid_d, previous_d, lo_d, box_d = t.to_device((fluid, previous, lo, box))
-    _launch(_verlet_kernel, _n(fluid))(fluid_d, previous_d, dt, euler, lo_d, box_d)
-    t.to_host(fluid.pos, fluid.vel, fluid.rho, previous.vel, previous.rho)
+    _run(_verlet_kernel, _n(fluid), (fluid, previous, dt, euler, lo, box),
+         (fluid.pos, fluid.vel, fluid.rho, previous.vel, previous.rho))
 
 
 def symplectic_predict(fluid, start, dt, lo, box):
-    t = Transfers(cuda)
-    fluid_d, start_d, lo_d, box_d = t.to_device((fluid, start, lo, box))
-    _launch(_predict_kernel, _n(fluid))(fluid_d, start_d, dt, lo_d, box_d)
-    t.to_host(fluid.pos, fluid.vel, fluid.rho, start.pos, start.vel, start.rho)
+    _run(_predict_kernel, _n(fluid), (fluid, start, dt, lo, box),
+         (fluid.pos, fluid.vel, fluid.rho, start.pos, start.vel, start.rho))
 
 
 def symplectic_correct(fluid, start, dt, lo, box):
-    t = Transfers(cuda)
-    fluid_d, start_d, lo_d, box_d = t.to_device((fluid, start, lo, box))
-    _launch(_correct_kernel, _n(fluid))(fluid_d, start_d, dt, lo_d, box_d)
-    t.to_host(fluid.pos, fluid.vel, fluid.rho)
+    _run(_correct_kernel, _n(fluid), (fluid, start, dt, lo, box),
+         (fluid.pos, fluid.vel, fluid.rho))
+
+
+def move_body(pos, vel, pos_ref, body, which, offset, velocity):
+    _run(_move_body_kernel, pos.shape[0], (pos, vel, pos_ref, body, which, offset, velocity),
+         (pos, vel))
+
+
+def _reduced(kernel, n, args, start):
+    """Launch a reduction kernel whose last argument is a small device array set to `start`;
+    returns that array's values on the host."""
+    out = cuda.to_device(np.asarray(start))
+    _launch(kernel, n)(*MIRROR.device(args), out)
+    return out.copy_to_host()
 
 
 def fluid_extrema(acc, vel, viscosity, rho, kind):
-    t = Transfers(cuda)
-    largest = np.zeros(3)
-    _launch(_extrema_kernel, kind.shape[0])(*t.to_device((acc, vel, viscosity, rho, kind,
-                                                          largest)))
-    t.to_host(largest)
+    largest = _reduced(_extrema_kernel, kind.shape[0], (acc, vel, viscosity, rho, kind),
+                       np.zeros(4))
+    if largest[3] > 0.0:
+        return math.nan, math.nan, float(largest[2])
     return float(largest[0]), float(largest[1]), float(largest[2])
 
 
+def fluid_bounds(pos, kind, lo, hi):
+    bounds = _reduced(_bounds_kernel, pos.shape[0], (pos, kind), np.full(6, -math.inf))
+    lo[:] = -bounds[:3]
+    hi[:] = bounds[3:]
+
+
+def first_non_finite(pos, vel) -> int:
+    n = pos.shape[0]
+    first = _reduced(_non_finite_kernel, n, (pos, vel), np.array([n], dtype=np.int64))[0]
+    return -1 if first == n else int(first)
+
+
 def fill_neighbor_table(query_pos, target_pos, cells, cutoff, exclude_self, pairs):
-    t = Transfers(cuda)
-    query_d, target_d, cells_d, pairs_d = t.to_device((query_pos, target_pos, cells, pairs))
-    _launch(_fill_kernel, query_pos.shape[0])(query_d, target_d, cells_d, cutoff * cutoff,
-                                              exclude_self, pairs_d)
-    t.to_host(pairs.table, pairs.counts)
-    return int(pairs.counts.max()) if pairs.counts.shape[0] else 0
+    largest = _reduced(_fill_kernel, query_pos.shape[0],
+                       (query_pos, target_pos, cells, cutoff * cutoff, exclude_self, pairs),
+                       np.zeros(1, dtype=np.int32))
+    MIRROR.wrote(pairs.table, pairs.counts)
+    return int(largest[0])

@@ -12,6 +12,7 @@ with every compiled function it calls replaced by its Python in turn.
 """
 import os
 import types
+import weakref
 
 import numpy as np
 
@@ -73,28 +74,54 @@ def blocks(n: int) -> int:
     return max(1, -(-n // THREADS_PER_BLOCK))
 
 
-class Transfers:
-    """The device copies of one call's host arrays: each host array is copied once, however
-    often the call's bundles hold it, and the arrays the kernels wrote are copied back."""
+class DeviceMirror:
+    """The device copies of the host's arrays, kept between calls: the state stays on the
+    device from one kernel to the next, and comes back to the host only when host code asks.
+
+    - `device(value)`: value with each NumPy array in it (in bundles and tuples too) replaced
+      by its device copy, made at the array's first use (one copy per array, however often the
+      bundles hold it);
+    - `wrote(*arrays)`: the kernels wrote these arrays' copies, so they are newer than the host's;
+    - `to_host()`: copy every newer copy back and forget them all: the host's arrays are the
+      state again, and the next kernel copies what it uses anew (host code may now change them).
+    An array that the host drops (a reorder makes new ones) drops its copy with it."""
 
     def __init__(self, cuda):
         self.cuda = cuda
-        self.copies = {}
+        self.copies = {}  # id(host) -> [weak reference to the host array, device copy, newer]
 
-    def to_device(self, value):
-        """value with each NumPy array in it (in bundles and tuples too) replaced by its copy."""
+    def _forget(self, key):
+        def forget(reference):
+            entry = self.copies.get(key)
+            if entry is not None and entry[0] is reference:
+                del self.copies[key]
+        return forget
+
+    def device(self, value):
         if isinstance(value, np.ndarray):
-            entry = self.copies.get(id(value))
-            if entry is None:
-                entry = self.copies[id(value)] = (value, self.cuda.to_device(value))
+            key = id(value)
+            entry = self.copies.get(key)
+            if entry is None or entry[0]() is not value:
+                entry = [weakref.ref(value, self._forget(key)), self.cuda.to_device(value), False]
+                self.copies[key] = entry
             return entry[1]
         if isinstance(value, tuple) and hasattr(value, "_fields"):
-            return type(value)(*(self.to_device(v) for v in value))
+            return type(value)(*(self.device(v) for v in value))
         if isinstance(value, tuple):
-            return tuple(self.to_device(v) for v in value)
+            return tuple(self.device(v) for v in value)
         return value
 
-    def to_host(self, *written) -> None:
-        """Copy the device copies of the host arrays `written` back into them."""
+    def wrote(self, *written) -> None:
         for host in written:
-            self.copies[id(host)][1].copy_to_host(host)
+            self.copies[id(host)][2] = True
+
+    def newer_on_device(self, host) -> bool:
+        entry = self.copies.get(id(host))
+        return entry is not None and entry[0]() is host and entry[2]
+
+    def to_host(self) -> None:
+        for reference, copy, newer in self.copies.values():
+            host = reference()
+            if newer and host is not None:
+                copy.copy_to_host(host)
+        self.copies.clear()

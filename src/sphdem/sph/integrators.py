@@ -150,3 +150,14 @@ def symplectic_correct(fluid, start, dt, lo, box):
         vel[i, 0] = v0
         vel[i, 1] = v1
         vel[i, 2] = v2
+
+
+@njit(cache=True, parallel=True)
+def move_body(pos, vel, pos_ref, body, which, offset, velocity):
+    """The boundary particles of moving body `which` follow its prescribed motion:
+    x = x_ref + offset(t), v = v(t) (motion.py gives offset and v at t)."""
+    for i in prange(pos.shape[0]):
+        if body[i] == which:
+            for d in range(3):
+                pos[i, d] = pos_ref[i, d] + offset[d]
+                vel[i, d] = velocity[d]
