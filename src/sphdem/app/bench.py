@@ -55,7 +55,9 @@ CASES = [
     ("block-3d-25k", "dam-break", _block_3d(0.0159), 40),
     ("block-3d-100k", "dam-break", _block_3d(0.01), 20),
 ]
-QUICK_SCALE = {"sph.dx=0.01": "sph.dx=0.04", "sph.dx=0.00894": "sph.dx=0.03",
+#: the sizes of issue 22's GPU goals, run only on the CUDA backend (`--set run.backend=cuda`)
+DEVICE_CASES = [("block-3d-1m", "dam-break", _block_3d(0.00464), 20)]
+QUICK_SCALE = {"sph.dx=0.00464": "sph.dx=0.05", "sph.dx=0.01": "sph.dx=0.04", "sph.dx=0.00894": "sph.dx=0.03",
                "sph.dx=0.00447": "sph.dx=0.02", "sph.dx=0.002235": "sph.dx=0.015",
                "sph.dx=0.0159": "sph.dx=0.05"}
 
@@ -145,6 +147,7 @@ def bench_case(label, name, overrides, steps):
     sim = Simulation(case)
     for _ in range(3):  # JIT compile and first neighbour build
         sim.advance()
+    sim.state_on_host()  # a GPU backend's neighbour table is on the device
     pairs_per_eval = count_pairs(sim)
     evals = 2 if case.time.scheme == "symplectic" else 1
     sim.timers.seconds.clear()
@@ -159,6 +162,7 @@ def bench_case(label, name, overrides, steps):
         wall += seconds
         block_rates.append(n * block_steps / seconds)
     phases = sim.timers.per_step(steps)
+    sim.state_on_host()
     phases["output (one)"] = output_seconds(sim)
     bytes_per_particle = peak_bytes(sim, sim.advance) / n
     rate = float(np.median(block_rates))
@@ -188,14 +192,16 @@ def phases_ms(per_step: dict) -> dict:
     return {k: round(1e3 * v, 4) for k, v in per_step.items()}
 
 
-def run_benchmarks(quick: bool = False, only: str | None = None) -> list:
-    """The fluid suite; `only` picks the cases whose label contains it."""
+def run_benchmarks(quick: bool = False, only: str | None = None, extra=()) -> list:
+    """The fluid suite; `only` picks the cases whose label contains it; `extra`: case keys
+    (KEY=VALUE) for every case, e.g. run.backend=cuda, which adds DEVICE_CASES."""
     results = []
-    for label, name, overrides, steps in CASES:
+    cases = CASES + (DEVICE_CASES if "run.backend=cuda" in extra else [])
+    for label, name, overrides, steps in cases:
         if only and only not in label:
             continue
         if quick:
             overrides = [QUICK_SCALE.get(o, o) for o in overrides]
             steps = 5
-        results.append(bench_case(label, name, overrides, steps))
+        results.append(bench_case(label, name, overrides + list(extra), steps))
     return results

@@ -79,7 +79,7 @@ def _cmd_bench(args) -> int:
     if args.suite in ("sph", "all"):
         from .bench import run_benchmarks
 
-        results += run_benchmarks(quick=args.quick, only=args.only)
+        results += run_benchmarks(quick=args.quick, only=args.only, extra=args.set)
     if args.suite in ("dem", "all"):
         from .bench_dem import run_dem_benchmarks
 
@@ -146,6 +146,9 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("suite", nargs="?", default="sph", choices=["sph", "dem", "coupled", "all"])
     bench.add_argument("--quick", action="store_true", help="small sizes, for a smoke check")
     bench.add_argument("--only", help="run only the cases whose label contains this")
+    bench.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                       help="a case key for every case of the sph suite, e.g. run.backend=cuda "
+                            "(which adds the 1M-particle 3D block)")
     bench.add_argument("--json", help="write every result to this JSON file")
     bench.add_argument("--plot", help="write the plot of the cost against N to this PNG file")
     bench.add_argument("--merge", action="store_true",
