@@ -40,16 +40,22 @@ def particle_extrema(i, acc, vel, viscosity, rho):
 @njit(cache=True, parallel=True)
 def fluid_extrema(acc, vel, viscosity, rho, kind):
     """Largest |a|, |v| and mu/rho over the fluid particles (parallel max reductions of
-    particle_extrema)."""
+    particle_extrema); |a| and |v| are NaN where one particle's is not finite (a max passes a
+    NaN over, so the non-finite ones are counted apart)."""
     a_max = 0.0
     v_max = 0.0
     nu_max = 0.0
+    non_finite = 0
     for i in prange(acc.shape[0]):
         if kind[i] == FLUID:
             a_i, v_i, nu_i = particle_extrema(i, acc, vel, viscosity, rho)
             a_max = max(a_max, a_i)
             v_max = max(v_max, v_i)
             nu_max = max(nu_max, nu_i)
+            if not (math.isfinite(a_i) and math.isfinite(v_i)):
+                non_finite += 1
+    if non_finite > 0:
+        return math.nan, math.nan, nu_max
     return a_max, v_max, nu_max
 
 

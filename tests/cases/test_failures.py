@@ -43,6 +43,9 @@ def _lose_grain(sim):
 
 CASES = {
     "fluid-nan": ("hydrostatic", ["sph.dx=0.03"], _nan_fluid, "non-finite", "fluid"),
+    # the Verlet step has no second rates evaluation: only the step's extrema can see the NaN
+    "fluid-nan-verlet": ("hydrostatic", ["sph.dx=0.03", "time.scheme=verlet"], _nan_fluid,
+                         "non-finite", "fluid"),
     "grain-nan": ("grain-impact", [], _nan_grain, r"non-finite value \(NaN or inf\) at grain \d+", "grains"),
     "mass-leak": ("hydrostatic", ["sph.dx=0.03"], _leak_mass, "mass is not conserved", "fluid"),
     "coupled-grain-nan": ("hindered-settling", ["geometry.box_width=0.006",

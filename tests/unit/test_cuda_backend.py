@@ -140,7 +140,8 @@ def test_the_checks_and_a_moving_body_match_the_cpu(state):
     rows = np.flatnonzero(p.kind == 0)[[9, 4]]  # two fluid particles
     acc[rows, 1] = np.nan
     assert cpu.first_non_finite(acc, p.vel) == gpu.first_non_finite(acc, p.vel) == rows.min()
-    assert np.isnan(gpu.fluid_extrema(acc, p.vel, p.viscosity, p.rho, p.kind)[0])
+    for module in (cpu, gpu):  # a max passes a NaN over: both count the non-finite apart
+        assert np.isnan(module.fluid_extrema(acc, p.vel, p.viscosity, p.rho, p.kind)[0])
     moved = []
     body = np.where(p.kind != 0, 0, -1).astype(np.int16)  # every boundary particle: body 0
     for module in (cpu, gpu):
