@@ -216,6 +216,7 @@ def test_water_that_slips_under_the_tail_floor_is_outflow_not_an_escape(preset):
     sinks elsewhere is still an escape."""
     from types import SimpleNamespace
 
+    from sphdem.backends import cpu as cpu_backend
     from sphdem.case.flume_builders import wall_jet_fluid
     from sphdem.simulation import InstabilityError, Simulation
     from sphdem.state import FLUID
@@ -233,8 +234,10 @@ def test_water_that_slips_under_the_tail_floor_is_outflow_not_an_escape(preset):
     sim = SimpleNamespace(particles=_water_at(scene, points), scene=scene, dim=2,
                           periodic=scene.periodic, domain_lo=scene.domain_lo,
                           domain_hi=scene.domain_hi, outflow_mass=0.0, outflow_count=0,
-                          drained_mass=0.0, drained_count=0, time=0.0, step=0)
-    sim.fail = lambda message: Simulation.fail(SimpleNamespace(on_failure=None), message)
+                          drained_mass=0.0, drained_count=0, time=0.0, step=0,
+                          backend=cpu_backend)
+    sim.fail = lambda message: Simulation.fail(
+        SimpleNamespace(on_failure=None, state_on_host=lambda: None), message)
     mass = sim.particles.mass[sim.particles.kind == FLUID].sum()
     Simulation.remove_outflow(sim)
     assert sim.drained_count == 2  # both went over the end through a drain, not the open face
