@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..case.schema import load_case
+from ..case.schema import apply_overrides, load_case
 from ..io.checkpoint import write_checkpoint
 from ..io.vtk import PvdSeries
 from ..simulation import Simulation
@@ -57,9 +57,9 @@ CASES = [
 ]
 #: the sizes of issue 22's GPU goals, run only on the CUDA backend (`--set run.backend=cuda`)
 DEVICE_CASES = [("block-3d-1m", "dam-break", _block_3d(0.00464), 20)]
-QUICK_SCALE = {"sph.dx=0.00464": "sph.dx=0.05", "sph.dx=0.01": "sph.dx=0.04", "sph.dx=0.00894": "sph.dx=0.03",
-               "sph.dx=0.00447": "sph.dx=0.02", "sph.dx=0.002235": "sph.dx=0.015",
-               "sph.dx=0.0159": "sph.dx=0.05"}
+QUICK_SCALE = {"sph.dx=0.00464": "sph.dx=0.05", "sph.dx=0.01": "sph.dx=0.04",
+               "sph.dx=0.00894": "sph.dx=0.03", "sph.dx=0.00447": "sph.dx=0.02",
+               "sph.dx=0.002235": "sph.dx=0.015", "sph.dx=0.0159": "sph.dx=0.05"}
 
 
 def count_pairs(sim) -> int:
@@ -196,7 +196,8 @@ def run_benchmarks(quick: bool = False, only: str | None = None, extra=()) -> li
     """The fluid suite; `only` picks the cases whose label contains it; `extra`: case keys
     (KEY=VALUE) for every case, e.g. run.backend=cuda, which adds DEVICE_CASES."""
     results = []
-    cases = CASES + (DEVICE_CASES if "run.backend=cuda" in extra else [])
+    on_device = apply_overrides({}, list(extra)).get("run", {}).get("backend") == "cuda"
+    cases = CASES + (DEVICE_CASES if on_device else [])
     for label, name, overrides, steps in cases:
         if only and only not in label:
             continue

@@ -115,10 +115,6 @@ class DeviceMirror:
         for host in written:
             self.copies[id(host)][2] = True
 
-    def newer_on_device(self, host) -> bool:
-        entry = self.copies.get(id(host))
-        return entry is not None and entry[0]() is host and entry[2]
-
     def to_host(self) -> None:
         for reference, copy, newer in self.copies.values():
             host = reference()
