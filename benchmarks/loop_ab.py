@@ -2,13 +2,18 @@
 alternating blocks, and whether the two copies stay bit-identical:
 
     git show REV:src/sphdem/sph/drivers.py > /tmp/old_sph_drivers.py
-    python benchmarks/loop_ab.py fluid /tmp/old_sph_drivers.py [dam|wall-jet] [both|wall|strain|rates]
+    python benchmarks/loop_ab.py fluid /tmp/old_sph_drivers.py [dam|wall-jet] \
+        [both|wall|strain|rates]
     git show REV:src/sphdem/dem/drivers.py > /tmp/old_dem_drivers.py
     python benchmarks/loop_ab.py grains /tmp/old_dem_drivers.py
+    git show REV:src/sphdem/neighbors.py > /tmp/old_neighbors.py
+    python benchmarks/loop_ab.py neighbours /tmp/old_neighbors.py
 
-`fluid`: wall_state and strain_rate_and_viscosity (both), one of them, or fluid_rates (rates) on the 28k 2D dam break of `sphdem bench sph`
-(or the coarse wall jet) after 3 steps, 9 blocks of 20 calls; `grains`: the linear contact pass
-(both colours) on the 2D 50k bed of `sphdem bench dem`, 9 blocks of 50 passes. The old file is
+`fluid`: wall_state and strain_rate_and_viscosity (both), one of them, or fluid_rates (rates)
+on the 28k 2D dam break of `sphdem bench sph` (or the coarse wall jet) after 3 steps, 9 blocks
+of 20 calls; `grains`: the linear contact pass (both colours) on the 2D 50k bed of `sphdem bench
+dem`, 9 blocks of 50 passes; `neighbours`: fill_neighbor_table on the 28k dam break after 3
+steps, 9 blocks of 20 fills. The old file is
 loaded as a module of the same package, so its relative imports resolve against this tree.
 Prints each side's median and minimum [ms] and the per-block ratio new / old, median [min, max]."""
 import importlib.util
@@ -102,8 +107,33 @@ def grains_case(old_path: str):
     return old, new, state, run, 50, same
 
 
+def neighbours_case(old_path: str):
+    """fill_neighbor_table over the 28k 2D dam break's particles after 3 steps."""
+    import sphdem.neighbors as new
+    old = load_old(old_path, "sphdem")
+    sim = sphdem.Simulation(sphdem.load_case("dam-break", _dam_break_2d(0.00894)
+                                             + ["output.progress=false"]))
+    for _ in range(3):
+        sim.advance()
+    pos = sim.particles.pos
+    grid, order, cell_start = new.cell_sort(pos, sim.cutoff, sim.domain_lo, sim.domain_hi,
+                                            sim.periodic, sim.dim)
+    cells = grid.sorted_cells(order, cell_start)
+    shape = sim.nbr.table.shape
+
+    def state():
+        return new.Pairs(np.zeros(shape, np.int32), np.zeros(shape[0], np.int32))
+
+    def run(module, pairs):
+        module.fill_neighbor_table(pos, pos, cells, sim.cutoff, True, pairs)
+
+    return old, new, state, run, 20, lambda a, b: all(np.array_equal(x, y) for x, y in zip(a, b))
+
+
 def main(argv) -> None:
-    if argv[0] == "fluid":
+    if argv[0] == "neighbours":
+        old, new, state, run, calls, same = neighbours_case(argv[1])
+    elif argv[0] == "fluid":
         old, new, state, run, calls, same = fluid_case(argv[2] if len(argv) > 2 else "dam",
                                                       argv[1], argv[3] if len(argv) > 3 else "both")
     else:
