@@ -3,8 +3,8 @@ import math
 import numpy as np
 import pytest
 
-from sphdem.analysis.flume_gauges import (bed_profile, level_at, quadratic_fit, scour_hole,
-                                          truncate_profiles)
+from sphdem.analysis.flume_gauges import (bed_profile, centreline_columns, level_at,
+                                          quadratic_fit, scour_hole, truncate_profiles)
 
 
 def test_bed_profile_is_the_highest_touching_grain_top_per_bin():
@@ -22,6 +22,22 @@ def test_bed_profile_3d_averages_the_columns_across_the_flume():
     pos = np.array([[0.5, 0.2, 0.3], [0.5, 0.7, 0.5]])
     z = bed_profile(pos, np.zeros(2), np.ones(2, bool), edges, 0.0, y_edges)
     np.testing.assert_allclose(z, [0.4])
+
+
+@pytest.mark.parametrize("count, columns", [(1, [0]), (2, [0, 1]), (5, [2]), (6, [2, 3])])
+def test_centreline_columns_are_the_middle_bins(count, columns):
+    assert centreline_columns(count).tolist() == columns
+
+
+def test_bed_profile_3d_on_the_centreline_reads_only_its_columns():
+    # five y bins: a scour hole in the middle bin, the bed held up beside the side walls
+    edges = np.array([0.0, 1.0])
+    y_edges = np.linspace(0.0, 1.0, 6)
+    tops = np.array([0.9, 0.8, 0.2, 0.8, 0.9])
+    pos = np.column_stack([np.full(5, 0.5), 0.5 * (y_edges[1:] + y_edges[:-1]), tops])
+    args = (pos, np.zeros(5), np.ones(5, bool), edges, 0.0, y_edges)
+    np.testing.assert_allclose(bed_profile(*args, centreline_columns(5)), [0.2])
+    np.testing.assert_allclose(bed_profile(*args), [tops.mean()])
 
 
 def test_scour_hole_depth_length_and_position():

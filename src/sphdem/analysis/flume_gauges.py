@@ -28,10 +28,11 @@ FLUSHING_GAUGES = ["water_level_gate", "sediment_thickness_gate", "flushed_water
                    "flushed_sediment_volume", "flushed_ratio"]
 
 
-def bed_profile(pos, radius, in_contact, edges, floor_z, y_edges=None) -> np.ndarray:
+def bed_profile(pos, radius, in_contact, edges, floor_z, y_edges=None,
+                y_columns=None) -> np.ndarray:
     """The bed surface per x bin: the highest grain top (z + radius) of the grains that touch
     another grain or a wall (suspended grains do not count); the floor where a bin holds none.
-    In 3D the column tops of y bins are averaged over y."""
+    In 3D the column tops of the y bins `y_columns` (default all) are averaged over y."""
     tops = pos[:, 2] + radius
     keep = in_contact & (pos[:, 0] >= edges[0]) & (pos[:, 0] < edges[-1])
     ix = np.digitize(pos[keep, 0], edges) - 1
@@ -41,7 +42,14 @@ def bed_profile(pos, radius, in_contact, edges, floor_z, y_edges=None) -> np.nda
     column = np.full((len(edges) - 1, ny), -np.inf)
     np.maximum.at(column, (ix, iy), tops[keep])
     column = np.where(np.isfinite(column), column, floor_z)
-    return column.mean(axis=1)
+    return column[:, slice(None) if y_columns is None else y_columns].mean(axis=1)
+
+
+def centreline_columns(count: int) -> np.ndarray:
+    """The y bins on a flume's centreline among `count` across its width: the middle one of an
+    odd count, the middle two of an even one (the centre line is their common edge)."""
+    middle = count // 2
+    return np.array([middle] if count % 2 else [middle - 1, middle])
 
 
 def running_median(values, window: int) -> np.ndarray:
@@ -156,10 +164,12 @@ class FlumeGauges:
         n = max(1, int(round((hi - lo) / width)))
         self.edges = np.linspace(lo, hi, n + 1)
         self.centres = 0.5 * (self.edges[1:] + self.edges[:-1])
-        self.y_edges = None
+        self.y_edges = self.y_columns = None
         if case.case.dim == 3:
             ny = max(1, int(round(self.lay.depth / width)))
             self.y_edges = np.linspace(0.0, self.lay.depth, ny + 1)
+            if case.scour.across == "centreline":
+                self.y_columns = centreline_columns(ny)
         self.slab = case.coupling.slab(self.d50)
         self.smoothing_bins = case.scour.bed_smoothing_bins
         self.initial = self.profile(sim)
@@ -171,7 +181,7 @@ class FlumeGauges:
         system = sim.grains
         g = system.grains
         return bed_profile(g.pos, g.radius, system.contact_count > 0, self.edges,
-                           self.lay.pit_floor, self.y_edges)
+                           self.lay.pit_floor, self.y_edges, self.y_columns)
 
     def values(self, sim) -> dict:
         if self.kind == "wall-jet":

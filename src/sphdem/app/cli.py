@@ -63,7 +63,7 @@ def _cmd_report(args) -> int:
     from .report import make_report
 
     try:
-        figures = make_report(Path(args.dir), reference=args.reference)
+        figures = make_report(Path(args.dir), reference=args.reference, compare=args.compare)
     except FileNotFoundError as err:
         print(f"sphdem: {err}", file=sys.stderr)
         return 2
@@ -141,6 +141,9 @@ def build_parser() -> argparse.ArgumentParser:
     report = sub.add_parser("report", help="plot the results of a run directory")
     report.add_argument("dir")
     report.add_argument("--reference", help="measured profile CSV (x,z) to compare against")
+    report.add_argument("--compare", action="append", default=[], metavar="DIR",
+                        help="another wall-jet run whose scour depth D(t) goes on "
+                             "scour_compare.png with this run's (repeatable)")
     report.set_defaults(func=_cmd_report)
     bench = sub.add_parser("bench", help="throughput benchmarks")
     bench.add_argument("suite", nargs="?", default="sph", choices=["sph", "dem", "coupled", "all"])

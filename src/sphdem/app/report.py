@@ -155,8 +155,9 @@ def plot_grain_snapshot(run, out):
     return save_figure(fig, out / "grain_snapshot.png")
 
 
-def make_report(run: Path, reference=None) -> list[Path]:
-    """Every figure that the run directory's outputs allow; returns their paths."""
+def make_report(run: Path, reference=None, compare=()) -> list[Path]:
+    """Every figure that the run directory's outputs allow; returns their paths. `compare`:
+    other wall-jet run directories whose scour depth D(t) is drawn with this run's."""
     run = Path(run)
     if (run / "sweep.csv").exists() and not (run / "series.csv").exists():
         from .sweep import plot_sweep
@@ -183,6 +184,10 @@ def make_report(run: Path, reference=None) -> list[Path]:
         from .report_flume import flume_figures
 
         figures += flume_figures(run, case, s, out, reference)
+        if compare and kind == "wall-jet":
+            from .report_flume import compared_scour
+
+            figures.append(compared_scour(run, case, s, compare, out))
     if (run / "fluid.pvd").exists():
         snap = plot_snapshot(run, out)
         if snap:

@@ -2,6 +2,7 @@
 D / D_final and D / L against t, speed-coloured snapshots of water and grains, the gate gauges
 and the flushed ratio with its quadratic fit."""
 import json
+import tomllib
 from pathlib import Path
 
 import matplotlib
@@ -16,6 +17,7 @@ from ..analysis.flume_gauges import (GAUGE_HALF_WIDTH_H, HOLE_THRESHOLD_D50,  # 
                                     scour_series, settling_time)
 from ..case.flume_schema import ScourSection  # noqa: E402
 from ..analysis.references import MEASURED_SCOUR_DEPTH  # noqa: E402
+from ..io.series import read_series_columns  # noqa: E402
 from ..io.vtk import PvdSeries  # noqa: E402
 from .plotting import save_figure  # noqa: E402
 
@@ -25,6 +27,8 @@ SNAPSHOTS = 4
 #: the flushing's gate gauges read again from the saved outputs at these distances
 #: downstream of the gate [m] (the run's own gauge sits at geometry.gauge_offset)
 STATION_OFFSETS = (0.0, 0.05, 0.10)
+#: a 3D flume's snapshots show the particles this many spacings either side of its centre plane
+SLICE_HALF_WIDTH_DX = 1.0
 
 
 def _spread(values, count):
@@ -193,27 +197,101 @@ def station_facts(stations) -> dict:
     return facts
 
 
-def plot_flume_snapshots(run, out):
-    """Water and grains coloured by speed at a few output times."""
+def centreline_slice(points, case, half_width):
+    """The rows of `points` within half_width of a 3D flume's centre plane y = tank_depth / 2
+    (all of them in 2D)."""
+    if case["case"]["dim"] != 3:
+        return np.ones(len(points), bool)
+    return np.abs(points[:, 1] - 0.5 * case["geometry"]["tank_depth"]) <= half_width
+
+
+def plot_flume_snapshots(run, case, out):
+    """Water and grains coloured by speed at a few output times; in 3D the slice of
+    SLICE_HALF_WIDTH_DX particle spacings either side of the centre plane."""
     fluid = PvdSeries.read(run / "fluid.pvd").entries
     grains = dict(PvdSeries.read(run / "grains.pvd").entries)
     frames = _spread(fluid, SNAPSHOTS)
     if not frames:
         return None
+    half = SLICE_HALF_WIDTH_DX * case["sph"]["dx"]
+    where = f", |y - y_centre| <= {half:g} m" if case["case"]["dim"] == 3 else ""
     fig, axes = plt.subplots(len(frames), 1, figsize=(9, 2.2 * len(frames)), squeeze=False)
     for ax, (t, name) in zip(axes[:, 0], frames):
         water = meshio.read(run / name)
-        speed = np.linalg.norm(water.point_data["velocity"], axis=1)
-        sc = ax.scatter(water.points[:, 0], water.points[:, 2], c=speed, s=1, cmap="Blues",
+        cut = centreline_slice(water.points, case, half)
+        speed = np.linalg.norm(water.point_data["velocity"][cut], axis=1)
+        sc = ax.scatter(water.points[cut, 0], water.points[cut, 2], c=speed, s=1, cmap="Blues",
                         vmin=0)
         if t in grains:
             sand = meshio.read(run / grains[t])
-            ax.scatter(sand.points[:, 0], sand.points[:, 2], s=0.3, cmap="autumn",
-                       c=np.linalg.norm(sand.point_data["velocity"], axis=1), vmin=0)
+            cut = centreline_slice(sand.points, case, half)
+            ax.scatter(sand.points[cut, 0], sand.points[cut, 2], s=0.3, cmap="autumn",
+                       c=np.linalg.norm(sand.point_data["velocity"][cut], axis=1), vmin=0)
         ax.set_aspect("equal")
-        ax.set_title(f"t = {t:.2f} s", fontsize=9)
+        ax.set_title(f"t = {t:.2f} s{where}", fontsize=9)
         fig.colorbar(sc, ax=ax, label="water speed [m/s]")
     return save_figure(fig, out / "flume_snapshots.png")
+
+
+def plot_flume_3d(run, out):
+    """The last output of a 3D flume in perspective: the grains coloured by their height, the
+    water as faint points (the same VTK files that ParaView opens through fluid.pvd and
+    grains.pvd)."""
+    fluid = PvdSeries.read(run / "fluid.pvd").entries
+    grains = dict(PvdSeries.read(run / "grains.pvd").entries)
+    if not fluid or fluid[-1][0] not in grains:
+        return None
+    t, name = fluid[-1]
+    water = meshio.read(run / name).points
+    sand = meshio.read(run / grains[t]).points
+    fig = plt.figure(figsize=(10, 4.5))
+    ax = fig.add_subplot(projection="3d")
+    ax.scatter(water[:, 0], water[:, 1], water[:, 2], s=1, c="tab:blue", alpha=0.15,
+               depthshade=False, label="water")
+    sc = ax.scatter(sand[:, 0], sand[:, 1], sand[:, 2], s=0.5, c=sand[:, 2], cmap="copper",
+                    depthshade=False, label="grains")
+    span = np.ptp(np.vstack([water, sand]), axis=0)
+    ax.set_box_aspect(np.maximum(span, 0.25 * span.max()))
+    ax.view_init(elev=25, azim=-60)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    ax.set_title(f"t = {t:.2f} s: {len(sand):,} grains, {len(water):,} water particles")
+    fig.colorbar(sc, ax=ax, label="grain height z [m]", shrink=0.6)
+    return save_figure(fig, out / "flume_3d.png")
+
+
+def plot_scour_comparison(runs: dict, out, reference_depth=MEASURED_SCOUR_DEPTH):
+    """D(t) / D_final of several wall-jet runs on one axis; `runs` maps a label to a series
+    (columns time, scour_depth)."""
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    for label, s in runs.items():
+        ax.plot(s["time"], np.asarray(s["scour_depth"]) / reference_depth, label=label)
+    ax.axhline(1.0, color="k", ls="--", lw=0.8, label=f"measured D_final = {reference_depth} m")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("D / D_final")
+    ax.legend(fontsize=8)
+    return save_figure(fig, out / "scour_compare.png")
+
+
+def run_label(run: Path, case: dict) -> str:
+    """A run as a legend names it: its directory, dimension and preset."""
+    return f"{Path(run).name} ({case['case']['dim']}D, {case['case'].get('preset') or 'file'})"
+
+
+def compared_scour(run: Path, case: dict, s: dict, others, out) -> Path:
+    """scour_compare.png: this wall-jet run's D(t) with those of the run directories `others`."""
+    runs = {run_label(run, case): smoothed_scour(run, case, s)}
+    for other in map(Path, others):
+        if not (other / "series.csv").exists():
+            raise FileNotFoundError(f"'{other}' (--compare) is not a run directory "
+                                    "(no series.csv)")
+        other_case = tomllib.loads((other / "case.toml").read_text())
+        if other_case["geometry"]["kind"] != "wall-jet":
+            raise FileNotFoundError(f"'{other}' (--compare) is not a wall-jet run")
+        runs[run_label(other, other_case)] = smoothed_scour(
+            other, other_case, read_series_columns(other / "series.csv"))
+    return plot_scour_comparison(runs, out)
 
 
 def flume_figures(run: Path, case: dict, s: dict, out: Path, reference=None) -> list:
@@ -235,7 +313,11 @@ def flume_figures(run: Path, case: dict, s: dict, out: Path, reference=None) -> 
             (out / "gate_stations.json").write_text(json.dumps(station_facts(stations),
                                                                indent=2))
     if (run / "fluid.pvd").exists() and (run / "grains.pvd").exists():
-        snap = plot_flume_snapshots(run, out)
+        snap = plot_flume_snapshots(run, case, out)
         if snap:
             figures.append(snap)
+        if case["case"]["dim"] == 3:
+            view = plot_flume_3d(run, out)
+            if view:
+                figures.append(view)
     return figures

@@ -134,6 +134,12 @@ class BedSection(Section):
     tile_length: NonNegative = Field(
         40.0, description="a bed longer than twice this (in d50) is deposited as a periodic tile "
                           "this long, repeated along x and settled again; 0: never tile")
+    after_prune: Literal["resettle", "carry-state"] = Field(
+        "resettle", description="once the grains that cannot rest are taken out, the others "
+                                "are rebuilt from their positions and settle again "
+                                "('resettle', the 2D presets' beds), or keep their velocities "
+                                "and springs ('carry-state': the 3D beds, where settling "
+                                "again from scratch cost minutes a round)")
     cache: bool = Field(True, description="reuse a bed settled before with the same inputs")
 
 

@@ -34,6 +34,11 @@ class ScourSection(Section):
                        "profile bins (each 2 largest diameters wide) before D, L and x are "
                        "read; odd; 1 reads the raw profile, whose single-bin gaps read as "
                        "spikes")
+    across: Literal["centreline", "mean"] = Field(
+        "centreline", description="3D only: the bed profile (and D, L, x) of the profile bins "
+                                  "on the flume's centreline ('centreline': the middle one or "
+                                  "two of the bins 2 largest diameters wide across it), or the "
+                                  "mean over its width ('mean')")
 
     @field_validator("bed_smoothing_bins")
     @classmethod

@@ -165,7 +165,8 @@ def _dem_key(dem) -> dict:
 def deposit_bed(case, lo, hi, walls: PlaneWalls, periodic=None) -> SettledBed:
     """Grains rained from a lattice into the walled box [lo, hi] under gravity, settled with an
     extra damping force, trimmed flat at hi_z, then settled with the case's own laws until at
-    rest. A bed longer than 2 bed.tile_length d50 is rained as a periodic tile repeated along x.
+    rest; the grains that cannot rest are taken out, in up to PRUNE_ROUNDS rounds, and those of
+    the last round counted (bed_rattlers_removed). A bed longer than 2 bed.tile_length d50 is rained as a periodic tile repeated along x.
     Axes marked periodic have no walls and wrap. Cached by every input that shapes the bed."""
     dim = case.case.dim
     gr, bed = case.grains, case.bed
@@ -186,20 +187,19 @@ def deposit_bed(case, lo, hi, walls: PlaneWalls, periodic=None) -> SettledBed:
     else:
         system, settled = _rain(case, lo, hi, walls, periodic)
         deposition_time = system.time
-    keep = system.grains.pos[:, 2] + system.grains.radius <= hi[2]
-    for round_ in range(PRUNE_ROUNDS):
-        g = system.grains
-        if not keep.any():
-            raise CaseError("the bed deposition kept no grain (none came to rest below the "
-                            f"bed's top within bed.max_time = {bed.max_time:g} s): raise "
-                            "bed.max_time")
-        grains = Grains.spheres(g.pos[keep], g.radius[keep], gr.density)
-        system = grain_system(case, grains, walls, lo, hi, periodic=periodic, deposition=True)
-        last_round = round_ == PRUNE_ROUNDS - 1
-        settled = _damped_then_held(case, system, not last_round) and settled
+    # trimmed flat: a new system of the grains below the top, from their positions
+    below_top = system.grains.pos[:, 2] + system.grains.radius <= hi[2]
+    system = rebuilt_from_positions(case, system, below_top, walls, lo, hi, periodic)
+    for _ in range(PRUNE_ROUNDS):
+        settled = _damped_then_held(case, system) and settled
         keep = ~unstable_grains(system)
-        if keep.all():
+        rattlers = int((~keep).sum())
+        if rattlers == 0:
             break
+        # the grains that cannot rest (rattlers: on fewer contacts than they need, in a cage of
+        # grains at rest; in 3D some always roll) are taken out; those of the last round are
+        # not settled again, and are counted
+        system = PRUNED[bed.after_prune](case, system, keep, walls, lo, hi, periodic)
     if not settled:
         raise CaseError(f"the bed did not come to rest (max grain speed "
                            f"{system.speeds().max(initial=0.0):.3g} m/s > bed.rest_speed = "
@@ -211,24 +211,53 @@ def deposit_bed(case, lo, hi, walls: PlaneWalls, periodic=None) -> SettledBed:
     system.forces_current = False
     system.prepare()  # forces and springs of the state as it is kept (at rest)
     result = SettledBed(system.state_arrays(), porosity(out, lo, hi, dim, d50),
-                        deposition_time + system.time, False)
+                        deposition_time + system.time, False, rattlers_removed=rattlers)
     if bed.cache:
         result.cache_path = store_cached(key, result)
     return result
 
 
-def _damped_then_held(case, system, ignore_unstable: bool) -> bool:
+def rebuilt_from_positions(case, system, keep, walls, lo, hi, periodic):
+    """A deposition system of the grains of `system` marked in `keep`, at rest."""
+    g = system.grains
+    if not keep.any():
+        raise CaseError("the bed deposition kept no grain (none came to rest below the "
+                        f"bed's top within bed.max_time = {case.bed.max_time:g} s): raise "
+                        "bed.max_time")
+    grains = Grains.spheres(g.pos[keep], g.radius[keep], case.grains.density)
+    return grain_system(case, grains, walls, lo, hi, periodic=periodic, deposition=True)
+
+
+def kept_with_state(case, system, keep, walls, lo, hi, periodic):
+    """A deposition system of the grains of `system` marked in `keep`, each with its state
+    (velocity, springs to the grains kept) as it was."""
+    state = system.state_arrays()
+    count = len(system.grains)
+    if not all(len(v) == count for v in state.values()):
+        raise ValueError("a grain state holds an array that is not one row per grain")
+    kept = {name: np.ascontiguousarray(v[keep]) for name, v in state.items()}
+    out = grain_system(case, Grains.from_persistent(kept), walls, lo, hi, periodic=periodic,
+                       deposition=True)
+    out.restore(kept, {})
+    return out
+
+
+#: bed.after_prune: how the grains kept after a pruning round go on
+PRUNED = {"resettle": rebuilt_from_positions, "carry-state": kept_with_state}
+
+
+def _damped_then_held(case, system) -> bool:
     """Bring a (re)built bed to rest with the deposition damping first, then hold it at rest for
-    bed.rest_hold with the case's own laws only. The damping only shortens the way to the same
-    kind of state: without it the whole bed rang for seconds of simulated time before every
-    grain was below bed.rest_speed (docs/performance.md)."""
+    bed.rest_hold with the case's own laws only; the rattlers (unstable_grains) are not waited
+    for. The damping only shortens the way to the same kind of state: without it the whole bed
+    rang for seconds of simulated time before every grain was below bed.rest_speed
+    (docs/performance.md)."""
     bed = case.bed
     own_laws = system.params
     system.params = own_laws._replace(global_damping=bed.settling_damping)
-    settle(system, bed.rest_speed, bed.max_time, 0.0, ignore_unstable,
-           label=_label(case, "damped settle"))
+    settle(system, bed.rest_speed, bed.max_time, 0.0, True, label=_label(case, "damped settle"))
     system.params = own_laws
-    return settle(system, bed.rest_speed, bed.max_time, bed.rest_hold, ignore_unstable,
+    return settle(system, bed.rest_speed, bed.max_time, bed.rest_hold, True,
                   label=_label(case, "rest hold"))
 
 
@@ -331,7 +360,8 @@ def restored_system(case, bed: SettledBed, walls, lo, hi, periodic=None) -> Grai
 def bed_info(bed: SettledBed, dim: int) -> dict:
     return {"porosity": bed.porosity, "porosity_range": list(POROSITY_RANGE[dim]),
             "settle_time": bed.settle_time, "bed_from_cache": bed.from_cache,
-            "bed_cache": bed.cache_path, "n_grains": len(bed.grains)}
+            "bed_cache": bed.cache_path, "n_grains": len(bed.grains),
+            "bed_rattlers_removed": bed.rattlers_removed}
 
 
 def check_wall_overlaps(system, tolerance: float = WALL_OVERLAP_TOLERANCE) -> None:

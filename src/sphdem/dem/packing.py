@@ -18,7 +18,7 @@ from ..state import Grains
 
 #: bump when the deposition procedure or the saved state changes, so that stale cached beds are
 #: not reused
-BED_FORMAT = 6
+BED_FORMAT = 8
 #: grain volume fraction of a start lattice versus a settled random packing, 2D (per slab
 #: thickness d50, hexagonal start) and 3D (cubic start): used to fill enough grains to settle
 #: above the target height, which is then trimmed flat
@@ -148,6 +148,8 @@ class SettledBed:
     settle_time: float
     from_cache: bool
     cache_path: str | None = None
+    #: grains taken out after the last settling round, on too few contacts to rest
+    rattlers_removed: int = 0
 
     @property
     def grains(self) -> Grains:
@@ -174,7 +176,7 @@ def load_cached(key: str):
                 return None
             state = {k: f[k][()] for k in f}
             return SettledBed(state, float(f.attrs["porosity"]), float(f.attrs["settle_time"]),
-                              True, str(path))
+                              True, str(path), int(f.attrs.get("rattlers_removed", 0)))
     except OSError:
         return None
 
@@ -190,6 +192,7 @@ def store_cached(key: str, bed: SettledBed) -> str | None:
                 f.create_dataset(k, data=v)
             f.attrs["porosity"] = bed.porosity
             f.attrs["settle_time"] = bed.settle_time
+            f.attrs["rattlers_removed"] = bed.rattlers_removed
             f.attrs["complete"] = True
         os.replace(tmp, path)
         return str(path)
