@@ -3,6 +3,7 @@ counting outflow, no grain through the floor, a scour hole once the jet reaches 
 gate gauges of the flushing, profiles.csv and the report's figures."""
 import csv
 import json
+import shutil
 
 import numpy as np
 import pytest
@@ -173,7 +174,7 @@ def test_report_makes_the_flume_figures(wall_jet, flushing, figures_seen):
 
 
 @pytest.mark.parametrize("name", ["wall-jet", "reservoir-flushing"])
-def test_the_flumes_build_and_run_in_3d(run_case, name):
+def test_the_flumes_build_and_run_in_3d(run_case, name, figures_seen):
     small = {"wall-jet": ["geometry.reservoir_length=0.1", "geometry.water_depth=0.06",
                           "geometry.flume_height=0.1", "geometry.gate_lift_height=0.02",
                           "geometry.bed_length=0.04", "geometry.bed_height=0.012",
@@ -192,6 +193,41 @@ def test_the_flumes_build_and_run_in_3d(run_case, name):
     # the grains fill the flume's width and stay inside its side walls
     assert y.min() > 0 and y.max() < case.geometry.tank_depth
     assert y.max() - y.min() > 0.5 * case.geometry.tank_depth
+    if name == "wall-jet":
+        _the_3d_report_shows_the_run(out, case, figures_seen)
+
+
+def _the_3d_report_shows_the_run(out, case, figures_seen):
+    """The 3D wall jet's figures: the snapshots hold exactly the particles of the centre slice,
+    the perspective view counts the last output's particles, and scour_compare.png draws this
+    run's D(t) and the compared one's."""
+    import meshio
+    from sphdem.analysis.references import MEASURED_SCOUR_DEPTH
+    from sphdem.app.report import make_report
+    from sphdem.app.report_flume import SLICE_HALF_WIDTH_DX
+    from sphdem.io.vtk import PvdSeries
+
+    assert case.scour.across == "centreline"
+    other = out.parent / f"{out.name}-again"
+    shutil.copytree(out, other)
+    names = {f.name for f in make_report(out, compare=[other])}
+    assert {"flume_snapshots.png", "flume_3d.png", "scour_compare.png"} <= names
+    t, last = PvdSeries.read(out / "fluid.pvd").entries[-1]
+    water = meshio.read(out / last).points
+    grains = meshio.read(out / dict(PvdSeries.read(out / "grains.pvd").entries)[t]).points
+    assert f"{len(grains):,} grains, {len(water):,} water" in \
+        figures_seen["flume_3d.png"][0]["title"]
+    half = SLICE_HALF_WIDTH_DX * case.sph.dx
+    in_slice = np.abs(water[:, 1] - 0.5 * case.geometry.tank_depth) <= half
+    assert 0 < in_slice.sum() < len(water)
+    shown = figures_seen["flume_snapshots.png"][-1]["points"][0]
+    np.testing.assert_array_equal(shown, water[in_slice][:, [0, 2]])
+    cols = read_series_columns(out / "series.csv")
+    lines = figures_seen["scour_compare.png"][0]["lines"]
+    assert len([label for label, _, _ in lines if "3D" in label]) == 2
+    for _, x, y in lines[:2]:
+        np.testing.assert_array_equal(x, cols["time"])
+        np.testing.assert_allclose(y, cols["scour_depth"] / MEASURED_SCOUR_DEPTH, rtol=1e-12)
 
 
 def _water_at(scene, points):

@@ -20,7 +20,8 @@ FIGURE_OBSERVERS: list = []
 def save_figure(fig, path) -> Path:
     """Lay out, write `path` (PNG), tell the observers, close; returns the path."""
     path = Path(path)
-    fig.tight_layout()
+    if not any(ax.name == "3d" for ax in fig.axes):  # a 3D axes is laid out by its caller
+        fig.tight_layout()
     fig.savefig(path, dpi=FIGURE_DPI)
     for observer in FIGURE_OBSERVERS:
         observer(fig, path)

@@ -244,20 +244,21 @@ def plot_flume_3d(run, out):
     t, name = fluid[-1]
     water = meshio.read(run / name).points
     sand = meshio.read(run / grains[t]).points
-    fig = plt.figure(figsize=(10, 4.5))
-    ax = fig.add_subplot(projection="3d")
+    fig = plt.figure(figsize=(10, 4))
+    ax = fig.add_axes((0.0, 0.0, 1.0, 0.92), projection="3d")
     ax.scatter(water[:, 0], water[:, 1], water[:, 2], s=1, c="tab:blue", alpha=0.15,
                depthshade=False, label="water")
-    sc = ax.scatter(sand[:, 0], sand[:, 1], sand[:, 2], s=0.5, c=sand[:, 2], cmap="copper",
-                    depthshade=False, label="grains")
+    ax.scatter(sand[:, 0], sand[:, 1], sand[:, 2], s=0.5, c=sand[:, 2], cmap="copper",
+               depthshade=False, label="grains")
     span = np.ptp(np.vstack([water, sand]), axis=0)
-    ax.set_box_aspect(np.maximum(span, 0.25 * span.max()))
+    # the slab's width and height drawn at least a fifth of its length, so that they read
+    ax.set_box_aspect(np.maximum(span, 0.2 * span.max()), zoom=1.5)
     ax.view_init(elev=25, azim=-60)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_zlabel("z [m]")
-    ax.set_title(f"t = {t:.2f} s: {len(sand):,} grains, {len(water):,} water particles")
-    fig.colorbar(sc, ax=ax, label="grain height z [m]", shrink=0.6)
+    ax.set_title(f"t = {t:.2f} s: {len(sand):,} grains (darker: deeper), "
+                 f"{len(water):,} water particles")
     return save_figure(fig, out / "flume_3d.png")
 
 
@@ -289,8 +290,10 @@ def compared_scour(run: Path, case: dict, s: dict, others, out) -> Path:
         other_case = tomllib.loads((other / "case.toml").read_text())
         if other_case["geometry"]["kind"] != "wall-jet":
             raise FileNotFoundError(f"'{other}' (--compare) is not a wall-jet run")
-        runs[run_label(other, other_case)] = smoothed_scour(
-            other, other_case, read_series_columns(other / "series.csv"))
+        label = run_label(other, other_case)
+        while label in runs:  # two directories of one name: the legend keeps both
+            label += "'"
+        runs[label] = smoothed_scour(other, other_case, read_series_columns(other / "series.csv"))
     return plot_scour_comparison(runs, out)
 
 
