@@ -174,6 +174,7 @@ class Runner:
     def __init__(self, case: Case | None, out: Path, overwrite: bool = False,
                  restart: bool = False, progress: bool | None = None, overrides=()):
         """`case` None with `restart`: the checkpoint's case, with `overrides` applied."""
+        code_commit()  # taken now: building the scene (a bed's deposition) can take minutes
         self.out = Path(out)
         if restart:
             ckpt = latest_valid_checkpoint(self.out / "checkpoints")

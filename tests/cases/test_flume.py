@@ -87,6 +87,28 @@ def test_wall_jet_scours_the_bed_once_the_jet_reaches_it(wall_jet):
     assert final["measured_depth_final"] == 0.02
 
 
+#: the coarse-3d wall jet's own centreline scour depth at t = 0.4 s (23.8 mm; session 22, commit
+#: 5262508: docs/validation.md "The wall jet in 3D"), and how far from it the test lets it go:
+#: the 2D run's three seeds spread 15.2-33.7 mm about their middle, +/- 38%
+COARSE_3D_SCOUR_AT_0_4 = 0.02379
+COARSE_3D_SCOUR_TOLERANCE = 0.4
+
+
+@pytest.mark.long  # the 72,600-grain bed deposits in about 10 minutes, the run in about 20
+def test_the_3d_wall_jet_conserves_and_scours_on_its_centreline(tmp_path_factory):
+    case, summary, out = _run(tmp_path_factory, "wall-jet",
+                              ["case.preset=coarse-3d", "time.end=0.4"])
+    cols = _conserves(case, summary, out)
+    grains = read_checkpoint(latest_valid_checkpoint(out / "checkpoints"))[0]["grains"]
+    assert grains["pos"][:, 1].min() > 0.0
+    assert grains["pos"][:, 1].max() < case.geometry.tank_depth
+    assert case.scour.across == "centreline"
+    reached = cols["time"] >= 0.2
+    assert (cols["scour_depth"][reached] > 2 * HOLE_THRESHOLD_D50 * case.grains.diameter).all()
+    assert summary["wall_jet"]["scour_depth_final"] == pytest.approx(
+        COARSE_3D_SCOUR_AT_0_4, rel=COARSE_3D_SCOUR_TOLERANCE)
+
+
 def test_wall_jet_profiles_csv_at_each_output(wall_jet):
     case, _, out = wall_jet
     with (out / "profiles.csv").open() as fh:
