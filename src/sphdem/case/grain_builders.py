@@ -364,17 +364,32 @@ def bed_info(bed: SettledBed, dim: int) -> dict:
             "bed_rattlers_removed": bed.rattlers_removed}
 
 
+def resting_wall_contacts(system) -> np.ndarray:
+    """(grains, walls): whether the system's state holds a contact of the grain on the wall
+    (a contact age > 0); none for a system without wall contacts."""
+    held = np.zeros((len(system.grains), len(system.walls)), bool)
+    contacts = getattr(system, "wall_contacts", None)
+    if contacts is not None:
+        held[:] = contacts.dense()[1] > 0.0
+    return held
+
+
 def check_wall_overlaps(system, tolerance: float = WALL_OVERLAP_TOLERANCE) -> None:
     """Refuse a start where a grain cuts into a wall by more than `tolerance` of its radius (a
-    grain region that the walls intersect): the first contact force would throw it out."""
+    grain region that the walls intersect): the first contact force would throw it out. A
+    contact that the grain's restored state holds on that wall (a settled bed's grain pressed
+    onto its floor by the grains above, whose wall springs carry over by name) is the state
+    it rests in, not an intersection: a 3D bed of 6 mm grains 0.085 m deep pressed 10 of its
+    grains more than 5% of their radius into the floor (session 21)."""
     g = system.grains
     w = system.walls
     if len(w) == 0 or len(g) == 0:
         return
     overlaps = wall_overlaps(g.pos, g.radius, w.point, w.normal, w.lo, w.hi)
+    held = resting_wall_contacts(system)
     for k, name in enumerate(w.names):
         overlap = overlaps[:, k]
-        bad = (overlap > tolerance * g.radius) & (overlap < 2.0 * g.radius)
+        bad = (overlap > tolerance * g.radius) & (overlap < 2.0 * g.radius) & ~held[:, k]
         if bad.any():
             i = int(np.flatnonzero(bad)[0])
             raise CaseError(f"geometry: {int(bad.sum())} grain(s) overlap the wall '{name}' at "
