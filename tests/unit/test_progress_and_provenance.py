@@ -54,3 +54,25 @@ def test_the_code_names_the_commit_of_its_checkout():
         pytest.skip("the tests are not in a git checkout")
     assert code_commit().removesuffix("-dirty") == head.stdout.strip()
     assert provenance()["commit"] == code_commit()
+
+
+def test_a_run_takes_its_commit_before_it_builds_its_scene(monkeypatch, tmp_path):
+    """A bed's deposition can take minutes; an edit made meanwhile must not become the run's
+    commit, so the runner asks for the commit before it builds the simulation."""
+    import sphdem
+    from sphdem import runner
+
+    code_commit.cache_clear()
+    known_when_built = []
+    build = runner.Simulation
+
+    def watched(case):
+        known_when_built.append(code_commit.cache_info().currsize)
+        return build(case)
+
+    monkeypatch.setattr(runner, "Simulation", watched)
+    case = sphdem.load_case("hydrostatic", ["sph.dx=0.02", "time.max_steps=2",
+                                            "output.progress=false"])
+    summary = sphdem.run_case(case, tmp_path / "run")
+    assert known_when_built == [1]
+    assert summary["code"]["commit"] == code_commit()
