@@ -94,17 +94,26 @@ COARSE_3D_SCOUR_AT_0_4 = 0.02379
 COARSE_3D_SCOUR_TOLERANCE = 0.4
 
 
-@pytest.mark.long  # the 72,600-grain bed deposits in about 10 minutes, the run in about 20
+@pytest.mark.long  # 28 min on 2 cores: the 72,605-grain bed in a fresh cache, then 0.4 s
 def test_the_3d_wall_jet_conserves_and_scours_on_its_centreline(tmp_path_factory):
-    case, summary, out = _run(tmp_path_factory, "wall-jet",
-                              ["case.preset=coarse-3d", "time.end=0.4"])
+    _check_3d_wall_jet(*_run(tmp_path_factory, "wall-jet",
+                             ["case.preset=coarse-3d", "time.end=0.4"]))
+
+
+def _check_3d_wall_jet(case, summary, out):
+    """The coarse-3d wall jet to 0.4 s: water and grains conserved, the grains inside the side
+    walls, a hole on the centreline from 0.2 s, D at 0.4 s near the run's own figure. The hole
+    is asked to be deeper than the hole threshold (1 d50), not 2 d50 as in 2D: the centreline is
+    one column 2 largest diameters wide, and a grain rolling into it fills the hole by up to a
+    diameter (4.1 mm at 0.25 s, docs/validation.md)."""
     cols = _conserves(case, summary, out)
     grains = read_checkpoint(latest_valid_checkpoint(out / "checkpoints"))[0]["grains"]
     assert grains["pos"][:, 1].min() > 0.0
     assert grains["pos"][:, 1].max() < case.geometry.tank_depth
     assert case.scour.across == "centreline"
     reached = cols["time"] >= 0.2
-    assert (cols["scour_depth"][reached] > 2 * HOLE_THRESHOLD_D50 * case.grains.diameter).all()
+    assert (cols["scour_depth"][reached] > HOLE_THRESHOLD_D50 * case.grains.diameter).all()
+    assert (cols["hole_length"][reached] > 0).all()
     assert summary["wall_jet"]["scour_depth_final"] == pytest.approx(
         COARSE_3D_SCOUR_AT_0_4, rel=COARSE_3D_SCOUR_TOLERANCE)
 
