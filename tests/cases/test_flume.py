@@ -246,8 +246,8 @@ def _the_3d_report_shows_the_run(out, case, figures_seen):
     t, last = PvdSeries.read(out / "fluid.pvd").entries[-1]
     water = meshio.read(out / last).points
     grains = meshio.read(out / dict(PvdSeries.read(out / "grains.pvd").entries)[t]).points
-    assert f"{len(grains):,} grains, {len(water):,} water" in \
-        figures_seen["flume_3d.png"][0]["title"]
+    title = figures_seen["flume_3d.png"][0]["title"]
+    assert f"{len(grains):,} grains" in title and f"{len(water):,} water particles" in title
     half = SLICE_HALF_WIDTH_DX * case.sph.dx
     in_slice = np.abs(water[:, 1] - 0.5 * case.geometry.tank_depth) <= half
     assert 0 < in_slice.sum() < len(water)

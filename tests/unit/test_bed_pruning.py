@@ -7,16 +7,17 @@ import sphdem
 from sphdem.case.grain_builders import kept_with_state, rebuilt_from_positions
 from sphdem.case.registry import build_grain_scene
 
+#: a small 2D bed, not cached: test_dem.py's bed test asks that it builds its own
 SMALL_BED = ["geometry.bed_length=0.03", "geometry.bed_height=0.01",
-             "grains.diameter_spread=0.2"]
+             "grains.diameter_spread=0.2", "bed.cache=false"]
 #: the sideways gravity [m/s^2] that sets the bed moving
 TILT = 2.0
 
 
 @pytest.fixture(scope="module")
 def shaken_bed():
-    """A small settled 2D bed (test_dem.py's), stepped with gravity tilted so that its grains
-    move and its springs are loaded."""
+    """A small settled 2D bed, stepped with gravity tilted so that its grains move and its
+    springs are loaded."""
     case = sphdem.load_case("bed", SMALL_BED)
     system = build_grain_scene(case).system
     system.params = system.params._replace(gx=TILT)
