@@ -20,6 +20,9 @@ from .timers import PhaseTimers
 #: relative mass error above which the conservation guard stops a run (masses are constant per
 #: particle, so only round-off in the sums is expected)
 MASS_TOLERANCE = 1e-10
+#: how far behind a wall's face, in particle spacings, water may go before the wall guard acts:
+#: the first layer of boundary particles stands half a spacing behind the face
+GUARD_ALLOWANCE = 0.5
 
 FACES = {(0, -1): "x-", (0, 1): "x+", (1, -1): "y-", (1, 1): "y+", (2, -1): "z-", (2, 1): "z+"}
 
@@ -225,7 +228,8 @@ class Simulation:
             self._guard_flags = np.zeros(len(p), dtype=np.uint8)
         depth = self.case.sph.wall_layers * self.case.sph.dx
         self.fluid_wall_corrections += self.backend.keep_fluid_out_of_walls(
-            p.arrays(), walls.arrays(), walls.solid, depth, self._guard_flags)
+            p.arrays(), walls.arrays(), walls.solid, GUARD_ALLOWANCE * self.case.sph.dx, depth,
+            self._guard_flags)
 
     # ---- stepping and failures ----------------------------------------------------------
     def advance(self) -> float:

@@ -61,6 +61,21 @@ def test_a_wall_pushes_the_averaged_water_and_never_pulls_it():
         assert p_i + wall_pair_pressure(p_i, p_w) == 0.0
 
 
+def test_a_wall_pushes_the_paper_form_water_and_never_pulls_it():
+    """sph/laws.wall_pair_pressure_squared: the paper-form pair's P_i/rho_i^2 + P_w/rho_w^2 is
+    itself where not negative, and 0 where it would be (water in tension at a wall)."""
+    from sphdem.sph.laws import wall_pair_pressure_squared
+
+    def pair(p_i, rho_i, p_w, rho_w):
+        return p_i / rho_i ** 2 + wall_pair_pressure_squared(p_i, rho_i, p_w, rho_w) / rho_w ** 2
+
+    for p_i, rho_i, p_w, rho_w in [(300.0, 1001.0, 250.0, 1000.5), (-100.0, 999.8, 250.0, 1001.0),
+                                   (0.0, 1000.0, 0.0, 1000.0)]:
+        assert pair(p_i, rho_i, p_w, rho_w) == p_i / rho_i ** 2 + p_w / rho_w ** 2
+    for p_i, rho_i, p_w, rho_w in [(-319.0, 998.9, 174.0, 1000.6), (-686.0, 997.7, 0.0, 1000.0)]:
+        assert abs(pair(p_i, rho_i, p_w, rho_w)) < 1e-18
+
+
 def _jump_exact(rest_density, stiffness_b, exponent, g_dot_r):
     """rho0 [(1 + rho0 g.r/B)^(1/lambda) - 1] in 40-digit decimal arithmetic (the oracle)."""
     from decimal import Decimal, getcontext

@@ -6,9 +6,10 @@ from sphdem.sph.wall_guard import keep_fluid_out_of_walls
 from sphdem.state import FLUID, FluidArrays
 
 DEPTH = 0.015
+ALLOWANCE = 0.001
 
 
-def guard(pos, vel, kind, walls):
+def guard(pos, vel, kind, walls, allowance=ALLOWANCE):
     pos, vel = np.array(pos, float), np.array(vel, float)
     flags = np.zeros(len(pos), dtype=np.uint8)
     # the library's bundle (a type defined in a test would enter the loop's disk cache, which
@@ -16,7 +17,8 @@ def guard(pos, vel, kind, walls):
     unread = np.zeros(0)
     fluid = FluidArrays(*[unread] * len(FluidArrays._fields))._replace(
         pos=pos, vel=vel, kind=np.array(kind, dtype=np.int8))
-    count = keep_fluid_out_of_walls(fluid, walls.arrays(), walls.solid, DEPTH, flags)
+    count = keep_fluid_out_of_walls(fluid, walls.arrays(), walls.solid, allowance, DEPTH,
+                                    flags)
     return pos, vel, flags, count
 
 
@@ -44,22 +46,35 @@ def test_what_the_guard_leaves_alone():
     boundary_kind = 1
     pos_in = [[0.2, 0, 0.003],      # in front of the floor
               [0.2, 0, -0.02],      # deeper than the guard's depth: escaped, left to the check
+              [0.3, 0, -0.0009],    # behind the face by less than the allowance
               [1.2, 0, -0.004],     # behind the floor's plane but beyond its box
               [0.2, 0, -0.004],     # a boundary particle
               [0.52, 0, 0.05]]      # behind the gate, which is not solid
-    kinds = [FLUID, FLUID, FLUID, boundary_kind, FLUID]
-    vel_in = np.full((5, 3), -0.1)
+    kinds = [FLUID, FLUID, FLUID, FLUID, boundary_kind, FLUID]
+    vel_in = np.full((6, 3), -0.1)
     pos, vel, flags, count = guard(pos_in, vel_in, kinds, flume_walls())
     assert count == 0 and not flags.any()
     np.testing.assert_array_equal(pos, pos_in)
     np.testing.assert_array_equal(vel, vel_in)
 
 
+def test_the_allowance_is_where_the_guard_starts():
+    """Water behind the face by more than the allowance is put back on the face; by less, it
+    is left to the wall's boundary particles; with no allowance the guard acts at the face."""
+    behind = [[0.2, 0, -0.0011]], [[0.3, 0, -0.1]], [FLUID]
+    pos, _, _, count = guard(*behind, flume_walls())
+    assert count == 1
+    np.testing.assert_allclose(pos[0], [0.2, 0, 0.0], atol=1e-15)
+    within = [[0.2, 0, -0.0009]], [[0.3, 0, -0.1]], [FLUID]
+    assert guard(*within, flume_walls())[3] == 0
+    assert guard(*within, flume_walls(), allowance=0.0)[3] == 1
+
+
 def test_a_moving_wall_stops_the_motion_relative_to_it():
     walls = PlaneWalls()
     walls.add("piston", (0, 0, 0), (1, 0, 0), solid=True)
     walls.velocity[0] = [0.2, 0, 0]
-    pos, vel, _, count = guard([[-0.001, 0, 0.1]], [[0.05, 0, 0.0]], [FLUID], walls)
+    pos, vel, _, count = guard([[-0.002, 0, 0.1]], [[0.05, 0, 0.0]], [FLUID], walls)
     assert count == 1
     np.testing.assert_allclose(pos[0], [0.0, 0, 0.1], atol=1e-15)
     np.testing.assert_allclose(vel[0], [0.2, 0, 0.0])  # moves with the piston

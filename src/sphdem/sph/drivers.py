@@ -13,7 +13,7 @@ from .laws import (arithmetic_mean_viscosity, artificial_viscosity_term, continu
                    density_diffusion_term, harmonic_mean_viscosity, hydrostatic_density_jump,
                    hydrostatic_extrapolation, intrinsic_density, laminar_viscosity_morris,
                    pair_mass_and_density, pressure_term, pressure_term_density_product,
-                   wall_pair_pressure)
+                   wall_pair_pressure, wall_pair_pressure_squared)
 from .pairs import pair_gradient, pair_weight
 from .params import (DIFFUSION_FOURTAKAS, DIFFUSION_NONE, MORRIS, PAIR_VISCOSITY_HARMONIC,
                      PRESSURE_DENSITY_PRODUCT, STRESS, STRESS_DOUBLE_SUM, WALL_BODY_ALL,
@@ -350,7 +350,10 @@ def fluid_pair_rates(i, j, rx, ry, rz, r2, f, fluid, prm):
             p_j = wall_pair_pressure(fluid.pressure[i], p_j)
         s = pressure_term_density_product(m_j, fluid.pressure[i], rho_i, p_j, rho_j, f)
     else:
-        s = pressure_term(m_j, fluid.pressure[i], rho_i, fluid.pressure[j], rho_j, f)
+        p_j = fluid.pressure[j]
+        if not fluid_j:
+            p_j = wall_pair_pressure_squared(fluid.pressure[i], rho_i, p_j, rho_j)
+        s = pressure_term(m_j, fluid.pressure[i], rho_i, p_j, rho_j, f)
     px = s * rx
     py = s * ry
     pz = s * rz

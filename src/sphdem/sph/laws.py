@@ -90,6 +90,18 @@ def wall_pair_pressure(p_i, p_w):
 
 
 @njit(cache=True, inline="always")
+def wall_pair_pressure_squared(p_i, rho_i, p_w, rho_w):
+    """The wall's pressure in the paper's pair form (pressure_term) with fluid particle i: P_w,
+    or -P_i rho_w^2 / rho_i^2 where P_i/rho_i^2 + P_w/rho_w^2 < 0, so that the pair's term is
+    never below zero and a wall never pulls the water, as wall_pair_pressure in the
+    density-product form. Without it, water at P_i < 0 beside the 3D wall jet's side walls was
+    pulled onto them (docs/model.md, "Walls of the water")."""
+    if p_i / (rho_i * rho_i) + p_w / (rho_w * rho_w) < 0.0:
+        return -p_i * (rho_w * rho_w) / (rho_i * rho_i)
+    return p_w
+
+
+@njit(cache=True, inline="always")
 def artificial_viscosity_term(mass_j, alpha, h, sound_speed, rho_i, rho_j, vdotr, r2, grad_factor):
     """Monaghan (1992) artificial viscosity: dv_i/dt += -m_j Pi_ij grad W with
     Pi_ij = -alpha c0 mu_ij / rho_ij, mu_ij = h v_ij.r_ij / (r^2 + 0.01 h^2), only for

@@ -6,8 +6,13 @@ water pressed onto a floor by something other than its own pressure (the reactio
 that rest on it, in the reservoir flushing at the paper preset) can slip through the boundary
 layers, and a run then stops with a particle escaped. The guard is the kinematic condition of
 an impermeable wall, applied after each fluid step: a water particle found behind the face of a
-solid wall (within `depth` of it, where the solid is) is put back on the face, and its velocity
-relative to the wall loses the part that points into the wall. A valid run never triggers it:
+solid wall by more than an allowance (and less than `depth`, where the solid is) is put back on
+the face, and its velocity relative to the wall loses the part that points into the wall. The
+allowance (simulation.GUARD_ALLOWANCE, half a particle spacing) leaves the water between the
+face and the first boundary layer to the boundary particles, whose repulsion grows as the water
+comes at them: a guard acting at the face itself held water on the face with its normal velocity
+zeroed, so that it never compressed against the wall and was moved again at every step (the 3D
+wall jet's side walls, docs/model.md). A valid run never triggers it:
 each correction is counted (`fluid_wall_corrections` in series.csv), so that a run that needs
 it says so. docs/model.md, "Walls of the water".
 """
@@ -18,17 +23,18 @@ from ..state import FLUID
 
 
 @njit(cache=True, inline="always")
-def behind_solid_face(px, py, pz, point, normal, lo, hi, depth):
+def behind_solid_face(px, py, pz, point, normal, lo, hi, allowance, depth):
     """The signed distance of a point in front of a wall face (< 0 behind it), and whether
-    the point lies in the solid: behind the face by less than `depth`, within the face's box."""
+    the point lies in the solid past the allowance: behind the face by more than `allowance`
+    and less than `depth`, within the face's box."""
     gap, cx, cy, cz = plane_projection(px, py, pz, point, normal)
-    return gap, -depth < gap < 0.0 and inside_box(cx, cy, cz, lo, hi)
+    return gap, -depth < gap < -allowance and inside_box(cx, cy, cz, lo, hi)
 
 
 @njit(cache=True, parallel=True)
-def keep_fluid_out_of_walls(fluid, walls, solid, depth, corrected):
-    """For every fluid particle and every solid wall (solid[w]): a particle behind the face is
-    moved onto it, and its normal velocity relative to the wall, if it points into the wall, is
+def keep_fluid_out_of_walls(fluid, walls, solid, allowance, depth, corrected):
+    """For every fluid particle and every solid wall (solid[w]): a particle behind the face by
+    more than `allowance` is moved onto it, and its normal velocity relative to the wall, if it points into the wall, is
     set to zero. corrected[i] = 1 where particle i was moved; returns their count.
     fluid: state.FluidArrays; walls: dem/params.WallArrays (the same plane walls)."""
     pos, vel, kind = fluid.pos, fluid.vel, fluid.kind
@@ -42,7 +48,8 @@ def keep_fluid_out_of_walls(fluid, walls, solid, depth, corrected):
             if not solid[w]:
                 continue
             gap, inside = behind_solid_face(pos[i, 0], pos[i, 1], pos[i, 2], wall_point[w],
-                                            wall_normal[w], wall_lo[w], wall_hi[w], depth)
+                                            wall_normal[w], wall_lo[w], wall_hi[w], allowance,
+                                            depth)
             if not inside:
                 continue
             corrected[i] = 1
