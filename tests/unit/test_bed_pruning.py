@@ -75,3 +75,20 @@ def test_resettle_starts_the_kept_grains_from_rest_without_springs(shaken_bed):
     after.prepare()  # its contact list, found from the positions
     springs = _springs(after)
     assert springs and all(np.all(s == 0.0) for s in springs.values())
+
+
+def test_a_grain_state_out_of_step_with_its_grains_is_refused():
+    """dem/system.check_rows_per_grain, which kept_with_state and merge_states call: an array
+    with another row count than the grains' is named; a whole state passes."""
+    from sphdem.case.flume_builders import merge_states
+    from sphdem.dem.system import check_rows_per_grain
+
+    state = {"pos": np.zeros((4, 3)), "vel": np.zeros((4, 3)), "pid": np.arange(4)}
+    check_rows_per_grain(state, 4)
+    short = dict(state, vel=np.zeros((3, 3)))
+    with pytest.raises(ValueError, match="'vel' holds 3 rows for 4 grains"):
+        check_rows_per_grain(short, 4)
+    with pytest.raises(ValueError, match="'vel'"):
+        merge_states(state, short)
+    joined = merge_states(state, state)
+    assert len(joined["pos"]) == 8 and list(joined["pid"]) == list(range(8))

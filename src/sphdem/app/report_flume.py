@@ -94,15 +94,25 @@ def smoothed_scour(run, case, s) -> dict:
                         _bed_start(case))
 
 
-def plot_scour(s, out, reference_depth=MEASURED_SCOUR_DEPTH):
+def scour_axis(lines: dict, reference_depth: float, styles: dict | None = None):
+    """A figure of D(t) / D_final: `lines` maps a legend label to (time, depth [m]), with the
+    measured D_final as a dashed line; `styles` gives a line's plot keywords by label."""
+    styles = styles or {}
     fig, ax = plt.subplots(figsize=(6, 3.5))
-    ax.plot(s["time"], np.asarray(s["scour_depth_raw"]) / reference_depth, color="0.6",
-            lw=0.7, label="raw bed profile")
-    ax.plot(s["time"], np.asarray(s["scour_depth"]) / reference_depth, label="smoothed bed")
+    for label, (time, depth) in lines.items():
+        ax.plot(time, np.asarray(depth) / reference_depth, label=label, **styles.get(label, {}))
     ax.axhline(1.0, color="k", ls="--", lw=0.8, label=f"measured D_final = {reference_depth} m")
     ax.set_xlabel("time [s]")
     ax.set_ylabel("D / D_final")
-    ax.legend()
+    ax.legend(fontsize=8)
+    return fig
+
+
+def plot_scour(s, out, reference_depth=MEASURED_SCOUR_DEPTH):
+    raw = "raw bed profile"
+    fig = scour_axis({raw: (s["time"], s["scour_depth_raw"]),
+                      "smoothed bed": (s["time"], s["scour_depth"])}, reference_depth,
+                     {raw: {"color": "0.6", "lw": 0.7}})
     first = save_figure(fig, out / "scour_depth.png")
     fig, ax = plt.subplots(figsize=(6, 3.5))
     ax.plot(s["time"], s["depth_to_length"])
@@ -265,13 +275,8 @@ def plot_flume_3d(run, out):
 def plot_scour_comparison(runs: dict, out, reference_depth=MEASURED_SCOUR_DEPTH):
     """D(t) / D_final of several wall-jet runs on one axis; `runs` maps a label to a series
     (columns time, scour_depth)."""
-    fig, ax = plt.subplots(figsize=(6, 3.5))
-    for label, s in runs.items():
-        ax.plot(s["time"], np.asarray(s["scour_depth"]) / reference_depth, label=label)
-    ax.axhline(1.0, color="k", ls="--", lw=0.8, label=f"measured D_final = {reference_depth} m")
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("D / D_final")
-    ax.legend(fontsize=8)
+    fig = scour_axis({label: (s["time"], s["scour_depth"]) for label, s in runs.items()},
+                     reference_depth)
     return save_figure(fig, out / "scour_compare.png")
 
 

@@ -4,6 +4,7 @@ downstream floor; docs/cases.md draws both."""
 import numpy as np
 
 from ..dem.packing import draw_radii
+from ..dem.system import check_rows_per_grain
 from ..dem.walls import PlaneWalls
 from ..motion import LinearLift
 from ..state import Grains
@@ -147,11 +148,11 @@ def remap_walls(state: dict, old_names, new_names) -> dict:
 def merge_states(a: dict, b: dict) -> dict:
     """Two grain states as one: b's grains after a's, with new ids and the contact tables
     padded to the wider of the two."""
+    check_rows_per_grain(a, len(a["pos"]))
+    check_rows_per_grain(b, len(b["pos"]))
     out = {}
     for key, first in a.items():
         second = b[key]
-        if len(first) != len(a["pos"]) or len(second) != len(b["pos"]):
-            raise ValueError(f"grain state '{key}' does not hold one row per grain")
         if key == "pid":
             second = second + first.max(initial=-1) + 1
         if first.ndim >= 2 and first.shape[1:] != second.shape[1:]:

@@ -15,7 +15,7 @@ from ..dem.packing import (POROSITY_RANGE, SettledBed, cache_key, draw_radii, fi
                            unstable_grains)
 from ..dem.sleep import AtRest, NeverSleep, SleepParams
 from ..dem.substeps import BySize
-from ..dem.system import GrainSystem
+from ..dem.system import GrainSystem, check_rows_per_grain
 from ..dem.walls import PlaneWalls
 from ..state import Grains
 from .dem_schema import (HERTZ_KEYS, BedGeometry, ColumnCollapseGeometry, GrainImpactGeometry,
@@ -232,9 +232,7 @@ def kept_with_state(case, system, keep, walls, lo, hi, periodic):
     """A deposition system of the grains of `system` marked in `keep`, each with its state
     (velocity, springs to the grains kept) as it was."""
     state = system.state_arrays()
-    count = len(system.grains)
-    if not all(len(v) == count for v in state.values()):
-        raise ValueError("a grain state holds an array that is not one row per grain")
+    check_rows_per_grain(state, len(system.grains))
     kept = {name: np.ascontiguousarray(v[keep]) for name, v in state.items()}
     out = grain_system(case, Grains.from_persistent(kept), walls, lo, hi, periodic=periodic,
                        deposition=True)

@@ -32,6 +32,15 @@ SAVED_PER_GRAIN = ("contact_count", "sliding_count", "wall_shear", "wall_contact
 WALL_HISTORY = ("wall_shear", "wall_contact_age")
 
 
+def check_rows_per_grain(state: dict, count: int) -> None:
+    """A grain state (GrainSystem.state_arrays) holds one row per grain in every array: raises
+    ValueError naming the first that does not (the builders that subset or join states rely
+    on it)."""
+    for key, value in state.items():
+        if len(value) != count:
+            raise ValueError(f"grain state '{key}' holds {len(value)} rows for {count} grains")
+
+
 class GrainSystem:
     def __init__(self, grains: Grains, params, walls: PlaneWalls, dt: float,
                  skin: float, domain_lo=None, domain_hi=None, periodic=None,
