@@ -70,6 +70,37 @@ def test_the_allowance_is_where_the_guard_starts():
     assert guard(*within, flume_walls(), allowance=0.0)[3] == 1
 
 
+def pit_walls():
+    """A pit of floor z = -0.08 between an apron (x < 0.7, top z = 0) and its upstream wall
+    x = 0.7 (down to the pit floor), as the wall jet's walls are."""
+    walls = PlaneWalls()
+    walls.add("pit floor", (0, 0, -0.08), (0, 0, 1), solid=True)
+    walls.add("pit wall", (0.7, 0, 0), (1, 0, 0), hi=(np.inf, np.inf, 0.0), solid=True)
+    walls.add("apron", (0, 0, 0), (0, 0, 1), hi=(0.7, np.inf, np.inf), solid=True)
+    return walls
+
+
+def test_water_at_a_convex_edge_leaves_through_the_nearest_face():
+    """Just under the apron's top at the pit's edge, within the allowance of the top, the water
+    is left alone (it is not 9 mm inside the pit wall); deeper, it goes up through the top,
+    the nearest face, and not sideways through the pit wall."""
+    skimming = [[0.691, 0, -0.0005]], [[0.5, 0, -0.1]], [FLUID]
+    assert guard(*skimming, pit_walls())[3] == 0
+    pos, vel, _, count = guard([[0.691, 0, -0.002]], [[0.5, 0, -0.1]], [FLUID], pit_walls())
+    assert count == 1
+    np.testing.assert_allclose(pos[0], [0.691, 0, 0.0], atol=1e-15)
+    np.testing.assert_allclose(vel[0], [0.5, 0, 0.0])
+
+
+def test_water_in_a_concave_corner_is_put_out_through_both_faces():
+    """Behind the pit floor and the pit wall at once (the corner of the solid): out through the
+    nearer face, then the other."""
+    pos, vel, _, count = guard([[0.697, 0, -0.082]], [[-0.1, 0, -0.1]], [FLUID], pit_walls())
+    assert count == 1
+    np.testing.assert_allclose(pos[0], [0.7, 0, -0.08], atol=1e-15)
+    np.testing.assert_allclose(vel[0], [0.0, 0, 0.0])
+
+
 def test_a_moving_wall_stops_the_motion_relative_to_it():
     walls = PlaneWalls()
     walls.add("piston", (0, 0, 0), (1, 0, 0), solid=True)

@@ -12,46 +12,71 @@ allowance (simulation.GUARD_ALLOWANCE, half a particle spacing) leaves the water
 face and the first boundary layer to the boundary particles, whose repulsion grows as the water
 comes at them: a guard acting at the face itself held water on the face with its normal velocity
 zeroed, so that it never compressed against the wall and was moved again at every step (the 3D
-wall jet's side walls, docs/model.md). A valid run never triggers it:
+wall jet's side walls, docs/model.md). The allowance also narrows each face's extent at its
+finite edges, which in the flumes are the convex edges of a solid block (the pit's top edges):
+water skimming the apron's top at the pit's edge is within the allowance of the top face, not
+a pit-wall's depth inside the block. Water behind several faces leaves through the nearest
+first. A valid run never triggers it:
 each correction is counted (`fluid_wall_corrections` in series.csv), so that a run that needs
 it says so. docs/model.md, "Walls of the water".
 """
 from numba import njit, prange
 
-from ..geometry import inside_box, plane_projection
+from ..geometry import plane_projection
 from ..state import FLUID
+
+
+@njit(cache=True, inline="always")
+def inside_narrowed_box(cx, cy, cz, lo, hi, margin):
+    """Whether c lies in the box [lo + margin, hi - margin] (infinite limits stay infinite)."""
+    return (lo[0] + margin <= cx <= hi[0] - margin and lo[1] + margin <= cy <= hi[1] - margin
+            and lo[2] + margin <= cz <= hi[2] - margin)
 
 
 @njit(cache=True, inline="always")
 def behind_solid_face(px, py, pz, point, normal, lo, hi, allowance, depth):
     """The signed distance of a point in front of a wall face (< 0 behind it), and whether
     the point lies in the solid past the allowance: behind the face by more than `allowance`
-    and less than `depth`, within the face's box."""
+    and less than `depth`, within the face's box narrowed by `allowance`."""
     gap, cx, cy, cz = plane_projection(px, py, pz, point, normal)
-    return gap, -depth < gap < -allowance and inside_box(cx, cy, cz, lo, hi)
+    return gap, -depth < gap < -allowance and inside_narrowed_box(cx, cy, cz, lo, hi, allowance)
+
+
+@njit(cache=True, inline="always")
+def nearest_face_behind(px, py, pz, walls, solid, allowance, depth):
+    """(w, gap) of the solid face that the point is behind by the least, among those it is
+    behind past the allowance (behind_solid_face); (-1, 0) where there is none."""
+    nearest = -1
+    nearest_gap = 0.0
+    for w in range(walls.point.shape[0]):
+        if not solid[w]:
+            continue
+        gap, inside = behind_solid_face(px, py, pz, walls.point[w], walls.normal[w], walls.lo[w],
+                                        walls.hi[w], allowance, depth)
+        if inside and (nearest < 0 or gap > nearest_gap):
+            nearest = w
+            nearest_gap = gap
+    return nearest, nearest_gap
 
 
 @njit(cache=True, parallel=True)
 def keep_fluid_out_of_walls(fluid, walls, solid, allowance, depth, corrected):
-    """For every fluid particle and every solid wall (solid[w]): a particle behind the face by
-    more than `allowance` is moved onto it, and its normal velocity relative to the wall, if it points into the wall, is
-    set to zero. corrected[i] = 1 where particle i was moved; returns their count.
-    fluid: state.FluidArrays; walls: dem/params.WallArrays (the same plane walls)."""
+    """For every fluid particle: while it is behind a solid face (solid[w]) past the allowance
+    (nearest_face_behind), it is moved onto the nearest such face, and its normal velocity
+    relative to that wall, if it points into the wall, is set to zero; at most as many moves
+    as there are walls (a concave corner takes two). corrected[i] = 1 where particle i was moved; returns their
+    count. fluid: state.FluidArrays; walls: dem/params.WallArrays (the same plane walls)."""
     pos, vel, kind = fluid.pos, fluid.vel, fluid.kind
-    wall_point, wall_normal, wall_velocity, wall_lo, wall_hi = (
-        walls.point, walls.normal, walls.velocity, walls.lo, walls.hi)
+    wall_normal, wall_velocity = walls.normal, walls.velocity
     for i in prange(pos.shape[0]):
         corrected[i] = 0
         if kind[i] != FLUID:
             continue
-        for w in range(wall_point.shape[0]):
-            if not solid[w]:
-                continue
-            gap, inside = behind_solid_face(pos[i, 0], pos[i, 1], pos[i, 2], wall_point[w],
-                                            wall_normal[w], wall_lo[w], wall_hi[w], allowance,
-                                            depth)
-            if not inside:
-                continue
+        for _ in range(wall_normal.shape[0]):
+            w, gap = nearest_face_behind(pos[i, 0], pos[i, 1], pos[i, 2], walls, solid,
+                                         allowance, depth)
+            if w < 0:
+                break
             corrected[i] = 1
             for a in range(3):
                 pos[i, a] -= gap * wall_normal[w, a]
