@@ -13,7 +13,6 @@ from sphdem.analysis.flume_gauges import HOLE_THRESHOLD_D50
 from sphdem.case.flume_layout import FlumeLayout
 from sphdem.io.checkpoint import latest_valid_checkpoint, read_checkpoint
 from sphdem.io.series import read_series_columns as _read_columns
-from sphdem.runner import WALL_GUARD_WARNING_COUNT
 
 
 def read_series_columns(path) -> dict:
@@ -49,10 +48,10 @@ def flushing(tmp_path_factory):
 
 
 def _conserves(case, summary, out):
-    # the paper model's coarse runs lean on the wall guard (the flushing's: 265 corrections to
-    # its test end); past WALL_GUARD_WARNING_COUNT the run says so in its status (issue 18)
-    leaning = summary["fluid_wall_corrections"] > WALL_GUARD_WARNING_COUNT
-    assert summary["status"] == ("warning" if leaning else "completed"), summary["message"]
+    # issue 18, bar 7: the coarse presets need no wall guard (until session 23 the flushing's
+    # took 167 corrections to its test end and the 3D wall jet's 8,492 to 0.6 s, docs/model.md)
+    assert summary["fluid_wall_corrections"] == 0
+    assert summary["status"] == "completed", summary["message"]
     cols = read_series_columns(out / "series.csv")
     water = cols["fluid_mass"] + cols["outflow_mass"] + cols["drained_mass"]
     np.testing.assert_allclose(water, water[0], rtol=1e-12)
@@ -360,7 +359,7 @@ def test_the_wall_guard_puts_water_pressed_into_the_floor_back(flushing):
         fluid = np.flatnonzero(p.kind == FLUID)
         i = fluid[np.argmin(p.pos[fluid, 2])]
         pid = int(p.pid[i])
-        p.pos[i, 2] = -0.5 * dx
+        p.pos[i, 2] = -0.75 * dx  # past the first layer (the guard's allowance, 0.5 dx)
         p.vel[i] = [0.0, 0.0, -0.13]
         sim.advance()
         at = np.flatnonzero(sim.particles.pid == pid)[0]

@@ -166,8 +166,9 @@ def deposit_bed(case, lo, hi, walls: PlaneWalls, periodic=None) -> SettledBed:
     """Grains rained from a lattice into the walled box [lo, hi] under gravity, settled with an
     extra damping force, trimmed flat at hi_z, then settled with the case's own laws until at
     rest; the grains that cannot rest are taken out, in up to PRUNE_ROUNDS rounds, and those of
-    the last round counted (bed_rattlers_removed). A bed longer than 2 bed.tile_length d50 is rained as a periodic tile repeated along x.
-    Axes marked periodic have no walls and wrap. Cached by every input that shapes the bed."""
+    the last round counted (bed_rattlers_removed). A bed longer than 2 bed.tile_length d50 is
+    rained as a periodic tile repeated along x. Axes marked periodic have no walls and wrap.
+    Cached by every input that shapes the bed."""
     dim = case.case.dim
     gr, bed = case.grains, case.bed
     periodic = [False, False, False] if periodic is None else [bool(p) for p in periodic]
