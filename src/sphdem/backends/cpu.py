@@ -23,8 +23,8 @@ Fluid (step.py, simulation.py):
 - integrate_fluid(fluid, previous, dt, euler, lo, box): the Verlet update (`previous` =
   state.LevelArrays, level n - 1); symplectic_predict(fluid, start, dt, lo, box) and
   symplectic_correct(fluid, start, dt, lo, box) (`start`: level n);
-- keep_fluid_out_of_walls(fluid, walls, solid, depth, corrected): the wall guard; returns the
-  count of corrections;
+- keep_fluid_out_of_walls(fluid, walls, solid, allowance, depth, corrected): the wall guard
+  (water past `allowance` behind a solid face); returns the count of corrections;
 - move_body(pos, vel, pos_ref, body, which, offset, velocity): the boundary particles of moving
   body `which` at x_ref + offset with velocity v (a gate's prescribed motion);
 - fluid_bounds(pos, kind, lo, hi): the fluid's bounding box into lo and hi (the outflow check);
