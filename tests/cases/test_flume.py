@@ -21,11 +21,11 @@ def read_series_columns(path) -> dict:
 
 WALL_JET = ["case.preset=coarse", "time.end=0.4", "time.checkpoint_interval=0.2"]
 #: the coarse wall jet's own scour depth at t = 0.4 s over three beds that differ only in
-#: grains.seed (1, 2, 3: 26.2, 33.7, 15.2 mm with the paper's model, session 14, commit
-#: cf152b9; docs/validation.md "The coarse presets"; the earlier Newtonian model gave 35.6,
-#: 32.3, 25.8 mm), and how far outside that spread the test lets it go. The coarse grains are
-#: 3.5 times the sand, so the measured 20 mm at 3 s is no reference here
-COARSE_SCOUR_SPREAD_AT_0_4 = (0.0152, 0.0337)
+#: grains.seed (1, 2, 3: 17.5, 22.5, 32.2 mm, session 23, commit 53675a3; docs/validation.md
+#: "The coarse presets"; at cf152b9, before the walls' changes: 26.2, 33.7, 15.2 mm), and how
+#: far outside that spread the test lets it go. The coarse grains are 3.5 times the sand, so
+#: the measured 20 mm at 3 s is no reference here
+COARSE_SCOUR_SPREAD_AT_0_4 = (0.0175, 0.0322)
 COARSE_SCOUR_TOLERANCE = 0.2
 FLUSHING = ["case.preset=coarse", "time.end=0.5", "time.checkpoint_interval=0.25"]
 
