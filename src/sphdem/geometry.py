@@ -18,6 +18,8 @@ def plane_projection(px, py, pz, point, normal):
 
 
 @njit(cache=True, inline="always")
-def inside_box(cx, cy, cz, lo, hi):
-    """Whether c lies in the box [lo, hi] (a limited wall's extent)."""
-    return lo[0] <= cx <= hi[0] and lo[1] <= cy <= hi[1] and lo[2] <= cz <= hi[2]
+def inside_box(cx, cy, cz, lo, hi, margin=0.0):
+    """Whether c lies in the box [lo, hi] (a limited wall's extent), narrowed by `margin` on
+    every side (infinite limits stay infinite)."""
+    return (lo[0] + margin <= cx <= hi[0] - margin and lo[1] + margin <= cy <= hi[1] - margin
+            and lo[2] + margin <= cz <= hi[2] - margin)

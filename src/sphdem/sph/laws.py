@@ -95,7 +95,7 @@ def wall_pair_pressure_squared(p_i, rho_i, p_w, rho_w):
     or -P_i rho_w^2 / rho_i^2 where P_i/rho_i^2 + P_w/rho_w^2 < 0, so that the pair's term is
     never below zero and a wall never pulls the water, as wall_pair_pressure in the
     density-product form. Without it, water at P_i < 0 beside the 3D wall jet's side walls was
-    pulled onto them (docs/model.md, "Walls of the water")."""
+    pulled onto them (docs/model.md, "The pressure term's form")."""
     if p_i / (rho_i * rho_i) + p_w / (rho_w * rho_w) < 0.0:
         return -p_i * (rho_w * rho_w) / (rho_i * rho_i)
     return p_w

@@ -22,15 +22,8 @@ it says so. docs/model.md, "Walls of the water".
 """
 from numba import njit, prange
 
-from ..geometry import plane_projection
+from ..geometry import inside_box, plane_projection
 from ..state import FLUID
-
-
-@njit(cache=True, inline="always")
-def inside_narrowed_box(cx, cy, cz, lo, hi, margin):
-    """Whether c lies in the box [lo + margin, hi - margin] (infinite limits stay infinite)."""
-    return (lo[0] + margin <= cx <= hi[0] - margin and lo[1] + margin <= cy <= hi[1] - margin
-            and lo[2] + margin <= cz <= hi[2] - margin)
 
 
 @njit(cache=True, inline="always")
@@ -39,7 +32,7 @@ def behind_solid_face(px, py, pz, point, normal, lo, hi, allowance, depth):
     the point lies in the solid past the allowance: behind the face by more than `allowance`
     and less than `depth`, within the face's box narrowed by `allowance`."""
     gap, cx, cy, cz = plane_projection(px, py, pz, point, normal)
-    return gap, -depth < gap < -allowance and inside_narrowed_box(cx, cy, cz, lo, hi, allowance)
+    return gap, -depth < gap < -allowance and inside_box(cx, cy, cz, lo, hi, allowance)
 
 
 @njit(cache=True, inline="always")
@@ -64,8 +57,9 @@ def keep_fluid_out_of_walls(fluid, walls, solid, allowance, depth, corrected):
     """For every fluid particle: while it is behind a solid face (solid[w]) past the allowance
     (nearest_face_behind), it is moved onto the nearest such face, and its normal velocity
     relative to that wall, if it points into the wall, is set to zero; at most as many moves
-    as there are walls (a concave corner takes two). corrected[i] = 1 where particle i was moved; returns their
-    count. fluid: state.FluidArrays; walls: dem/params.WallArrays (the same plane walls)."""
+    as there are walls (a concave corner takes two). corrected[i] = 1 where particle i was
+    moved; returns their count. fluid: state.FluidArrays; walls: dem/params.WallArrays (the
+    same plane walls)."""
     pos, vel, kind = fluid.pos, fluid.vel, fluid.kind
     wall_normal, wall_velocity = walls.normal, walls.velocity
     for i in prange(pos.shape[0]):
