@@ -8,11 +8,15 @@ alternating blocks, and whether the two copies stay bit-identical:
     python benchmarks/loop_ab.py grains /tmp/old_dem_drivers.py
     git show REV:src/sphdem/neighbors.py > /tmp/old_neighbors.py
     python benchmarks/loop_ab.py neighbours /tmp/old_neighbors.py
+    python benchmarks/loop_ab.py grain-body /tmp/old_dem_drivers.py
+    git show REV:src/sphdem/dem/integrator.py > /tmp/old_dem_integrator.py
+    python benchmarks/loop_ab.py grain-drift /tmp/old_dem_integrator.py
 
 `fluid`: wall_state and strain_rate_and_viscosity (both), one of them, or fluid_rates (rates)
 on the 28k 2D dam break of `sphdem bench sph` (or the coarse wall jet) after 3 steps, 9 blocks
 of 20 calls; `grains`: the linear contact pass (both colours) on the 2D 50k bed of `sphdem bench
-dem`, 9 blocks of 50 passes; `neighbours`: fill_neighbor_table on the 28k dam break after 3
+dem`, 9 blocks of 50 passes; `grain-body`, `grain-drift`: the body forces, and the first half
+of Verlet (kick and drift), on the same bed, 9 blocks of 50 calls; `neighbours`: fill_neighbor_table on the 28k dam break after 3
 steps, 9 blocks of 20 fills. The old file is
 loaded as a module of the same package, so its relative imports resolve against this tree.
 Prints each side's median and minimum [ms] and the per-block ratio new / old, median [min, max]."""
@@ -107,6 +111,37 @@ def grains_case(old_path: str):
     return old, new, state, run, 50, same
 
 
+def grain_pass_case(old_path: str, which: str):
+    """body_forces (dem/drivers.py) or first_half (dem/integrator.py) on the 2D 50k bed."""
+    from sphdem.dem import drivers, integrator
+    new = drivers if which == "grain-body" else integrator
+    old = load_old(old_path, "sphdem.dem")
+    case, saved, walls, lo, hi, periodic = tiled_bed(2, 25, 1)
+    system = grain_system(case, Grains.from_persistent(saved), walls, lo, hi, periodic=periodic)
+    system.restore(saved, {})
+    system.run(20)
+
+    def state():
+        g = system.bundle()
+        t = system.tallies()
+        return (g._replace(pos=g.pos.copy(), vel=g.vel.copy(), omega=g.omega.copy(),
+                           force=g.force.copy(), torque=g.torque.copy(),
+                           elastic_energy=g.elastic_energy.copy()),
+                t._replace(contacts=t.contacts.copy(), sliding=t.sliding.copy()))
+
+    def run(module, st):
+        if which == "grain-body":
+            module.body_forces(st[0], system.params, st[1])
+        else:
+            module.first_half(st[0], 1e-9, 1e-9, system.params, system.domain_lo, system.box)
+
+    def same(a, b):
+        return all(np.array_equal(x, y) for part_a, part_b in zip(a, b)
+                   for x, y in zip(part_a, part_b))
+
+    return old, new, state, run, 50, same
+
+
 def neighbours_case(old_path: str):
     """fill_neighbor_table over the 28k 2D dam break's particles after 3 steps."""
     import sphdem.neighbors as new
@@ -136,6 +171,8 @@ def main(argv) -> None:
     elif argv[0] == "fluid":
         old, new, state, run, calls, same = fluid_case(argv[2] if len(argv) > 2 else "dam",
                                                       argv[1], argv[3] if len(argv) > 3 else "both")
+    elif argv[0] in ("grain-body", "grain-drift"):
+        old, new, state, run, calls, same = grain_pass_case(argv[1], argv[0])
     else:
         old, new, state, run, calls, same = grains_case(argv[1])
     a, b = state(), state()

@@ -5,8 +5,9 @@ this compiles them as numba-cuda would on the device, the CPU bodies and laws th
 included. It needs numba-cuda with NVVM (the [cuda] extra) and NUMBA_ENABLE_CUDASIM unset.
 
 The kernels' argument types come from one call of each interface function on a small dam break
-(the stress-tensor operator and density diffusion on, so that their branches compile too), with
-the launches recorded instead of run. numba-cuda asks the current device for its compute
+(the stress-tensor operator and density diffusion on, so that their branches compile too) and
+on the grain impact (one grain on a floor; the grain-grain and wall kernels of each contact
+law), with the launches recorded instead of run. numba-cuda asks the current device for its compute
 capability when it compiles a device function; with no device, this script answers 9.0."""
 import os
 import sys
@@ -22,12 +23,15 @@ from numba import cuda  # noqa: E402
 import sphdem  # noqa: E402
 from sphdem.backends import cpu  # noqa: E402
 from sphdem.backends import cuda as gpu  # noqa: E402
+from sphdem.backends import cuda_grains  # noqa: E402
 from sphdem.backends import device  # noqa: E402
 
 COMPUTE_CAPABILITY = (9, 0)
 CALLS = ["fluid_pressure", "wall_state", "strain_rate_and_viscosity", "fluid_rates",
          "integrate_fluid", "symplectic_predict", "symplectic_correct", "fluid_extrema",
          "fill_neighbor_table", "move_body", "fluid_bounds", "first_non_finite"]
+GRAIN_CALLS = ["grain_body_forces", "grain_clear_forces", "grain_first_half", "grain_second_half",
+               "first_outside"]
 
 
 class Recorder:
@@ -44,6 +48,51 @@ class Recorder:
         return launch
 
 
+def record_grain_launches() -> None:
+    """The grains' kernels (backends/cuda_grains.py) as Recorders, one per contact law too."""
+    kernels = cuda_grains.GrainKernels
+    kernels._fresh = staticmethod(lambda bundle: bundle)
+
+    def reduced(self, kernel, n, args, start):
+        kernel[1, 1](*args, np.asarray(start))
+        return np.asarray(start)
+
+    kernels._reduced = reduced
+    for name in dir(cuda_grains):
+        value = getattr(cuda_grains, name)
+        if name.endswith("_kernel") and hasattr(value, "py_func"):
+            setattr(cuda_grains, name, Recorder(name, value))
+    for label, table in (("_grain_contact_kernel", cuda_grains.CONTACT_KERNELS),
+                         ("_grain_wall_kernel", cuda_grains.WALL_KERNELS)):
+        for law, kernel in list(table.items()):
+            table[law] = Recorder(f"{label}[{law.py_func.__name__}]", kernel)
+
+
+def call_grain_kernels() -> None:
+    """One call of each grain interface function on the grain impact's system."""
+    from sphdem.dem.drivers import EVERY_PAIR
+
+    sim = sphdem.Simulation(sphdem.load_case("grain-impact", ["output.progress=false",
+                                                              "dem.rolling_friction=0.05"]))
+    system = sim.grains
+    system.prepare()
+    arrays, tallies, prm, dt = system.bundle(), system.tallies(), system.params, system.dt
+    arguments = {
+        "grain_body_forces": (arrays, prm, tallies),
+        "grain_clear_forces": (arrays, tallies),
+        "grain_first_half": (arrays, 0.5 * dt, dt, prm, system.domain_lo, system.box),
+        "grain_second_half": (arrays, dt, prm),
+        "first_outside": (arrays.pos, system.domain_lo, system.domain_hi),
+    }
+    for name in GRAIN_CALLS:
+        getattr(gpu, name)(*arguments[name])
+    for law in cuda_grains.CONTACT_KERNELS:
+        gpu.add_grain_contacts(arrays, system.contacts.slabs, system.contacts.rows(), system.box,
+                               dt, prm, law, tallies, EVERY_PAIR)
+        gpu.wall_contact_forces(arrays, system.walls.arrays(), system.wall_contacts.rows(),
+                                system.last_contact_duration, dt, prm, law, tallies, EVERY_PAIR)
+
+
 def main() -> int:
     cuda_dispatcher.get_current_device = lambda: SimpleNamespace(
         compute_capability=COMPUTE_CAPABILITY)
@@ -58,6 +107,7 @@ def main() -> int:
     for name in dir(gpu):
         if name.endswith("_kernel"):
             setattr(gpu, name, Recorder(name, getattr(gpu, name)))
+    record_grain_launches()
     case = sphdem.load_case("dam-break", ["sph.dx=0.1", "sph.viscous_operator=stress",
                                           "output.progress=false", "output.vtk=false"])
     sim = sphdem.Simulation(case)
@@ -84,17 +134,20 @@ def main() -> int:
     arguments["first_non_finite"] = (p.acc, p.vel)
     for name in CALLS:
         getattr(gpu, name)(*arguments[name])
+    call_grain_kernels()
     failed = 0
     for name, (kernel, args) in sorted(Recorder.launches.items()):
         types = tuple(numba.typeof(a) for a in args)
         try:
             ptx, _ = cuda.compile_ptx(kernel.py_func, types, cc=COMPUTE_CAPABILITY)
-            print(f"{name:24s} PTX {len(ptx):8d} characters")
+            print(f"{name:40s} PTX {len(ptx):8d} characters")
         except Exception as err:  # report every kernel, then fail
             failed += 1
-            print(f"{name:24s} FAILED: {type(err).__name__}: {str(err)[:2000]}")
+            print(f"{name:40s} FAILED: {type(err).__name__}: {str(err)[:2000]}")
     print(f"{len(Recorder.launches)} kernels, {failed} failed")
-    return 1 if failed or len(Recorder.launches) < len(CALLS) else 0
+    expected = len(CALLS) + len(GRAIN_CALLS) + len(cuda_grains.CONTACT_KERNELS) + len(
+        cuda_grains.WALL_KERNELS)
+    return 1 if failed or len(Recorder.launches) < expected else 0
 
 
 if __name__ == "__main__":

@@ -191,10 +191,10 @@ def test_a_run_with_a_gate_outputs_and_checkpoints_matches_the_cpu_run(tmp_path)
     assert gate.any() and np.abs(sph_gpu["vel"][gate, 2]).max() > 0.0  # the gate was lifting
 
 
-def test_a_case_with_grains_is_refused_by_name():
-    with pytest.raises(CaseError, match="run.backend = 'cuda' does not run the grains"):
-        sphdem.Simulation(sphdem.load_case("bed", ["case.preset=coarse", "run.backend=cuda",
-                                                   "output.progress=false"]))
+def test_a_coupled_case_is_refused_by_name():
+    with pytest.raises(CaseError, match="run.backend = 'cuda' does not run the coupling"):
+        sphdem.Simulation(sphdem.load_case("settling-grain", ["run.backend=cuda",
+                                                              "output.progress=false"]))
 
 
 def test_no_gpu_says_what_to_do(monkeypatch):
@@ -216,7 +216,7 @@ def test_every_kernel_compiles_for_the_h100():
     done = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, env=env,
                           timeout=1200)
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
-    assert "12 kernels, 0 failed" in done.stdout
+    assert "21 kernels, 0 failed" in done.stdout
 
 
 def test_the_kernels_take_the_interface_arguments():

@@ -11,7 +11,7 @@ import numpy as np
 
 from .bench import format_phases, peak_bytes, phases_ms
 from ..case.grain_builders import deposit_bed, grain_system
-from ..case.schema import load_case
+from ..case.schema import apply_overrides, load_case
 from ..dem.walls import PlaneWalls
 from ..state import Grains
 
@@ -29,13 +29,17 @@ CASES = [
     ("bed-3d-44k", 3, 4, 4, 400),
     ("bed-3d-198k", 3, 9, 8, 200),
 ]
+#: the size of issue 22's GPU goal, run only on the CUDA backend (`--set run.backend=cuda`)
+DEVICE_CASES = [("bed-3d-1m", 3, 19, 19, 200)]
 
 
-def tile_case(dim):
+def tile_case(dim, extra=()):
+    """The tile's case (the bed is deposited with it, on the CPU); `extra`: keys for the
+    benchmark's system (run.backend)."""
     length, depth, height = TILE[dim]
     return load_case({"geometry": {"kind": "bed"}}, SETTINGS + [
         f"case.dim={dim}", f"geometry.bed_length={length}", f"geometry.bed_depth={depth or 0.01}",
-        f"geometry.bed_height={height}", "output.progress=false"])
+        f"geometry.bed_height={height}", "output.progress=false", *extra])
 
 
 def tiled_bed(dim, nx, ny):
@@ -82,15 +86,19 @@ def floor_only():
     return walls
 
 
-def bench_case(label, dim, nx, ny, substeps):
-    case, state, walls, lo, hi, periodic = tiled_bed(dim, nx, ny)
-    system = grain_system(case, Grains.from_persistent(state), walls, lo, hi, periodic=periodic)
+def bench_case(label, dim, nx, ny, substeps, extra=()):
+    _, state, walls, lo, hi, periodic = tiled_bed(dim, nx, ny)
+    system = grain_system(tile_case(dim, extra), Grains.from_persistent(state), walls, lo, hi,
+                          periodic=periodic)
     system.restore(state, {})
     system.run(20)  # compile, first list
     builds = system.contacts.builds
     system.timers.seconds.clear()
     start = time.perf_counter()
     system.run(substeps)
+    # a GPU backend's last kernels may still run: the copy back waits for them (and the
+    # contact counts and speeds below are read on the host)
+    system.backend.to_host()
     wall = time.perf_counter() - start
     phases = system.timers.per_step(substeps)
     n = len(system.grains)
@@ -110,12 +118,15 @@ def bench_case(label, dim, nx, ny, substeps):
             "phases_ms": phases_ms(phases)}
 
 
-def run_dem_benchmarks(quick: bool = False, only: str | None = None) -> list:
+def run_dem_benchmarks(quick: bool = False, only: str | None = None, extra=()) -> list:
+    """The grain suite; `only` picks the cases whose label contains it; `extra`: case keys
+    (KEY=VALUE) for the benchmark's systems, e.g. run.backend=cuda, which adds DEVICE_CASES."""
     results = []
-    for label, dim, nx, ny, substeps in CASES:
+    on_device = apply_overrides({}, list(extra)).get("run", {}).get("backend") == "cuda"
+    for label, dim, nx, ny, substeps in CASES + (DEVICE_CASES if on_device else []):
         if only and only not in label:
             continue
         if quick:
             nx, ny, substeps = min(nx, 2), min(ny, 2), 20
-        results.append(bench_case(label, dim, nx, ny, substeps))
+        results.append(bench_case(label, dim, nx, ny, substeps, extra))
     return results

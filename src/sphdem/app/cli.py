@@ -83,7 +83,7 @@ def _cmd_bench(args) -> int:
     if args.suite in ("dem", "all"):
         from .bench_dem import run_dem_benchmarks
 
-        results += run_dem_benchmarks(quick=args.quick, only=args.only)
+        results += run_dem_benchmarks(quick=args.quick, only=args.only, extra=args.set)
     if args.suite in ("coupled", "all"):
         from .bench_coupled import run_coupled_benchmarks
 
@@ -150,8 +150,9 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--quick", action="store_true", help="small sizes, for a smoke check")
     bench.add_argument("--only", help="run only the cases whose label contains this")
     bench.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                       help="a case key for every case of the sph suite, e.g. run.backend=cuda "
-                            "(which adds the 1M-particle 3D block)")
+                       help="a case key for every case of the sph and dem suites, e.g. "
+                            "run.backend=cuda (which adds the 1M-particle 3D block and the "
+                            "1M-grain 3D bed)")
     bench.add_argument("--json", help="write every result to this JSON file")
     bench.add_argument("--plot", help="write the plot of the cost against N to this PNG file")
     bench.add_argument("--merge", action="store_true",

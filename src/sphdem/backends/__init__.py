@@ -3,7 +3,8 @@
 `step.py`, `dem/system.py` and `coupling/coupler.py` call `backend.NAME(...)` on the backend
 that `run.backend` names; a second backend (backends/cuda.py: numba-cuda kernels, one thread
 per particle) implements the same names and reuses every scalar law and particle body. Each
-backend says which phases of a step it runs (PHASES); a case that needs another is refused."""
+backend says which phases of a step it runs (PHASES), and may name options it does not run yet
+(`refusals(case)`); a case that needs another phase or such an option is refused."""
 from importlib import import_module
 
 from ..errors import CaseError
@@ -32,8 +33,9 @@ def phases_of(case) -> set:
     return needed
 
 
-def backend_for(case):
-    """The module of the case's run.backend, which must run every phase the case needs."""
+def backend_for(case, stepper=None):
+    """The module of the case's run.backend, which must run every phase the case needs, and
+    every option it uses (`stepper`: the grain system's, dem/substeps.py, where one is built)."""
     module = backend(case.run.backend)
     if hasattr(module, "check_ready"):
         module.check_ready()  # a GPU backend without a GPU says what to do
@@ -42,4 +44,8 @@ def backend_for(case):
         raise CaseError(f"run.backend = {case.run.backend!r} does not run the "
                         f"{' and '.join(sorted(missing))} of this case yet (it runs the "
                         f"{' and '.join(sorted(module.PHASES))}): set run.backend = 'cpu'")
+    refused = module.refusals(case, stepper) if hasattr(module, "refusals") else []
+    if refused:
+        raise CaseError(f"run.backend = {case.run.backend!r}: " + "; ".join(refused)
+                        + ": set run.backend = 'cpu', or the key to its default")
     return module

@@ -1,9 +1,10 @@
 """The CUDA backend (numba-cuda): one GPU thread per particle, running the CPU backend's
 particle bodies and laws (backends/device.py says how they are reused, not copied).
 
-It implements the fluid's names of the interface (backends/cpu.py, `__all__` below). PHASES
-says so, and a case with grains on this backend is refused when the simulation is built
-(backends.backend_for).
+It implements the fluid's and the grains' names of the interface (backends/cpu.py, `__all__`
+below; the grains' kernels are in backends/cuda_grains.py). PHASES says so: a coupled case on
+this backend is refused when the simulation is built (backends.backend_for), and so is a
+grains case with an option whose loops are not here yet (`refusals`).
 
 Where the data live: on the device, from one kernel to the next (device.DeviceMirror). A step
 with no neighbour rebuild and no fluid near an open face copies nothing but a few numbers
@@ -15,13 +16,14 @@ import math
 
 import numpy as np
 
-from ..neighbors import cell_sort, fill_row
+from ..neighbors import fill_row
 from ..sph.drivers import (particle_pressure, particle_rates, particle_viscous_state,
                            wall_particle_state)
 from ..sph.integrators import (correct_particle, predict_particle, verlet_particle,
                                wrap_periodic)
 from ..state import FLUID
 from ..timestep import particle_extrema
+from .cuda_grains import HOST_LOOPS, KERNEL_NAMES, GrainKernels
 from .device import (THREADS_PER_BLOCK, DeviceMirror, blocks, cuda_module, device_body,
                      require_gpu)
 
@@ -34,7 +36,29 @@ def check_ready() -> None:
 
 
 #: the phases of a step this backend runs (backends/cpu.py: fluid, grains, coupling)
-PHASES = frozenset({"fluid"})
+PHASES = frozenset({"fluid", "grains"})
+
+#: (key, its value that this backend's loops do not run yet, the loops it would need)
+NOT_YET = [("dem.sleeping", "at-rest", "the sleeping grains' checks"),
+           ("bonds.enabled", True, "the bonds")]
+
+
+def refusals(case, stepper=None) -> list:
+    """What a case asks of this backend that it does not run yet, one line each (empty: none):
+    the keys of NOT_YET, and a step per size class (`stepper`: the grain system's, from
+    dem.substepping = 'by-size' where the grains fall into two classes). backends.backend_for
+    refuses such a case by its key."""
+    lines = []
+    for key, value, loops in NOT_YET:
+        section, name = key.split(".")
+        if getattr(getattr(case, section), name) == value:
+            lines.append(f"{key} = {value!r}: {loops} run only on run.backend = 'cpu' so far")
+    if stepper is not None and stepper.inner_steps > 1:
+        lines.append("dem.substepping = 'by-size' with two size classes among these grains: "
+                     "the step per size class runs only on run.backend = 'cpu' so far (set "
+                     "dem.substepping = 'single')")
+    return lines
+
 
 _pressure = device_body(particle_pressure)
 _wall = device_body(wall_particle_state)
@@ -50,11 +74,30 @@ _fill_row = device_body(fill_row)
 #: the interface names this backend implements (backends/cpu.py documents them)
 __all__ = ["fluid_pressure", "wall_state", "strain_rate_and_viscosity", "fluid_rates",
            "integrate_fluid", "symplectic_predict", "symplectic_correct", "fluid_extrema",
-           "cell_sort", "fill_neighbor_table", "move_body", "fluid_bounds", "first_non_finite",
-           "to_host"]
+           "fill_neighbor_table", "move_body", "fluid_bounds", "first_non_finite",
+           "to_host"] + KERNEL_NAMES + list(HOST_LOOPS)
 
 #: the device copies of the state, kept between calls
 MIRROR = DeviceMirror(cuda)
+
+# the grains' functions, on the same device copies (the cell sort among the host loops: it
+# brings the state back first, for the fluid's re-sort as for the grains' list)
+_GRAINS = GrainKernels(MIRROR)
+grain_body_forces = _GRAINS.grain_body_forces
+grain_clear_forces = _GRAINS.grain_clear_forces
+add_grain_contacts = _GRAINS.add_grain_contacts
+wall_contact_forces = _GRAINS.wall_contact_forces
+grain_first_half = _GRAINS.grain_first_half
+grain_second_half = _GRAINS.grain_second_half
+first_outside = _GRAINS.first_outside
+slab_layout = _GRAINS.slab_layout
+keep_half = _GRAINS.keep_half
+transfer_history = _GRAINS.transfer_history
+partner_ids = _GRAINS.partner_ids
+slab_rows = _GRAINS.slab_rows
+count_near_walls = _GRAINS.count_near_walls
+carry_wall_springs = _GRAINS.carry_wall_springs
+cell_sort = _GRAINS.cell_sort
 
 
 # ---- kernels: thread i runs particle i's body and stores what it returns -------------------

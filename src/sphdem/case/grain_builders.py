@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 
-from ..backends import backend_for
+from ..backends import backend, backend_for
 from ..dem.wall_contacts import wall_overlaps
 from ..dem.contact import CONTACT_LAWS
 from ..dem.hertz import effective_modulus, effective_shear_modulus, hertz_damping_factor
@@ -129,7 +129,9 @@ def grain_system(case, grains, walls, lo, hi, global_damping=0.0, periodic=None,
                  deposition=False) -> GrainSystem:
     """A GrainSystem for the grains in the walled region [lo, hi]: the escape box is the region
     grown by ESCAPE_MARGIN on open axes; a periodic axis spans [lo, hi) exactly. A deposition
-    (building a bed) lets no grain sleep: the bed must settle by its laws alone."""
+    (building a bed) lets no grain sleep: the bed must settle by its laws alone. It runs on the
+    CPU backend whatever run.backend names: its settling checks read the grains on the host
+    between sub-steps, and the bed it caches serves every backend."""
     periodic = np.zeros(3, dtype=bool) if periodic is None else np.asarray(periodic, bool)
     span = float(np.max(np.asarray(hi) - np.asarray(lo)))
     margin = np.where(periodic, 0.0, ESCAPE_MARGIN * span)
@@ -141,7 +143,8 @@ def grain_system(case, grains, walls, lo, hi, global_damping=0.0, periodic=None,
     return GrainSystem(grains, dem_params(case, global_damping), walls, dt,
                        case.dem.skin * case.grains.diameter, lo, hi, periodic,
                        contact_law=CONTACT_LAWS[case.dem.contact],
-                       backend=backend_for(case), stepper=stepper,
+                       backend=backend("cpu") if deposition else backend_for(case, stepper),
+                       stepper=stepper,
                        sleep=NeverSleep() if deposition else grain_sleep(case))
 
 

@@ -44,27 +44,33 @@ def pair_slip_velocity(i, j, nx, ny, nz, vel, omega, radius):
         r_i * omega[i, 2] + r_j * omega[j, 2])
 
 
+@njit(cache=True, inline="always")
+def grain_body_load(i, vel, omega, mass, inertia, kind, external_force, prm):
+    """The body force and torque on grain i (the loops store them): F = m (g - c v) + F_ext and
+    T = -c I w, c the builder's global damping; zero on a fixed grain. Returns (fx, fy, fz,
+    tx, ty, tz)."""
+    if kind[i] == FIXED_GRAIN:
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    m_i = mass[i]
+    damp_spin = prm.global_damping * inertia[i]
+    return (m_i * (prm.gx - prm.global_damping * vel[i, 0]) + external_force[i, 0],
+            m_i * (prm.gy - prm.global_damping * vel[i, 1]) + external_force[i, 1],
+            m_i * (prm.gz - prm.global_damping * vel[i, 2]) + external_force[i, 2],
+            -damp_spin * omega[i, 0], -damp_spin * omega[i, 1], -damp_spin * omega[i, 2])
+
+
 @njit(cache=True, parallel=True)
 def body_forces(grains, prm, tallies):
-    """Overwrites force and torque with the body forces (gravity, external, the builder's
-    damping of translation and spin) and zeroes energy, contacts and sliding, before the
-    contact passes add to them; fixed grains get zero."""
+    """Overwrites force and torque with the body forces (grain_body_load: gravity, external,
+    the builder's damping of translation and spin) and zeroes energy, contacts and sliding,
+    before the contact passes add to them; fixed grains get zero."""
     pos, vel, omega, mass, inertia, kind = (grains.pos, grains.vel, grains.omega, grains.mass,
                                             grains.inertia, grains.kind)
     external_force, force, torque = grains.external_force, grains.force, grains.torque
     energy, contacts, sliding = grains.elastic_energy, tallies.contacts, tallies.sliding
     for i in prange(pos.shape[0]):
-        fx = fy = fz = 0.0
-        tx = ty = tz = 0.0
-        if kind[i] != FIXED_GRAIN:
-            m_i = mass[i]
-            fx = m_i * (prm.gx - prm.global_damping * vel[i, 0]) + external_force[i, 0]
-            fy = m_i * (prm.gy - prm.global_damping * vel[i, 1]) + external_force[i, 1]
-            fz = m_i * (prm.gz - prm.global_damping * vel[i, 2]) + external_force[i, 2]
-            damp_spin = prm.global_damping * inertia[i]
-            tx = -damp_spin * omega[i, 0]
-            ty = -damp_spin * omega[i, 1]
-            tz = -damp_spin * omega[i, 2]
+        fx, fy, fz, tx, ty, tz = grain_body_load(i, vel, omega, mass, inertia, kind,
+                                                 external_force, prm)
         force[i, 0] = fx
         force[i, 1] = fy
         force[i, 2] = fz

@@ -1,0 +1,367 @@
+"""The grains on the CUDA backend: one GPU thread per grain, over the same laws and grain bodies
+as the CPU loops (dem/drivers.py, dem/integrator.py, dem/wall_contacts.py).
+
+What runs where:
+- on the device, at every sub-step: the body forces, the grain-grain contacts with their
+  tangential history, the wall contacts with theirs, both halves of velocity Verlet, the checks;
+- on the host, at a Verlet-list build and at a wall marking (every few tens of sub-steps): the
+  cell sort, the slabs, the half list and the carrying of the springs to it, the wall rows.
+  Each of these is the CPU backend's loop, run after the state has come back
+  (`on_host`): the next kernel copies anew what it uses.
+
+The contact loop differs from the CPU's in one way: the CPU visits the half list's slabs in two
+colours so that no two threads write one grain; here every row of the visited slabs runs at
+once, and a pair's share of its partner j (and the row grain's own sums) is added with atomics.
+The order of the additions is not fixed, so the forces match the CPU's to rounding, not bit for
+bit. The pair's geometry and the contact law are the CPU's functions; the few lines that gather
+them into the two grains' sums are written for atomics here (the CPU pass keeps its body inside
+its loop: docs/architecture.md says why).
+"""
+import functools
+import math
+
+import numpy as np
+
+from ..dem.contact import (CONTACT_LAWS, contact_point_velocity, contact_torque,
+                           rolling_resistance)
+from ..dem.contacts import SlabRows, keep_half, partner_ids, slab_layout, transfer_history
+from ..dem.drivers import (energy_shares, grain_body_load, inverse_mass, pair_selected,
+                           pair_separation, pair_slip_velocity)
+from ..dem.integrator import drift_grain, kick_grain
+from ..dem.laws import effective_mass
+from ..dem.wall_contacts import (NO_ROW, carry_wall_springs, close_wall_contact,
+                                 count_near_walls, finite_plane_contact)
+from ..dem.params import ALL_PAIRS
+from ..neighbors import cell_sort
+from ..state import FIXED_GRAIN
+from .device import THREADS_PER_BLOCK, DeviceMirror, blocks, cuda_module, device_body
+
+cuda = cuda_module()
+
+_body_load = device_body(grain_body_load)
+_inverse_mass = device_body(inverse_mass)
+_selected = device_body(pair_selected)
+_separation = device_body(pair_separation)
+_slip = device_body(pair_slip_velocity)
+_effective_mass = device_body(effective_mass)
+_shares = device_body(energy_shares)
+_torque = device_body(contact_torque)
+_rolling = device_body(rolling_resistance)
+_drift = device_body(drift_grain)
+_kick = device_body(kick_grain)
+_plane_contact = device_body(finite_plane_contact)
+_point_velocity = device_body(contact_point_velocity)
+_close_wall = device_body(close_wall_contact)
+
+#: the grains' names of the interface that run kernels (backends/cpu.py documents them)
+KERNEL_NAMES = ["grain_body_forces", "grain_clear_forces", "add_grain_contacts",
+                "wall_contact_forces", "grain_first_half", "grain_second_half", "first_outside"]
+
+
+def on_host(mirror: DeviceMirror, loop):
+    """The CPU backend's `loop`, run on the host's arrays once the state is back on them."""
+    @functools.wraps(loop)
+    def run_on_host(*args):
+        mirror.to_host()
+        return loop(*args)
+    return run_on_host
+
+
+# ---- kernels ---------------------------------------------------------------------------------
+@cuda.jit
+def _body_forces_kernel(grains, prm, tallies):
+    i = cuda.grid(1)
+    if i < grains.pos.shape[0]:
+        fx, fy, fz, tx, ty, tz = _body_load(i, grains.vel, grains.omega, grains.mass,
+                                            grains.inertia, grains.kind, grains.external_force,
+                                            prm)
+        grains.force[i, 0] = fx
+        grains.force[i, 1] = fy
+        grains.force[i, 2] = fz
+        grains.torque[i, 0] = tx
+        grains.torque[i, 1] = ty
+        grains.torque[i, 2] = tz
+        grains.elastic_energy[i] = 0.0
+        tallies.contacts[i] = 0
+        tallies.sliding[i] = 0
+
+
+@cuda.jit
+def _clear_kernel(grains, tallies):
+    i = cuda.grid(1)
+    if i < grains.pos.shape[0]:
+        for a in range(3):
+            grains.force[i, a] = 0.0
+            grains.torque[i, a] = 0.0
+        grains.elastic_energy[i] = 0.0
+        tallies.contacts[i] = 0
+        tallies.sliding[i] = 0
+
+
+@cuda.jit(device=True)
+def _add_to_grain(grains, tallies, i, fx, fy, fz, tx, ty, tz, energy, touching, slipping):
+    """Adds a contact's force, torque, energy and tallies to grain i, atomically (another
+    thread may be adding to i too)."""
+    cuda.atomic.add(grains.force, (i, 0), fx)
+    cuda.atomic.add(grains.force, (i, 1), fy)
+    cuda.atomic.add(grains.force, (i, 2), fz)
+    cuda.atomic.add(grains.torque, (i, 0), tx)
+    cuda.atomic.add(grains.torque, (i, 1), ty)
+    cuda.atomic.add(grains.torque, (i, 2), tz)
+    cuda.atomic.add(grains.elastic_energy, i, energy)
+    cuda.atomic.add(tallies.contacts, i, touching)
+    cuda.atomic.add(tallies.sliding, i, slipping)
+
+
+def _contact_kernel_for(contact_law):
+    """The grain-grain contact kernel compiled for one contact law: thread a takes row
+    slabs.grains[a] of the half list (drivers.grain_contact_pass has the CPU's form)."""
+    law = device_body(contact_law)
+
+    @cuda.jit
+    def contact_kernel(slabs, grains, rows, box, dt, prm, tallies, selection):
+        a = cuda.grid(1) + slabs.start[0]
+        if a >= slabs.start[slabs.start.shape[0] - 1]:
+            return
+        pos, vel, omega, radius, mass, inertia, kind = (grains.pos, grains.vel, grains.omega,
+                                                        grains.radius, grains.mass,
+                                                        grains.inertia, grains.kind)
+        table, shear, active = rows.table, rows.shear, rows.active
+        i = slabs.grains[a]
+        fixed_i = kind[i] == FIXED_GRAIN
+        inv_i = _inverse_mass(mass[i], kind[i])
+        r_i = radius[i]
+        fx = fy = fz = 0.0
+        tx = ty = tz = 0.0
+        e_i = 0.0
+        touching = 0
+        slipping = 0
+        for k in range(rows.counts[i]):
+            j = table[i, k]
+            fixed_j = kind[j] == FIXED_GRAIN
+            if (fixed_i and fixed_j) or not _selected(selection, i, j):
+                continue
+            dx, dy, dz = _separation(i, j, pos, box)
+            reach = r_i + radius[j]
+            dist2 = dx * dx + dy * dy + dz * dz
+            if dist2 >= reach * reach or dist2 == 0.0:
+                active[i, k] = 0  # an open contact forgets its history
+                continue
+            dist = math.sqrt(dist2)
+            if not active[i, k]:
+                active[i, k] = 1
+                shear[i, k, 0] = 0.0
+                shear[i, k, 1] = 0.0
+                shear[i, k, 2] = 0.0
+            nx = dx / dist
+            ny = dy / dist
+            nz = dz / dist
+            r_j = radius[j]
+            rvx, rvy, rvz = _slip(i, j, nx, ny, nz, vel, omega, radius)
+            m_eff = _effective_mass(inv_i, _inverse_mass(mass[j], kind[j]))
+            rolling_radius = r_i * r_j / (r_i + r_j)  # R*
+            cfx, cfy, cfz, sx, sy, sz, fn, e_pair, slides = law(
+                nx, ny, nz, reach - dist, rvx, rvy, rvz, shear[i, k, 0], shear[i, k, 1],
+                shear[i, k, 2], dt, m_eff, rolling_radius, False, prm)
+            shear[i, k, 0] = sx
+            shear[i, k, 1] = sy
+            shear[i, k, 2] = sz
+            ftx = cfx - fn * nx
+            fty = cfy - fn * ny
+            ftz = cfz - fn * nz
+            e_share_i, e_share_j = _shares(e_pair, fixed_i, fixed_j)
+            if not fixed_i:
+                touching += 1
+                slipping += slides
+                fx += cfx
+                fy += cfy
+                fz += cfz
+                ctx, cty, ctz = _torque(r_i, nx, ny, nz, ftx, fty, ftz)
+                rtx, rty, rtz = _rolling(omega[i, 0] - omega[j, 0], omega[i, 1] - omega[j, 1],
+                                         omega[i, 2] - omega[j, 2], fn, rolling_radius,
+                                         inertia[i], dt, prm)
+                tx += ctx + rtx
+                ty += cty + rty
+                tz += ctz + rtz
+                e_i += e_share_i
+            if not fixed_j:
+                # j sees the normal -n and the force -F: (-R_j (-n)) x (-F_t) = -R_j n x F_t
+                ctx, cty, ctz = _torque(r_j, nx, ny, nz, ftx, fty, ftz)
+                rtx, rty, rtz = _rolling(omega[j, 0] - omega[i, 0], omega[j, 1] - omega[i, 1],
+                                         omega[j, 2] - omega[i, 2], fn, rolling_radius,
+                                         inertia[j], dt, prm)
+                _add_to_grain(grains, tallies, j, -cfx, -cfy, -cfz, ctx + rtx, cty + rty,
+                              ctz + rtz, e_share_j, 1, slides)
+        if not fixed_i:
+            _add_to_grain(grains, tallies, i, fx, fy, fz, tx, ty, tz, e_i, touching, slipping)
+
+    return contact_kernel
+
+
+def _wall_kernel_for(contact_law):
+    """The wall contact kernel compiled for one contact law: thread i takes grain i's walls
+    (wall_contacts.wall_contact_pass has the CPU's form); only thread i writes grain i."""
+    law = device_body(contact_law)
+
+    @cuda.jit
+    def wall_kernel(grains, walls, wall_rows, last_contact_duration, dt, prm, tallies,
+                    selection):
+        i = cuda.grid(1)
+        if i >= grains.pos.shape[0]:
+            return
+        row = wall_rows.row[i]
+        if row == NO_ROW or grains.kind[i] == FIXED_GRAIN:
+            return
+        if selection.wanted != ALL_PAIRS and selection.step_class[i] != selection.wanted:
+            return
+        pos, vel, omega = grains.pos, grains.vel, grains.omega
+        wall_shear, wall_contact_age = wall_rows.shear, wall_rows.age
+        r_i = grains.radius[i]
+        for w in range(walls.point.shape[0]):
+            if not wall_rows.near[row, w]:
+                continue
+            nx, ny, nz, overlap = _plane_contact(pos[i, 0], pos[i, 1], pos[i, 2], r_i,
+                                                 walls.point[w], walls.normal[w], walls.lo[w],
+                                                 walls.hi[w])
+            if overlap <= 0.0 or overlap >= 2.0 * r_i:
+                _close_wall(i, row, w, wall_shear, wall_contact_age, last_contact_duration)
+                continue
+            wall_contact_age[row, w] += dt
+            tallies.contacts[i] += 1
+            rvx, rvy, rvz = _point_velocity(
+                nx, ny, nz, vel[i, 0] - walls.velocity[w, 0], vel[i, 1] - walls.velocity[w, 1],
+                vel[i, 2] - walls.velocity[w, 2], r_i * omega[i, 0], r_i * omega[i, 1],
+                r_i * omega[i, 2])
+            cfx, cfy, cfz, sx, sy, sz, fn, e_pair, slides = law(
+                nx, ny, nz, overlap, rvx, rvy, rvz, wall_shear[row, w, 0], wall_shear[row, w, 1],
+                wall_shear[row, w, 2], dt, grains.mass[i], r_i, True, prm)
+            wall_shear[row, w, 0] = sx
+            wall_shear[row, w, 1] = sy
+            wall_shear[row, w, 2] = sz
+            tallies.sliding[i] += slides
+            grains.force[i, 0] += cfx
+            grains.force[i, 1] += cfy
+            grains.force[i, 2] += cfz
+            ctx, cty, ctz = _torque(r_i, nx, ny, nz, cfx - fn * nx, cfy - fn * ny,
+                                    cfz - fn * nz)
+            rtx, rty, rtz = _rolling(omega[i, 0], omega[i, 1], omega[i, 2], fn, r_i,
+                                     grains.inertia[i], dt, prm)
+            grains.torque[i, 0] += ctx + rtx
+            grains.torque[i, 1] += cty + rty
+            grains.torque[i, 2] += ctz + rtz
+            grains.elastic_energy[i] += e_pair
+
+    return wall_kernel
+
+
+#: contact law -> its kernels (the CPU's GRAIN_PASSES and WALL_PASSES, one per law)
+CONTACT_KERNELS = {law: _contact_kernel_for(law) for law in CONTACT_LAWS.values()}
+WALL_KERNELS = {law: _wall_kernel_for(law) for law in CONTACT_LAWS.values()}
+
+
+@cuda.jit
+def _first_half_kernel(grains, kick_dt, dt, prm, domain_lo, box, largest):
+    """Kick and drift grain i; largest[0] = the largest speed (atomic max)."""
+    i = cuda.grid(1)
+    if i < grains.pos.shape[0] and grains.kind[i] != FIXED_GRAIN:
+        speed = _drift(i, grains.pos, grains.vel, grains.omega, grains.mass, grains.inertia,
+                       grains.force, grains.torque, kick_dt, dt, prm, domain_lo, box)
+        cuda.atomic.max(largest, 0, speed)
+
+
+@cuda.jit
+def _second_half_kernel(grains, dt, prm):
+    i = cuda.grid(1)
+    if i < grains.pos.shape[0] and grains.kind[i] != FIXED_GRAIN:
+        _kick(i, grains.vel, grains.omega, grains.mass, grains.inertia, grains.force,
+              grains.torque, 0.5 * dt, prm)
+
+
+@cuda.jit
+def _outside_kernel(pos, lo, hi, first):
+    i = cuda.grid(1)
+    if i < pos.shape[0]:
+        for a in range(3):
+            if pos[i, a] < lo[a] or pos[i, a] > hi[a]:
+                cuda.atomic.min(first, 0, i)
+
+
+# ---- the interface -----------------------------------------------------------------------------
+#: the CPU backend's loops that run on the host (module docstring), by their interface names
+HOST_LOOPS = dict(slab_layout=slab_layout, keep_half=keep_half,
+                  transfer_history=transfer_history, partner_ids=partner_ids,
+                  slab_rows=SlabRows, count_near_walls=count_near_walls,
+                  carry_wall_springs=carry_wall_springs, cell_sort=cell_sort)
+
+
+def _sums(grains, tallies):
+    """The arrays a force pass adds to."""
+    return (grains.force, grains.torque, grains.elastic_energy, tallies.contacts,
+            tallies.sliding)
+
+
+class GrainKernels:
+    """The grains' interface functions, with the CPU backend's parameters, over one
+    DeviceMirror (the fluid's, backends/cuda.py: the phases share the state's device copies).
+    The host loops are attributes of the same names (HOST_LOOPS, run through `on_host`)."""
+
+    def __init__(self, mirror: DeviceMirror):
+        self.mirror = mirror
+        for name, loop in HOST_LOOPS.items():
+            setattr(self, name, on_host(mirror, loop))
+
+    def _run(self, kernel, n, args, written=()):
+        kernel[blocks(n), THREADS_PER_BLOCK](*self.mirror.device(args))
+        self.mirror.wrote(*written)
+
+    @staticmethod
+    def _fresh(bundle):
+        """New device copies of a bundle's arrays (not the mirror's: the host changes them)."""
+        return type(bundle)(*(cuda.to_device(a) for a in bundle))
+
+    def _reduced(self, kernel, n, args, start):
+        out = cuda.to_device(np.asarray(start))
+        kernel[blocks(n), THREADS_PER_BLOCK](*self.mirror.device(args), out)
+        return out.copy_to_host()
+
+    def grain_body_forces(self, grains, prm, tallies):
+        self._run(_body_forces_kernel, grains.pos.shape[0], (grains, prm, tallies),
+                  _sums(grains, tallies))
+
+    def grain_clear_forces(self, grains, tallies):
+        self._run(_clear_kernel, grains.pos.shape[0], (grains, tallies), _sums(grains, tallies))
+
+    def add_grain_contacts(self, grains, slabs, rows, box, dt, prm, contact_law, tallies,
+                           selection):
+        order = slabs.order()
+        visited = int(order.start[-1] - order.start[0])
+        if visited > 0:
+            self._run(CONTACT_KERNELS[contact_law], visited,
+                      (order, grains, rows, box, dt, prm, tallies, selection),
+                      _sums(grains, tallies) + (rows.shear, rows.active))
+
+    def wall_contact_forces(self, grains, walls, wall_rows, last_contact_duration, dt, prm,
+                            contact_law, tallies, selection):
+        # the walls move on the host (dem/walls.py): their few numbers go down at every call
+        fresh_walls = self._fresh(walls)
+        self._run(WALL_KERNELS[contact_law], grains.pos.shape[0],
+                  (grains, fresh_walls, wall_rows, last_contact_duration, dt, prm, tallies,
+                   selection),
+                  _sums(grains, tallies) + (wall_rows.shear, wall_rows.age,
+                                            last_contact_duration))
+
+    def grain_first_half(self, grains, kick_dt, dt, prm, domain_lo, box):
+        largest = self._reduced(_first_half_kernel, grains.pos.shape[0],
+                                (grains, kick_dt, dt, prm, domain_lo, box), np.zeros(1))
+        self.mirror.wrote(grains.pos, grains.vel, grains.omega)
+        return float(largest[0])
+
+    def grain_second_half(self, grains, dt, prm):
+        self._run(_second_half_kernel, grains.pos.shape[0], (grains, dt, prm),
+                  (grains.vel, grains.omega))
+
+    def first_outside(self, pos, lo, hi):
+        n = pos.shape[0]
+        first = self._reduced(_outside_kernel, n, (pos, lo, hi),
+                              np.array([n], dtype=np.int64))[0]
+        return -1 if first == n else int(first)

@@ -1,0 +1,294 @@
+"""The CUDA backend's grains against the CPU backend, on Numba's CUDA simulator (on a GPU
+machine, NUMBA_ENABLE_CUDASIM=0 runs the same tests on the device).
+
+A small pack of grains (overlapping, moving and spinning, two of them fixed, periodic along x,
+with a floor, a side wall and a finite gate-like wall) is stepped a few sub-steps on the CPU,
+so that springs hold values; then each grain kernel takes copies of that state and must give
+the CPU loop's arrays within 1e-12 of each field's largest value. The contact kernel adds a
+pair's share to its partner with atomics, in no fixed order, so the forces agree to rounding,
+not bit for bit. A short run with Verlet-list builds and wall markings on the way must follow
+the CPU run, and the options whose loops are not on the device yet are refused by key."""
+import numpy as np
+import pytest
+
+pytest.importorskip("numba.cuda", reason="numba-cuda is not installed (the [cuda] extra)")
+
+import sphdem  # noqa: E402
+from sphdem.backends import cpu  # noqa: E402
+from sphdem.case.grain_builders import grain_system  # noqa: E402
+from sphdem.dem.contact import hertz_mindlin, linear_spring_dashpot  # noqa: E402
+from sphdem.dem.drivers import EVERY_PAIR  # noqa: E402
+from sphdem.dem.params import FINE, PairSelection  # noqa: E402
+from sphdem.dem.walls import PlaneWalls  # noqa: E402
+from sphdem.errors import CaseError  # noqa: E402
+from sphdem.state import FIXED_GRAIN, Grains  # noqa: E402
+
+gpu = pytest.importorskip("sphdem.backends.cuda")
+
+TOLERANCE = 1e-12
+DIAMETER = 1e-3
+#: a lattice of grains closer than a diameter: every neighbour pair overlaps at first
+SPACING = 0.93 * DIAMETER
+LATTICE = {2: (8, 1, 4), 3: (6, 3, 3)}
+
+
+def _case(dim, law, extra=()):
+    return sphdem.load_case("grain-impact", [
+        f"case.dim={dim}", f"grains.diameter={DIAMETER}", f"dem.contact={law}",
+        "dem.rolling_friction=0.05", "dem.substepping=single", "output.progress=false",
+        *extra])
+
+
+def _pack(dim, law, backend="cpu", seed=3):
+    """A GrainSystem of the lattice (module docstring) on `backend`, before any step."""
+    nx, ny, nz = LATTICE[dim]
+    rng = np.random.default_rng(seed)
+    ys = [0.0] if dim == 2 else [(j + 0.5) * SPACING for j in range(ny)]
+    pos = np.array([[(i + 0.5) * SPACING, y, (k + 0.5) * SPACING]
+                    for i in range(nx) for y in ys for k in range(nz)])
+    n = len(pos)
+    radius = 0.5 * DIAMETER * rng.uniform(0.9, 1.1, n)
+    vel = rng.normal(0.0, 0.02, (n, 3))
+    omega = rng.normal(0.0, 20.0, (n, 3))
+    if dim == 2:
+        vel[:, 1] = 0.0
+        omega[:, [0, 2]] = 0.0
+    kind = np.zeros(n, dtype=np.int8)
+    kind[[1, 5]] = FIXED_GRAIN  # a fixed pair of neighbours too: their contact is skipped
+    vel[kind == FIXED_GRAIN] = omega[kind == FIXED_GRAIN] = 0.0
+    grains = Grains.spheres(pos, radius, 2650.0, kind=kind, vel=vel, omega=omega)
+    length = nx * SPACING
+    depth = ny * SPACING if dim == 3 else 0.0
+    walls = PlaneWalls()
+    walls.add("floor", (0, 0, 0), (0, 0, 1))
+    if dim == 3:
+        walls.add("y-", (0, 0, 0), (0, 1, 0))
+    # a wall with a box (its edge is in reach of the top grains): the gate's and the pit's form
+    walls.add("gate", (0.5 * length, 0, 0), (-1, 0, 0), lo=(-1, -1, 0.0),
+              hi=(1, 1, 1.6 * SPACING))
+    case = _case(dim, "hertz-mindlin" if law is hertz_mindlin else "linear",
+                 [f"run.backend={backend}"])
+    system = grain_system(case, grains, walls, (0.0, 0.0, 0.0),
+                          (length, depth, (nz + 2) * SPACING), periodic=[True, False, False])
+    return system
+
+
+@pytest.fixture(scope="module", params=[(3, linear_spring_dashpot), (2, linear_spring_dashpot),
+                                        (3, hertz_mindlin)],
+                ids=["3d-linear", "2d-linear", "3d-hertz"])
+def stepped(request):
+    dim, law = request.param
+    system = _pack(dim, law)
+    system.run(8)
+    assert system.contact_count.sum() > 0 and system.wall_contacts.near.any()
+    return system
+
+
+def _copy(bundle):
+    return type(bundle)(*(np.array(a, copy=True) if isinstance(a, np.ndarray) else a
+                          for a in bundle))
+
+
+def _assert_close(a, b, label):
+    for name, x, y in zip(a._fields, a, b):
+        if not isinstance(x, np.ndarray):
+            continue
+        if x.dtype.kind == "f":
+            scale = max(float(np.abs(x).max(initial=0.0)), 1e-300)
+            err = float(np.abs(x - y).max(initial=0.0)) / scale
+            assert err <= TOLERANCE, f"{label}: {name} differs by {err:.3g} of its largest value"
+        else:
+            np.testing.assert_array_equal(x, y, err_msg=f"{label}: {name}")
+
+
+def _live(rows):
+    """ContactRows with the entries past each row's count zeroed (the list's buffers hold
+    whatever np.empty gave there, which no loop reads)."""
+    past = np.arange(rows.table.shape[1])[None, :] >= rows.counts[:, None]
+    table, shear, active = rows.table.copy(), rows.shear.copy(), rows.active.copy()
+    table[past] = 0
+    shear[past] = 0.0
+    active[past] = 0
+    return rows._replace(table=table, shear=shear, active=active)
+
+
+def _compare(a, b, label):
+    if hasattr(a, "counts") and hasattr(a, "shear"):  # ContactRows
+        a, b = _live(a), _live(b)
+    _assert_close(a, b, label)
+
+
+def _calls(system, selection):
+    """name -> (arguments, which of them the call writes): the grains' kernel names."""
+    arrays, tallies, rows = system.bundle(), system.tallies(), system.contacts.rows()
+    prm, dt = system.params, system.dt
+    wall_rows = system.wall_contacts.rows()
+    return {
+        "grain_body_forces": ((arrays, prm, tallies), (0, 2)),
+        "grain_clear_forces": ((arrays, tallies), (0, 1)),
+        "add_grain_contacts": ((arrays, system.contacts.slabs, rows, system.box, dt, prm,
+                                system.contact_law, tallies, selection), (0, 2, 7)),
+        "wall_contact_forces": ((arrays, system.walls.arrays(), wall_rows,
+                                 system.last_contact_duration, dt, prm, system.contact_law,
+                                 tallies, selection), (0, 2, 3, 7)),
+        "grain_first_half": ((arrays, 0.5 * dt, dt, prm, system.domain_lo, system.box), (0,)),
+        "grain_second_half": ((arrays, dt, prm), (0,)),
+    }
+
+
+def _both(name, args, written):
+    """Runs `name` on the CPU and on the CUDA backend, each on its own copies of `written`;
+    returns (cpu result, cuda result, cpu arguments, cuda arguments)."""
+    sides, results = [], []
+    for module in (cpu, gpu):
+        copied = tuple((_copy(a) if isinstance(a, tuple) else np.array(a, copy=True))
+                       if i in written else a for i, a in enumerate(args))
+        results.append(getattr(module, name)(*copied))
+        module.to_host()  # the CUDA backend keeps what it wrote on the device until asked
+        sides.append(copied)
+    return results[0], results[1], sides[0], sides[1]
+
+
+@pytest.mark.parametrize("name", ["grain_body_forces", "grain_clear_forces",
+                                  "add_grain_contacts", "wall_contact_forces",
+                                  "grain_first_half", "grain_second_half"])
+def test_each_grain_kernel_matches_the_cpu_loop(stepped, name):
+    args, written = _calls(stepped, EVERY_PAIR)[name]
+    result_cpu, result_gpu, side_cpu, side_gpu = _both(name, args, written)
+    for i in written:
+        if isinstance(args[i], tuple):
+            _compare(side_cpu[i], side_gpu[i], name)
+        else:
+            np.testing.assert_allclose(side_gpu[i], side_cpu[i], rtol=0.0,
+                                       atol=TOLERANCE * np.abs(side_cpu[i]).max(), err_msg=name)
+    if result_cpu is not None:  # the largest speed
+        assert result_gpu == pytest.approx(result_cpu, rel=TOLERANCE) and result_cpu > 0.0
+    # the call changed something: a kernel that wrote nothing would pass the comparison
+    assert any(not np.array_equal(x, y) for i in written
+               for x, y in zip(args[i] if isinstance(args[i], tuple) else (args[i],),
+                               side_gpu[i] if isinstance(args[i], tuple) else (side_gpu[i],))
+               if isinstance(x, np.ndarray))
+
+
+def test_contacts_of_one_class_and_part_of_the_list_match_the_cpu(stepped):
+    """A pass over the fine pairs only, through the rows of the fine grains (substeps.BySize's
+    fast pass): the selection and the slab rows on the device."""
+    system = stepped
+    step_class = (np.arange(len(system.grains)) % 3 == 0).astype(np.int8)
+    rows = system.contacts.rows()
+    part = cpu.slab_rows(system.contacts.slabs, rows.table, rows.counts,
+                         (step_class == FINE).view(np.uint8))
+    assert 0 < len(part.grains) < len(system.grains)
+    args, written = _calls(system, PairSelection(step_class, FINE))["add_grain_contacts"]
+    args = args[:1] + (part,) + args[2:]
+    _, _, side_cpu, side_gpu = _both("add_grain_contacts", args, written)
+    for i in written:
+        _compare(side_cpu[i], side_gpu[i], "fine pass")
+    touched = side_cpu[7].contacts > 0
+    assert touched.any() and not touched.all()  # some pairs taken, others left out
+
+
+def test_the_escape_check_matches_the_cpu(stepped):
+    pos = stepped.grains.pos.copy()
+    lo, hi = stepped.domain_lo, stepped.domain_hi
+    assert cpu.first_outside(pos, lo, hi) == gpu.first_outside(pos, lo, hi) == -1
+    gpu.to_host()  # host code that changes an array asks for the state first (to_host)
+    pos[[7, 3], 2] = hi[2] + 1.0
+    assert cpu.first_outside(pos, lo, hi) == gpu.first_outside(pos, lo, hi) == 3
+    gpu.to_host()
+    pos[2, 0] = np.nan
+    assert cpu.first_non_finite(pos, stepped.grains.vel) == \
+        gpu.first_non_finite(pos, stepped.grains.vel) == 2
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_a_short_grain_run_follows_the_cpu_run(dim):
+    """40 sub-steps on each backend from the same pack: the lists are rebuilt and the walls
+    marked on the way (host loops between kernels), and the states agree."""
+    runs = []
+    for backend in ("cpu", "cuda"):
+        system = _pack(dim, linear_spring_dashpot, backend)
+        assert system.backend.__name__.endswith(backend)
+        system.run(40)
+        system.backend.to_host()
+        runs.append(system)
+    cpu_run, gpu_run = runs
+    assert gpu_run.contacts.builds == cpu_run.contacts.builds >= 2
+    assert gpu_run.wall_contacts.markings == cpu_run.wall_contacts.markings >= 2
+    np.testing.assert_array_equal(gpu_run.grains.pid, cpu_run.grains.pid)
+    _assert_close(cpu_run.grains.arrays(), gpu_run.grains.arrays(), f"{dim}D run")
+    _compare(cpu_run.contacts.rows(), gpu_run.contacts.rows(), f"{dim}D springs")
+    _assert_close(cpu_run.wall_contacts.rows(), gpu_run.wall_contacts.rows(), f"{dim}D walls")
+    np.testing.assert_array_equal(gpu_run.contact_count, cpu_run.contact_count)
+    moved = np.abs(cpu_run.grains.pos - _pack(dim, linear_spring_dashpot).grains.pos).max()
+    assert moved > 0.02 * DIAMETER  # the pack moved
+
+
+def test_a_grains_case_runs_with_outputs_as_on_the_cpu(tmp_path):
+    """The grain impact through the runner: its series (contact time, rebound) and its last
+    checkpoint as the CPU run's."""
+    from sphdem.io.checkpoint import latest_valid_checkpoint, read_checkpoint
+    from sphdem.io.series import read_series_columns
+
+    results = []
+    for backend in ("cpu", "cuda"):
+        out = tmp_path / backend
+        summary = sphdem.run_case(sphdem.load_case("grain-impact", [
+            "time.max_steps=300", "time.output_interval=1e-4", "time.checkpoint_interval=2e-4",
+            "output.progress=false", f"run.backend={backend}"]), out)
+        arrays, _, _ = read_checkpoint(latest_valid_checkpoint(out / "checkpoints"))
+        results.append((summary, read_series_columns(out / "series.csv"), arrays["grains"]))
+    (s_cpu, rows_cpu, dem_cpu), (s_gpu, rows_gpu, dem_gpu) = results
+    assert s_cpu["steps"] == s_gpu["steps"] > 0
+    assert len(rows_cpu["time"]) == len(rows_gpu["time"]) >= 5
+    for column, values in rows_cpu.items():
+        if column in ("wall_time", "steps_per_second"):
+            continue
+        np.testing.assert_allclose(rows_gpu[column], values, rtol=TOLERANCE, atol=1e-300,
+                                   err_msg=column)
+    for name in ("pos", "vel", "omega"):
+        np.testing.assert_allclose(dem_gpu[name], dem_cpu[name], rtol=TOLERANCE, atol=1e-18,
+                                   err_msg=name)
+    assert float(np.abs(rows_cpu["grain_vz"]).max()) > 0.0
+
+
+@pytest.mark.parametrize("setting, key", [("dem.sleeping=at-rest", "dem.sleeping"),
+                                          ("bonds.enabled=true", "bonds.enabled")])
+def test_options_not_on_the_device_yet_are_refused_by_key(setting, key):
+    with pytest.raises(CaseError, match=f"{key} = .*run.backend = 'cpu'"):
+        sphdem.Simulation(sphdem.load_case("grain-impact", [
+            "run.backend=cuda", "output.progress=false", setting]))
+
+
+def test_two_size_classes_are_refused_on_the_device():
+    case = sphdem.load_case("grain-impact", [
+        "run.backend=cuda", "output.progress=false", f"grains.diameter={DIAMETER}",
+        "dem.fine_diameter=0.9e-3"])
+    grains = Grains.spheres([[0.0, 0.0, 1e-3], [2e-3, 0.0, 1e-3]], [0.5e-3, 0.2e-3], 2650.0)
+    with pytest.raises(CaseError, match="dem.substepping = 'by-size'.*dem.substepping = 'single'"):
+        grain_system(case, grains, PlaneWalls(), (-0.01, -0.01, 0.0), (0.01, 0.01, 0.01))
+
+
+SMALL_COLUMN = ["geometry.column_width=0.012", "geometry.column_height=0.012",
+                "geometry.channel_length=0.04", "output.progress=false", "output.vtk=false"]
+
+
+def test_a_deposited_column_collapses_on_the_device_as_on_the_cpu():
+    """The column collapse (about 40 grains): the column is deposited on the CPU whatever
+    run.backend names (the bed builder's settling checks read the host), and released; its
+    first sub-steps, with the springs restored from the deposition, agree on both backends."""
+    runs = []
+    for backend in ("cpu", "cuda"):
+        sim = sphdem.Simulation(sphdem.load_case("column-collapse", SMALL_COLUMN + [
+            f"run.backend={backend}"]))
+        assert sim.grains.backend.__name__.endswith(backend)
+        start = sim.grains.grains.pos.copy()
+        for _ in range(3):
+            sim.advance()
+        sim.state_on_host()
+        runs.append((sim, start))
+    (cpu_run, cpu_start), (gpu_run, gpu_start) = runs
+    np.testing.assert_array_equal(gpu_start, cpu_start)  # one deposition, cached
+    assert gpu_run.step == cpu_run.step > 0
+    _assert_close(cpu_run.grains.grains.arrays(), gpu_run.grains.grains.arrays(), "column")
+    assert np.abs(cpu_run.grains.grains.vel).max() > 0.0  # released: the column moves
