@@ -76,7 +76,8 @@ def _integrate_fluid(sim, dt: float) -> None:
         evaluate_rates(sim, sim.time + 0.5 * dt)
     with timers("integration"):
         if sim.coupling is not None:
-            p.acc += p.coupling_acc  # the grains' reaction stays fixed through the step
+            # the grains' reaction stays fixed through the step
+            backend.add_acceleration(p.acc, p.coupling_acc)
         if backend.first_non_finite(p.acc, p.vel) >= 0:
             sim.fail_non_finite()
         backend.symplectic_correct(p.arrays(), p.saved_level(), dt, sim.domain_lo, sim.box)
@@ -97,7 +98,7 @@ def advance(sim) -> float:
     if coupling is not None:
         with timers("coupling"):
             coupling.update()
-            p.acc += p.coupling_acc
+            sim.backend.add_acceleration(p.acc, p.coupling_acc)
     with timers("integration"):
         sim.fault_hook()
         a_max, v_max, nu_max = sim.backend.fluid_extrema(p.acc, p.vel, p.viscosity, p.rho,

@@ -191,8 +191,10 @@ def test_a_run_with_a_gate_outputs_and_checkpoints_matches_the_cpu_run(tmp_path)
     assert gate.any() and np.abs(sph_gpu["vel"][gate, 2]).max() > 0.0  # the gate was lifting
 
 
-def test_a_coupled_case_is_refused_by_name():
-    with pytest.raises(CaseError, match="run.backend = 'cuda' does not run the coupling"):
+def test_a_phase_the_backend_lacks_is_refused_by_name(monkeypatch):
+    monkeypatch.setattr(gpu, "PHASES", frozenset({"fluid"}))
+    with pytest.raises(CaseError, match="run.backend = 'cuda' does not run the coupling and "
+                                        "grains of this case yet"):
         sphdem.Simulation(sphdem.load_case("settling-grain", ["run.backend=cuda",
                                                               "output.progress=false"]))
 

@@ -5,9 +5,13 @@ that `run.backend` names; a second backend (backends/cuda.py: numba-cuda kernels
 per particle) implements the same names and reuses every scalar law and particle body. Each
 backend says which phases of a step it runs (PHASES), and may name options it does not run yet
 (`refusals(case)`); a case that needs another phase or such an option is refused."""
+import sys
 from importlib import import_module
 
 from ..errors import CaseError
+
+#: (backend, phase) pairs already noted on stderr as run on the host (once per process)
+_NOTED = set()
 
 #: run.backend -> the module that implements the interface
 BACKENDS = {"cpu": "sphdem.backends.cpu", "cuda": "sphdem.backends.cuda"}
@@ -48,4 +52,19 @@ def backend_for(case, stepper=None):
     if refused:
         raise CaseError(f"run.backend = {case.run.backend!r}: " + "; ".join(refused)
                         + ": set run.backend = 'cpu', or the key to its default")
+    for phase in sorted(phases_of(case) & set(getattr(module, "HOST_PHASES", ()))):
+        if (case.run.backend, phase) not in _NOTED:
+            _NOTED.add((case.run.backend, phase))
+            print(f"note: run.backend = {case.run.backend!r} runs the {phase}'s loops on the "
+                  "host (they have no kernels yet): every fluid step copies the state to the "
+                  "host and back", file=sys.stderr)
+    return module
+
+
+def loops_for(module, phase: str):
+    """The loops that `phase` (fluid, grains, coupling) calls: the backend's own, or, for a
+    phase that it runs on the host (HOST_PHASES), its host view (`HOST_VIEW`: the CPU
+    backend's loops, each run once the state is back on the host)."""
+    if phase in getattr(module, "HOST_PHASES", ()):
+        return module.HOST_VIEW
     return module

@@ -27,6 +27,7 @@ Fluid (step.py, simulation.py):
   (water past `allowance` behind a solid face); returns the count of corrections;
 - move_body(pos, vel, pos_ref, body, which, offset, velocity): the boundary particles of moving
   body `which` at x_ref + offset with velocity v (a gate's prescribed motion);
+- add_acceleration(acc, extra): acc += extra (the coupling's reaction onto the fluid's rates);
 - fluid_bounds(pos, kind, lo, hi): the fluid's bounding box into lo and hi (the outflow check);
 - fluid_extrema(acc, vel, viscosity, rho, kind) -> (max |a|, max |v|, max nu) for the step's
   limits; first_non_finite(pos, vel) and first_outside(pos, lo, hi) -> the first particle or
@@ -102,7 +103,8 @@ from ..neighbors import cell_sort, fill_neighbor_table
 from ..sph.drivers import (fluid_pressure, fluid_rates, strain_rate_and_viscosity, viscous_parts,
                            wall_state)
 from ..sph.checks import fluid_bounds
-from ..sph.integrators import integrate_fluid, move_body, symplectic_correct, symplectic_predict
+from ..sph.integrators import (add_acceleration, integrate_fluid, move_body, symplectic_correct,
+                               symplectic_predict)
 from ..sph.wall_guard import keep_fluid_out_of_walls
 from ..timestep import fluid_extrema
 
@@ -124,7 +126,7 @@ __all__ = ["fluid_pressure", "fluid_rates", "strain_rate_and_viscosity", "wall_s
            "slab_layout", "keep_half", "transfer_history", "partner_ids", "slab_rows",
            "count_near_walls", "carry_wall_springs",
            "wake_by_neighbours", "mark_resting", "add_contact_loads", "sleep_decide",
-           "freeze_tallies", "move_body", "fluid_bounds", "to_host"]
+           "freeze_tallies", "move_body", "fluid_bounds", "add_acceleration", "to_host"]
 
 
 def to_host() -> None:

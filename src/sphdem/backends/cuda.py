@@ -1,10 +1,12 @@
 """The CUDA backend (numba-cuda): one GPU thread per particle, running the CPU backend's
 particle bodies and laws (backends/device.py says how they are reused, not copied).
 
-It implements the fluid's and the grains' names of the interface (backends/cpu.py, `__all__`
-below; the grains' kernels are in backends/cuda_grains.py). PHASES says so: a coupled case on
-this backend is refused when the simulation is built (backends.backend_for), and so is a
-grains case with an option whose loops are not here yet (`refusals`).
+It implements the fluid's and the grains' names of the interface as kernels (backends/cpu.py,
+`__all__` below; the grains' kernels are in backends/cuda_grains.py). The coupling has no
+kernels yet: it runs on the host (HOST_PHASES), through HOST_VIEW, the CPU backend's loops with
+the state brought back first (backends.loops_for), and so do the wall guard and the viscous
+gauge. A case with an option whose loops are not here yet is refused when the simulation is
+built (`refusals`, backends.backend_for).
 
 Where the data live: on the device, from one kernel to the next (device.DeviceMirror). A step
 with no neighbour rebuild and no fluid near an open face copies nothing but a few numbers
@@ -22,10 +24,11 @@ from ..sph.drivers import (particle_pressure, particle_rates, particle_viscous_s
 from ..sph.integrators import (correct_particle, predict_particle, verlet_particle,
                                wrap_periodic)
 from ..state import FLUID
+from . import cpu as cpu_backend
 from ..timestep import particle_extrema
 from .cuda_grains import HOST_LOOPS, KERNEL_NAMES, GrainKernels
-from .device import (THREADS_PER_BLOCK, DeviceMirror, blocks, cuda_module, device_body,
-                     require_gpu)
+from .device import (THREADS_PER_BLOCK, DeviceMirror, HostLoops, blocks, cuda_module,
+                     device_body, on_host, require_gpu)
 
 cuda = cuda_module()
 
@@ -35,8 +38,10 @@ def check_ready() -> None:
     require_gpu(cuda)
 
 
-#: the phases of a step this backend runs (backends/cpu.py: fluid, grains, coupling)
-PHASES = frozenset({"fluid", "grains"})
+#: the phases of a step this backend runs (backends/cpu.py: fluid, grains, coupling), and those
+#: of them whose loops run on the host (the CPU backend's, through HOST_VIEW)
+PHASES = frozenset({"fluid", "grains", "coupling"})
+HOST_PHASES = frozenset({"coupling"})
 
 #: (key, its value that this backend's loops do not run yet, the loops it would need)
 NOT_YET = [("dem.sleeping", "at-rest", "the sleeping grains' checks"),
@@ -75,10 +80,17 @@ _fill_row = device_body(fill_row)
 __all__ = ["fluid_pressure", "wall_state", "strain_rate_and_viscosity", "fluid_rates",
            "integrate_fluid", "symplectic_predict", "symplectic_correct", "fluid_extrema",
            "fill_neighbor_table", "move_body", "fluid_bounds", "first_non_finite",
-           "to_host"] + KERNEL_NAMES + list(HOST_LOOPS)
+           "add_acceleration", "to_host", "keep_fluid_out_of_walls",
+           "viscous_parts"] + KERNEL_NAMES + list(HOST_LOOPS)
 
 #: the device copies of the state, kept between calls
 MIRROR = DeviceMirror(cuda)
+#: the loops of HOST_PHASES: every CPU loop, run on the host's arrays (device.HostLoops)
+HOST_VIEW = HostLoops(MIRROR, cpu_backend)
+# the fluid's names that have no kernel yet: the wall guard (the flumes' grain walls) and the
+# viscous gauge (at outputs), on the host
+keep_fluid_out_of_walls = on_host(MIRROR, cpu_backend.keep_fluid_out_of_walls)
+viscous_parts = on_host(MIRROR, cpu_backend.viscous_parts)
 
 # the grains' functions, on the same device copies (the cell sort among the host loops: it
 # brings the state back first, for the fluid's re-sort as for the grains' list)
@@ -243,6 +255,14 @@ def _bounds_kernel(pos, kind, bounds):
 
 
 @cuda.jit
+def _add_acceleration_kernel(acc, extra):
+    i = cuda.grid(1)
+    if i < acc.shape[0]:
+        for d in range(3):
+            acc[i, d] += extra[i, d]
+
+
+@cuda.jit
 def _non_finite_kernel(pos, vel, first):
     i = cuda.grid(1)
     if i < pos.shape[0]:
@@ -305,6 +325,10 @@ def symplectic_predict(fluid, start, dt, lo, box):
 def symplectic_correct(fluid, start, dt, lo, box):
     _run(_correct_kernel, _n(fluid), (fluid, start, dt, lo, box),
          (fluid.pos, fluid.vel, fluid.rho))
+
+
+def add_acceleration(acc, extra):
+    _run(_add_acceleration_kernel, acc.shape[0], (acc, extra), (acc,))
 
 
 def move_body(pos, vel, pos_ref, body, which, offset, velocity):

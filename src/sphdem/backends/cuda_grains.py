@@ -7,7 +7,7 @@ What runs where:
 - on the host, at a Verlet-list build and at a wall marking (every few tens of sub-steps): the
   cell sort, the slabs, the half list and the carrying of the springs to it, the wall rows.
   Each of these is the CPU backend's loop, run after the state has come back
-  (`on_host`): the next kernel copies anew what it uses.
+  (`device.on_host`): the next kernel copies anew what it uses.
 
 The contact loop differs from the CPU's in one way: the CPU visits the half list's slabs in two
 colours so that no two threads write one grain; here every row of the visited slabs runs at
@@ -17,7 +17,6 @@ bit. The pair's geometry and the contact law are the CPU's functions; the few li
 them into the two grains' sums are written for atomics here (the CPU pass keeps its body inside
 its loop: docs/architecture.md says why).
 """
-import functools
 import math
 
 import numpy as np
@@ -34,7 +33,8 @@ from ..dem.wall_contacts import (NO_ROW, carry_wall_springs, close_wall_contact,
 from ..dem.params import ALL_PAIRS
 from ..neighbors import cell_sort
 from ..state import FIXED_GRAIN
-from .device import THREADS_PER_BLOCK, DeviceMirror, blocks, cuda_module, device_body
+from .device import (THREADS_PER_BLOCK, DeviceMirror, blocks, cuda_module, device_body,
+                     on_host)
 
 cuda = cuda_module()
 
@@ -56,15 +56,6 @@ _close_wall = device_body(close_wall_contact)
 #: the grains' names of the interface that run kernels (backends/cpu.py documents them)
 KERNEL_NAMES = ["grain_body_forces", "grain_clear_forces", "add_grain_contacts",
                 "wall_contact_forces", "grain_first_half", "grain_second_half", "first_outside"]
-
-
-def on_host(mirror: DeviceMirror, loop):
-    """The CPU backend's `loop`, run on the host's arrays once the state is back on them."""
-    @functools.wraps(loop)
-    def run_on_host(*args):
-        mirror.to_host()
-        return loop(*args)
-    return run_on_host
 
 
 # ---- kernels ---------------------------------------------------------------------------------

@@ -10,6 +10,7 @@ for tests on machines without a GPU) a kernel is plain Python whose arrays are t
 simulator's, which a CPU dispatcher cannot take: `device_body` then gives the body's Python,
 with every compiled function it calls replaced by its Python in turn.
 """
+import functools
 import os
 import types
 import weakref
@@ -121,3 +122,31 @@ class DeviceMirror:
             if newer and host is not None:
                 copy.copy_to_host(host)
         self.copies.clear()
+
+
+def on_host(mirror: DeviceMirror, loop):
+    """The CPU backend's `loop`, run on the host's arrays once the state is back on them (the
+    next kernel copies anew what it uses)."""
+    @functools.wraps(loop)
+    def run_on_host(*args):
+        mirror.to_host()
+        return loop(*args)
+    return run_on_host
+
+
+class HostLoops:
+    """Every name of the CPU backend's interface, run on the host through `on_host`: the loops
+    of a phase that a GPU backend runs on the host (backends.loops_for). `to_host()` brings the
+    state back, for the host code of that phase that reads or changes the arrays itself."""
+
+    def __init__(self, mirror: DeviceMirror, cpu_backend):
+        self.mirror = mirror
+        self.cpu_backend = cpu_backend
+
+    def to_host(self) -> None:
+        self.mirror.to_host()
+
+    def __getattr__(self, name):
+        loop = on_host(self.mirror, getattr(self.cpu_backend, name))
+        setattr(self, name, loop)  # made once per name
+        return loop

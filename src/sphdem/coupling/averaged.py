@@ -21,6 +21,7 @@ class AveragedCoupling(Coupling):
     def update_fluid_porosity(self) -> None:
         """eps at every SPH particle from the grains at the current positions (the fluid's,
         at t_n and at the predictor's half step)."""
+        self.backend.to_host()
         sim = self.sim
         self.backend.fluid_porosity(self.active, sim.grains.grains.pos, self.volume_fs,
                                     sim.particles.arrays(), self.table.pairs(), sim.nbr.pairs(),
@@ -43,6 +44,7 @@ class AveragedCoupling(Coupling):
         hydrostatic one."""
         sim = self.sim
         sim.rebuild_neighbours()
+        self.backend.to_host()
         self.update_fluid_porosity()
         p = sim.particles
         fluid = p.kind == FLUID

@@ -5,6 +5,7 @@ import math
 import numba
 import numpy as np
 
+from ..backends import loops_for
 from ..neighbors import NeighborTable, Pairs
 from ..sph.kernels import SUPPORT
 from ..state import BED_WALL, FLUID, FREE_GRAIN, SphParticles
@@ -36,7 +37,11 @@ class Coupling:
         self.surface = None  # of the resting grains, set with the bed boundary particles
         self.hold = SurfaceHold(section.bed_hold_time) if section.bed_hold_time > 0 else None
         self.cutoff = sim.cutoff  # the fluid list's reach: 2h (1 + skin)
-        self.backend = sim.backend
+        # the coupling's loops: the backend's, or its host view where it runs this phase on the
+        # host (backends.loops_for). Each entry point below brings the state to the host first
+        # (a no-op on the CPU): the host view's loops do so too, but the NumPy code between
+        # them reads and writes the arrays itself
+        self.backend = loops_for(sim.backend, "coupling")
         self.table = NeighborTable(capacity=32, fill=self.backend.fill_neighbor_table)
         self.grain_step = sim.grains.dt  # the grain step of Eq. 35 with its safety factor
         self.substeps = 1
@@ -105,6 +110,7 @@ class Coupling:
         """Replace the bed boundary particles by those under the current resting grains."""
         if self.bed_lattice is None:
             return
+        self.backend.to_host()
         p = self.sim.particles
         p.remove(p.kind != BED_WALL)
         g = self.sim.grains.grains
@@ -128,6 +134,7 @@ class Coupling:
         # rows only for the grains with fluid in reach (a quarter of the wall jet's bed): a
         # counting pass finds those with any particle in reach, their rows are filled, and the
         # rows without a fluid particle are dropped
+        self.backend.to_host()
         in_reach = np.zeros(len(g), dtype=np.int32)
         self.backend.fill_neighbor_table(
             g.pos, p.pos, grid.sorted_cells(identity, cell_start), self.cutoff, False,
@@ -198,6 +205,7 @@ class Coupling:
     def update(self) -> None:
         """Fields and forces at the grains from the fluid at the current time, the reaction on
         the fluid (the particles' coupling_acc) and alpha_s at the fluid particles."""
+        self.backend.to_host()
         sim = self.sim
         p = sim.particles
         system = sim.grains

@@ -161,3 +161,9 @@ def move_body(pos, vel, pos_ref, body, which, offset, velocity):
             for d in range(3):
                 pos[i, d] = pos_ref[i, d] + offset[d]
                 vel[i, d] = velocity[d]
+
+
+def add_acceleration(acc, extra) -> None:
+    """acc += extra, in place: the grains' reaction (held fixed through the fluid step) onto the
+    fluid's own dv/dt."""
+    acc += extra

@@ -1,0 +1,70 @@
+"""Coupled cases on the CUDA backend, on Numba's CUDA simulator: the fluid and the grains run as
+kernels, the coupling's loops on the host (backends/cuda.py HOST_PHASES, through the CPU
+backend's loops with the state brought back first). A few steps of each case must follow the
+CPU run within 1e-12 of each field's largest value (on the simulator they agree exactly). With
+the reaction added to the fluid's rates on the host (`p.acc += p.coupling_acc`, in place of
+the backend's `add_acceleration`), the settling grain and the averaged bed fail: the rates
+on the device are newer than the host's."""
+import numpy as np
+import pytest
+
+pytest.importorskip("numba.cuda", reason="numba-cuda is not installed (the [cuda] extra)")
+
+import sphdem  # noqa: E402
+
+gpu = pytest.importorskip("sphdem.backends.cuda")
+
+TOLERANCE = 1e-12
+STEPS = 3
+#: the still-water bed shrunk to 93 grains and 126 SPH particles (its bed deposited on the CPU)
+SMALL_BED = ["geometry.tank_width=0.015", "geometry.bed_height=0.005",
+             "geometry.water_depth=0.012", "output.progress=false", "output.vtk=false"]
+
+
+def _state(sim) -> dict:
+    sim.state_on_host()
+    p, g = sim.particles, sim.grains.grains
+    return {"fluid pos": p.pos, "fluid vel": p.vel, "fluid rho": p.rho, "porosity": p.porosity,
+            "coupling_acc": p.coupling_acc, "grain pos": g.pos, "grain vel": g.vel,
+            "grain force": g.force, "external force": g.external_force}
+
+
+def _runs(name, overrides):
+    states = []
+    for backend in ("cpu", "cuda"):
+        sim = sphdem.Simulation(sphdem.load_case(name, overrides + [f"run.backend={backend}"]))
+        assert sim.backend.__name__.endswith(backend)
+        for _ in range(STEPS):
+            sim.advance()
+        states.append((sim, _state(sim)))
+    return states
+
+
+def _assert_follows(states, reaction=True):
+    (cpu_run, cpu_state), (gpu_run, gpu_state) = states
+    assert gpu_run.time == pytest.approx(cpu_run.time, rel=TOLERANCE) and cpu_run.time > 0.0
+    for name, a in cpu_state.items():
+        b = gpu_state[name]
+        assert a.shape == b.shape, name
+        scale = max(float(np.abs(a).max(initial=0.0)), 1e-300)
+        err = float(np.abs(a - b).max(initial=0.0)) / scale
+        assert err <= TOLERANCE, f"{name} differs by {err:.3g} of its largest value"
+    # the coupling acted: the grains took a fluid force, and the water its reaction (in the
+    # paper's form a grain under the bed's surface hands it to the boundary, not the water)
+    assert np.abs(cpu_state["external force"]).max() > 0.0
+    assert (np.abs(cpu_state["coupling_acc"]).max() > 0.0) == reaction
+
+
+def test_the_settling_grain_follows_the_cpu_run():
+    _assert_follows(_runs("settling-grain", ["output.progress=false", "output.vtk=false"]))
+
+
+@pytest.mark.parametrize("model", ["paper", "averaged"])
+def test_the_still_water_bed_follows_the_cpu_run(model):
+    """The paper's form (bed boundary particles made from the resting grains, on the host at
+    each rebuild) and the averaged one (eps at every SPH particle before each rates
+    evaluation: the fluid kernels read what the host loop wrote)."""
+    states = _runs("still-water-bed", SMALL_BED + [f"coupling.model={model}"])
+    _assert_follows(states, reaction=model == "averaged")
+    if model == "averaged":
+        assert states[0][1]["porosity"].min() < 0.9  # the water in the pores has its eps
