@@ -31,7 +31,7 @@ CALLS = ["fluid_pressure", "wall_state", "strain_rate_and_viscosity", "fluid_rat
          "integrate_fluid", "symplectic_predict", "symplectic_correct", "fluid_extrema",
          "fill_neighbor_table", "move_body", "fluid_bounds", "first_non_finite"]
 GRAIN_CALLS = ["grain_body_forces", "grain_clear_forces", "grain_first_half", "grain_second_half",
-               "first_outside"]
+               "first_outside", "add_force_parts"]
 
 
 class Recorder:
@@ -71,6 +71,7 @@ def record_grain_launches() -> None:
 def call_grain_kernels() -> None:
     """One call of each grain interface function on the grain impact's system."""
     from sphdem.dem.drivers import EVERY_PAIR
+    from sphdem.dem.substeps import ForcePart
 
     sim = sphdem.Simulation(sphdem.load_case("grain-impact", ["output.progress=false",
                                                               "dem.rolling_friction=0.05"]))
@@ -83,6 +84,7 @@ def call_grain_kernels() -> None:
         "grain_first_half": (arrays, 0.5 * dt, dt, prm, system.domain_lo, system.box),
         "grain_second_half": (arrays, dt, prm),
         "first_outside": (arrays.pos, system.domain_lo, system.domain_hi),
+        "add_force_parts": tuple(ForcePart.zeros(len(arrays.pos)).sums() for _ in range(3)),
     }
     for name in GRAIN_CALLS:
         getattr(gpu, name)(*arguments[name])

@@ -39,8 +39,9 @@ def _case(dim, law, extra=()):
         *extra])
 
 
-def _pack(dim, law, backend="cpu", seed=3):
-    """A GrainSystem of the lattice (module docstring) on `backend`, before any step."""
+def _pack(dim, law, backend="cpu", seed=3, fine=False):
+    """A GrainSystem of the lattice (module docstring) on `backend`, before any step; `fine`:
+    every third grain is 15% smaller, and the grains below 0.95 d are stepped as the fine class."""
     nx, ny, nz = LATTICE[dim]
     rng = np.random.default_rng(seed)
     ys = [0.0] if dim == 2 else [(j + 0.5) * SPACING for j in range(ny)]
@@ -48,6 +49,8 @@ def _pack(dim, law, backend="cpu", seed=3):
                     for i in range(nx) for y in ys for k in range(nz)])
     n = len(pos)
     radius = 0.5 * DIAMETER * rng.uniform(0.9, 1.1, n)
+    if fine:
+        radius[::3] *= 0.85
     vel = rng.normal(0.0, 0.02, (n, 3))
     omega = rng.normal(0.0, 20.0, (n, 3))
     if dim == 2:
@@ -66,8 +69,10 @@ def _pack(dim, law, backend="cpu", seed=3):
     # a wall with a box (its edge is in reach of the top grains): the gate's and the pit's form
     walls.add("gate", (0.5 * length, 0, 0), (-1, 0, 0), lo=(-1, -1, 0.0),
               hi=(1, 1, 1.6 * SPACING))
+    stepping = ["dem.substepping=by-size", f"dem.fine_diameter={0.95 * DIAMETER}"] if fine \
+        else []
     case = _case(dim, "hertz-mindlin" if law is hertz_mindlin else "linear",
-                 [f"run.backend={backend}"])
+                 [f"run.backend={backend}", *stepping])
     system = grain_system(case, grains, walls, (0.0, 0.0, 0.0),
                           (length, depth, (nz + 2) * SPACING), periodic=[True, False, False])
     return system
@@ -260,13 +265,23 @@ def test_options_not_on_the_device_yet_are_refused_by_key(setting, key):
             "run.backend=cuda", "output.progress=false", setting]))
 
 
-def test_two_size_classes_are_refused_on_the_device():
-    case = sphdem.load_case("grain-impact", [
-        "run.backend=cuda", "output.progress=false", f"grains.diameter={DIAMETER}",
-        "dem.fine_diameter=0.9e-3"])
-    grains = Grains.spheres([[0.0, 0.0, 1e-3], [2e-3, 0.0, 1e-3]], [0.5e-3, 0.2e-3], 2650.0)
-    with pytest.raises(CaseError, match="dem.substepping = 'by-size'.*dem.substepping = 'single'"):
-        grain_system(case, grains, PlaneWalls(), (-0.01, -0.01, 0.0), (0.01, 0.01, 0.01))
+def test_a_run_by_size_class_follows_the_cpu_run():
+    """The step per size class (substeps.BySize: the fine grains' contacts on their own
+    sub-steps, the two parts' sums added by add_force_parts) on both backends."""
+    runs = []
+    for backend in ("cpu", "cuda"):
+        system = _pack(3, linear_spring_dashpot, backend, fine=True)
+        assert system.stepper.inner_steps >= 2
+        system.run(12)
+        system.backend.to_host()
+        runs.append(system)
+    cpu_run, gpu_run = runs
+    assert gpu_run.substeps == cpu_run.substeps == 12 * cpu_run.stepper.inner_steps
+    _assert_close(cpu_run.grains.arrays(), gpu_run.grains.arrays(), "by size")
+    for part in ("slow", "fast"):
+        _assert_close(getattr(cpu_run.stepper, part).sums(),
+                      getattr(gpu_run.stepper, part).sums(), part)
+    assert np.abs(cpu_run.stepper.fast.force).max() > 0.0  # the fine grains' contacts acted
 
 
 SMALL_COLUMN = ["geometry.column_width=0.012", "geometry.column_height=0.012",

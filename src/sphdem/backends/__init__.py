@@ -37,9 +37,9 @@ def phases_of(case) -> set:
     return needed
 
 
-def backend_for(case, stepper=None):
+def backend_for(case):
     """The module of the case's run.backend, which must run every phase the case needs, and
-    every option it uses (`stepper`: the grain system's, dem/substeps.py, where one is built)."""
+    every option it uses (`refusals`)."""
     module = backend(case.run.backend)
     if hasattr(module, "check_ready"):
         module.check_ready()  # a GPU backend without a GPU says what to do
@@ -48,7 +48,7 @@ def backend_for(case, stepper=None):
         raise CaseError(f"run.backend = {case.run.backend!r} does not run the "
                         f"{' and '.join(sorted(missing))} of this case yet (it runs the "
                         f"{' and '.join(sorted(module.PHASES))}): set run.backend = 'cpu'")
-    refused = module.refusals(case, stepper) if hasattr(module, "refusals") else []
+    refused = module.refusals(case) if hasattr(module, "refusals") else []
     if refused:
         raise CaseError(f"run.backend = {case.run.backend!r}: " + "; ".join(refused)
                         + ": set run.backend = 'cpu', or the key to its default")

@@ -64,7 +64,8 @@ Grains (dem/system.py):
   grain_clear_forces(grains, tallies) (zeroes them) and add_grain_contacts(grains, slabs, rows,
   box, dt, dem, contact_law, tallies, selection) (adds the grain-grain contacts of
   `selection` = dem/params.PairSelection; drivers.EVERY_PAIR: all), which the steppers of
-  dem/substeps.py compose;
+  dem/substeps.py compose, and add_force_parts(slow, fast, total) (total = slow + fast, each a
+  dem/params.ForceSums: the two parts of the step by size class);
 - bond_forces(grains, bonds, index_of_pid, box, dt, dem, broken_tension);
 - wall_contact_forces(grains, walls, wall_rows, last_contact_duration, dt, dem, contact_law,
   tallies, selection);
@@ -91,7 +92,7 @@ from ..coupling.porosity_lattice import lattice_grain_sums
 from ..dem.checks import first_non_finite, first_outside
 from ..dem.contacts import SlabRows as slab_rows
 from ..dem.contacts import keep_half, partner_ids, slab_layout, transfer_history
-from ..dem.drivers import add_grain_contacts, bond_forces
+from ..dem.drivers import add_force_parts, add_grain_contacts, bond_forces
 from ..dem.drivers import body_forces as grain_body_forces
 from ..dem.drivers import clear_forces as grain_clear_forces
 from ..dem.integrator import first_half as grain_first_half
@@ -117,7 +118,8 @@ __all__ = ["fluid_pressure", "fluid_rates", "strain_rate_and_viscosity", "wall_s
            "fluid_porosity", "fluid_velocity_laplacian", "grain_fluid_fields", "grain_fluid_forces",
            "spread_reaction", "grain_volume_near_fluid", "suspended_fraction_field",
            "grain_body_forces", "grain_clear_forces",
-           "add_grain_contacts", "bond_forces", "wall_contact_forces", "integrate_fluid",
+           "add_grain_contacts", "add_force_parts", "bond_forces", "wall_contact_forces",
+           "integrate_fluid",
            "symplectic_predict", "symplectic_correct", "grain_first_half", "grain_second_half",
            "cell_sort", "fill_neighbor_table", "keep_fluid_out_of_walls", "fluid_extrema",
            "first_non_finite", "first_outside",

@@ -48,20 +48,14 @@ NOT_YET = [("dem.sleeping", "at-rest", "the sleeping grains' checks"),
            ("bonds.enabled", True, "the bonds")]
 
 
-def refusals(case, stepper=None) -> list:
+def refusals(case) -> list:
     """What a case asks of this backend that it does not run yet, one line each (empty: none):
-    the keys of NOT_YET, and a step per size class (`stepper`: the grain system's, from
-    dem.substepping = 'by-size' where the grains fall into two classes). backends.backend_for
-    refuses such a case by its key."""
+    the keys of NOT_YET. backends.backend_for refuses such a case by its key."""
     lines = []
     for key, value, loops in NOT_YET:
         section, name = key.split(".")
         if getattr(getattr(case, section), name) == value:
             lines.append(f"{key} = {value!r}: {loops} run only on run.backend = 'cpu' so far")
-    if stepper is not None and stepper.inner_steps > 1:
-        lines.append("dem.substepping = 'by-size' with two size classes among these grains: "
-                     "the step per size class runs only on run.backend = 'cpu' so far (set "
-                     "dem.substepping = 'single')")
     return lines
 
 
@@ -98,6 +92,7 @@ _GRAINS = GrainKernels(MIRROR)
 grain_body_forces = _GRAINS.grain_body_forces
 grain_clear_forces = _GRAINS.grain_clear_forces
 add_grain_contacts = _GRAINS.add_grain_contacts
+add_force_parts = _GRAINS.add_force_parts
 wall_contact_forces = _GRAINS.wall_contact_forces
 grain_first_half = _GRAINS.grain_first_half
 grain_second_half = _GRAINS.grain_second_half

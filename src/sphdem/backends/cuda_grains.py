@@ -55,7 +55,8 @@ _close_wall = device_body(close_wall_contact)
 
 #: the grains' names of the interface that run kernels (backends/cpu.py documents them)
 KERNEL_NAMES = ["grain_body_forces", "grain_clear_forces", "add_grain_contacts",
-                "wall_contact_forces", "grain_first_half", "grain_second_half", "first_outside"]
+                "wall_contact_forces", "grain_first_half", "grain_second_half", "first_outside",
+                "add_force_parts"]
 
 
 # ---- kernels ---------------------------------------------------------------------------------
@@ -269,6 +270,18 @@ def _second_half_kernel(grains, dt, prm):
 
 
 @cuda.jit
+def _force_parts_kernel(slow, fast, total):
+    i = cuda.grid(1)
+    if i < total.energy.shape[0]:
+        for a in range(3):
+            total.force[i, a] = slow.force[i, a] + fast.force[i, a]
+            total.torque[i, a] = slow.torque[i, a] + fast.torque[i, a]
+        total.energy[i] = slow.energy[i] + fast.energy[i]
+        total.contacts[i] = slow.contacts[i] + fast.contacts[i]
+        total.sliding[i] = slow.sliding[i] + fast.sliding[i]
+
+
+@cuda.jit
 def _outside_kernel(pos, lo, hi, first):
     i = cuda.grid(1)
     if i < pos.shape[0]:
@@ -350,6 +363,9 @@ class GrainKernels:
     def grain_second_half(self, grains, dt, prm):
         self._run(_second_half_kernel, grains.pos.shape[0], (grains, dt, prm),
                   (grains.vel, grains.omega))
+
+    def add_force_parts(self, slow, fast, total):
+        self._run(_force_parts_kernel, total.energy.shape[0], (slow, fast, total), tuple(total))
 
     def first_outside(self, pos, lo, hi):
         n = pos.shape[0]

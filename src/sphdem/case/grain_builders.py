@@ -143,7 +143,7 @@ def grain_system(case, grains, walls, lo, hi, global_damping=0.0, periodic=None,
     return GrainSystem(grains, dem_params(case, global_damping), walls, dt,
                        case.dem.skin * case.grains.diameter, lo, hi, periodic,
                        contact_law=CONTACT_LAWS[case.dem.contact],
-                       backend=backend("cpu") if deposition else backend_for(case, stepper),
+                       backend=backend("cpu") if deposition else backend_for(case),
                        stepper=stepper,
                        sleep=NeverSleep() if deposition else grain_sleep(case))
 

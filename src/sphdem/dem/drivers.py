@@ -98,6 +98,13 @@ def clear_forces(grains, tallies):
         sliding[i] = 0
 
 
+def add_force_parts(slow, fast, total) -> None:
+    """total = slow + fast, field by field (params.ForceSums): the grains' forces, energy and
+    tallies from the two parts of a step by size class (substeps.BySize)."""
+    for a, b, out in zip(slow, fast, total):
+        np.add(a, b, out=out)
+
+
 @njit(cache=True, inline="always")
 def pair_selected(selection, i, j):
     """The pair (i, j) belongs to the pass: every pair, or those of the wanted step class (the

@@ -22,6 +22,9 @@ ALL_PAIRS = -1
 #: the step classes of the grains (substeps.py)
 COARSE = 0
 FINE = 1
+#: what a force pass adds up per grain (the slow or the fast part of substeps.BySize, or the
+#: grains' own totals): force, torque, elastic energy, contact and sliding counts
+ForceSums = namedtuple("ForceSums", ["force", "torque", "energy", "contacts", "sliding"])
 #: the bonds: per grain, its partners' ids (-1: none), rest lengths, intact flags, shear springs
 BondRows = namedtuple("BondRows", ["partner", "length", "intact", "shear"])
 

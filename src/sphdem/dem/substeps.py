@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .drivers import EVERY_PAIR
-from .params import COARSE, FINE, ContactTallies, PairSelection
+from .params import COARSE, FINE, ContactTallies, ForceSums, PairSelection
 
 
 class SingleRate:
@@ -93,6 +93,9 @@ class ForcePart:
     def tallies(self) -> ContactTallies:
         return ContactTallies(self.contacts, self.sliding)
 
+    def sums(self) -> ForceSums:
+        return ForceSums(self.force, self.torque, self.energy, self.contacts, self.sliding)
+
 
 class BySize:
     """A step per size class (module docstring): the grains with radius below `fine_radius` take
@@ -154,11 +157,8 @@ class BySize:
         """The grains' force, torque, energy and tallies: the sum of the parts (what the
         coupling, the gauges and the output read)."""
         g = system.grains
-        np.add(self.slow.force, self.fast.force, out=g.force)
-        np.add(self.slow.torque, self.fast.torque, out=g.torque)
-        np.add(self.slow.energy, self.fast.energy, out=g.elastic_energy)
-        np.add(self.slow.contacts, self.fast.contacts, out=system.contact_count)
-        np.add(self.slow.sliding, self.fast.sliding, out=system.sliding_count)
+        system.backend.add_force_parts(self.slow.sums(), self.fast.sums(), ForceSums(
+            g.force, g.torque, g.elastic_energy, system.contact_count, system.sliding_count))
 
     def compute_forces(self, system) -> None:
         self.slow_forces(system)
