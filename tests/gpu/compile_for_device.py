@@ -31,7 +31,7 @@ CALLS = ["fluid_pressure", "wall_state", "strain_rate_and_viscosity", "fluid_rat
          "integrate_fluid", "symplectic_predict", "symplectic_correct", "fluid_extrema",
          "fill_neighbor_table", "move_body", "fluid_bounds", "first_non_finite"]
 GRAIN_CALLS = ["grain_body_forces", "grain_clear_forces", "grain_first_half", "grain_second_half",
-               "first_outside", "add_force_parts"]
+               "first_outside", "add_force_parts", "bond_forces"]
 
 
 class Recorder:
@@ -71,6 +71,7 @@ def record_grain_launches() -> None:
 def call_grain_kernels() -> None:
     """One call of each grain interface function on the grain impact's system."""
     from sphdem.dem.drivers import EVERY_PAIR
+    from sphdem.dem.params import BondRows
     from sphdem.dem.substeps import ForcePart
 
     sim = sphdem.Simulation(sphdem.load_case("grain-impact", ["output.progress=false",
@@ -85,6 +86,9 @@ def call_grain_kernels() -> None:
         "grain_second_half": (arrays, dt, prm),
         "first_outside": (arrays.pos, system.domain_lo, system.domain_hi),
         "add_force_parts": tuple(ForcePart.zeros(len(arrays.pos)).sums() for _ in range(3)),
+        "bond_forces": (arrays, BondRows(system.bond_partner, system.bond_length,
+                                         system.bond_intact, system.bond_shear),
+                        system.index_of_pid, system.box, dt, prm, system.broken_tension),
     }
     for name in GRAIN_CALLS:
         getattr(gpu, name)(*arguments[name])

@@ -257,12 +257,35 @@ def test_a_grains_case_runs_with_outputs_as_on_the_cpu(tmp_path):
     assert float(np.abs(rows_cpu["grain_vz"]).max()) > 0.0
 
 
-@pytest.mark.parametrize("setting, key", [("dem.sleeping=at-rest", "dem.sleeping"),
-                                          ("bonds.enabled=true", "bonds.enabled")])
+@pytest.mark.parametrize("setting, key", [("dem.sleeping=at-rest", "dem.sleeping")])
 def test_options_not_on_the_device_yet_are_refused_by_key(setting, key):
     with pytest.raises(CaseError, match=f"{key} = .*run.backend = 'cpu'"):
         sphdem.Simulation(sphdem.load_case("grain-impact", [
             "run.backend=cuda", "output.progress=false", setting]))
+
+
+def test_a_bonded_pack_follows_the_cpu_run():
+    """The pack with every touching pair bonded, the bonds weak enough that some break within
+    30 sub-steps: forces, springs, the intact flags and the breaking tensions as on the CPU."""
+    runs = []
+    for backend in ("cpu", "cuda"):
+        system = _pack(3, linear_spring_dashpot, backend)
+        system.params = system.params._replace(bond_normal_strength=3e-2,
+                                               bond_shear_strength=3e-2)
+        created = system.create_bonds(0.05 * DIAMETER)
+        system.run(30)
+        system.backend.to_host()
+        runs.append((system, created))
+    (cpu_run, created), (gpu_run, gpu_created) = runs
+    assert gpu_created == created > 20
+    assert 0 < cpu_run.broken_bonds < created  # some broke, some held
+    assert gpu_run.broken_bonds == cpu_run.broken_bonds
+    np.testing.assert_array_equal(gpu_run.bond_intact, cpu_run.bond_intact)
+    _assert_close(cpu_run.grains.arrays(), gpu_run.grains.arrays(), "bonded")
+    for name in ("bond_shear", "broken_tension"):
+        a, b = getattr(cpu_run, name), getattr(gpu_run, name)
+        np.testing.assert_allclose(b, a, rtol=0.0, atol=TOLERANCE * np.abs(a).max(),
+                                   err_msg=name)
 
 
 def test_a_run_by_size_class_follows_the_cpu_run():

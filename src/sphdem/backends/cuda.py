@@ -44,8 +44,7 @@ PHASES = frozenset({"fluid", "grains", "coupling"})
 HOST_PHASES = frozenset({"coupling"})
 
 #: (key, its value that this backend's loops do not run yet, the loops it would need)
-NOT_YET = [("dem.sleeping", "at-rest", "the sleeping grains' checks"),
-           ("bonds.enabled", True, "the bonds")]
+NOT_YET = [("dem.sleeping", "at-rest", "the sleeping grains' checks")]
 
 
 def refusals(case) -> list:
@@ -93,6 +92,7 @@ grain_body_forces = _GRAINS.grain_body_forces
 grain_clear_forces = _GRAINS.grain_clear_forces
 add_grain_contacts = _GRAINS.add_grain_contacts
 add_force_parts = _GRAINS.add_force_parts
+bond_forces = _GRAINS.bond_forces
 wall_contact_forces = _GRAINS.wall_contact_forces
 grain_first_half = _GRAINS.grain_first_half
 grain_second_half = _GRAINS.grain_second_half

@@ -24,8 +24,8 @@ import numpy as np
 from ..dem.contact import (CONTACT_LAWS, contact_point_velocity, contact_torque,
                            rolling_resistance)
 from ..dem.contacts import SlabRows, keep_half, partner_ids, slab_layout, transfer_history
-from ..dem.drivers import (energy_shares, grain_body_load, inverse_mass, pair_selected,
-                           pair_separation, pair_slip_velocity)
+from ..dem.drivers import (bond_pair, energy_shares, grain_body_load, inverse_mass,
+                           pair_selected, pair_separation, pair_slip_velocity)
 from ..dem.integrator import drift_grain, kick_grain
 from ..dem.laws import effective_mass
 from ..dem.wall_contacts import (NO_ROW, carry_wall_springs, close_wall_contact,
@@ -39,6 +39,7 @@ from .device import (THREADS_PER_BLOCK, DeviceMirror, blocks, cuda_module, devic
 cuda = cuda_module()
 
 _body_load = device_body(grain_body_load)
+_bond = device_body(bond_pair)
 _inverse_mass = device_body(inverse_mass)
 _selected = device_body(pair_selected)
 _separation = device_body(pair_separation)
@@ -56,7 +57,7 @@ _close_wall = device_body(close_wall_contact)
 #: the grains' names of the interface that run kernels (backends/cpu.py documents them)
 KERNEL_NAMES = ["grain_body_forces", "grain_clear_forces", "add_grain_contacts",
                 "wall_contact_forces", "grain_first_half", "grain_second_half", "first_outside",
-                "add_force_parts"]
+                "add_force_parts", "bond_forces"]
 
 
 # ---- kernels ---------------------------------------------------------------------------------
@@ -270,6 +271,38 @@ def _second_half_kernel(grains, dt, prm):
 
 
 @cuda.jit
+def _bond_kernel(grains, bonds, index_of_pid, box, dt, prm, broken_tension):
+    """Grain i's bonds (dem/drivers.bond_forces has the CPU's form): each end of a bond
+    evaluates it in its own row, so only thread i writes grain i."""
+    i = cuda.grid(1)
+    if i >= grains.pos.shape[0]:
+        return
+    for b in range(bonds.partner.shape[1]):
+        if bonds.partner[i, b] < 0 or not bonds.intact[i, b]:
+            continue
+        (broken, tension, sx, sy, sz, fx, fy, fz, tx, ty, tz, e_bond) = _bond(
+            i, index_of_pid[bonds.partner[i, b]], bonds.length[i, b], bonds.shear[i, b, 0],
+            bonds.shear[i, b, 1], bonds.shear[i, b, 2], grains.pos, grains.vel, grains.omega,
+            grains.radius, grains.mass, grains.kind, box, dt, prm)
+        if broken:
+            bonds.intact[i, b] = False
+            broken_tension[i] = tension
+            continue
+        bonds.shear[i, b, 0] = sx
+        bonds.shear[i, b, 1] = sy
+        bonds.shear[i, b, 2] = sz
+        if grains.kind[i] == FIXED_GRAIN:
+            continue
+        grains.force[i, 0] += fx
+        grains.force[i, 1] += fy
+        grains.force[i, 2] += fz
+        grains.torque[i, 0] += tx
+        grains.torque[i, 1] += ty
+        grains.torque[i, 2] += tz
+        grains.elastic_energy[i] += e_bond
+
+
+@cuda.jit
 def _force_parts_kernel(slow, fast, total):
     i = cuda.grid(1)
     if i < total.energy.shape[0]:
@@ -363,6 +396,12 @@ class GrainKernels:
     def grain_second_half(self, grains, dt, prm):
         self._run(_second_half_kernel, grains.pos.shape[0], (grains, dt, prm),
                   (grains.vel, grains.omega))
+
+    def bond_forces(self, grains, bonds, index_of_pid, box, dt, prm, broken_tension):
+        self._run(_bond_kernel, grains.pos.shape[0],
+                  (grains, bonds, index_of_pid, box, dt, prm, broken_tension),
+                  (grains.force, grains.torque, grains.elastic_energy, bonds.intact, bonds.shear,
+                   broken_tension))
 
     def add_force_parts(self, slow, fast, total):
         self._run(_force_parts_kernel, total.energy.shape[0], (slow, fast, total), tuple(total))

@@ -263,10 +263,45 @@ def add_grain_contacts(grains, slabs, rows, box, dt, prm, contact_law, tallies, 
                    selection)
 
 
+@njit(cache=True, inline="always")
+def bond_pair(i, j, length, sx, sy, sz, pos, vel, omega, radius, mass, kind, box, dt, prm):
+    """One bond of grain i to grain j (rest length `length`, shear spring s carried from the
+    last step): a linear normal spring K_b (d - L) and a shear spring k_b s, with the contact's
+    normal dashpot, in parallel with the contact. The spring s is rotated into the tangent
+    plane and stretched by v_t dt; the bond breaks when the tension or the shear force passes
+    its strength (laws.bond_breaks). Returns (broken, tension, sx, sy, sz, fx, fy, fz, tx, ty,
+    tz, energy): the force, torque and energy on i (zero once broken), the new spring."""
+    dx, dy, dz = pair_separation(i, j, pos, box)
+    dist = math.sqrt(dx * dx + dy * dy + dz * dz)
+    nx = dx / dist
+    ny = dy / dist
+    nz = dz / dist
+    rvx, rvy, rvz = pair_slip_velocity(i, j, nx, ny, nz, vel, omega, radius)
+    vn = rvx * nx + rvy * ny + rvz * nz
+    tension = prm.bond_normal_stiffness * (dist - length)
+    inv_i = inverse_mass(mass[i], kind[i])
+    inv_j = inverse_mass(mass[j], kind[j])
+    m_eff = effective_mass(inv_i, inv_j) if inv_i + inv_j > 0.0 else mass[i]
+    fn = -tension - normal_dashpot(m_eff, prm) * vn
+    sn = sx * nx + sy * ny + sz * nz
+    sx += (rvx - vn * nx) * dt - sn * nx
+    sy += (rvy - vn * ny) * dt - sn * ny
+    sz += (rvz - vn * nz) * dt - sn * nz
+    kb = prm.bond_shear_stiffness
+    shear_force = kb * math.sqrt(sx * sx + sy * sy + sz * sz)
+    if bond_breaks(tension, shear_force, prm.bond_normal_strength, prm.bond_shear_strength):
+        return True, tension, sx, sy, sz, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    ctx, cty, ctz = contact_torque(radius[i], nx, ny, nz, -kb * sx, -kb * sy, -kb * sz)
+    energy = 0.25 * (tension * tension / prm.bond_normal_stiffness
+                     + shear_force * shear_force / kb)
+    return (False, tension, sx, sy, sz, fn * nx - kb * sx, fn * ny - kb * sy, fn * nz - kb * sz,
+            ctx, cty, ctz, energy)
+
+
 @njit(cache=True, parallel=True)
 def bond_forces(grains, bonds, index_of_pid, box, dt, prm, broken_tension):
-    """Adds the bond forces (a linear normal and shear spring with the contact dashpot, in
-    parallel with the contact) and breaks every bond loaded past its strength, for good.
+    """Adds the bond forces (bond_pair) and breaks every bond loaded past its strength, for
+    good.
 
     Every row is evaluated, fixed grains' too, so both ends of a bond take the same decision;
     broken_tension[i] records the tension at which i's last bond broke (for the tests).
@@ -277,33 +312,14 @@ def bond_forces(grains, bonds, index_of_pid, box, dt, prm, broken_tension):
     bond_partner, bond_length = bonds.partner, bonds.length
     bond_intact, bond_shear = bonds.intact, bonds.shear
     for i in prange(pos.shape[0]):
-        inv_i = inverse_mass(mass[i], kind[i])
-        r_i = radius[i]
         for b in range(bond_partner.shape[1]):
             if bond_partner[i, b] < 0 or not bond_intact[i, b]:
                 continue
             j = index_of_pid[bond_partner[i, b]]
-            dx, dy, dz = pair_separation(i, j, pos, box)
-            dist = math.sqrt(dx * dx + dy * dy + dz * dz)
-            nx = dx / dist
-            ny = dy / dist
-            nz = dz / dist
-            rvx, rvy, rvz = pair_slip_velocity(i, j, nx, ny, nz, vel, omega, radius)
-            vn = rvx * nx + rvy * ny + rvz * nz
-            tension = prm.bond_normal_stiffness * (dist - bond_length[i, b])
-            inv_j = inverse_mass(mass[j], kind[j])
-            m_eff = effective_mass(inv_i, inv_j) if inv_i + inv_j > 0.0 else mass[i]
-            fn = -tension - normal_dashpot(m_eff, prm) * vn
-            sx = bond_shear[i, b, 0]
-            sy = bond_shear[i, b, 1]
-            sz = bond_shear[i, b, 2]
-            sn = sx * nx + sy * ny + sz * nz
-            sx += (rvx - vn * nx) * dt - sn * nx
-            sy += (rvy - vn * ny) * dt - sn * ny
-            sz += (rvz - vn * nz) * dt - sn * nz
-            kb = prm.bond_shear_stiffness
-            shear_force = kb * math.sqrt(sx * sx + sy * sy + sz * sz)
-            if bond_breaks(tension, shear_force, prm.bond_normal_strength, prm.bond_shear_strength):
+            (broken, tension, sx, sy, sz, fx, fy, fz, tx, ty, tz, e_bond) = bond_pair(
+                i, j, bond_length[i, b], bond_shear[i, b, 0], bond_shear[i, b, 1],
+                bond_shear[i, b, 2], pos, vel, omega, radius, mass, kind, box, dt, prm)
+            if broken:
                 bond_intact[i, b] = False
                 broken_tension[i] = tension
                 continue
@@ -312,15 +328,10 @@ def bond_forces(grains, bonds, index_of_pid, box, dt, prm, broken_tension):
             bond_shear[i, b, 2] = sz
             if kind[i] == FIXED_GRAIN:
                 continue
-            fx = fn * nx - kb * sx
-            fy = fn * ny - kb * sy
-            fz = fn * nz - kb * sz
             force[i, 0] += fx
             force[i, 1] += fy
             force[i, 2] += fz
-            ctx, cty, ctz = contact_torque(r_i, nx, ny, nz, -kb * sx, -kb * sy, -kb * sz)
-            torque[i, 0] += ctx
-            torque[i, 1] += cty
-            torque[i, 2] += ctz
-            energy[i] += 0.25 * (tension * tension / prm.bond_normal_stiffness
-                                 + shear_force * shear_force / kb)
+            torque[i, 0] += tx
+            torque[i, 1] += ty
+            torque[i, 2] += tz
+            energy[i] += e_bond
