@@ -15,32 +15,16 @@ import pytest
 pytest.importorskip("numba.cuda", reason="numba-cuda is not installed (the [cuda] extra)")
 
 import sphdem  # noqa: E402
+from backend_comparison import (TOLERANCE, assert_close, assert_series_close,  # noqa: E402
+                                copy_bundle)
 from sphdem.backends import cpu, device  # noqa: E402
 from sphdem.errors import CaseError  # noqa: E402
 
 gpu = pytest.importorskip("sphdem.backends.cuda")
 
-TOLERANCE = 1e-12
 # a coarse dam break (482 particles) with the stress-tensor operator, so that the viscous pass
 # runs, and density diffusion on (the case's default)
 CASE = ["sph.dx=0.1", "sph.viscous_operator=stress", "output.progress=false", "output.vtk=false"]
-
-
-def _copy(bundle):
-    return type(bundle)(*(np.array(a, copy=True) if isinstance(a, np.ndarray) else a
-                          for a in bundle))
-
-
-def _assert_close(a, b, label):
-    for name, x, y in zip(a._fields, a, b):
-        if not isinstance(x, np.ndarray):
-            continue
-        if x.dtype.kind == "f":
-            scale = max(float(np.abs(x).max(initial=0.0)), 1e-300)
-            err = float(np.abs(x - y).max(initial=0.0)) / scale
-            assert err <= TOLERANCE, f"{label}: {name} differs by {err:.3g} of its largest value"
-        else:
-            np.testing.assert_array_equal(x, y, err_msg=f"{label}: {name}")
 
 
 @pytest.fixture(scope="module")
@@ -74,12 +58,12 @@ def test_each_kernel_matches_the_cpu_loop(state, name):
     args, written = _calls(state)[name]
     sides = []
     for module in (cpu, gpu):
-        copied = tuple(_copy(a) if i in written else a for i, a in enumerate(args))
+        copied = tuple(copy_bundle(a) if i in written else a for i, a in enumerate(args))
         getattr(module, name)(*copied)
         module.to_host()  # the CUDA backend keeps what it wrote on the device until asked
         sides.append(copied)
     for i in written:
-        _assert_close(sides[0][i], sides[1][i], name)
+        assert_close(sides[0][i], sides[1][i], name)
     # the call changed something: a kernel that wrote nothing would pass the comparison
     assert any(not np.array_equal(x, y) for i in written
                for x, y in zip(args[i], sides[1][i]) if isinstance(x, np.ndarray))
@@ -119,7 +103,7 @@ def test_a_short_run_follows_the_cpu_run(scheme):
     cpu_run, gpu_run = runs
     gpu_run.state_on_host()
     assert gpu_run.time == pytest.approx(cpu_run.time, rel=TOLERANCE)
-    _assert_close(cpu_run.particles.arrays(), gpu_run.particles.arrays(), scheme)
+    assert_close(cpu_run.particles.arrays(), gpu_run.particles.arrays(), scheme)
     assert np.abs(cpu_run.particles.vel).max() > 0.0  # the water moved
 
 
@@ -178,12 +162,7 @@ def test_a_run_with_a_gate_outputs_and_checkpoints_matches_the_cpu_run(tmp_path)
         results.append((summary, read_series_columns(out / "series.csv"), arrays["sph"]))
     (s_cpu, rows_cpu, sph_cpu), (s_gpu, rows_gpu, sph_gpu) = results
     assert s_cpu["steps"] == s_gpu["steps"] == 12
-    assert len(rows_cpu["time"]) == len(rows_gpu["time"]) >= 5
-    for column, values in rows_cpu.items():
-        if column in ("wall_time", "steps_per_second"):
-            continue
-        np.testing.assert_allclose(rows_gpu[column], values, rtol=TOLERANCE, atol=1e-300,
-                                   err_msg=column)
+    assert_series_close(rows_cpu, rows_gpu)
     for name in ("pos", "vel", "rho", "pid"):
         np.testing.assert_allclose(sph_gpu[name], sph_cpu[name], rtol=TOLERANCE, atol=1e-15,
                                    err_msg=name)

@@ -11,10 +11,10 @@ import pytest
 pytest.importorskip("numba.cuda", reason="numba-cuda is not installed (the [cuda] extra)")
 
 import sphdem  # noqa: E402
+from backend_comparison import TOLERANCE  # noqa: E402
 
 gpu = pytest.importorskip("sphdem.backends.cuda")
 
-TOLERANCE = 1e-12
 STEPS = 3
 #: the still-water bed shrunk to 93 grains and 126 SPH particles (its bed deposited on the CPU)
 SMALL_BED = ["geometry.tank_width=0.015", "geometry.bed_height=0.005",

@@ -14,6 +14,8 @@ import pytest
 pytest.importorskip("numba.cuda", reason="numba-cuda is not installed (the [cuda] extra)")
 
 import sphdem  # noqa: E402
+from backend_comparison import (TOLERANCE, assert_close, assert_series_close,  # noqa: E402
+                                copy_bundle)
 from sphdem.backends import cpu  # noqa: E402
 from sphdem.case.grain_builders import grain_system  # noqa: E402
 from sphdem.dem.contact import hertz_mindlin, linear_spring_dashpot  # noqa: E402
@@ -25,7 +27,6 @@ from sphdem.state import FIXED_GRAIN, Grains  # noqa: E402
 
 gpu = pytest.importorskip("sphdem.backends.cuda")
 
-TOLERANCE = 1e-12
 DIAMETER = 1e-3
 #: a lattice of grains closer than a diameter: every neighbour pair overlaps at first
 SPACING = 0.93 * DIAMETER
@@ -89,23 +90,6 @@ def stepped(request):
     return system
 
 
-def _copy(bundle):
-    return type(bundle)(*(np.array(a, copy=True) if isinstance(a, np.ndarray) else a
-                          for a in bundle))
-
-
-def _assert_close(a, b, label):
-    for name, x, y in zip(a._fields, a, b):
-        if not isinstance(x, np.ndarray):
-            continue
-        if x.dtype.kind == "f":
-            scale = max(float(np.abs(x).max(initial=0.0)), 1e-300)
-            err = float(np.abs(x - y).max(initial=0.0)) / scale
-            assert err <= TOLERANCE, f"{label}: {name} differs by {err:.3g} of its largest value"
-        else:
-            np.testing.assert_array_equal(x, y, err_msg=f"{label}: {name}")
-
-
 def _live(rows):
     """ContactRows with the entries past each row's count zeroed (the list's buffers hold
     whatever np.empty gave there, which no loop reads)."""
@@ -120,7 +104,7 @@ def _live(rows):
 def _compare(a, b, label):
     if hasattr(a, "counts") and hasattr(a, "shear"):  # ContactRows
         a, b = _live(a), _live(b)
-    _assert_close(a, b, label)
+    assert_close(a, b, label)
 
 
 def _calls(system, selection):
@@ -146,7 +130,7 @@ def _both(name, args, written):
     returns (cpu result, cuda result, cpu arguments, cuda arguments)."""
     sides, results = [], []
     for module in (cpu, gpu):
-        copied = tuple((_copy(a) if isinstance(a, tuple) else np.array(a, copy=True))
+        copied = tuple((copy_bundle(a) if isinstance(a, tuple) else np.array(a, copy=True))
                        if i in written else a for i, a in enumerate(args))
         results.append(getattr(module, name)(*copied))
         module.to_host()  # the CUDA backend keeps what it wrote on the device until asked
@@ -221,9 +205,9 @@ def test_a_short_grain_run_follows_the_cpu_run(dim):
     assert gpu_run.contacts.builds == cpu_run.contacts.builds >= 2
     assert gpu_run.wall_contacts.markings == cpu_run.wall_contacts.markings >= 2
     np.testing.assert_array_equal(gpu_run.grains.pid, cpu_run.grains.pid)
-    _assert_close(cpu_run.grains.arrays(), gpu_run.grains.arrays(), f"{dim}D run")
+    assert_close(cpu_run.grains.arrays(), gpu_run.grains.arrays(), f"{dim}D run")
     _compare(cpu_run.contacts.rows(), gpu_run.contacts.rows(), f"{dim}D springs")
-    _assert_close(cpu_run.wall_contacts.rows(), gpu_run.wall_contacts.rows(), f"{dim}D walls")
+    assert_close(cpu_run.wall_contacts.rows(), gpu_run.wall_contacts.rows(), f"{dim}D walls")
     np.testing.assert_array_equal(gpu_run.contact_count, cpu_run.contact_count)
     moved = np.abs(cpu_run.grains.pos - _pack(dim, linear_spring_dashpot).grains.pos).max()
     assert moved > 0.02 * DIAMETER  # the pack moved
@@ -245,12 +229,7 @@ def test_a_grains_case_runs_with_outputs_as_on_the_cpu(tmp_path):
         results.append((summary, read_series_columns(out / "series.csv"), arrays["grains"]))
     (s_cpu, rows_cpu, dem_cpu), (s_gpu, rows_gpu, dem_gpu) = results
     assert s_cpu["steps"] == s_gpu["steps"] > 0
-    assert len(rows_cpu["time"]) == len(rows_gpu["time"]) >= 5
-    for column, values in rows_cpu.items():
-        if column in ("wall_time", "steps_per_second"):
-            continue
-        np.testing.assert_allclose(rows_gpu[column], values, rtol=TOLERANCE, atol=1e-300,
-                                   err_msg=column)
+    assert_series_close(rows_cpu, rows_gpu)
     for name in ("pos", "vel", "omega"):
         np.testing.assert_allclose(dem_gpu[name], dem_cpu[name], rtol=TOLERANCE, atol=1e-18,
                                    err_msg=name)
@@ -281,7 +260,7 @@ def test_a_bonded_pack_follows_the_cpu_run():
     assert 0 < cpu_run.broken_bonds < created  # some broke, some held
     assert gpu_run.broken_bonds == cpu_run.broken_bonds
     np.testing.assert_array_equal(gpu_run.bond_intact, cpu_run.bond_intact)
-    _assert_close(cpu_run.grains.arrays(), gpu_run.grains.arrays(), "bonded")
+    assert_close(cpu_run.grains.arrays(), gpu_run.grains.arrays(), "bonded")
     for name in ("bond_shear", "broken_tension"):
         a, b = getattr(cpu_run, name), getattr(gpu_run, name)
         np.testing.assert_allclose(b, a, rtol=0.0, atol=TOLERANCE * np.abs(a).max(),
@@ -300,9 +279,9 @@ def test_a_run_by_size_class_follows_the_cpu_run():
         runs.append(system)
     cpu_run, gpu_run = runs
     assert gpu_run.substeps == cpu_run.substeps == 12 * cpu_run.stepper.inner_steps
-    _assert_close(cpu_run.grains.arrays(), gpu_run.grains.arrays(), "by size")
+    assert_close(cpu_run.grains.arrays(), gpu_run.grains.arrays(), "by size")
     for part in ("slow", "fast"):
-        _assert_close(getattr(cpu_run.stepper, part).sums(),
+        assert_close(getattr(cpu_run.stepper, part).sums(),
                       getattr(gpu_run.stepper, part).sums(), part)
     assert np.abs(cpu_run.stepper.fast.force).max() > 0.0  # the fine grains' contacts acted
 
@@ -328,5 +307,5 @@ def test_a_deposited_column_collapses_on_the_device_as_on_the_cpu():
     (cpu_run, cpu_start), (gpu_run, gpu_start) = runs
     np.testing.assert_array_equal(gpu_start, cpu_start)  # one deposition, cached
     assert gpu_run.step == cpu_run.step > 0
-    _assert_close(cpu_run.grains.grains.arrays(), gpu_run.grains.grains.arrays(), "column")
+    assert_close(cpu_run.grains.grains.arrays(), gpu_run.grains.grains.arrays(), "column")
     assert np.abs(cpu_run.grains.grains.vel).max() > 0.0  # released: the column moves
