@@ -15,6 +15,7 @@ from .analysis.coupled_gauges import COUPLING_DIAGNOSTIC_NAMES, CoupledGauges, c
 from .analysis.flume_gauges import flume_summary, truncate_profiles
 from .analysis.grain_gauges import GRAIN_DIAGNOSTIC_NAMES, GrainGauges, grain_diagnostics
 from .analysis.references import MEASURED_SCOUR_DEPTH
+from .backends import host_phases
 from .case.schema import Case, case_from_dict, load_case
 from .io.checkpoint import checkpoint_files, latest_valid_checkpoint, read_checkpoint, write_checkpoint
 from .io.series import SeriesWriter
@@ -315,6 +316,8 @@ class Runner:
             "code": {**provenance(), "run_commits": self.run_commits},
             "dim": sim.dim, "time": sim.time, "steps": steps,
             "wall_seconds": wall, "phase_seconds": sim.timers.as_dict(),
+            "backend": {"name": self.case.run.backend,
+                        "phases_on_host": host_phases(sim.backend, self.case)},
             "final": {**diagnostics(sim), **self.gauges()},
         }
         if self.case.has_fluid:

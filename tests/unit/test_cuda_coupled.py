@@ -68,3 +68,13 @@ def test_the_still_water_bed_follows_the_cpu_run(model):
     _assert_follows(states, reaction=model == "averaged")
     if model == "averaged":
         assert states[0][1]["porosity"].min() < 0.9  # the water in the pores has its eps
+
+
+def test_a_coupled_case_says_its_coupling_runs_on_the_host():
+    """summary.json's backend record names the phases run on the host (runner.py)."""
+    from sphdem.backends import cpu, host_phases
+
+    case = sphdem.load_case("settling-grain", ["output.progress=false"])
+    assert host_phases(gpu, case) == ["coupling"]
+    assert host_phases(cpu, case) == []
+    assert host_phases(gpu, sphdem.load_case("grain-impact", [])) == []

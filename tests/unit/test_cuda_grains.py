@@ -229,6 +229,8 @@ def test_a_grains_case_runs_with_outputs_as_on_the_cpu(tmp_path):
         results.append((summary, read_series_columns(out / "series.csv"), arrays["grains"]))
     (s_cpu, rows_cpu, dem_cpu), (s_gpu, rows_gpu, dem_gpu) = results
     assert s_cpu["steps"] == s_gpu["steps"] > 0
+    assert s_cpu["backend"] == {"name": "cpu", "phases_on_host": []}
+    assert s_gpu["backend"] == {"name": "cuda", "phases_on_host": []}  # every phase on device
     assert_series_close(rows_cpu, rows_gpu)
     for name in ("pos", "vel", "omega"):
         np.testing.assert_allclose(dem_gpu[name], dem_cpu[name], rtol=TOLERANCE, atol=1e-18,

@@ -52,13 +52,18 @@ def backend_for(case):
     if refused:
         raise CaseError(f"run.backend = {case.run.backend!r}: " + "; ".join(refused)
                         + ": set run.backend = 'cpu', or the key to its default")
-    for phase in sorted(phases_of(case) & set(getattr(module, "HOST_PHASES", ()))):
+    for phase in host_phases(module, case):
         if (case.run.backend, phase) not in _NOTED:
             _NOTED.add((case.run.backend, phase))
             print(f"note: run.backend = {case.run.backend!r} runs the {phase}'s loops on the "
                   "host (they have no kernels yet): every fluid step copies the state to the "
                   "host and back", file=sys.stderr)
     return module
+
+
+def host_phases(module, case) -> list:
+    """The phases of the case that the backend runs on the host (its HOST_PHASES), sorted."""
+    return sorted(phases_of(case) & set(getattr(module, "HOST_PHASES", ())))
 
 
 def loops_for(module, phase: str):
