@@ -269,11 +269,13 @@ class Simulation:
         g = system.grains
         i = self.backend.first_non_finite(g.pos, g.vel)
         if i >= 0:
+            self.state_on_host()  # the message reads the grain (a GPU backend holds it)
             self.fail(f"non-finite value (NaN or inf) at grain {int(g.pid[i])}, t = "
                       f"{self.time:.6g} s, step {self.step}: the grain step dem.dt may be too "
                       "large for the contact stiffness")
         i = self.backend.first_outside(g.pos, system.domain_lo, system.domain_hi)
         if i >= 0:
+            self.state_on_host()
             self.fail(f"grain {int(g.pid[i])} escaped the domain at x = "
                       f"{g.pos[i].round(6).tolist()} (t = {self.time:.6g} s, step {self.step})")
 
