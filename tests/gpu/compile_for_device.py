@@ -29,7 +29,8 @@ from sphdem.backends import device  # noqa: E402
 COMPUTE_CAPABILITY = (9, 0)
 CALLS = ["fluid_pressure", "wall_state", "strain_rate_and_viscosity", "fluid_rates",
          "integrate_fluid", "symplectic_predict", "symplectic_correct", "fluid_extrema",
-         "fill_neighbor_table", "move_body", "fluid_bounds", "first_non_finite"]
+         "fill_neighbor_table", "move_body", "fluid_bounds", "first_non_finite",
+         "add_acceleration"]
 GRAIN_CALLS = ["grain_body_forces", "grain_clear_forces", "grain_first_half", "grain_second_half",
                "first_outside", "add_force_parts", "bond_forces"]
 
@@ -138,6 +139,7 @@ def main() -> int:
     arguments["move_body"] = (p.pos, p.vel, p.pos_ref, p.body, 0, np.zeros(3), np.zeros(3))
     arguments["fluid_bounds"] = (p.pos, p.kind, np.empty(3), np.empty(3))
     arguments["first_non_finite"] = (p.acc, p.vel)
+    arguments["add_acceleration"] = (p.acc, p.coupling_acc)
     for name in CALLS:
         getattr(gpu, name)(*arguments[name])
     call_grain_kernels()
