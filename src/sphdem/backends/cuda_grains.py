@@ -3,7 +3,8 @@ as the CPU loops (dem/drivers.py, dem/integrator.py, dem/wall_contacts.py).
 
 What runs where:
 - on the device, at every sub-step: the body forces, the grain-grain contacts with their
-  tangential history, the wall contacts with theirs, both halves of velocity Verlet, the checks;
+  tangential history, the wall contacts with theirs, the bonds, both halves of velocity Verlet,
+  the sum of the two parts of a step by size class, the checks;
 - on the host, at a Verlet-list build and at a wall marking (every few tens of sub-steps): the
   cell sort, the slabs, the half list and the carrying of the springs to it, the wall rows.
   Each of these is the CPU backend's loop, run after the state has come back
