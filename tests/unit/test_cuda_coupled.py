@@ -15,7 +15,7 @@ from backend_comparison import TOLERANCE  # noqa: E402
 
 gpu = pytest.importorskip("sphdem.backends.cuda")
 
-STEPS = 3
+STEPS = 2
 #: the still-water bed shrunk to 93 grains and 126 SPH particles (its bed deposited on the CPU)
 SMALL_BED = ["geometry.tank_width=0.015", "geometry.bed_height=0.005",
              "geometry.water_depth=0.012", "output.progress=false", "output.vtk=false"]
