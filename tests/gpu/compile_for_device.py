@@ -51,14 +51,6 @@ class Recorder:
 
 def record_grain_launches() -> None:
     """The grains' kernels (backends/cuda_grains.py) as Recorders, one per contact law too."""
-    kernels = cuda_grains.GrainKernels
-    kernels._fresh = staticmethod(lambda bundle: bundle)
-
-    def reduced(self, kernel, n, args, start):
-        kernel[1, 1](*args, np.asarray(start))
-        return np.asarray(start)
-
-    kernels._reduced = reduced
     for name in dir(cuda_grains):
         value = getattr(cuda_grains, name)
         if name.endswith("_kernel") and hasattr(value, "py_func"):
@@ -105,12 +97,13 @@ def main() -> int:
         compute_capability=COMPUTE_CAPABILITY)
     device.DeviceMirror.device = lambda self, value: value
     device.DeviceMirror.wrote = lambda self, *written: None
+    device.DeviceMirror.fresh = lambda self, value: value
 
-    def reduced(kernel, n, args, start):
-        gpu._launch(kernel, n)(*args, np.asarray(start))
+    def reduced(self, kernel, n, args, start):
+        kernel[1, 1](*args, np.asarray(start))
         return np.asarray(start)
 
-    gpu._reduced = reduced
+    device.DeviceMirror.reduced = reduced
     for name in dir(gpu):
         if name.endswith("_kernel"):
             setattr(gpu, name, Recorder(name, getattr(gpu, name)))

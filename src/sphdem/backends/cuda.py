@@ -24,11 +24,10 @@ from ..sph.drivers import (particle_pressure, particle_rates, particle_viscous_s
 from ..sph.integrators import (correct_particle, predict_particle, verlet_particle,
                                wrap_periodic)
 from ..state import FLUID
-from . import cpu as cpu_backend
 from ..timestep import particle_extrema
-from .cuda_grains import HOST_LOOPS, KERNEL_NAMES, GrainKernels
-from .device import (THREADS_PER_BLOCK, DeviceMirror, HostLoops, blocks, cuda_module,
-                     device_body, on_host, require_gpu)
+from . import cpu as cpu_backend
+from .cuda_grains import KERNEL_NAMES, GrainKernels
+from .device import DeviceMirror, HostLoops, cuda_module, device_body, require_gpu
 
 cuda = cuda_module()
 
@@ -69,24 +68,36 @@ _wrap = device_body(wrap_periodic)
 _extrema = device_body(particle_extrema)
 _fill_row = device_body(fill_row)
 
+#: the interface names that run on the host here (HOST_VIEW, below)
+HOST_NAMES = ["slab_layout", "keep_half", "transfer_history", "partner_ids", "slab_rows",
+              "count_near_walls", "carry_wall_springs", "cell_sort", "keep_fluid_out_of_walls",
+              "viscous_parts"]
 #: the interface names this backend implements (backends/cpu.py documents them)
 __all__ = ["fluid_pressure", "wall_state", "strain_rate_and_viscosity", "fluid_rates",
            "integrate_fluid", "symplectic_predict", "symplectic_correct", "fluid_extrema",
            "fill_neighbor_table", "move_body", "fluid_bounds", "first_non_finite",
-           "add_acceleration", "to_host", "keep_fluid_out_of_walls",
-           "viscous_parts"] + KERNEL_NAMES + list(HOST_LOOPS)
+           "add_acceleration", "to_host"] + KERNEL_NAMES + HOST_NAMES
 
 #: the device copies of the state, kept between calls
 MIRROR = DeviceMirror(cuda)
 #: the loops of HOST_PHASES: every CPU loop, run on the host's arrays (device.HostLoops)
 HOST_VIEW = HostLoops(MIRROR, cpu_backend)
-# the fluid's names that have no kernel yet: the wall guard (the flumes' grain walls) and the
-# viscous gauge (at outputs), on the host
-keep_fluid_out_of_walls = on_host(MIRROR, cpu_backend.keep_fluid_out_of_walls)
-viscous_parts = on_host(MIRROR, cpu_backend.viscous_parts)
+# the names with no kernel, run on the host through HOST_VIEW: the grains' list builds and wall
+# markings (every few tens of sub-steps), the cell sort (it brings the state back first, for
+# the fluid's re-sort as for the grains' list), the wall guard (the flumes' grain walls) and
+# the viscous gauge (at outputs)
+slab_layout = HOST_VIEW.slab_layout
+keep_half = HOST_VIEW.keep_half
+transfer_history = HOST_VIEW.transfer_history
+partner_ids = HOST_VIEW.partner_ids
+slab_rows = HOST_VIEW.slab_rows
+count_near_walls = HOST_VIEW.count_near_walls
+carry_wall_springs = HOST_VIEW.carry_wall_springs
+cell_sort = HOST_VIEW.cell_sort
+keep_fluid_out_of_walls = HOST_VIEW.keep_fluid_out_of_walls
+viscous_parts = HOST_VIEW.viscous_parts
 
-# the grains' functions, on the same device copies (the cell sort among the host loops: it
-# brings the state back first, for the fluid's re-sort as for the grains' list)
+# the grains' kernels, on the same device copies
 _GRAINS = GrainKernels(MIRROR)
 grain_body_forces = _GRAINS.grain_body_forces
 grain_clear_forces = _GRAINS.grain_clear_forces
@@ -97,14 +108,6 @@ wall_contact_forces = _GRAINS.wall_contact_forces
 grain_first_half = _GRAINS.grain_first_half
 grain_second_half = _GRAINS.grain_second_half
 first_outside = _GRAINS.first_outside
-slab_layout = _GRAINS.slab_layout
-keep_half = _GRAINS.keep_half
-transfer_history = _GRAINS.transfer_history
-partner_ids = _GRAINS.partner_ids
-slab_rows = _GRAINS.slab_rows
-count_near_walls = _GRAINS.count_near_walls
-carry_wall_springs = _GRAINS.carry_wall_springs
-cell_sort = _GRAINS.cell_sort
 
 
 # ---- kernels: thread i runs particle i's body and stores what it returns -------------------
@@ -267,11 +270,6 @@ def _non_finite_kernel(pos, vel, first):
 
 
 # ---- the interface --------------------------------------------------------------------------
-def _launch(kernel, n: int):
-    """The kernel configured for n threads, one per item."""
-    return kernel[blocks(n), THREADS_PER_BLOCK]
-
-
 def _n(fluid) -> int:
     return fluid.kind.shape[0]
 
@@ -281,87 +279,70 @@ def to_host() -> None:
     MIRROR.to_host()
 
 
-def _run(kernel, n, args, written=()):
-    """Launch `kernel` over n items on the device copies of `args`; `written`: the host arrays
-    whose copies it writes."""
-    _launch(kernel, n)(*MIRROR.device(args))
-    MIRROR.wrote(*written)
-
-
 def fluid_pressure(fluid, prm):
-    _run(_pressure_kernel, _n(fluid), (fluid, prm), (fluid.pressure,))
+    MIRROR.run(_pressure_kernel, _n(fluid), (fluid, prm), (fluid.pressure,))
 
 
 def wall_state(fluid, pairs, box, wall_acc, prm):
-    _run(_wall_kernel, _n(fluid), (fluid, pairs, box, wall_acc, prm),
-         (fluid.pressure, fluid.rho, fluid.ghost_vel))
+    MIRROR.run(_wall_kernel, _n(fluid), (fluid, pairs, box, wall_acc, prm),
+               (fluid.pressure, fluid.rho, fluid.ghost_vel))
 
 
 def strain_rate_and_viscosity(fluid, pairs, box, prm, rhe):
-    _run(_viscous_kernel, _n(fluid), (fluid, pairs, box, prm, rhe),
-         (fluid.shear_rate, fluid.viscosity, fluid.stress, fluid.spin))
+    MIRROR.run(_viscous_kernel, _n(fluid), (fluid, pairs, box, prm, rhe),
+               (fluid.shear_rate, fluid.viscosity, fluid.stress, fluid.spin))
 
 
 def fluid_rates(fluid, pairs, box, prm):
-    _run(_rates_kernel, _n(fluid), (fluid, pairs, box, prm),
-         (fluid.drho, fluid.acc, fluid.pressure_acc))
+    MIRROR.run(_rates_kernel, _n(fluid), (fluid, pairs, box, prm),
+               (fluid.drho, fluid.acc, fluid.pressure_acc))
 
 
 def integrate_fluid(fluid, previous, dt, euler, lo, box):
-    _run(_verlet_kernel, _n(fluid), (fluid, previous, dt, euler, lo, box),
-         (fluid.pos, fluid.vel, fluid.rho, previous.vel, previous.rho))
+    MIRROR.run(_verlet_kernel, _n(fluid), (fluid, previous, dt, euler, lo, box),
+               (fluid.pos, fluid.vel, fluid.rho, previous.vel, previous.rho))
 
 
 def symplectic_predict(fluid, start, dt, lo, box):
-    _run(_predict_kernel, _n(fluid), (fluid, start, dt, lo, box),
-         (fluid.pos, fluid.vel, fluid.rho, start.pos, start.vel, start.rho))
+    MIRROR.run(_predict_kernel, _n(fluid), (fluid, start, dt, lo, box),
+               (fluid.pos, fluid.vel, fluid.rho, start.pos, start.vel, start.rho))
 
 
 def symplectic_correct(fluid, start, dt, lo, box):
-    _run(_correct_kernel, _n(fluid), (fluid, start, dt, lo, box),
-         (fluid.pos, fluid.vel, fluid.rho))
+    MIRROR.run(_correct_kernel, _n(fluid), (fluid, start, dt, lo, box),
+               (fluid.pos, fluid.vel, fluid.rho))
 
 
 def add_acceleration(acc, extra):
-    _run(_add_acceleration_kernel, acc.shape[0], (acc, extra), (acc,))
+    MIRROR.run(_add_acceleration_kernel, acc.shape[0], (acc, extra), (acc,))
 
 
 def move_body(pos, vel, pos_ref, body, which, offset, velocity):
-    _run(_move_body_kernel, pos.shape[0], (pos, vel, pos_ref, body, which, offset, velocity),
-         (pos, vel))
-
-
-def _reduced(kernel, n, args, start):
-    """Launch a reduction kernel whose last argument is a small device array set to `start`;
-    returns that array's values on the host."""
-    out = cuda.to_device(np.asarray(start))
-    _launch(kernel, n)(*MIRROR.device(args), out)
-    return out.copy_to_host()
+    MIRROR.run(_move_body_kernel, pos.shape[0], (pos, vel, pos_ref, body, which, offset, velocity),
+               (pos, vel))
 
 
 def fluid_extrema(acc, vel, viscosity, rho, kind):
-    largest = _reduced(_extrema_kernel, kind.shape[0], (acc, vel, viscosity, rho, kind),
-                       np.zeros(4))
+    largest = MIRROR.reduced(_extrema_kernel, kind.shape[0], (acc, vel, viscosity, rho, kind),
+                             np.zeros(4))
     if largest[3] > 0.0:
         return math.nan, math.nan, float(largest[2])
     return float(largest[0]), float(largest[1]), float(largest[2])
 
 
 def fluid_bounds(pos, kind, lo, hi):
-    bounds = _reduced(_bounds_kernel, pos.shape[0], (pos, kind), np.full(6, -math.inf))
+    bounds = MIRROR.reduced(_bounds_kernel, pos.shape[0], (pos, kind), np.full(6, -math.inf))
     lo[:] = -bounds[:3]
     hi[:] = bounds[3:]
 
 
 def first_non_finite(pos, vel) -> int:
-    n = pos.shape[0]
-    first = _reduced(_non_finite_kernel, n, (pos, vel), np.array([n], dtype=np.int64))[0]
-    return -1 if first == n else int(first)
+    return MIRROR.first_index(_non_finite_kernel, pos.shape[0], (pos, vel))
 
 
 def fill_neighbor_table(query_pos, target_pos, cells, cutoff, exclude_self, pairs):
-    largest = _reduced(_fill_kernel, query_pos.shape[0],
-                       (query_pos, target_pos, cells, cutoff * cutoff, exclude_self, pairs),
-                       np.zeros(1, dtype=np.int32))
+    largest = MIRROR.reduced(_fill_kernel, query_pos.shape[0],
+                             (query_pos, target_pos, cells, cutoff * cutoff, exclude_self, pairs),
+                             np.zeros(1, dtype=np.int32))
     MIRROR.wrote(pairs.table, pairs.counts)
     return int(largest[0])

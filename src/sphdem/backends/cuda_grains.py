@@ -7,8 +7,9 @@ What runs where:
   the sum of the two parts of a step by size class, the checks;
 - on the host, at a Verlet-list build and at a wall marking (every few tens of sub-steps): the
   cell sort, the slabs, the half list and the carrying of the springs to it, the wall rows.
-  Each of these is the CPU backend's loop, run after the state has come back
-  (`device.on_host`): the next kernel copies anew what it uses.
+  Each of these is the CPU backend's loop, run after the state has come back (backends/cuda.py
+  takes them from its HOST_VIEW, `device.HostLoops`): the next kernel copies anew what it
+  uses (HOST_NAMES there).
 
 The contact loop differs from the CPU's in one way: the CPU visits the half list's slabs in two
 colours so that no two threads write one grain; here every row of the visited slabs runs at
@@ -24,18 +25,14 @@ import numpy as np
 
 from ..dem.contact import (CONTACT_LAWS, contact_point_velocity, contact_torque,
                            rolling_resistance)
-from ..dem.contacts import SlabRows, keep_half, partner_ids, slab_layout, transfer_history
 from ..dem.drivers import (bond_pair, energy_shares, grain_body_load, inverse_mass,
                            pair_selected, pair_separation, pair_slip_velocity)
 from ..dem.integrator import drift_grain, kick_grain
 from ..dem.laws import effective_mass
-from ..dem.wall_contacts import (NO_ROW, carry_wall_springs, close_wall_contact,
-                                 count_near_walls, finite_plane_contact)
+from ..dem.wall_contacts import NO_ROW, close_wall_contact, finite_plane_contact
 from ..dem.params import ALL_PAIRS
-from ..neighbors import cell_sort
 from ..state import FIXED_GRAIN
-from .device import (THREADS_PER_BLOCK, DeviceMirror, blocks, cuda_module, device_body,
-                     on_host)
+from .device import DeviceMirror, cuda_module, device_body
 
 cuda = cuda_module()
 
@@ -325,13 +322,6 @@ def _outside_kernel(pos, lo, hi, first):
 
 
 # ---- the interface -----------------------------------------------------------------------------
-#: the CPU backend's loops that run on the host (module docstring), by their interface names
-HOST_LOOPS = dict(slab_layout=slab_layout, keep_half=keep_half,
-                  transfer_history=transfer_history, partner_ids=partner_ids,
-                  slab_rows=SlabRows, count_near_walls=count_near_walls,
-                  carry_wall_springs=carry_wall_springs, cell_sort=cell_sort)
-
-
 def _sums(grains, tallies):
     """The arrays a force pass adds to."""
     return (grains.force, grains.torque, grains.elastic_energy, tallies.contacts,
@@ -339,76 +329,58 @@ def _sums(grains, tallies):
 
 
 class GrainKernels:
-    """The grains' interface functions, with the CPU backend's parameters, over one
-    DeviceMirror (the fluid's, backends/cuda.py: the phases share the state's device copies).
-    The host loops are attributes of the same names (HOST_LOOPS, run through `on_host`)."""
+    """The grains' kernel functions (KERNEL_NAMES), with the CPU backend's parameters, over one
+    DeviceMirror (the fluid's, backends/cuda.py: the phases share the state's device copies)."""
 
     def __init__(self, mirror: DeviceMirror):
         self.mirror = mirror
-        for name, loop in HOST_LOOPS.items():
-            setattr(self, name, on_host(mirror, loop))
-
-    def _run(self, kernel, n, args, written=()):
-        kernel[blocks(n), THREADS_PER_BLOCK](*self.mirror.device(args))
-        self.mirror.wrote(*written)
-
-    @staticmethod
-    def _fresh(bundle):
-        """New device copies of a bundle's arrays (not the mirror's: the host changes them)."""
-        return type(bundle)(*(cuda.to_device(a) for a in bundle))
-
-    def _reduced(self, kernel, n, args, start):
-        out = cuda.to_device(np.asarray(start))
-        kernel[blocks(n), THREADS_PER_BLOCK](*self.mirror.device(args), out)
-        return out.copy_to_host()
 
     def grain_body_forces(self, grains, prm, tallies):
-        self._run(_body_forces_kernel, grains.pos.shape[0], (grains, prm, tallies),
-                  _sums(grains, tallies))
+        self.mirror.run(_body_forces_kernel, grains.pos.shape[0], (grains, prm, tallies),
+                        _sums(grains, tallies))
 
     def grain_clear_forces(self, grains, tallies):
-        self._run(_clear_kernel, grains.pos.shape[0], (grains, tallies), _sums(grains, tallies))
+        self.mirror.run(_clear_kernel, grains.pos.shape[0], (grains, tallies),
+                        _sums(grains, tallies))
 
     def add_grain_contacts(self, grains, slabs, rows, box, dt, prm, contact_law, tallies,
                            selection):
         order = slabs.order()
         visited = int(order.start[-1] - order.start[0])
         if visited > 0:
-            self._run(CONTACT_KERNELS[contact_law], visited,
-                      (order, grains, rows, box, dt, prm, tallies, selection),
-                      _sums(grains, tallies) + (rows.shear, rows.active))
+            self.mirror.run(CONTACT_KERNELS[contact_law], visited,
+                            (order, grains, rows, box, dt, prm, tallies, selection),
+                            _sums(grains, tallies) + (rows.shear, rows.active))
 
     def wall_contact_forces(self, grains, walls, wall_rows, last_contact_duration, dt, prm,
                             contact_law, tallies, selection):
         # the walls move on the host (dem/walls.py): their few numbers go down at every call
-        fresh_walls = self._fresh(walls)
-        self._run(WALL_KERNELS[contact_law], grains.pos.shape[0],
-                  (grains, fresh_walls, wall_rows, last_contact_duration, dt, prm, tallies,
-                   selection),
-                  _sums(grains, tallies) + (wall_rows.shear, wall_rows.age,
-                                            last_contact_duration))
+        fresh_walls = self.mirror.fresh(walls)
+        self.mirror.run(WALL_KERNELS[contact_law], grains.pos.shape[0],
+                        (grains, fresh_walls, wall_rows, last_contact_duration, dt, prm, tallies,
+                         selection),
+                        _sums(grains, tallies) + (wall_rows.shear, wall_rows.age,
+                                                  last_contact_duration))
 
     def grain_first_half(self, grains, kick_dt, dt, prm, domain_lo, box):
-        largest = self._reduced(_first_half_kernel, grains.pos.shape[0],
-                                (grains, kick_dt, dt, prm, domain_lo, box), np.zeros(1))
+        largest = self.mirror.reduced(_first_half_kernel, grains.pos.shape[0],
+                                      (grains, kick_dt, dt, prm, domain_lo, box), np.zeros(1))
         self.mirror.wrote(grains.pos, grains.vel, grains.omega)
         return float(largest[0])
 
     def grain_second_half(self, grains, dt, prm):
-        self._run(_second_half_kernel, grains.pos.shape[0], (grains, dt, prm),
-                  (grains.vel, grains.omega))
+        self.mirror.run(_second_half_kernel, grains.pos.shape[0], (grains, dt, prm),
+                        (grains.vel, grains.omega))
 
     def bond_forces(self, grains, bonds, index_of_pid, box, dt, prm, broken_tension):
-        self._run(_bond_kernel, grains.pos.shape[0],
-                  (grains, bonds, index_of_pid, box, dt, prm, broken_tension),
-                  (grains.force, grains.torque, grains.elastic_energy, bonds.intact, bonds.shear,
-                   broken_tension))
+        self.mirror.run(_bond_kernel, grains.pos.shape[0],
+                        (grains, bonds, index_of_pid, box, dt, prm, broken_tension),
+                        (grains.force, grains.torque, grains.elastic_energy, bonds.intact,
+                         bonds.shear, broken_tension))
 
     def add_force_parts(self, slow, fast, total):
-        self._run(_force_parts_kernel, total.energy.shape[0], (slow, fast, total), tuple(total))
+        self.mirror.run(_force_parts_kernel, total.energy.shape[0], (slow, fast, total),
+                        tuple(total))
 
     def first_outside(self, pos, lo, hi):
-        n = pos.shape[0]
-        first = self._reduced(_outside_kernel, n, (pos, lo, hi),
-                              np.array([n], dtype=np.int64))[0]
-        return -1 if first == n else int(first)
+        return self.mirror.first_index(_outside_kernel, pos.shape[0], (pos, lo, hi))

@@ -81,7 +81,7 @@ class DeviceMirror:
 
     - `device(value)`: value with each NumPy array in it (in bundles and tuples too) replaced
       by its device copy, made at the array's first use (one copy per array, however often the
-      bundles hold it);
+      bundles hold it); `run` and `reduced` launch a kernel on such copies;
     - `wrote(*arrays)`: the kernels wrote these arrays' copies, so they are newer than the host's;
     - `to_host()`: copy every newer copy back and forget them all: the host's arrays are the
       state again, and the next kernel copies what it uses anew (host code may now change them).
@@ -115,6 +115,32 @@ class DeviceMirror:
     def wrote(self, *written) -> None:
         for host in written:
             self.copies[id(host)][2] = True
+
+    def fresh(self, value):
+        """New device copies of an array, or of a named tuple's arrays, not kept (for arrays
+        the host changes between kernels, and for reduction outputs)."""
+        if isinstance(value, tuple):
+            return type(value)(*(self.cuda.to_device(a) for a in value))
+        return self.cuda.to_device(value)
+
+    def run(self, kernel, n: int, args, written=()) -> None:
+        """Launch `kernel` over n items, one thread each, on the device copies of `args`;
+        `written`: the host arrays whose copies it writes."""
+        kernel[blocks(n), THREADS_PER_BLOCK](*self.device(args))
+        self.wrote(*written)
+
+    def reduced(self, kernel, n: int, args, start) -> np.ndarray:
+        """Launch a reduction kernel over n items whose last argument is a small device array
+        set to `start`; returns that array's values on the host."""
+        out = self.fresh(np.asarray(start))
+        kernel[blocks(n), THREADS_PER_BLOCK](*self.device(args), out)
+        return out.copy_to_host()
+
+    def first_index(self, kernel, n: int, args) -> int:
+        """Launch a check over n items whose last argument takes the smallest failing index
+        (an atomic min, from n); returns it, or -1 where no item failed."""
+        first = int(self.reduced(kernel, n, args, np.array([n], dtype=np.int64))[0])
+        return -1 if first == n else first
 
     def to_host(self) -> None:
         for reference, copy, newer in self.copies.values():

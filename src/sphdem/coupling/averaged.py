@@ -43,8 +43,7 @@ class AveragedCoupling(Coupling):
         eps m and eps rho, so that its volume stays dx^dim and its intrinsic density the
         hydrostatic one."""
         sim = self.sim
-        sim.rebuild_neighbours()
-        self.backend.to_host()
+        sim.rebuild_neighbours()  # brings the state to the host, as the next call does
         self.update_fluid_porosity()
         p = sim.particles
         fluid = p.kind == FLUID
