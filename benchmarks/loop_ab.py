@@ -11,12 +11,16 @@ alternating blocks, and whether the two copies stay bit-identical:
     python benchmarks/loop_ab.py grain-body /tmp/old_dem_drivers.py
     git show REV:src/sphdem/dem/integrator.py > /tmp/old_dem_integrator.py
     python benchmarks/loop_ab.py grain-drift /tmp/old_dem_integrator.py
+    git show REV:src/sphdem/coupling/drivers.py > /tmp/old_coupling_drivers.py
+    python benchmarks/loop_ab.py coupling /tmp/old_coupling_drivers.py \
+        [fields|forces|reaction|porosity|laplacian|suspended] [wall-jet|CASE]
 
 `fluid`: wall_state and strain_rate_and_viscosity (both), one of them, or fluid_rates (rates)
 on the 28k 2D dam break of `sphdem bench sph` (or the coarse wall jet) after 3 steps, 9 blocks
 of 20 calls; `grains`: the linear contact pass (both colours) on the 2D 50k bed of `sphdem bench
 dem`, 9 blocks of 50 passes; `grain-body`, `grain-drift`: the body forces, and the first half
-of Verlet (kick and drift), on the same bed, 9 blocks of 50 calls; `neighbours`: fill_neighbor_table on the 28k dam break after 3
+of Verlet (kick and drift), on the same bed, 9 blocks of 50 calls; `coupling`: one coupling loop on the coarse wall jet
+in the averaged model (or the named case) after 3 steps, 9 blocks of 20 calls; `neighbours`: fill_neighbor_table on the 28k dam break after 3
 steps, 9 blocks of 20 fills. The old file is
 loaded as a module of the same package, so its relative imports resolve against this tree.
 Prints each side's median and minimum [ms] and the per-block ratio new / old, median [min, max]."""
@@ -165,12 +169,70 @@ def neighbours_case(old_path: str):
     return old, new, state, run, 20, lambda a, b: all(np.array_equal(x, y) for x, y in zip(a, b))
 
 
+def coupling_case(old_path: str, which: str, case_name: str):
+    """One coupling loop of coupling/drivers.py (fields, forces, reaction, porosity, laplacian or
+    suspended) on the coarse wall jet in the averaged model after 3 steps, 9 blocks of 20 calls."""
+    from sphdem.coupling import drivers as new
+    old = load_old(old_path, "sphdem.coupling")
+    overrides = ["output.progress=false", "output.vtk=false", "coupling.model=averaged"]
+    if case_name == "wall-jet":
+        overrides.append("case.preset=coarse")
+    sim = sphdem.Simulation(sphdem.load_case(case_name, overrides))
+    for _ in range(3):
+        sim.advance()
+    c = sim.coupling
+    p = sim.particles
+    g = sim.grains.grains
+    base_fluid, fluid_pairs, grain_pairs = p.arrays(), sim.nbr.pairs(), c.table.pairs()
+    box, prm, cprm = sim.box, sim.sph_params, c.params
+    base_fields, base_forces = c.fields(), c.forces()
+
+    def copied(bundle):
+        return bundle._replace(**{name: value.copy() for name, value in bundle._asdict().items()
+                                  if isinstance(value, np.ndarray)})
+
+    def state():
+        return (copied(base_fluid), copied(base_fields), copied(base_forces),
+                np.zeros_like(p.vel), np.zeros(len(p)), np.zeros(len(p)))
+
+    def run(module, st):
+        fluid, fields, forces, vector, first, second = st
+        if which == "fields":
+            module.grain_fluid_fields(c.active, g.pos, fluid, c.fluid_laplacian, grain_pairs,
+                                      box, prm, cprm, fields, c.fit_scratch)
+        elif which == "forces":
+            module.grain_fluid_forces(c.active, g.arrays(), c.volume, fields, c.grain_sum,
+                                      cprm, forces)
+        elif which == "reaction":
+            module.spread_reaction(c.active, base_forces.force, c.volume, c.exposed, fluid,
+                                   grain_pairs, fields, prm, cprm, vector)
+        elif which == "porosity":
+            module.fluid_porosity(c.active, g.pos, c.volume_fs, fluid, grain_pairs, fluid_pairs,
+                                  box, prm, cprm)
+        elif which == "laplacian":
+            module.fluid_velocity_laplacian(fluid, fluid_pairs, box, prm, vector)
+        else:
+            module.suspended_fraction_field(fluid, fluid_pairs, box, prm, first, second,
+                                            fluid.sediment_fraction)
+
+    def same(a, b):
+        return all(np.array_equal(x, y) for part_a, part_b in zip(a, b)
+                   for x, y in zip(part_a if isinstance(part_a, tuple) else (part_a,),
+                                   part_b if isinstance(part_b, tuple) else (part_b,)))
+
+    return old, new, state, run, 20, same
+
+
 def main(argv) -> None:
     if argv[0] == "neighbours":
         old, new, state, run, calls, same = neighbours_case(argv[1])
     elif argv[0] == "fluid":
         old, new, state, run, calls, same = fluid_case(argv[2] if len(argv) > 2 else "dam",
                                                       argv[1], argv[3] if len(argv) > 3 else "both")
+    elif argv[0] == "coupling":
+        old, new, state, run, calls, same = coupling_case(
+            argv[1], argv[2] if len(argv) > 2 else "fields",
+            argv[3] if len(argv) > 3 else "wall-jet")
     elif argv[0] in ("grain-body", "grain-drift"):
         old, new, state, run, calls, same = grain_pass_case(argv[1], argv[0])
     else:

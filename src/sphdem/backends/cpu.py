@@ -53,6 +53,8 @@ the grain->fluid table):
   mobilised_volume) and suspended_fraction_field(fluid, pairs, box, prm,
   grain_volume, mobilised_volume, alpha): alpha_s of Eq. 17;
 - grains_near_fluid(table, counts, fluid_kind) -> the rows with a fluid particle;
+- exposed_grains(active, fluid_neighbours, exposed): the grains with a fluid particle within
+  2h (fields.fluid_neighbours > 0), every other grain False;
 - grain_solid_sums(grain_pos, fluid_side_volume, needed, cells, prm, grain_sum) and
   lattice_grain_sums(grain_pos, fluid_side_volume, needed, spacing, prm, domain, grain_sum):
   the grain sums of Eq. 30's porosity (`domain` = geometry.Domain);
@@ -67,6 +69,9 @@ Grains (dem/system.py):
   dem/substeps.py compose, and add_force_parts(slow, fast, total) (total = slow + fast, each a
   dem/params.ForceSums: the two parts of the step by size class);
 - bond_forces(grains, bonds, index_of_pid, box, dt, dem, broken_tension);
+- shift_external_force(force, old_external, new_external): force += new - old, and
+  set_rows(target, source): target[:] = source (a new fluid force swapped into the grains'
+  forces: dem/system.set_external_force);
 - wall_contact_forces(grains, walls, wall_rows, last_contact_duration, dt, dem, contact_law,
   tallies, selection);
 - grain_first_half(grains, kick_dt, dt, dem, domain_lo, box): kick and drift, returns the
@@ -84,7 +89,8 @@ Grains (dem/system.py):
   box, dem, contact_law, check), sleep_decide(grains, tallies, near_moving_wall, sleep, check,
   sp), freeze_tallies(sleep, tallies, energy).
 """
-from ..coupling.drivers import (fluid_porosity, fluid_velocity_laplacian, grain_fluid_fields,
+from ..coupling.drivers import (exposed_grains, fluid_porosity, fluid_velocity_laplacian,
+                                grain_fluid_fields,
                                 grain_fluid_forces, grain_solid_sums, grain_volume_near_fluid,
                                 grains_at_rest, grains_near_fluid, mobilised_grains,
                                 spread_reaction, suspended_fraction_field)
@@ -92,7 +98,8 @@ from ..coupling.porosity_lattice import lattice_grain_sums
 from ..dem.checks import first_non_finite, first_outside
 from ..dem.contacts import SlabRows as slab_rows
 from ..dem.contacts import keep_half, partner_ids, slab_layout, transfer_history
-from ..dem.drivers import add_force_parts, add_grain_contacts, bond_forces
+from ..dem.drivers import (add_force_parts, add_grain_contacts, bond_forces, set_rows,
+                           shift_external_force)
 from ..dem.drivers import body_forces as grain_body_forces
 from ..dem.drivers import clear_forces as grain_clear_forces
 from ..dem.integrator import first_half as grain_first_half
@@ -124,7 +131,7 @@ __all__ = ["fluid_pressure", "fluid_rates", "strain_rate_and_viscosity", "wall_s
            "cell_sort", "fill_neighbor_table", "keep_fluid_out_of_walls", "fluid_extrema",
            "first_non_finite", "first_outside",
            "grains_near_fluid", "grain_solid_sums", "lattice_grain_sums", "grains_at_rest",
-           "mobilised_grains",
+           "mobilised_grains", "exposed_grains", "shift_external_force", "set_rows",
            "slab_layout", "keep_half", "transfer_history", "partner_ids", "slab_rows",
            "count_near_walls", "carry_wall_springs",
            "wake_by_neighbours", "mark_resting", "add_contact_loads", "sleep_decide",

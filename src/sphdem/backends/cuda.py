@@ -1,11 +1,11 @@
 """The CUDA backend (numba-cuda): one GPU thread per particle, running the CPU backend's
 particle bodies and laws (backends/device.py says how they are reused, not copied).
 
-It implements the fluid's and the grains' names of the interface as kernels (backends/cpu.py,
-`__all__` below; the grains' kernels are in backends/cuda_grains.py). The coupling has no
-kernels yet: it runs on the host (HOST_PHASES), through HOST_VIEW, the CPU backend's loops with
-the state brought back first (backends.loops_for), and so do the wall guard and the viscous
-gauge. A case with an option whose loops are not here yet is refused when the simulation is
+It implements the interface's names as kernels (backends/cpu.py, `__all__` below; the grains'
+kernels are in backends/cuda_grains.py, the coupling's in backends/cuda_coupling.py), except
+HOST_NAMES: those run on the host through HOST_VIEW, the CPU backend's loops with the state
+brought back first (the list builds, the wall guard, the viscous gauge, and the paper model's
+grain sums and resting marks). A case with an option whose loops are not here yet is refused when the simulation is
 built (`refusals`, backends.backend_for).
 
 Where the data live: on the device, from one kernel to the next (device.DeviceMirror). A step
@@ -26,6 +26,8 @@ from ..sph.integrators import (correct_particle, predict_particle, verlet_partic
 from ..state import FLUID
 from ..timestep import particle_extrema
 from . import cpu as cpu_backend
+from .cuda_coupling import KERNEL_NAMES as COUPLING_KERNEL_NAMES
+from .cuda_coupling import CouplingKernels
 from .cuda_grains import KERNEL_NAMES, GrainKernels
 from .device import DeviceMirror, HostLoops, cuda_module, device_body, require_gpu
 
@@ -40,7 +42,7 @@ def check_ready() -> None:
 #: the phases of a step this backend runs (backends/cpu.py: fluid, grains, coupling), and those
 #: of them whose loops run on the host (the CPU backend's, through HOST_VIEW)
 PHASES = frozenset({"fluid", "grains", "coupling"})
-HOST_PHASES = frozenset({"coupling"})
+HOST_PHASES = frozenset()
 
 #: (key, its value that this backend's loops do not run yet, the loops it would need)
 NOT_YET = [("dem.sleeping", "at-rest", "the sleeping grains' checks")]
@@ -71,21 +73,24 @@ _fill_row = device_body(fill_row)
 #: the interface names that run on the host here (HOST_VIEW, below)
 HOST_NAMES = ["slab_layout", "keep_half", "transfer_history", "partner_ids", "slab_rows",
               "count_near_walls", "carry_wall_springs", "cell_sort", "keep_fluid_out_of_walls",
-              "viscous_parts"]
+              "viscous_parts", "grains_near_fluid", "grain_solid_sums", "lattice_grain_sums",
+              "grains_at_rest"]
 #: the interface names this backend implements (backends/cpu.py documents them)
 __all__ = ["fluid_pressure", "wall_state", "strain_rate_and_viscosity", "fluid_rates",
            "integrate_fluid", "symplectic_predict", "symplectic_correct", "fluid_extrema",
            "fill_neighbor_table", "move_body", "fluid_bounds", "first_non_finite",
-           "add_acceleration", "to_host"] + KERNEL_NAMES + HOST_NAMES
+           "add_acceleration", "to_host"] + KERNEL_NAMES + COUPLING_KERNEL_NAMES + HOST_NAMES
 
 #: the device copies of the state, kept between calls
 MIRROR = DeviceMirror(cuda)
-#: the loops of HOST_PHASES: every CPU loop, run on the host's arrays (device.HostLoops)
+#: the loops of HOST_PHASES (none) and of HOST_NAMES: every CPU loop, run on the host's arrays
+#: (device.HostLoops)
 HOST_VIEW = HostLoops(MIRROR, cpu_backend)
 # the names with no kernel, run on the host through HOST_VIEW: the grains' list builds and wall
 # markings (every few tens of sub-steps), the cell sort (it brings the state back first, for
 # the fluid's re-sort as for the grains' list), the wall guard (the flumes' grain walls) and
-# the viscous gauge (at outputs)
+# the viscous gauge (at outputs), and the coupling's row marks (at a list build) and the paper
+# model's grain sums (with their cell sort) and resting marks (its bed surface)
 slab_layout = HOST_VIEW.slab_layout
 keep_half = HOST_VIEW.keep_half
 transfer_history = HOST_VIEW.transfer_history
@@ -96,6 +101,10 @@ carry_wall_springs = HOST_VIEW.carry_wall_springs
 cell_sort = HOST_VIEW.cell_sort
 keep_fluid_out_of_walls = HOST_VIEW.keep_fluid_out_of_walls
 viscous_parts = HOST_VIEW.viscous_parts
+grains_near_fluid = HOST_VIEW.grains_near_fluid
+grain_solid_sums = HOST_VIEW.grain_solid_sums
+lattice_grain_sums = HOST_VIEW.lattice_grain_sums
+grains_at_rest = HOST_VIEW.grains_at_rest
 
 # the grains' kernels, on the same device copies
 _GRAINS = GrainKernels(MIRROR)
@@ -108,6 +117,20 @@ wall_contact_forces = _GRAINS.wall_contact_forces
 grain_first_half = _GRAINS.grain_first_half
 grain_second_half = _GRAINS.grain_second_half
 first_outside = _GRAINS.first_outside
+
+# the coupling's kernels, on the same device copies
+_COUPLING = CouplingKernels(MIRROR)
+fluid_velocity_laplacian = _COUPLING.fluid_velocity_laplacian
+grain_fluid_fields = _COUPLING.grain_fluid_fields
+grain_fluid_forces = _COUPLING.grain_fluid_forces
+spread_reaction = _COUPLING.spread_reaction
+fluid_porosity = _COUPLING.fluid_porosity
+grain_volume_near_fluid = _COUPLING.grain_volume_near_fluid
+suspended_fraction_field = _COUPLING.suspended_fraction_field
+mobilised_grains = _COUPLING.mobilised_grains
+exposed_grains = _COUPLING.exposed_grains
+shift_external_force = _COUPLING.shift_external_force
+set_rows = _COUPLING.set_rows
 
 
 # ---- kernels: thread i runs particle i's body and stores what it returns -------------------

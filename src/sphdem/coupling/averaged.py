@@ -21,7 +21,6 @@ class AveragedCoupling(Coupling):
     def update_fluid_porosity(self) -> None:
         """eps at every SPH particle from the grains at the current positions (the fluid's,
         at t_n and at the predictor's half step)."""
-        self.backend.to_host()
         sim = self.sim
         self.backend.fluid_porosity(self.active, sim.grains.grains.pos, self.volume_fs,
                                     sim.particles.arrays(), self.table.pairs(), sim.nbr.pairs(),
@@ -35,7 +34,7 @@ class AveragedCoupling(Coupling):
         """Every grain with water in its support, free or fixed, hands its force back: the
         water feels the whole bed through the drag (a fixed grain is a porous obstacle, not a
         wall)."""
-        return self.exposed.copy()
+        return self.exposed
 
     def prepare_water(self) -> None:
         """At t = 0: the builders' water (at rest, hydrostatic, on a lattice of spacing dx that

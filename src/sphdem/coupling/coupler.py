@@ -56,15 +56,18 @@ class Coupling:
         self.drag_relaxation = math.inf
         self.params = params
         self.built_at_resort = -1
-        n = len(grains)
-        self.mobilised = np.zeros(n, dtype=bool)
-        self.exposed = np.zeros(n, dtype=bool)
         self.fluid_laplacian = np.zeros((len(sim.particles), 3))
-        self._allocate(n, 0)
+        # the grain volume (all, mobilised) within each fluid particle's support, for alpha_s
+        self.volume_near = (np.zeros(0), np.zeros(0))
+        self._allocate(len(grains), 0)
 
     def _allocate(self, n, n_active):
-        """Zeros: the forces and the porosity per grain; the fields from the fluid per grain of
-        `active` (ACTIVE_FIELDS: row m is grain active[m], per_grain() spreads them out)."""
+        """Zeros: the forces, the porosity and the exposed and mobilised marks per grain; the
+        fields from the fluid per grain of `active` (ACTIVE_FIELDS: row m is grain active[m],
+        per_grain() spreads them out). Each update overwrites them in place (no array is
+        replaced between rebuilds, so a device backend keeps its copies)."""
+        self.exposed = np.zeros(n, dtype=bool)
+        self.mobilised = np.zeros(n, dtype=bool)
         self.force = np.zeros((n, 3))
         self.buoyancy = np.zeros((n, 3))  # its buoyancy part (Eq. 33), for the diagnostics
         self.porosity = np.ones(n)
@@ -197,15 +200,15 @@ class Coupling:
         system = self.sim.grains
         g = system.grains
         rule = MOBILISATION_RULES[self.section.mobilisation]
-        self.mobilised = np.zeros(len(g.kind), dtype=bool)
         self.backend.mobilised_grains(self.exposed, g.kind, system.contact_count,
                                       system.sliding_count, g.vel, rule,
                                       self.section.mobilised_speed, self.mobilised)
 
     def update(self) -> None:
         """Fields and forces at the grains from the fluid at the current time, the reaction on
-        the fluid (the particles' coupling_acc) and alpha_s at the fluid particles."""
-        self.backend.to_host()
+        the fluid (the particles' coupling_acc) and alpha_s at the fluid particles. Every
+        array it reads and writes stays where the backend keeps it (on a GPU: on the device),
+        except where the paper model's grain sums or bed surface need the host."""
         sim = self.sim
         p = sim.particles
         system = sim.grains
@@ -227,8 +230,7 @@ class Coupling:
         backend.grain_fluid_fields(self.active, g.pos, fluid, self.fluid_laplacian,
                                    grain_pairs, sim.box, prm, self.params, fields,
                                    self.fit_scratch)
-        self.exposed = np.zeros(len(g), dtype=bool)
-        self.exposed[self.active] = self.fluid_neighbours > 0
+        backend.exposed_grains(self.active, self.fluid_neighbours, self.exposed)
         volume_fs = self.volume_fs
         if self._porosity_stale():
             self._grain_sums(volume_fs)
@@ -276,6 +278,7 @@ class Coupling:
         grains whose centre lies under the surface of the resting grains, inside what the
         fluid sees as solid (4.5): their reaction goes to the boundary. Only grains in the
         water exchange momentum with the fluid particles."""
+        self.backend.to_host()  # the marks below are NumPy's
         g = self.sim.grains.grains
         returns = np.zeros_like(self.exposed)
         pos = g.pos[self.active]
@@ -287,8 +290,9 @@ class Coupling:
 
     def _suspended_fraction(self, volume_fs, fluid, fluid_pairs, grain_pairs, fields) -> None:
         sim = self.sim
-        grains_all = np.zeros(len(fluid.pos))
-        grains_mobilised = np.zeros(len(fluid.pos))
+        if len(self.volume_near) != len(fluid.pos):
+            self.volume_near = (np.zeros(len(fluid.pos)), np.zeros(len(fluid.pos)))
+        grains_all, grains_mobilised = self.volume_near  # overwritten
         self.backend.grain_volume_near_fluid(self.active, volume_fs, self.mobilised, grain_pairs,
                                              fields, grains_all, grains_mobilised)
         self.backend.suspended_fraction_field(fluid, fluid_pairs, sim.box, sim.sph_params,

@@ -82,6 +82,165 @@ def fields_choices(active, gpos, fluid, flaplacian, pairs, box, prm, cprm, field
                                   bool(cprm.bed_shelter), cprm.suspension_viscosity > 0.0)
 
 
+@njit(cache=True, inline="always")
+def fields_switches(cprm):
+    """The switches that decide which sums grain_fields_at takes (3D, Eq. 34, sheltering, the
+    suspension's viscosity), read from cprm: a loop compiled per choice passes them as its
+    constants instead (fields_choices)."""
+    return (cprm.dim == 3, cprm.viscous_term != 0, cprm.bed_shelter != 0,
+            cprm.suspension_viscosity > 0.0)
+
+
+@njit(cache=True)
+def grain_fields_at(n, k, gpos, fluid, flaplacian, pairs, box, prm, cprm, switches, fields, fit):
+    """Row n of the fields (grain k = active[n]) from its fluid neighbours, row n of `pairs`:
+    the grain body of grain_fluid_fields, which says what the sums are. switches:
+    fields_switches; fit: (a, b), a 4 x 4 matrix and a 4-vector for the pressure fit's normal
+    equations (the caller's scratch)."""
+    three_d, viscous, bed_at_rest, suspension = switches
+    fpos, fvel, frho, fmass, fkind = fluid.pos, fluid.vel, fluid.rho, fluid.mass, fluid.kind
+    fpressure, fviscosity, fpressure_acc = fluid.pressure, fluid.viscosity, fluid.pressure_acc
+    fporosity, fsediment = fluid.porosity, fluid.sediment_fraction
+    table, counts = pairs.table, pairs.counts
+    # the written arrays one name per line: writes through a tuple unpack or through the
+    # bundle's attribute were lost in the CPU loop (Numba 0.68's parfor lowering)
+    weights = fields.pair_weight
+    fluid_sum = fields.fluid_sum
+    fluid_neighbours = fields.fluid_neighbours
+    u_bar = fields.u_bar
+    grad_p = fields.grad_p
+    laplacian_u = fields.laplacian_u
+    pressure_acc_bar = fields.pressure_acc
+    rho_bar = fields.rho_bar
+    mu_bar = fields.mu_bar
+    eps_bar = fields.eps_bar
+    h = prm.h
+    n_fit = 4 if three_d else 3
+    # the fit's normal equations in scalars (registers, not the scratch rows); their
+    # (1, 1) entry and right-hand side's first entry are s_w and s_p
+    a_x = a_z = a_y = a_xx = a_xz = a_xy = a_zz = a_zy = a_yy = 0.0
+    b_x = b_z = b_y = 0.0
+    s_w = 0.0
+    svx = svy = svz = 0.0
+    slx = sly = slz = 0.0
+    sax = say = saz = 0.0
+    s_rho = 0.0
+    s_mu = 0.0
+    s_eps = 0.0
+    s_p = 0.0
+    found = 0
+    s_bed = 0.0
+    for m in range(counts[n]):
+        i = table[n, m]
+        if fkind[i] != FLUID:
+            weights[n, m] = 0.0
+            if bed_at_rest and fkind[i] == BED_WALL:
+                s_bed += pair_weight(fpos, i, gpos, k, box, prm)[3] * (fmass[i] / frho[i])
+            continue
+        d0, d1, d2, wk = pair_weight(fpos, i, gpos, k, box, prm)
+        weights[n, m] = wk
+        if wk == 0.0:
+            continue
+        w = wk * fmass[i] / frho[i]
+        found += 1
+        s_w += w
+        svx += w * fvel[i, 0]
+        svz += w * fvel[i, 2]
+        sax += w * fpressure_acc[i, 0]
+        saz += w * fpressure_acc[i, 2]
+        if viscous:
+            slx += w * flaplacian[i, 0]
+            slz += w * flaplacian[i, 2]
+        s_rho += w * frho[i] / fporosity[i]  # the water's intrinsic density
+        s_eps += w * fporosity[i]
+        if suspension:
+            s_mu += w * mixed_viscosity(cprm.suspension_viscosity, fsediment[i])
+        else:
+            s_mu += w * fviscosity[i]
+        w_p = w * fpressure[i]
+        s_p += w_p
+        # the fit in units of h keeps the normal matrix well scaled
+        x = d0 / h
+        z = d2 / h
+        a_x += w * x
+        a_z += w * z
+        a_xx += w * x * x
+        a_xz += w * x * z
+        a_zz += w * z * z
+        b_x += w_p * x
+        b_z += w_p * z
+        if three_d:  # in 2D every y is zero
+            y = d1 / h
+            svy += w * fvel[i, 1]
+            say += w * fpressure_acc[i, 1]
+            if viscous:
+                sly += w * flaplacian[i, 1]
+            a_y += w * y
+            a_xy += w * x * y
+            a_zy += w * z * y
+            a_yy += w * y * y
+            b_y += w_p * y
+    fluid_neighbours[n] = found
+    fluid_sum[n] = s_w
+    for ax in range(3):
+        grad_p[n, ax] = 0.0
+        laplacian_u[n, ax] = 0.0
+        pressure_acc_bar[n, ax] = 0.0
+        u_bar[n, ax] = 0.0
+    rho_bar[n] = 0.0
+    mu_bar[n] = 0.0
+    eps_bar[n] = 1.0
+    if s_w <= 0.0:
+        return
+    eps_bar[n] = s_eps / s_w
+    u_bar[n, 0] = svx / (s_w + s_bed)
+    u_bar[n, 1] = svy / (s_w + s_bed)
+    u_bar[n, 2] = svz / (s_w + s_bed)
+    laplacian_u[n, 0] = slx / s_w
+    laplacian_u[n, 1] = sly / s_w
+    laplacian_u[n, 2] = slz / s_w
+    pressure_acc_bar[n, 0] = sax / s_w
+    pressure_acc_bar[n, 1] = say / s_w
+    pressure_acc_bar[n, 2] = saz / s_w
+    rho_k = s_rho / s_w
+    rho_bar[n] = rho_k
+    mu_bar[n] = s_mu / s_w
+    a, b = fit
+    a[0, 0] = s_w
+    a[0, 1] = a[1, 0] = a_x
+    a[0, 2] = a[2, 0] = a_z
+    a[0, 3] = a[3, 0] = a_y
+    a[1, 1] = a_xx
+    a[1, 2] = a[2, 1] = a_xz
+    a[1, 3] = a[3, 1] = a_xy
+    a[2, 2] = a_zz
+    a[2, 3] = a[3, 2] = a_zy
+    a[3, 3] = a_yy
+    b[0] = s_p
+    b[1] = b_x
+    b[2] = b_z
+    b[3] = b_y
+    gravity = (prm.gx, prm.gz, prm.gy)  # in the order of the fit's slots
+    axes = (0, 2, 1)  # 2D fits x and z only
+    for slot in range(1, n_fit):
+        a[slot, slot] += HYDROSTATIC_PRIOR_WEIGHT
+        b[slot] += HYDROSTATIC_PRIOR_WEIGHT * rho_k * gravity[slot - 1] * h
+    if found >= n_fit and _solve_in_place(a, b, n_fit):
+        for slot in range(1, n_fit):
+            grad_p[n, axes[slot - 1]] = b[slot] / h
+        return
+    p_k = s_p / s_w  # too few or collinear neighbours: the plain difference form
+    for m in range(counts[n]):
+        i = table[n, m]
+        if fkind[i] != FLUID:
+            continue
+        r0, r1, r2, _, f = pair_gradient(gpos, k, fpos, i, box, prm)
+        g = fmass[i] / frho[i] * (fpressure[i] - p_k) * f
+        grad_p[n, 0] -= g * r0
+        grad_p[n, 1] -= g * r1
+        grad_p[n, 2] -= g * r2
+
+
 def _grain_fluid_fields(models, periodic, three_d, viscous, bed_at_rest, suspension):
     """At each grain k = active[n], into row n of the fields, from the fluid particles i within 2h
     (weights W_ki V_i, V_i = m_i/rho_i; row n of table/counts lists them, with boundary ones):
@@ -108,152 +267,17 @@ def _grain_fluid_fields(models, periodic, three_d, viscous, bed_at_rest, suspens
     @njit(cache=True, parallel=True)
     def grain_fluid_fields_of(active, gpos, fluid, flaplacian, pairs, box, prm, cprm, fields,
                               scratch):
-        fpos, fvel, frho, fmass, fkind = fluid.pos, fluid.vel, fluid.rho, fluid.mass, fluid.kind
-        fpressure, fviscosity, fpressure_acc = fluid.pressure, fluid.viscosity, fluid.pressure_acc
-        fporosity, fsediment = fluid.porosity, fluid.sediment_fraction
-        table, counts = pairs.table, pairs.counts
-        fluid_sum, u_bar, rho_bar, mu_bar = (fields.fluid_sum, fields.u_bar, fields.rho_bar,
-                                             fields.mu_bar)
-        grad_p, laplacian_u = fields.grad_p, fields.laplacian_u
-        pressure_acc_bar = fields.pressure_acc
-        fluid_neighbours = fields.fluid_neighbours
-        eps_bar = fields.eps_bar
         weights = fields.pair_weight
-        if weights.shape[0] < active.shape[0] or weights.shape[1] < table.shape[1]:
+        if weights.shape[0] < active.shape[0] or weights.shape[1] < pairs.table.shape[1]:
             raise ValueError("fields.pair_weight must have the grain->fluid table's shape")
         for n in prange(active.shape[0]):
             # inside the parallel body: what is set outside reaches it as a run-time argument
             chosen = with_models(prm, models)
             lengths = with_open_axes(box, periodic)
-            h = chosen.h
-            n_fit = 4 if three_d else 3
-            k = active[n]
-            # the fit's normal equations in scalars (registers, not the scratch rows); their
-            # (1, 1) entry and right-hand side's first entry are s_w and s_p
-            a_x = a_z = a_y = a_xx = a_xz = a_xy = a_zz = a_zy = a_yy = 0.0
-            b_x = b_z = b_y = 0.0
-            s_w = 0.0
-            svx = svy = svz = 0.0
-            slx = sly = slz = 0.0
-            sax = say = saz = 0.0
-            s_rho = 0.0
-            s_mu = 0.0
-            s_eps = 0.0
-            s_p = 0.0
-            found = 0
-            s_bed = 0.0
-            for m in range(counts[n]):
-                i = table[n, m]
-                if fkind[i] != FLUID:
-                    weights[n, m] = 0.0
-                    if bed_at_rest and fkind[i] == BED_WALL:
-                        s_bed += (pair_weight(fpos, i, gpos, k, lengths, chosen)[3]
-                                  * (fmass[i] / frho[i]))
-                    continue
-                d0, d1, d2, wk = pair_weight(fpos, i, gpos, k, lengths, chosen)
-                weights[n, m] = wk
-                if wk == 0.0:
-                    continue
-                w = wk * fmass[i] / frho[i]
-                found += 1
-                s_w += w
-                svx += w * fvel[i, 0]
-                svz += w * fvel[i, 2]
-                sax += w * fpressure_acc[i, 0]
-                saz += w * fpressure_acc[i, 2]
-                if viscous:
-                    slx += w * flaplacian[i, 0]
-                    slz += w * flaplacian[i, 2]
-                s_rho += w * frho[i] / fporosity[i]  # the water's intrinsic density
-                s_eps += w * fporosity[i]
-                if suspension:
-                    s_mu += w * mixed_viscosity(cprm.suspension_viscosity, fsediment[i])
-                else:
-                    s_mu += w * fviscosity[i]
-                w_p = w * fpressure[i]
-                s_p += w_p
-                # the fit in units of h keeps the normal matrix well scaled
-                x = d0 / h
-                z = d2 / h
-                a_x += w * x
-                a_z += w * z
-                a_xx += w * x * x
-                a_xz += w * x * z
-                a_zz += w * z * z
-                b_x += w_p * x
-                b_z += w_p * z
-                if three_d:  # in 2D every y is zero
-                    y = d1 / h
-                    svy += w * fvel[i, 1]
-                    say += w * fpressure_acc[i, 1]
-                    if viscous:
-                        sly += w * flaplacian[i, 1]
-                    a_y += w * y
-                    a_xy += w * x * y
-                    a_zy += w * z * y
-                    a_yy += w * y * y
-                    b_y += w_p * y
-            fluid_neighbours[n] = found
-            fluid_sum[n] = s_w
-            for ax in range(3):
-                grad_p[n, ax] = 0.0
-                laplacian_u[n, ax] = 0.0
-                pressure_acc_bar[n, ax] = 0.0
-                u_bar[n, ax] = 0.0
-            rho_bar[n] = 0.0
-            mu_bar[n] = 0.0
-            eps_bar[n] = 1.0
-            if s_w <= 0.0:
-                continue
-            eps_bar[n] = s_eps / s_w
-            u_bar[n, 0] = svx / (s_w + s_bed)
-            u_bar[n, 1] = svy / (s_w + s_bed)
-            u_bar[n, 2] = svz / (s_w + s_bed)
-            laplacian_u[n, 0] = slx / s_w
-            laplacian_u[n, 1] = sly / s_w
-            laplacian_u[n, 2] = slz / s_w
-            pressure_acc_bar[n, 0] = sax / s_w
-            pressure_acc_bar[n, 1] = say / s_w
-            pressure_acc_bar[n, 2] = saz / s_w
-            rho_bar[n] = s_rho / s_w
-            mu_bar[n] = s_mu / s_w
             work = scratch[get_thread_id()]
-            a = work[:4]
-            b = work[4]
-            a[0, 0] = s_w
-            a[0, 1] = a[1, 0] = a_x
-            a[0, 2] = a[2, 0] = a_z
-            a[0, 3] = a[3, 0] = a_y
-            a[1, 1] = a_xx
-            a[1, 2] = a[2, 1] = a_xz
-            a[1, 3] = a[3, 1] = a_xy
-            a[2, 2] = a_zz
-            a[2, 3] = a[3, 2] = a_zy
-            a[3, 3] = a_yy
-            b[0] = s_p
-            b[1] = b_x
-            b[2] = b_z
-            b[3] = b_y
-            gravity = (chosen.gx, chosen.gz, chosen.gy)  # in the order of the fit's slots
-            axes = (0, 2, 1)  # 2D fits x and z only
-            for slot in range(1, n_fit):
-                a[slot, slot] += HYDROSTATIC_PRIOR_WEIGHT
-                b[slot] += HYDROSTATIC_PRIOR_WEIGHT * rho_bar[n] * gravity[slot - 1] * h
-            fitted = found >= n_fit and _solve_in_place(a, b, n_fit)
-            if fitted:
-                for slot in range(1, n_fit):
-                    grad_p[n, axes[slot - 1]] = b[slot] / h
-                continue
-            p_k = s_p / s_w  # too few or collinear neighbours: the plain difference form
-            for m in range(counts[n]):
-                i = table[n, m]
-                if fkind[i] != FLUID:
-                    continue
-                r0, r1, r2, _, f = pair_gradient(gpos, k, fpos, i, lengths, chosen)
-                g = fmass[i] / frho[i] * (fpressure[i] - p_k) * f
-                grad_p[n, 0] -= g * r0
-                grad_p[n, 1] -= g * r1
-                grad_p[n, 2] -= g * r2
+            grain_fields_at(n, active[n], gpos, fluid, flaplacian, pairs, lengths, chosen, cprm,
+                            (three_d, viscous, bed_at_rest, suspension), fields,
+                            (work[:4], work[4]))
 
     return grain_fluid_fields_of
 
@@ -261,34 +285,52 @@ def _grain_fluid_fields(models, periodic, three_d, viscous, bed_at_rest, suspens
 grain_fluid_fields = PerChoice(_grain_fluid_fields, fields_choices)
 
 
+@njit(cache=True, inline="always")
+def particle_velocity_laplacian(i, fluid, pairs, box, prm):
+    """lap(u) at fluid particle i (x, y, z): the particle body of fluid_velocity_laplacian,
+    which says what the sum is."""
+    pos, vel, ghost_vel, rho, mass, kind = (fluid.pos, fluid.vel, fluid.ghost_vel, fluid.rho,
+                                            fluid.mass, fluid.kind)
+    table, counts = pairs.table, pairs.counts
+    lx = ly = lz = 0.0
+    rho_i = rho[i]
+    for m in range(counts[i]):
+        j = table[i, m]
+        r0, r1, r2, dist2, f = pair_gradient(pos, i, pos, j, box, prm)
+        if f == 0.0:
+            continue
+        c = laminar_viscosity_morris(mass[j], rho_i, rho_i, rho[j], dist2, prm.h, f)
+        other = vel if kind[j] == FLUID else ghost_vel
+        lx += c * (vel[i, 0] - other[j, 0])
+        ly += c * (vel[i, 1] - other[j, 1])
+        lz += c * (vel[i, 2] - other[j, 2])
+    return lx, ly, lz
+
+
 @njit(cache=True, parallel=True)
 def fluid_velocity_laplacian(fluid, pairs, box, prm, laplacian):
     """lap(u) at every fluid particle by the Morris form sum_j 2 V_j F_ij (u_i - u_j) (the
     laminar law of sph/laws.py with mu = rho_i), boundary neighbours with their no-slip ghost
-    velocity. Interpolated to the grains for Eq. 34 (a Morris sum centred on a grain would need
-    the fluid velocity at the grain, which a Shepard average only gives to O(h^2), an O(1) error
-    in the Laplacian)."""
-    pos, vel, ghost_vel, rho, mass, kind = (fluid.pos, fluid.vel, fluid.ghost_vel, fluid.rho,
-                                            fluid.mass, fluid.kind)
-    table, counts = pairs.table, pairs.counts
-    h = prm.h
-    for i in prange(pos.shape[0]):
+    velocity; zero at boundary particles. Interpolated to the grains for Eq. 34 (a Morris sum
+    centred on a grain would need the fluid velocity at the grain, which a Shepard average only
+    gives to O(h^2), an O(1) error in the Laplacian). The body: particle_velocity_laplacian."""
+    kind = fluid.kind
+    for i in prange(kind.shape[0]):
         lx = ly = lz = 0.0
         if kind[i] == FLUID:
-            rho_i = rho[i]
-            for m in range(counts[i]):
-                j = table[i, m]
-                r0, r1, r2, dist2, f = pair_gradient(pos, i, pos, j, box, prm)
-                if f == 0.0:
-                    continue
-                c = laminar_viscosity_morris(mass[j], rho_i, rho_i, rho[j], dist2, h, f)
-                other = vel if kind[j] == FLUID else ghost_vel
-                lx += c * (vel[i, 0] - other[j, 0])
-                ly += c * (vel[i, 1] - other[j, 1])
-                lz += c * (vel[i, 2] - other[j, 2])
+            lx, ly, lz = particle_velocity_laplacian(i, fluid, pairs, box, prm)
         laplacian[i, 0] = lx
         laplacian[i, 1] = ly
         laplacian[i, 2] = lz
+
+
+@njit(cache=True)
+def exposed_grains(active, fluid_neighbours, exposed):
+    """exposed[k]: grain k = active[n] has a fluid particle within 2h (fluid_neighbours[n] > 0,
+    of grain_fluid_fields); False for every other grain."""
+    exposed[:] = False
+    for n in range(active.shape[0]):
+        exposed[active[n]] = fluid_neighbours[n] > 0
 
 
 @njit(cache=True, parallel=True)
@@ -342,6 +384,60 @@ def grain_solid_sums(gpos, fluid_side_volume, needed, cells, prm, grain_sum):
         grain_sum[k] = total
 
 
+@njit(cache=True)
+def grain_force_at(n, k, grains, gvolume, fields, grain_sum, cprm, out, drag):
+    """The fluid's force on grain k = active[n] into row k of `out`; returns its drag
+    relaxation time (inf: none). The grain body of grain_fluid_forces, which says what the
+    force is; drag: the closure's code (drag.DRAG_CODES)."""
+    fluid_sum, u_bar, rho_bar, mu_bar = (fields.fluid_sum, fields.u_bar, fields.rho_bar,
+                                         fields.mu_bar)
+    grad_p, pressure_acc_bar = fields.grad_p, fields.pressure_acc
+    laplacian_u = fields.laplacian_u
+    porosity = out.porosity  # written: one name per line (grain_fields_at says why)
+    slip_speed = out.slip
+    buoyancy_force = out.buoyancy
+    force = out.force
+    for ax in range(3):
+        force[k, ax] = 0.0
+        buoyancy_force[k, ax] = 0.0
+    if cprm.porosity_form == POROSITY_MIXTURE:
+        eps = max(fields.eps_bar[n], cprm.porosity_floor)
+    else:
+        eps = local_porosity(grain_sum[k], cprm.porosity_floor)
+    porosity[k] = eps
+    slip_speed[k] = 0.0
+    if fluid_sum[n] <= 0.0:
+        return math.inf
+    gvel = grains.vel
+    volume = gvolume[k]
+    sx = u_bar[n, 0] - gvel[k, 0]
+    sy = u_bar[n, 1] - gvel[k, 1]
+    sz = u_bar[n, 2] - gvel[k, 2]
+    slip = math.sqrt(sx * sx + sy * sy + sz * sz)
+    slip_speed[k] = slip
+    mu_drag = mu_bar[n] if cprm.drag_viscosity <= 0.0 else cprm.drag_viscosity
+    zeta = drag_exchange(drag, eps, slip, 2.0 * grains.radius[k], rho_bar[n], mu_drag)
+    force[k, 0] += volume * zeta * sx
+    force[k, 1] += volume * zeta * sy
+    force[k, 2] += volume * zeta * sz
+    lighter = min(grains.mass[k] / volume, rho_bar[n])
+    if cprm.porosity_form == POROSITY_MIXTURE and eps < 1.0:
+        lighter = min(lighter, fluid_inertia_per_grain_volume(rho_bar[n], eps))
+    if cprm.buoyancy:
+        share = water_gradient_share(cprm.buoyancy_mode, fluid_sum[n])
+        incompressible = (1.0 - share) * volume * cprm.rest_density / rho_bar[n]
+        displaced = share * volume * cprm.rest_density
+        for ax in range(3):
+            buoyancy = displaced * pressure_acc_bar[n, ax] - incompressible * grad_p[n, ax]
+            buoyancy_force[k, ax] = buoyancy
+            force[k, ax] += buoyancy
+    if cprm.viscous_term:
+        force[k, 0] += volume * mu_bar[n] * laplacian_u[n, 0]
+        force[k, 1] += volume * mu_bar[n] * laplacian_u[n, 1]
+        force[k, 2] += volume * mu_bar[n] * laplacian_u[n, 2]
+    return drag_relaxation_time(lighter, zeta)
+
+
 def forces_choices(active, grains, gvolume, fields, grain_sum, cprm, out):
     """The key of grain_fluid_forces: the drag closure's code."""
     return (cprm.drag,)
@@ -370,63 +466,36 @@ def _grain_fluid_forces(drag):
     (compiled.PerChoice): drag.py says why the law is not an argument."""
     @njit(cache=True, parallel=True)
     def grain_fluid_forces_of(active, grains, gvolume, fields, grain_sum, cprm, out):
-        gvel, gradius, gmass = grains.vel, grains.radius, grains.mass
-        fluid_sum, u_bar, rho_bar, mu_bar = (fields.fluid_sum, fields.u_bar, fields.rho_bar,
-                                             fields.mu_bar)
-        grad_p, pressure_acc_bar = fields.grad_p, fields.pressure_acc
-        laplacian_u = fields.laplacian_u
-        porosity, slip_speed, buoyancy_force = out.porosity, out.slip, out.buoyancy
-        force = out.force
-        use_buoyancy, buoyancy_mode, use_viscous = (cprm.buoyancy, cprm.buoyancy_mode,
-                                                    cprm.viscous_term)
-        porosity_floor, rest_density = cprm.porosity_floor, cprm.rest_density
         shortest = math.inf
         for n in prange(active.shape[0]):
-            k = active[n]
-            for ax in range(3):
-                force[k, ax] = 0.0
-                buoyancy_force[k, ax] = 0.0
-            if cprm.porosity_form == POROSITY_MIXTURE:
-                eps = max(fields.eps_bar[n], porosity_floor)
-            else:
-                eps = local_porosity(grain_sum[k], porosity_floor)
-            porosity[k] = eps
-            slip_speed[k] = 0.0
-            if fluid_sum[n] <= 0.0:
-                continue
-            volume = gvolume[k]
-            sx = u_bar[n, 0] - gvel[k, 0]
-            sy = u_bar[n, 1] - gvel[k, 1]
-            sz = u_bar[n, 2] - gvel[k, 2]
-            slip = math.sqrt(sx * sx + sy * sy + sz * sz)
-            slip_speed[k] = slip
-            mu_drag = mu_bar[n] if cprm.drag_viscosity <= 0.0 else cprm.drag_viscosity
-            zeta = drag_exchange(drag, eps, slip, 2.0 * gradius[k], rho_bar[n], mu_drag)
-            force[k, 0] += volume * zeta * sx
-            force[k, 1] += volume * zeta * sy
-            force[k, 2] += volume * zeta * sz
-            lighter = min(gmass[k] / volume, rho_bar[n])
-            if cprm.porosity_form == POROSITY_MIXTURE and eps < 1.0:
-                lighter = min(lighter, fluid_inertia_per_grain_volume(rho_bar[n], eps))
-            shortest = min(shortest, drag_relaxation_time(lighter, zeta))
-            if use_buoyancy:
-                share = water_gradient_share(buoyancy_mode, fluid_sum[n])
-                incompressible = (1.0 - share) * volume * rest_density / rho_bar[n]
-                displaced = share * volume * rest_density
-                for ax in range(3):
-                    buoyancy = displaced * pressure_acc_bar[n, ax] - incompressible * grad_p[n, ax]
-                    buoyancy_force[k, ax] = buoyancy
-                    force[k, ax] += buoyancy
-            if use_viscous:
-                force[k, 0] += volume * mu_bar[n] * laplacian_u[n, 0]
-                force[k, 1] += volume * mu_bar[n] * laplacian_u[n, 1]
-                force[k, 2] += volume * mu_bar[n] * laplacian_u[n, 2]
+            shortest = min(shortest, grain_force_at(n, active[n], grains, gvolume, fields,
+                                                    grain_sum, cprm, out, drag))
         return shortest
 
     return grain_fluid_forces_of
 
 
 grain_fluid_forces = PerChoice(_grain_fluid_forces, forces_choices)
+
+
+@njit(cache=True, inline="always")
+def grain_reaction(n, k, force, gvolume, returns, fields, prm, cprm):
+    """(sends, -F x, y, z): whether grain k = active[n] hands its force back to the fluid, and
+    the force the fluid receives from it (spread_reaction says which)."""
+    if not returns[k] or fields.fluid_sum[n] <= 0.0:
+        return False, 0.0, 0.0, 0.0
+    fx, fy, fz = force[k, 0], force[k, 1], force[k, 2]
+    if cprm.displaced_weight:
+        fx, fy, fz = displaced_water_relief(fx, fy, fz, prm.rest_density, gvolume[k],
+                                            prm.gx, prm.gy, prm.gz)
+    return True, -fx, -fy, -fz
+
+
+@njit(cache=True, inline="always")
+def reaction_share(weight, rho_i, fluid_sum, cprm):
+    """W V_i / (sum W V) / m_i = W / rho_i / sum W V: fluid particle i's acceleration per unit
+    of the force a grain hands back (per unit depth in 2D: times fluid_side_scale)."""
+    return weight / rho_i / fluid_sum * cprm.fluid_side_scale
 
 
 @njit(cache=True, parallel=True)
@@ -439,34 +508,29 @@ def spread_reaction(active, force, gvolume, returns, fluid, pairs, fields, prm, 
     displaces is taken off the water's weight: the fluid receives -(F_k + rho0 V_k g) instead
     (docs/model.md). The grains scatter in SCATTER_CHUNKS runs in parallel, each into its own
     partial sums, added in chunk order (the same sums whatever the thread count). fluid_acc is
-    overwritten. displaced_weight and fluid_side_scale come from cprm."""
+    overwritten. displaced_weight and fluid_side_scale come from cprm. The bodies:
+    grain_reaction and reaction_share."""
     frho = fluid.rho
     table, counts = pairs.table, pairs.counts
     fluid_sum, weights = fields.fluid_sum, fields.pair_weight
-    displaced_weight, fluid_side_scale = cprm.displaced_weight, cprm.fluid_side_scale
     n_sph = fluid_acc.shape[0]
     partial = np.zeros((SCATTER_CHUNKS, n_sph, 3))
     n_active = active.shape[0]
     for chunk in prange(SCATTER_CHUNKS):
         for n in range(chunk_start(chunk, n_active), chunk_start(chunk + 1, n_active)):
-            k = active[n]
-            s_w = fluid_sum[n]
-            if not returns[k] or s_w <= 0.0:
+            sends, fx, fy, fz = grain_reaction(n, active[n], force, gvolume, returns, fields,
+                                               prm, cprm)
+            if not sends:
                 continue
-            fx, fy, fz = force[k, 0], force[k, 1], force[k, 2]
-            if displaced_weight:
-                fx, fy, fz = displaced_water_relief(fx, fy, fz, prm.rest_density, gvolume[k],
-                                                    prm.gx, prm.gy, prm.gz)
             for m in range(counts[n]):
                 wk = weights[n, m]
                 if wk == 0.0:  # a boundary particle, or beyond 2h
                     continue
                 i = table[n, m]
-                # W V_i / (sum W V) / m_i: the acceleration per unit force
-                share = wk / frho[i] / s_w * fluid_side_scale
-                partial[chunk, i, 0] -= fx * share
-                partial[chunk, i, 1] -= fy * share
-                partial[chunk, i, 2] -= fz * share
+                share = reaction_share(wk, frho[i], fluid_sum[n], cprm)
+                partial[chunk, i, 0] += fx * share
+                partial[chunk, i, 1] += fy * share
+                partial[chunk, i, 2] += fz * share
     for i in prange(n_sph):
         for ax in range(3):
             total = 0.0
@@ -533,25 +597,81 @@ def _distance(gpos, k, fpos, i, box):
     return math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
 
 
+@njit(cache=True, inline="always")
+def particle_suspended_fraction(i, fluid, pairs, box, prm, grain_volume, mobilised_volume):
+    """alpha_s at fluid particle i: the particle body of suspended_fraction_field."""
+    pos, rho, mass, kind = fluid.pos, fluid.rho, fluid.mass, fluid.kind
+    table, counts = pairs.table, pairs.counts
+    reach = SUPPORT * prm.h
+    total = mass[i] / rho[i] + grain_volume[i]
+    for m in range(counts[i]):
+        j = table[i, m]
+        if kind[j] != FLUID or _distance(pos, i, pos, j, box) >= reach:
+            continue
+        total += mass[j] / rho[j]
+    return suspended_fraction(mobilised_volume[i], total)
+
+
 @njit(cache=True, parallel=True)
 def suspended_fraction_field(fluid, pairs, box, prm, grain_volume, mobilised_volume, alpha):
     """alpha_s of Eq. 17 at every fluid particle: the mobilised grain volume within 2h over the
     volume of every fluid particle (itself included) and grain within 2h. Boundary particles
-    are not part of the mixture and do not count."""
-    pos, rho, mass, kind = fluid.pos, fluid.rho, fluid.mass, fluid.kind
-    table, counts = pairs.table, pairs.counts
-    reach = SUPPORT * prm.h
-    for i in prange(pos.shape[0]):
+    are not part of the mixture and do not count (alpha = 0 there). The body:
+    particle_suspended_fraction."""
+    kind = fluid.kind
+    for i in prange(kind.shape[0]):
         alpha[i] = 0.0
-        if kind[i] != FLUID:
+        if kind[i] == FLUID:
+            alpha[i] = particle_suspended_fraction(i, fluid, pairs, box, prm, grain_volume,
+                                                   mobilised_volume)
+
+
+@njit(cache=True, inline="always")
+def solid_share(fpos, i, gpos, k, box, prm, fluid_side_volume):
+    """W_ik V_k: grain k's volume in fluid particle i's support (fluid_porosity's sum)."""
+    return pair_weight(fpos, i, gpos, k, box, prm)[3] * fluid_side_volume[k]
+
+
+@njit(cache=True, inline="always")
+def particle_porosity(i, solid, fluid, pairs, box, prm, cprm, dim):
+    """eps at fluid particle i from the grains' volume `solid` = sum_k W_ik V_k in its support
+    (laws.mixture_porosity over the part of the support that is not wall): the particle body
+    of fluid_porosity, which says why the walls' share is integrated over their cells."""
+    fpos, fmass, fkind = fluid.pos, fluid.mass, fluid.kind
+    table, counts = pairs.table, pairs.counts
+    walls = 0.0
+    for m in range(counts[i]):
+        j = table[i, m]
+        if fkind[j] == FLUID:
             continue
-        total = mass[i] / rho[i] + grain_volume[i]
-        for m in range(counts[i]):
-            j = table[i, m]
-            if kind[j] != FLUID or _distance(pos, i, pos, j, box) >= reach:
-                continue
-            total += mass[j] / rho[j]
-        alpha[i] = suspended_fraction(mobilised_volume[i], total)
+        # the kernel integrated over the wall particle's cell, not sampled at its centre: a
+        # sampled share is a few % of a support off at h ~ dx, and the error, which changes as
+        # the water moves along the wall, is eps's
+        side = (fmass[j] / prm.rest_density) ** (1.0 / dim)
+        rx, ry, rz = separation(fpos, i, fpos, j, box)
+        walls += kernel_cell_integral(prm.kernel_id, rx, ry, rz, side, dim, prm.alpha_d, prm.h)
+    return mixture_porosity(solid, 1.0 - walls, cprm.porosity_floor)
+
+
+@njit(cache=True, inline="always")
+def wall_porosity(w, fluid, pairs, box, prm):
+    """eps at boundary particle w: it stands for the water next to it, the Shepard average of
+    the fluid's eps (the wall's own kernel sums are cut by the wall itself); 1 with no fluid
+    in reach."""
+    fpos, frho, fmass, fkind, eps = fluid.pos, fluid.rho, fluid.mass, fluid.kind, fluid.porosity
+    table, counts = pairs.table, pairs.counts
+    s_w = 0.0
+    s_eps = 0.0
+    for m in range(counts[w]):
+        j = table[w, m]
+        if fkind[j] != FLUID:
+            continue
+        wk = pair_weight(fpos, w, fpos, j, box, prm)[3]
+        if wk > 0.0:
+            weight = wk * fmass[j] / frho[j]
+            s_w += weight
+            s_eps += weight * eps[j]
+    return s_eps / s_w if s_w > 0.0 else 1.0
 
 
 def porosity_choices(active, gpos, fluid_side_volume, fluid, grain_pairs, fluid_pairs, box, prm,
@@ -571,14 +691,13 @@ def _fluid_porosity(models, periodic, dim):
     as the water compresses, and below eps = 0.5 the intrinsic density rho/eps then falls as
     the water is squeezed (docs/model.md: an instability found that way). A boundary particle
     takes the Shepard average of its fluid neighbours' eps. Writes fluid.porosity. Compiled per
-    porosity_choices (compiled.PerChoice)."""
+    porosity_choices (compiled.PerChoice). The bodies: solid_share (a pair's), particle_porosity
+    and wall_porosity."""
 
     @njit(cache=True, parallel=True)
     def fluid_porosity_of(active, gpos, fluid_side_volume, fluid, grain_pairs, fluid_pairs, box,
                           prm, cprm):
         fpos = fluid.pos  # one name per line: see sph/drivers.fluid_pressure
-        frho = fluid.rho
-        fmass = fluid.mass
         fkind = fluid.kind
         eps = fluid.porosity
         n_sph = fpos.shape[0]
@@ -591,9 +710,8 @@ def _fluid_porosity(models, periodic, dim):
                 k = active[n]
                 for m in range(grain_pairs.counts[n]):
                     i = grain_pairs.table[n, m]
-                    partial[chunk, i] += (pair_weight(fpos, i, gpos, k, lengths, chosen)[3]
-                                          * fluid_side_volume[k])
-        table, counts = fluid_pairs.table, fluid_pairs.counts
+                    partial[chunk, i] += solid_share(fpos, i, gpos, k, lengths, chosen,
+                                                     fluid_side_volume)
         for i in prange(n_sph):
             if fkind[i] != FLUID:
                 continue
@@ -602,38 +720,13 @@ def _fluid_porosity(models, periodic, dim):
             solid = 0.0
             for chunk in range(SCATTER_CHUNKS):
                 solid += partial[chunk, i]
-            walls = 0.0
-            for m in range(counts[i]):
-                j = table[i, m]
-                if fkind[j] == FLUID:
-                    continue
-                # the kernel integrated over the wall particle's cell, not sampled at its
-                # centre: a sampled share is a few % of a support off at h ~ dx, and the error,
-                # which changes as the water moves along the wall, is eps's
-                side = (fmass[j] / chosen.rest_density) ** (1.0 / dim)
-                rx, ry, rz = separation(fpos, i, fpos, j, lengths)
-                walls += kernel_cell_integral(chosen.kernel_id, rx, ry, rz, side, dim,
-                                              chosen.alpha_d, chosen.h)
-            eps[i] = mixture_porosity(solid, 1.0 - walls, cprm.porosity_floor)
+            eps[i] = particle_porosity(i, solid, fluid, fluid_pairs, lengths, chosen, cprm, dim)
         for w in prange(n_sph):
             if fkind[w] == FLUID:
                 continue
             chosen = with_models(prm, models)
             lengths = with_open_axes(box, periodic)
-            # a boundary particle stands for the water next to it: the Shepard average of the
-            # fluid's eps (the wall's own kernel sums are cut by the wall itself)
-            s_w = 0.0
-            s_eps = 0.0
-            for m in range(counts[w]):
-                j = table[w, m]
-                if fkind[j] != FLUID:
-                    continue
-                wk = pair_weight(fpos, w, fpos, j, lengths, chosen)[3]
-                if wk > 0.0:
-                    weight = wk * fmass[j] / frho[j]
-                    s_w += weight
-                    s_eps += weight * eps[j]
-            eps[w] = s_eps / s_w if s_w > 0.0 else 1.0
+            eps[w] = wall_porosity(w, fluid, fluid_pairs, lengths, chosen)
 
     return fluid_porosity_of
 

@@ -105,6 +105,17 @@ def add_force_parts(slow, fast, total) -> None:
         np.add(a, b, out=out)
 
 
+def shift_external_force(force, old_external, new_external) -> None:
+    """force += new_external - old_external: a new fluid force swapped into forces that already
+    hold the old one with their contacts (system.set_external_force)."""
+    force += new_external - old_external
+
+
+def set_rows(target, source) -> None:
+    """target[:] = source (the grains' external force, from the coupling's)."""
+    target[:] = source
+
+
 @njit(cache=True, inline="always")
 def pair_selected(selection, i, j):
     """The pair (i, j) belongs to the pass: every pair, or those of the wanted step class (the

@@ -52,8 +52,9 @@ class SingleRate:
             system.compute_forces()
         system.kick(system.bundle(), dt)
 
-    def swap_external(self, system, delta) -> None:
-        system.grains.force += delta
+    def swap_external(self, system, new_external) -> None:
+        system.backend.shift_external_force(system.grains.force, system.grains.external_force,
+                                            new_external)
 
     def after_build(self, system) -> None:
         pass
@@ -165,9 +166,10 @@ class BySize:
         self.fast_forces(system)
         self.combine(system)
 
-    def swap_external(self, system, delta) -> None:
-        self.slow.force += delta
-        system.grains.force += delta
+    def swap_external(self, system, new_external) -> None:
+        for force in (self.slow.force, system.grains.force):
+            system.backend.shift_external_force(force, system.grains.external_force,
+                                                new_external)
 
     # ---- the step ---------------------------------------------------------------------------
     def advance(self, system, substeps: int) -> None:

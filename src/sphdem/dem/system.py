@@ -256,10 +256,9 @@ class GrainSystem:
         """New external (fluid) forces. Forces of the current state keep their contacts: the old
         external force in them is swapped for the new one rather than recomputed (that would
         advance the tangential springs twice)."""
-        g = self.grains
         if self.forces_current:
-            self.stepper.swap_external(self, force - g.external_force)
-        g.external_force[:] = force
+            self.stepper.swap_external(self, force)
+        self.backend.set_rows(self.grains.external_force, force)
 
     def prepare(self) -> None:
         """Forces at the current state (needed before the first half-kick)."""

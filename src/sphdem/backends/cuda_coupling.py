@@ -1,0 +1,300 @@
+"""The coupling on the CUDA backend: one GPU thread per grain with fluid in reach (the rows of
+the grain->fluid table) or per SPH particle, over the CPU loops' bodies and laws
+(coupling/drivers.py: grain_fields_at, grain_force_at, grain_reaction, particle_porosity and
+the rest; backends/device.py says how they are reused).
+
+What differs from the CPU loops: the scatters from the grains onto the fluid (the reaction, the
+grains' volume for eps and for alpha_s) add with atomics, where the CPU adds fixed chunks of
+grains in their order, so those sums match the CPU's to rounding, not bit for bit. The fields,
+the forces, the Laplacian, eps and alpha_s at a particle given those sums, and the grain marks
+are the CPU's own bodies.
+
+What stays on the host (backends/cuda.py, HOST_NAMES): the rows of the grain->fluid table with
+fluid in them (at a list build), the paper model's grain sums (Eq. 30, with their cell sort)
+and the bed rule's resting marks (the paper model's bed surface).
+"""
+import math
+
+import numpy as np
+from numba import float64
+
+from ..coupling.drivers import (fields_switches, grain_fields_at, grain_force_at,
+                                grain_reaction, particle_porosity, particle_suspended_fraction,
+                                particle_velocity_laplacian, reaction_share, solid_share,
+                                wall_porosity)
+from ..coupling.laws import grain_mobilised
+from ..state import FLUID, FREE_GRAIN
+from .device import DeviceMirror, cuda_module, device_body
+
+cuda = cuda_module()
+
+_switches = device_body(fields_switches)
+_fields = device_body(grain_fields_at)
+_force = device_body(grain_force_at)
+_reaction = device_body(grain_reaction)
+_share = device_body(reaction_share)
+_solid_share = device_body(solid_share)
+_porosity = device_body(particle_porosity)
+_wall_porosity = device_body(wall_porosity)
+_laplacian = device_body(particle_velocity_laplacian)
+_suspended = device_body(particle_suspended_fraction)
+_mobilised = device_body(grain_mobilised)
+
+#: the coupling's names of the interface that run kernels (backends/cpu.py documents them)
+KERNEL_NAMES = ["fluid_velocity_laplacian", "grain_fluid_fields", "grain_fluid_forces",
+                "spread_reaction", "fluid_porosity", "grain_volume_near_fluid",
+                "suspended_fraction_field", "mobilised_grains", "exposed_grains",
+                "shift_external_force", "set_rows"]
+#: the fit's normal equations of one grain (grain_fields_at: 4 x 4 and 4)
+FIT_SIZE = 4
+
+
+# ---- kernels ---------------------------------------------------------------------------------
+@cuda.jit
+def _clear_kernel(values):
+    """values[i, :] = 0 (a 2D array) for every row i."""
+    i = cuda.grid(1)
+    if i < values.shape[0]:
+        for a in range(values.shape[1]):
+            values[i, a] = 0.0
+
+
+@cuda.jit
+def _laplacian_kernel(fluid, pairs, box, prm, laplacian):
+    i = cuda.grid(1)
+    if i < fluid.kind.shape[0]:
+        lx = ly = lz = 0.0
+        if fluid.kind[i] == FLUID:
+            lx, ly, lz = _laplacian(i, fluid, pairs, box, prm)
+        laplacian[i, 0] = lx
+        laplacian[i, 1] = ly
+        laplacian[i, 2] = lz
+
+
+@cuda.jit
+def _fields_kernel(active, gpos, fluid, flaplacian, pairs, box, prm, cprm, fields):
+    n = cuda.grid(1)
+    if n < active.shape[0]:
+        a = cuda.local.array((FIT_SIZE, FIT_SIZE), float64)
+        b = cuda.local.array(FIT_SIZE, float64)
+        _fields(n, active[n], gpos, fluid, flaplacian, pairs, box, prm, cprm, _switches(cprm),
+                fields, (a, b))
+
+
+@cuda.jit
+def _forces_kernel(active, grains, gvolume, fields, grain_sum, cprm, out, shortest):
+    n = cuda.grid(1)
+    if n < active.shape[0]:
+        relaxation = _force(n, active[n], grains, gvolume, fields, grain_sum, cprm, out,
+                            cprm.drag)
+        cuda.atomic.min(shortest, 0, relaxation)
+
+
+@cuda.jit
+def _reaction_kernel(active, force, gvolume, returns, frho, pairs, fields, prm, cprm,
+                     fluid_acc):
+    """Row n's grain hands its force to its fluid neighbours (fluid_acc cleared before)."""
+    n = cuda.grid(1)
+    if n < active.shape[0]:
+        sends, fx, fy, fz = _reaction(n, active[n], force, gvolume, returns, fields, prm, cprm)
+        if not sends:
+            return
+        for m in range(pairs.counts[n]):
+            wk = fields.pair_weight[n, m]
+            if wk == 0.0:  # a boundary particle, or beyond 2h
+                continue
+            i = pairs.table[n, m]
+            share = _share(wk, frho[i], fields.fluid_sum[n], cprm)
+            cuda.atomic.add(fluid_acc, (i, 0), fx * share)
+            cuda.atomic.add(fluid_acc, (i, 1), fy * share)
+            cuda.atomic.add(fluid_acc, (i, 2), fz * share)
+
+
+@cuda.jit
+def _solid_kernel(active, gpos, fluid_side_volume, fpos, grain_pairs, box, prm, solid):
+    """Row n's grain adds its volume to the support of each fluid neighbour (solid cleared)."""
+    n = cuda.grid(1)
+    if n < active.shape[0]:
+        k = active[n]
+        for m in range(grain_pairs.counts[n]):
+            i = grain_pairs.table[n, m]
+            cuda.atomic.add(solid, (i, 0),
+                            _solid_share(fpos, i, gpos, k, box, prm, fluid_side_volume))
+
+
+@cuda.jit
+def _fluid_porosity_kernel(solid, fluid, pairs, box, prm, cprm):
+    i = cuda.grid(1)
+    if i < fluid.kind.shape[0] and fluid.kind[i] == FLUID:
+        fluid.porosity[i] = _porosity(i, solid[i, 0], fluid, pairs, box, prm, cprm, cprm.dim)
+
+
+@cuda.jit
+def _wall_porosity_kernel(fluid, pairs, box, prm):
+    """After the fluid's eps (a launch of its own: every fluid eps is final here)."""
+    w = cuda.grid(1)
+    if w < fluid.kind.shape[0] and fluid.kind[w] != FLUID:
+        fluid.porosity[w] = _wall_porosity(w, fluid, pairs, box, prm)
+
+
+@cuda.jit
+def _volume_near_kernel(active, fluid_side_volume, mobilised, pairs, fields, volumes):
+    """volumes[i] = (all, mobilised) grain volume within 2h of fluid particle i (cleared)."""
+    n = cuda.grid(1)
+    if n < active.shape[0]:
+        k = active[n]
+        for m in range(pairs.counts[n]):
+            if fields.pair_weight[n, m] == 0.0:  # a boundary particle, or beyond 2h
+                continue
+            i = pairs.table[n, m]
+            cuda.atomic.add(volumes, (i, 0), fluid_side_volume[k])
+            if mobilised[k]:
+                cuda.atomic.add(volumes, (i, 1), fluid_side_volume[k])
+
+
+@cuda.jit
+def _split_volumes_kernel(volumes, all_volume, mobilised_volume):
+    i = cuda.grid(1)
+    if i < volumes.shape[0]:
+        all_volume[i] = volumes[i, 0]
+        mobilised_volume[i] = volumes[i, 1]
+
+
+@cuda.jit
+def _suspended_kernel(fluid, pairs, box, prm, grain_volume, mobilised_volume, alpha):
+    i = cuda.grid(1)
+    if i < fluid.kind.shape[0]:
+        alpha[i] = 0.0
+        if fluid.kind[i] == FLUID:
+            alpha[i] = _suspended(i, fluid, pairs, box, prm, grain_volume, mobilised_volume)
+
+
+@cuda.jit
+def _mobilised_kernel(exposed, kind, contact_count, sliding_count, vel, rule, mobilised_speed,
+                      mobilised):
+    k = cuda.grid(1)
+    if k < kind.shape[0]:
+        speed = math.sqrt(vel[k, 0] * vel[k, 0] + vel[k, 1] * vel[k, 1]
+                          + vel[k, 2] * vel[k, 2])
+        mobilised[k] = _mobilised(exposed[k], kind[k] == FREE_GRAIN, contact_count[k],
+                                  sliding_count[k], speed, rule, mobilised_speed)
+
+
+@cuda.jit
+def _clear_marks_kernel(marks):
+    k = cuda.grid(1)
+    if k < marks.shape[0]:
+        marks[k] = False
+
+
+@cuda.jit
+def _exposed_kernel(active, fluid_neighbours, exposed):
+    n = cuda.grid(1)
+    if n < active.shape[0]:
+        exposed[active[n]] = fluid_neighbours[n] > 0
+
+
+@cuda.jit
+def _shift_kernel(force, old_external, new_external):
+    k = cuda.grid(1)
+    if k < force.shape[0]:
+        for a in range(3):
+            force[k, a] += new_external[k, a] - old_external[k, a]
+
+
+@cuda.jit
+def _set_rows_kernel(target, source):
+    k = cuda.grid(1)
+    if k < target.shape[0]:
+        for a in range(target.shape[1]):
+            target[k, a] = source[k, a]
+
+
+# ---- the interface ---------------------------------------------------------------------------
+class CouplingKernels:
+    """The coupling's interface names (backends/cpu.py) as kernels on the device copies of
+    `mirror`; the sums the scatters add into are device scratch kept per size."""
+
+    def __init__(self, mirror: DeviceMirror):
+        self.mirror = mirror
+        self.scratch = {}  # (name, rows, columns) -> a host array whose device copy is the sum
+
+    def _sum(self, name: str, rows: int, columns: int) -> np.ndarray:
+        """The host stand-in of a device sum, cleared on the device by each use; its host
+        values are never read (the kernels do not mark it written)."""
+        key = (name, rows, columns)
+        if key not in self.scratch:
+            self.scratch = {k: v for k, v in self.scratch.items() if k[0] != name}
+            self.scratch[key] = np.zeros((rows, columns))
+        values = self.scratch[key]
+        self.mirror.run(_clear_kernel, rows, (values,))
+        return values
+
+    def fluid_velocity_laplacian(self, fluid, pairs, box, prm, laplacian):
+        self.mirror.run(_laplacian_kernel, fluid.kind.shape[0], (fluid, pairs, box, prm,
+                                                                 laplacian), (laplacian,))
+
+    def grain_fluid_fields(self, active, gpos, fluid, flaplacian, pairs, box, prm, cprm,
+                           fields, scratch):
+        """As the CPU's; `scratch` (the CPU's per-thread fit rows) is not used: each thread
+        holds its fit in local memory."""
+        self.mirror.run(_fields_kernel, active.shape[0],
+                        (active, gpos, fluid, flaplacian, pairs, box, prm, cprm, fields),
+                        tuple(fields))
+
+    def grain_fluid_forces(self, active, grains, gvolume, fields, grain_sum, cprm, out):
+        shortest = self.mirror.reduced(_forces_kernel, active.shape[0],
+                                       (active, grains, gvolume, fields, grain_sum, cprm, out),
+                                       np.array([math.inf]))
+        self.mirror.wrote(*out)
+        return float(shortest[0])
+
+    def spread_reaction(self, active, force, gvolume, returns, fluid, pairs, fields, prm, cprm,
+                        fluid_acc):
+        self.mirror.run(_clear_kernel, fluid_acc.shape[0], (fluid_acc,))
+        self.mirror.run(_reaction_kernel, active.shape[0],
+                        (active, force, gvolume, returns, fluid.rho, pairs, fields, prm, cprm,
+                         fluid_acc), (fluid_acc,))
+
+    def fluid_porosity(self, active, gpos, fluid_side_volume, fluid, grain_pairs, fluid_pairs,
+                       box, prm, cprm):
+        n_sph = fluid.kind.shape[0]
+        solid = self._sum("solid", n_sph, 1)
+        self.mirror.run(_solid_kernel, active.shape[0],
+                        (active, gpos, fluid_side_volume, fluid.pos, grain_pairs, box, prm,
+                         solid))
+        self.mirror.run(_fluid_porosity_kernel, n_sph, (solid, fluid, fluid_pairs, box, prm,
+                                                        cprm), (fluid.porosity,))
+        self.mirror.run(_wall_porosity_kernel, n_sph, (fluid, fluid_pairs, box, prm))
+
+    def grain_volume_near_fluid(self, active, fluid_side_volume, mobilised, pairs, fields,
+                                all_volume, mobilised_volume):
+        volumes = self._sum("volumes", all_volume.shape[0], 2)
+        self.mirror.run(_volume_near_kernel, active.shape[0],
+                        (active, fluid_side_volume, mobilised, pairs, fields, volumes))
+        self.mirror.run(_split_volumes_kernel, all_volume.shape[0],
+                        (volumes, all_volume, mobilised_volume), (all_volume, mobilised_volume))
+
+    def suspended_fraction_field(self, fluid, pairs, box, prm, grain_volume, mobilised_volume,
+                                 alpha):
+        self.mirror.run(_suspended_kernel, fluid.kind.shape[0],
+                        (fluid, pairs, box, prm, grain_volume, mobilised_volume, alpha),
+                        (alpha,))
+
+    def mobilised_grains(self, exposed, kind, contact_count, sliding_count, vel, rule,
+                         mobilised_speed, mobilised):
+        self.mirror.run(_mobilised_kernel, kind.shape[0],
+                        (exposed, kind, contact_count, sliding_count, vel, rule,
+                         mobilised_speed, mobilised), (mobilised,))
+
+    def exposed_grains(self, active, fluid_neighbours, exposed):
+        self.mirror.run(_clear_marks_kernel, exposed.shape[0], (exposed,))
+        self.mirror.run(_exposed_kernel, active.shape[0], (active, fluid_neighbours, exposed),
+                        (exposed,))
+
+    def shift_external_force(self, force, old_external, new_external):
+        self.mirror.run(_shift_kernel, force.shape[0], (force, old_external, new_external),
+                        (force,))
+
+    def set_rows(self, target, source):
+        self.mirror.run(_set_rows_kernel, target.shape[0], (target, source), (target,))
