@@ -7,7 +7,8 @@ included. It needs numba-cuda with NVVM (the [cuda] extra) and NUMBA_ENABLE_CUDA
 The kernels' argument types come from one call of each interface function on a small dam break
 (the stress-tensor operator and density diffusion on, so that their branches compile too) and
 on the grain impact (one grain on a floor; the grain-grain and wall kernels of each contact
-law), with the launches recorded instead of run. numba-cuda asks the current device for its compute
+law), and of each coupling function on a small still-water bed in the averaged model with
+Eq. 34 on, with the launches recorded instead of run. numba-cuda asks the current device for its compute
 capability when it compiles a device function; with no device, this script answers 9.0."""
 import os
 import sys
@@ -23,7 +24,7 @@ from numba import cuda  # noqa: E402
 import sphdem  # noqa: E402
 from sphdem.backends import cpu  # noqa: E402
 from sphdem.backends import cuda as gpu  # noqa: E402
-from sphdem.backends import cuda_grains  # noqa: E402
+from sphdem.backends import cuda_coupling, cuda_grains  # noqa: E402
 from sphdem.backends import device  # noqa: E402
 
 COMPUTE_CAPABILITY = (9, 0)
@@ -49,12 +50,17 @@ class Recorder:
         return launch
 
 
+def record_module_launches(module) -> None:
+    """A kernel module's kernels as Recorders."""
+    for name in dir(module):
+        value = getattr(module, name)
+        if name.endswith("_kernel") and hasattr(value, "py_func"):
+            setattr(module, name, Recorder(name, value))
+
+
 def record_grain_launches() -> None:
     """The grains' kernels (backends/cuda_grains.py) as Recorders, one per contact law too."""
-    for name in dir(cuda_grains):
-        value = getattr(cuda_grains, name)
-        if name.endswith("_kernel") and hasattr(value, "py_func"):
-            setattr(cuda_grains, name, Recorder(name, value))
+    record_module_launches(cuda_grains)
     for label, table in (("_grain_contact_kernel", cuda_grains.CONTACT_KERNELS),
                          ("_grain_wall_kernel", cuda_grains.WALL_KERNELS)):
         for law, kernel in list(table.items()):
@@ -90,6 +96,43 @@ def call_grain_kernels() -> None:
                                dt, prm, law, tallies, EVERY_PAIR)
         gpu.wall_contact_forces(arrays, system.walls.arrays(), system.wall_contacts.rows(),
                                 system.last_contact_duration, dt, prm, law, tallies, EVERY_PAIR)
+
+
+def call_coupling_kernels() -> int:
+    """One call of each coupling interface function (backends/cuda_coupling.py) on a small
+    still-water bed in the averaged model; returns the count of its distinct kernels."""
+    from sphdem.coupling.coupler import MOBILISATION_RULES
+
+    record_module_launches(cuda_coupling)
+    sim = sphdem.Simulation(sphdem.load_case("still-water-bed", [
+        "geometry.tank_width=0.015", "geometry.bed_height=0.005", "geometry.water_depth=0.012",
+        "coupling.model=averaged", "coupling.viscous_term=true", "output.progress=false",
+        "output.vtk=false", "time.max_steps=1"]))
+    sim.advance()
+    c, p, system = sim.coupling, sim.particles, sim.grains
+    g = system.grains
+    fluid, fluid_pairs, grain_pairs = p.arrays(), sim.nbr.pairs(), c.table.pairs()
+    box, prm, cprm = sim.box, sim.sph_params, c.params
+    n = len(p)
+    gpu.fluid_velocity_laplacian(fluid, fluid_pairs, box, prm, np.zeros((n, 3)))
+    gpu.grain_fluid_fields(c.active, g.pos, fluid, c.fluid_laplacian, grain_pairs, box, prm,
+                           cprm, c.fields(), c.fit_scratch)
+    gpu.grain_fluid_forces(c.active, g.arrays(), c.volume, c.fields(), c.grain_sum, cprm,
+                           c.forces())
+    gpu.spread_reaction(c.active, c.force, c.volume, c.exposed, fluid, grain_pairs, c.fields(),
+                        prm, cprm, np.zeros((n, 3)))
+    gpu.fluid_porosity(c.active, g.pos, c.volume_fs, fluid, grain_pairs, fluid_pairs, box, prm,
+                       cprm)
+    gpu.grain_volume_near_fluid(c.active, c.volume_fs, c.mobilised, grain_pairs, c.fields(),
+                                np.zeros(n), np.zeros(n))
+    gpu.suspended_fraction_field(fluid, fluid_pairs, box, prm, np.zeros(n), np.zeros(n),
+                                 np.zeros(n))
+    gpu.mobilised_grains(c.exposed, g.kind, system.contact_count, system.sliding_count, g.vel,
+                         MOBILISATION_RULES["moving"], 1e-4, c.mobilised)
+    gpu.exposed_grains(c.active, c.fluid_neighbours, c.exposed)
+    gpu.shift_external_force(g.force, g.external_force, c.force)
+    gpu.set_rows(g.external_force, c.force)
+    return sum(1 for name in dir(cuda_coupling) if name.endswith("_kernel"))
 
 
 def main() -> int:
@@ -136,6 +179,7 @@ def main() -> int:
     for name in CALLS:
         getattr(gpu, name)(*arguments[name])
     call_grain_kernels()
+    coupling_kernels = call_coupling_kernels()
     failed = 0
     for name, (kernel, args) in sorted(Recorder.launches.items()):
         types = tuple(numba.typeof(a) for a in args)
@@ -147,7 +191,7 @@ def main() -> int:
             print(f"{name:40s} FAILED: {type(err).__name__}: {str(err)[:2000]}")
     print(f"{len(Recorder.launches)} kernels, {failed} failed")
     expected = len(CALLS) + len(GRAIN_CALLS) + len(cuda_grains.CONTACT_KERNELS) + len(
-        cuda_grains.WALL_KERNELS)
+        cuda_grains.WALL_KERNELS) + coupling_kernels
     return 1 if failed or len(Recorder.launches) < expected else 0
 
 

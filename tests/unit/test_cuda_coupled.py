@@ -1,10 +1,13 @@
-"""Coupled cases on the CUDA backend, on Numba's CUDA simulator: the fluid and the grains run as
-kernels, the coupling's loops on the host (backends/cuda.py HOST_PHASES, through the CPU
-backend's loops with the state brought back first). A few steps of each case must follow the
-CPU run within 1e-12 of each field's largest value (on the simulator they agree exactly). With
-the reaction added to the fluid's rates on the host (`p.acc += p.coupling_acc`, in place of
-the backend's `add_acceleration`), the settling grain and the averaged bed fail: the rates
-on the device are newer than the host's."""
+"""Coupled cases on the CUDA backend, on Numba's CUDA simulator: the fluid, the grains and the
+coupling run as kernels (backends/cuda_coupling.py; a few of the coupling's loops, at list
+builds and in the paper model, on the host: backends/cuda.py HOST_NAMES). A few steps of each
+case must follow the CPU run within RUN_TOLERANCE of each field's largest value. The paper
+model's runs agree to 1e-15; the averaged model's scatters (eps, the reaction) add with atomics
+in no fixed order, and the Tait law turns the density's rounding into pressure differences
+(x 7 rho0 / (rho - rho0), about 1e3 here): after two steps they agree to about 2e-12. With the
+reaction added to the fluid's rates on the host (`p.acc += p.coupling_acc`, in place of the
+backend's `add_acceleration`), the settling grain and the averaged bed fail: the rates on the
+device are newer than the host's."""
 import numpy as np
 import pytest
 
@@ -12,6 +15,10 @@ pytest.importorskip("numba.cuda", reason="numba-cuda is not installed (the [cuda
 
 import sphdem  # noqa: E402
 from backend_comparison import TOLERANCE  # noqa: E402
+
+#: a run's fields agree within this share of their largest value (the module docstring says
+#: why it is above the kernels' TOLERANCE)
+RUN_TOLERANCE = 1e-10
 
 gpu = pytest.importorskip("sphdem.backends.cuda")
 
@@ -48,7 +55,7 @@ def _assert_follows(states, reaction=True):
         assert a.shape == b.shape, name
         scale = max(float(np.abs(a).max(initial=0.0)), 1e-300)
         err = float(np.abs(a - b).max(initial=0.0)) / scale
-        assert err <= TOLERANCE, f"{name} differs by {err:.3g} of its largest value"
+        assert err <= RUN_TOLERANCE, f"{name} differs by {err:.3g} of its largest value"
     # the coupling acted: the grains took a fluid force, and the water its reaction (in the
     # paper's form a grain under the bed's surface hands it to the boundary, not the water)
     assert np.abs(cpu_state["external force"]).max() > 0.0
@@ -70,11 +77,11 @@ def test_the_still_water_bed_follows_the_cpu_run(model):
         assert states[0][1]["porosity"].min() < 0.9  # the water in the pores has its eps
 
 
-def test_a_coupled_case_says_its_coupling_runs_on_the_host():
-    """summary.json's backend record names the phases run on the host (runner.py)."""
+def test_a_coupled_case_says_no_phase_runs_on_the_host():
+    """summary.json's backend record names the phases run on the host (runner.py): none, now
+    that the coupling has kernels."""
     from sphdem.backends import cpu, host_phases
 
     case = sphdem.load_case("settling-grain", ["output.progress=false"])
-    assert host_phases(gpu, case) == ["coupling"]
+    assert host_phases(gpu, case) == []
     assert host_phases(cpu, case) == []
-    assert host_phases(gpu, sphdem.load_case("grain-impact", [])) == []

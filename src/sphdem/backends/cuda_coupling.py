@@ -51,7 +51,7 @@ FIT_SIZE = 4
 
 # ---- kernels ---------------------------------------------------------------------------------
 @cuda.jit
-def _clear_kernel(values):
+def _clear_rows_kernel(values):
     """values[i, :] = 0 (a 2D array) for every row i."""
     i = cuda.grid(1)
     if i < values.shape[0]:
@@ -227,7 +227,7 @@ class CouplingKernels:
             self.scratch = {k: v for k, v in self.scratch.items() if k[0] != name}
             self.scratch[key] = np.zeros((rows, columns))
         values = self.scratch[key]
-        self.mirror.run(_clear_kernel, rows, (values,))
+        self.mirror.run(_clear_rows_kernel, rows, (values,))
         return values
 
     def fluid_velocity_laplacian(self, fluid, pairs, box, prm, laplacian):
@@ -251,7 +251,7 @@ class CouplingKernels:
 
     def spread_reaction(self, active, force, gvolume, returns, fluid, pairs, fields, prm, cprm,
                         fluid_acc):
-        self.mirror.run(_clear_kernel, fluid_acc.shape[0], (fluid_acc,))
+        self.mirror.run(_clear_rows_kernel, fluid_acc.shape[0], (fluid_acc,))
         self.mirror.run(_reaction_kernel, active.shape[0],
                         (active, force, gvolume, returns, fluid.rho, pairs, fields, prm, cprm,
                          fluid_acc), (fluid_acc,))

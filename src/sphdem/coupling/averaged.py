@@ -44,6 +44,7 @@ class AveragedCoupling(Coupling):
         sim = self.sim
         sim.rebuild_neighbours()  # brings the state to the host, as the next call does
         self.update_fluid_porosity()
+        self.backend.to_host()  # eps, where a device wrote it: the scaling below is NumPy's
         p = sim.particles
         fluid = p.kind == FLUID
         p.mass[fluid] *= p.porosity[fluid]

@@ -142,6 +142,7 @@ class Coupling:
         self.backend.fill_neighbor_table(
             g.pos, p.pos, grid.sorted_cells(identity, cell_start), self.cutoff, False,
             Pairs(np.zeros((len(g), 0), dtype=np.int32), in_reach))
+        self.backend.to_host()  # the counts, where a device filled them
         candidates = np.flatnonzero(in_reach)
         del in_reach
         self.table.table = np.zeros((0, self.table.capacity), dtype=np.int32)  # free the old rows
