@@ -21,7 +21,7 @@ from numba import float64
 from ..coupling.drivers import (fields_switches, grain_fields_at, grain_force_at,
                                 grain_reaction, particle_porosity, particle_suspended_fraction,
                                 particle_velocity_laplacian, reaction_share, solid_share,
-                                wall_porosity)
+                                store_fields, store_grain_force, wall_porosity)
 from ..coupling.laws import grain_mobilised
 from ..state import FLUID, FREE_GRAIN
 from .device import DeviceMirror, cuda_module, device_body
@@ -31,6 +31,8 @@ cuda = cuda_module()
 _switches = device_body(fields_switches)
 _fields = device_body(grain_fields_at)
 _force = device_body(grain_force_at)
+_store_fields = device_body(store_fields)
+_store_force = device_body(store_grain_force)
 _reaction = device_body(grain_reaction)
 _share = device_body(reaction_share)
 _solid_share = device_body(solid_share)
@@ -77,16 +79,18 @@ def _fields_kernel(active, gpos, fluid, flaplacian, pairs, box, prm, cprm, field
     if n < active.shape[0]:
         a = cuda.local.array((FIT_SIZE, FIT_SIZE), float64)
         b = cuda.local.array(FIT_SIZE, float64)
-        _fields(n, active[n], gpos, fluid, flaplacian, pairs, box, prm, cprm, _switches(cprm),
-                fields, (a, b))
+        _store_fields(n, fields, _fields(n, active[n], gpos, fluid, flaplacian, pairs, box, prm,
+                                         cprm, _switches(cprm), fields.pair_weight, (a, b)))
 
 
 @cuda.jit
 def _forces_kernel(active, grains, gvolume, fields, grain_sum, cprm, out, shortest):
     n = cuda.grid(1)
     if n < active.shape[0]:
-        relaxation = _force(n, active[n], grains, gvolume, fields, grain_sum, cprm, out,
-                            cprm.drag)
+        k = active[n]
+        eps, slip, fx, fy, fz, bx, by, bz, relaxation = _force(n, k, grains, gvolume, fields,
+                                                               grain_sum, cprm, cprm.drag)
+        _store_force(k, out, eps, slip, fx, fy, fz, bx, by, bz)
         cuda.atomic.min(shortest, 0, relaxation)
 
 

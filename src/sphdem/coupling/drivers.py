@@ -91,29 +91,20 @@ def fields_switches(cprm):
             cprm.suspension_viscosity > 0.0)
 
 
-@njit(cache=True)
-def grain_fields_at(n, k, gpos, fluid, flaplacian, pairs, box, prm, cprm, switches, fields, fit):
-    """Row n of the fields (grain k = active[n]) from its fluid neighbours, row n of `pairs`:
-    the grain body of grain_fluid_fields, which says what the sums are. switches:
-    fields_switches; fit: (a, b), a 4 x 4 matrix and a 4-vector for the pressure fit's normal
-    equations (the caller's scratch)."""
+@njit(cache=True, inline="always")
+def grain_fields_at(n, k, gpos, fluid, flaplacian, pairs, box, prm, cprm, switches, weights,
+                    fit):
+    """The fields at grain k = active[n] from its fluid neighbours, row n of `pairs`: the grain
+    body of grain_fluid_fields, which says what the sums are. Returns (fluid neighbours, sum W V,
+    u_bar x, y, z, rho_bar, mu_bar, eps_bar, grad P x, y, z, lap(u) x, y, z, -grad P / rho x, y,
+    z) (store_fields stores them) and writes row n of `weights` (fields.pair_weight).
+    switches: fields_switches; fit: (a, b), a 4 x 4 matrix and a 4-vector for the
+    pressure fit's normal equations (the caller's scratch)."""
     three_d, viscous, bed_at_rest, suspension = switches
     fpos, fvel, frho, fmass, fkind = fluid.pos, fluid.vel, fluid.rho, fluid.mass, fluid.kind
     fpressure, fviscosity, fpressure_acc = fluid.pressure, fluid.viscosity, fluid.pressure_acc
     fporosity, fsediment = fluid.porosity, fluid.sediment_fraction
     table, counts = pairs.table, pairs.counts
-    # the written arrays one name per line: writes through a tuple unpack or through the
-    # bundle's attribute were lost in the CPU loop (Numba 0.68's parfor lowering)
-    weights = fields.pair_weight
-    fluid_sum = fields.fluid_sum
-    fluid_neighbours = fields.fluid_neighbours
-    u_bar = fields.u_bar
-    grad_p = fields.grad_p
-    laplacian_u = fields.laplacian_u
-    pressure_acc_bar = fields.pressure_acc
-    rho_bar = fields.rho_bar
-    mu_bar = fields.mu_bar
-    eps_bar = fields.eps_bar
     h = prm.h
     n_fit = 4 if three_d else 3
     # the fit's normal equations in scalars (registers, not the scratch rows); their
@@ -180,31 +171,10 @@ def grain_fields_at(n, k, gpos, fluid, flaplacian, pairs, box, prm, cprm, switch
             a_zy += w * z * y
             a_yy += w * y * y
             b_y += w_p * y
-    fluid_neighbours[n] = found
-    fluid_sum[n] = s_w
-    for ax in range(3):
-        grad_p[n, ax] = 0.0
-        laplacian_u[n, ax] = 0.0
-        pressure_acc_bar[n, ax] = 0.0
-        u_bar[n, ax] = 0.0
-    rho_bar[n] = 0.0
-    mu_bar[n] = 0.0
-    eps_bar[n] = 1.0
     if s_w <= 0.0:
-        return
-    eps_bar[n] = s_eps / s_w
-    u_bar[n, 0] = svx / (s_w + s_bed)
-    u_bar[n, 1] = svy / (s_w + s_bed)
-    u_bar[n, 2] = svz / (s_w + s_bed)
-    laplacian_u[n, 0] = slx / s_w
-    laplacian_u[n, 1] = sly / s_w
-    laplacian_u[n, 2] = slz / s_w
-    pressure_acc_bar[n, 0] = sax / s_w
-    pressure_acc_bar[n, 1] = say / s_w
-    pressure_acc_bar[n, 2] = saz / s_w
+        return (found, s_w, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+                0.0)
     rho_k = s_rho / s_w
-    rho_bar[n] = rho_k
-    mu_bar[n] = s_mu / s_w
     a, b = fit
     a[0, 0] = s_w
     a[0, 1] = a[1, 0] = a_x
@@ -221,24 +191,53 @@ def grain_fields_at(n, k, gpos, fluid, flaplacian, pairs, box, prm, cprm, switch
     b[2] = b_z
     b[3] = b_y
     gravity = (prm.gx, prm.gz, prm.gy)  # in the order of the fit's slots
-    axes = (0, 2, 1)  # 2D fits x and z only
     for slot in range(1, n_fit):
         a[slot, slot] += HYDROSTATIC_PRIOR_WEIGHT
         b[slot] += HYDROSTATIC_PRIOR_WEIGHT * rho_k * gravity[slot - 1] * h
+    gx = gy = gz = 0.0
     if found >= n_fit and _solve_in_place(a, b, n_fit):
-        for slot in range(1, n_fit):
-            grad_p[n, axes[slot - 1]] = b[slot] / h
-        return
-    p_k = s_p / s_w  # too few or collinear neighbours: the plain difference form
-    for m in range(counts[n]):
-        i = table[n, m]
-        if fkind[i] != FLUID:
-            continue
-        r0, r1, r2, _, f = pair_gradient(gpos, k, fpos, i, box, prm)
-        g = fmass[i] / frho[i] * (fpressure[i] - p_k) * f
-        grad_p[n, 0] -= g * r0
-        grad_p[n, 1] -= g * r1
-        grad_p[n, 2] -= g * r2
+        gx = b[1] / h  # the slots are x, z, y (2D fits x and z only)
+        gz = b[2] / h
+        if three_d:
+            gy = b[3] / h
+    else:
+        p_k = s_p / s_w  # too few or collinear neighbours: the plain difference form
+        for m in range(counts[n]):
+            i = table[n, m]
+            if fkind[i] != FLUID:
+                continue
+            r0, r1, r2, _, f = pair_gradient(gpos, k, fpos, i, box, prm)
+            g = fmass[i] / frho[i] * (fpressure[i] - p_k) * f
+            gx -= g * r0
+            gy -= g * r1
+            gz -= g * r2
+    return (found, s_w, svx / (s_w + s_bed), svy / (s_w + s_bed), svz / (s_w + s_bed), rho_k,
+            s_mu / s_w, s_eps / s_w, gx, gy, gz, slx / s_w, sly / s_w, slz / s_w, sax / s_w,
+            say / s_w, saz / s_w)
+
+
+@njit(cache=True, inline="always")
+def store_fields(n, fields, values):
+    """Row n of the fields' bundle from grain_fields_at's values (a device kernel's store; the
+    CPU loop stores them itself, outside its bundle: _grain_fluid_fields says why)."""
+    (found, s_w, ux, uy, uz, rho, mu, eps, gx, gy, gz, lx, ly, lz, ax, ay, az) = values
+    fields.fluid_neighbours[n] = found
+    fields.fluid_sum[n] = s_w
+    fields.rho_bar[n] = rho
+    fields.mu_bar[n] = mu
+    fields.eps_bar[n] = eps
+    store_vector(fields.u_bar, n, ux, uy, uz)
+    store_vector(fields.grad_p, n, gx, gy, gz)
+    store_vector(fields.laplacian_u, n, lx, ly, lz)
+    store_vector(fields.pressure_acc, n, ax, ay, az)
+
+
+@njit(cache=True, inline="always")
+def store_vector(rows, n, x, y, z):
+    """Row n of a (rows, 3) array."""
+    rows[n, 0] = x
+    rows[n, 1] = y
+    rows[n, 2] = z
 
 
 def _grain_fluid_fields(models, periodic, three_d, viscous, bed_at_rest, suspension):
@@ -267,7 +266,18 @@ def _grain_fluid_fields(models, periodic, three_d, viscous, bed_at_rest, suspens
     @njit(cache=True, parallel=True)
     def grain_fluid_fields_of(active, gpos, fluid, flaplacian, pairs, box, prm, cprm, fields,
                               scratch):
+        # the written arrays one name per line, outside the parallel body: written through
+        # the bundle inside it, the writes were lost (Numba 0.68's parfor lowering)
         weights = fields.pair_weight
+        fluid_neighbours = fields.fluid_neighbours
+        fluid_sum = fields.fluid_sum
+        rho_bar = fields.rho_bar
+        mu_bar = fields.mu_bar
+        eps_bar = fields.eps_bar
+        u_bar = fields.u_bar
+        grad_p = fields.grad_p
+        laplacian_u = fields.laplacian_u
+        pressure_acc_bar = fields.pressure_acc
         if weights.shape[0] < active.shape[0] or weights.shape[1] < pairs.table.shape[1]:
             raise ValueError("fields.pair_weight must have the grain->fluid table's shape")
         for n in prange(active.shape[0]):
@@ -275,9 +285,27 @@ def _grain_fluid_fields(models, periodic, three_d, viscous, bed_at_rest, suspens
             chosen = with_models(prm, models)
             lengths = with_open_axes(box, periodic)
             work = scratch[get_thread_id()]
-            grain_fields_at(n, active[n], gpos, fluid, flaplacian, pairs, lengths, chosen, cprm,
-                            (three_d, viscous, bed_at_rest, suspension), fields,
-                            (work[:4], work[4]))
+            (found, s_w, ux, uy, uz, rho, mu, eps, gx, gy, gz, lx, ly, lz, ax, ay,
+             az) = grain_fields_at(n, active[n], gpos, fluid, flaplacian, pairs, lengths, chosen,
+                                   cprm, (three_d, viscous, bed_at_rest, suspension), weights,
+                                   (work[:4], work[4]))
+            fluid_neighbours[n] = found
+            fluid_sum[n] = s_w
+            rho_bar[n] = rho
+            mu_bar[n] = mu
+            eps_bar[n] = eps
+            u_bar[n, 0] = ux
+            u_bar[n, 1] = uy
+            u_bar[n, 2] = uz
+            grad_p[n, 0] = gx
+            grad_p[n, 1] = gy
+            grad_p[n, 2] = gz
+            laplacian_u[n, 0] = lx
+            laplacian_u[n, 1] = ly
+            laplacian_u[n, 2] = lz
+            pressure_acc_bar[n, 0] = ax
+            pressure_acc_bar[n, 1] = ay
+            pressure_acc_bar[n, 2] = az
 
     return grain_fluid_fields_of
 
@@ -384,58 +412,65 @@ def grain_solid_sums(gpos, fluid_side_volume, needed, cells, prm, grain_sum):
         grain_sum[k] = total
 
 
-@njit(cache=True)
-def grain_force_at(n, k, grains, gvolume, fields, grain_sum, cprm, out, drag):
-    """The fluid's force on grain k = active[n] into row k of `out`; returns its drag
-    relaxation time (inf: none). The grain body of grain_fluid_forces, which says what the
-    force is; drag: the closure's code (drag.DRAG_CODES)."""
-    fluid_sum, u_bar, rho_bar, mu_bar = (fields.fluid_sum, fields.u_bar, fields.rho_bar,
-                                         fields.mu_bar)
-    grad_p, pressure_acc_bar = fields.grad_p, fields.pressure_acc
-    laplacian_u = fields.laplacian_u
-    porosity = out.porosity  # written: one name per line (grain_fields_at says why)
-    slip_speed = out.slip
-    buoyancy_force = out.buoyancy
-    force = out.force
-    for ax in range(3):
-        force[k, ax] = 0.0
-        buoyancy_force[k, ax] = 0.0
+@njit(cache=True, inline="always")
+def grain_force_at(n, k, grains, gvolume, fields, grain_sum, cprm, drag):
+    """The fluid's force on grain k = active[n]: (eps, slip, F x, y, z, its buoyancy part x, y,
+    z, the drag relaxation time (inf: none)). The grain body of grain_fluid_forces, which says
+    what the force is; drag: the closure's code (drag.DRAG_CODES)."""
     if cprm.porosity_form == POROSITY_MIXTURE:
         eps = max(fields.eps_bar[n], cprm.porosity_floor)
     else:
         eps = local_porosity(grain_sum[k], cprm.porosity_floor)
-    porosity[k] = eps
-    slip_speed[k] = 0.0
-    if fluid_sum[n] <= 0.0:
-        return math.inf
+    fluid_sum = fields.fluid_sum[n]
+    if fluid_sum <= 0.0:
+        return eps, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, math.inf
+    u_bar, grad_p, pressure_acc_bar = fields.u_bar, fields.grad_p, fields.pressure_acc
+    rho_bar = fields.rho_bar[n]
+    mu_bar = fields.mu_bar[n]
     gvel = grains.vel
     volume = gvolume[k]
     sx = u_bar[n, 0] - gvel[k, 0]
     sy = u_bar[n, 1] - gvel[k, 1]
     sz = u_bar[n, 2] - gvel[k, 2]
     slip = math.sqrt(sx * sx + sy * sy + sz * sz)
-    slip_speed[k] = slip
-    mu_drag = mu_bar[n] if cprm.drag_viscosity <= 0.0 else cprm.drag_viscosity
-    zeta = drag_exchange(drag, eps, slip, 2.0 * grains.radius[k], rho_bar[n], mu_drag)
-    force[k, 0] += volume * zeta * sx
-    force[k, 1] += volume * zeta * sy
-    force[k, 2] += volume * zeta * sz
-    lighter = min(grains.mass[k] / volume, rho_bar[n])
+    mu_drag = mu_bar if cprm.drag_viscosity <= 0.0 else cprm.drag_viscosity
+    zeta = drag_exchange(drag, eps, slip, 2.0 * grains.radius[k], rho_bar, mu_drag)
+    fx = volume * zeta * sx
+    fy = volume * zeta * sy
+    fz = volume * zeta * sz
+    lighter = min(grains.mass[k] / volume, rho_bar)
     if cprm.porosity_form == POROSITY_MIXTURE and eps < 1.0:
-        lighter = min(lighter, fluid_inertia_per_grain_volume(rho_bar[n], eps))
+        lighter = min(lighter, fluid_inertia_per_grain_volume(rho_bar, eps))
+    bx = by = bz = 0.0
     if cprm.buoyancy:
-        share = water_gradient_share(cprm.buoyancy_mode, fluid_sum[n])
-        incompressible = (1.0 - share) * volume * cprm.rest_density / rho_bar[n]
+        share = water_gradient_share(cprm.buoyancy_mode, fluid_sum)
+        incompressible = (1.0 - share) * volume * cprm.rest_density / rho_bar
         displaced = share * volume * cprm.rest_density
-        for ax in range(3):
-            buoyancy = displaced * pressure_acc_bar[n, ax] - incompressible * grad_p[n, ax]
-            buoyancy_force[k, ax] = buoyancy
-            force[k, ax] += buoyancy
+        bx = displaced * pressure_acc_bar[n, 0] - incompressible * grad_p[n, 0]
+        by = displaced * pressure_acc_bar[n, 1] - incompressible * grad_p[n, 1]
+        bz = displaced * pressure_acc_bar[n, 2] - incompressible * grad_p[n, 2]
+        fx += bx
+        fy += by
+        fz += bz
     if cprm.viscous_term:
-        force[k, 0] += volume * mu_bar[n] * laplacian_u[n, 0]
-        force[k, 1] += volume * mu_bar[n] * laplacian_u[n, 1]
-        force[k, 2] += volume * mu_bar[n] * laplacian_u[n, 2]
-    return drag_relaxation_time(lighter, zeta)
+        laplacian_u = fields.laplacian_u
+        fx += volume * mu_bar * laplacian_u[n, 0]
+        fy += volume * mu_bar * laplacian_u[n, 1]
+        fz += volume * mu_bar * laplacian_u[n, 2]
+    return eps, slip, fx, fy, fz, bx, by, bz, drag_relaxation_time(lighter, zeta)
+
+
+@njit(cache=True, inline="always")
+def store_grain_force(k, out, eps, slip, fx, fy, fz, bx, by, bz):
+    """Row k of the forces' bundle (grain_force_at's values)."""
+    out.porosity[k] = eps
+    out.slip[k] = slip
+    out.force[k, 0] = fx
+    out.force[k, 1] = fy
+    out.force[k, 2] = fz
+    out.buoyancy[k, 0] = bx
+    out.buoyancy[k, 1] = by
+    out.buoyancy[k, 2] = bz
 
 
 def forces_choices(active, grains, gvolume, fields, grain_sum, cprm, out):
@@ -466,10 +501,26 @@ def _grain_fluid_forces(drag):
     (compiled.PerChoice): drag.py says why the law is not an argument."""
     @njit(cache=True, parallel=True)
     def grain_fluid_forces_of(active, grains, gvolume, fields, grain_sum, cprm, out):
+        # the written arrays one name per line, outside the parallel body: written through
+        # the bundle inside it, the writes were lost (Numba 0.68's parfor lowering)
+        porosity = out.porosity
+        slip_speed = out.slip
+        buoyancy_force = out.buoyancy
+        force = out.force
         shortest = math.inf
         for n in prange(active.shape[0]):
-            shortest = min(shortest, grain_force_at(n, active[n], grains, gvolume, fields,
-                                                    grain_sum, cprm, out, drag))
+            k = active[n]
+            eps, slip, fx, fy, fz, bx, by, bz, relaxation = grain_force_at(
+                n, k, grains, gvolume, fields, grain_sum, cprm, drag)
+            porosity[k] = eps
+            slip_speed[k] = slip
+            force[k, 0] = fx
+            force[k, 1] = fy
+            force[k, 2] = fz
+            buoyancy_force[k, 0] = bx
+            buoyancy_force[k, 1] = by
+            buoyancy_force[k, 2] = bz
+            shortest = min(shortest, relaxation)
         return shortest
 
     return grain_fluid_forces_of
