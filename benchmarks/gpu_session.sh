@@ -55,7 +55,8 @@ tests)
   # out (the device compiles every kernel anyway)
   NUMBA_ENABLE_CUDASIM=0 timeout 500 python3 -m pytest -q -p no:cacheprovider \
       -k "not compiles_for_the_h100" tests/unit/test_cuda_backend.py \
-      tests/unit/test_cuda_grains.py tests/unit/test_cuda_coupled.py > "$log" 2>&1
+      tests/unit/test_cuda_grains.py tests/unit/test_cuda_coupling.py \
+      tests/unit/test_cuda_coupled.py > "$log" 2>&1
   echo "tests rc $?" >> "$log"
   ;;
 flume)

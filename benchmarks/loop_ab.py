@@ -20,7 +20,8 @@ on the 28k 2D dam break of `sphdem bench sph` (or the coarse wall jet) after 3 s
 of 20 calls; `grains`: the linear contact pass (both colours) on the 2D 50k bed of `sphdem bench
 dem`, 9 blocks of 50 passes; `grain-body`, `grain-drift`: the body forces, and the first half
 of Verlet (kick and drift), on the same bed, 9 blocks of 50 calls; `coupling`: one coupling loop on the coarse wall jet
-in the averaged model (or the named case) after 3 steps, 9 blocks of 20 calls; `neighbours`: fill_neighbor_table on the 28k dam break after 3
+in the averaged model (or the named case) after 3 steps, 9 blocks of 20 calls, its outputs
+filled with NaN first; `neighbours`: fill_neighbor_table on the 28k dam break after 3
 steps, 9 blocks of 20 fills. The old file is
 loaded as a module of the same package, so its relative imports resolve against this tree.
 Prints each side's median and minimum [ms] and the per-block ratio new / old, median [min, max]."""
@@ -191,9 +192,20 @@ def coupling_case(old_path: str, which: str, case_name: str):
         return bundle._replace(**{name: value.copy() for name, value in bundle._asdict().items()
                                   if isinstance(value, np.ndarray)})
 
+    def poisoned(values):
+        values[...] = np.nan if values.dtype.kind == "f" else -7
+
     def state():
-        return (copied(base_fluid), copied(base_fields), copied(base_forces),
-                np.zeros_like(p.vel), np.zeros(len(p)), np.zeros(len(p)))
+        """Copies of the state, the loop's outputs filled with NaN (or -7): a loop that left an
+        output as it was would otherwise read as bit-identical to one that wrote it."""
+        st = (copied(base_fluid), copied(base_fields), copied(base_forces),
+              np.zeros_like(p.vel), np.zeros(len(p)), np.zeros(len(p)))
+        written = {"fields": tuple(st[1]), "forces": tuple(st[2]), "reaction": (st[3],),
+                   "porosity": (st[0].porosity,), "laplacian": (st[3],),
+                   "suspended": (st[0].sediment_fraction,)}[which]
+        for values in written:
+            poisoned(values)
+        return st
 
     def run(module, st):
         fluid, fields, forces, vector, first, second = st
@@ -216,9 +228,11 @@ def coupling_case(old_path: str, which: str, case_name: str):
                                             fluid.sediment_fraction)
 
     def same(a, b):
-        return all(np.array_equal(x, y) for part_a, part_b in zip(a, b)
+        return all(np.array_equal(x, y, equal_nan=x.dtype.kind == "f")
+                   for part_a, part_b in zip(a, b)
                    for x, y in zip(part_a if isinstance(part_a, tuple) else (part_a,),
-                                   part_b if isinstance(part_b, tuple) else (part_b,)))
+                                   part_b if isinstance(part_b, tuple) else (part_b,))
+                   if isinstance(x, np.ndarray))
 
     return old, new, state, run, 20, same
 

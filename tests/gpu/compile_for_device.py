@@ -31,7 +31,7 @@ COMPUTE_CAPABILITY = (9, 0)
 CALLS = ["fluid_pressure", "wall_state", "strain_rate_and_viscosity", "fluid_rates",
          "integrate_fluid", "symplectic_predict", "symplectic_correct", "fluid_extrema",
          "fill_neighbor_table", "move_body", "fluid_bounds", "first_non_finite",
-         "add_acceleration"]
+         "add_acceleration", "keep_fluid_out_of_walls"]
 GRAIN_CALLS = ["grain_body_forces", "grain_clear_forces", "grain_first_half", "grain_second_half",
                "first_outside", "add_force_parts", "bond_forces"]
 
@@ -176,6 +176,11 @@ def main() -> int:
     arguments["fluid_bounds"] = (p.pos, p.kind, np.empty(3), np.empty(3))
     arguments["first_non_finite"] = (p.acc, p.vel)
     arguments["add_acceleration"] = (p.acc, p.coupling_acc)
+    from sphdem.dem.walls import PlaneWalls
+    walls = PlaneWalls()
+    walls.add("floor", (0, 0, 0), (0, 0, 1), solid=True)
+    arguments["keep_fluid_out_of_walls"] = (fluid, walls.arrays(), walls.solid, 1e-3, 1e-2,
+                                            np.zeros(len(p), dtype=np.uint8))
     for name in CALLS:
         getattr(gpu, name)(*arguments[name])
     call_grain_kernels()

@@ -129,3 +129,37 @@ def test_a_run_leaning_on_the_wall_guard_ends_with_a_warning(capsys):
             assert str(count) in run.message and str(count) in err
         else:
             assert run.message == "" and err == ""
+
+
+def test_the_cuda_kernel_moves_what_the_cpu_loop_moves():
+    """The CUDA backend's guard (one thread per particle over guarded_particle, on Numba's CUDA
+    simulator here) against the CPU loop: 400 particles scattered about a floor and an end wall
+    that meet in a concave corner, with velocities into and out of them; the same moves, the
+    same flags and count."""
+    import pytest
+    pytest.importorskip("numba.cuda", reason="numba-cuda is not installed (the [cuda] extra)")
+    from sphdem.backends import cuda as gpu
+
+    walls = flume_walls()
+    walls.add("end", (1.0, 0, 0), (-1, 0, 0), solid=True)
+    rng = np.random.default_rng(7)
+    pos = np.column_stack([rng.uniform(0.95, 1.01, 400), np.zeros(400),
+                           rng.uniform(-0.008, 0.01, 400)])
+    vel = rng.normal(0.0, 0.1, (400, 3))
+    kind = np.where(rng.uniform(size=400) < 0.9, FLUID, 1)
+    results = []
+    for loop in (keep_fluid_out_of_walls, gpu.keep_fluid_out_of_walls):
+        p, v = pos.copy(), vel.copy()
+        flags = np.zeros(400, dtype=np.uint8)
+        unread = np.zeros(0)
+        fluid = FluidArrays(*[unread] * len(FluidArrays._fields))._replace(
+            pos=p, vel=v, kind=kind.astype(np.int8))
+        count = loop(fluid, walls.arrays(), walls.solid, ALLOWANCE, DEPTH, flags)
+        gpu.to_host()
+        results.append((p, v, flags, count))
+    (p_cpu, v_cpu, f_cpu, n_cpu), (p_gpu, v_gpu, f_gpu, n_gpu) = results
+    assert n_cpu == n_gpu == int(f_cpu.sum()) > 20
+    assert (f_cpu[:, None] * np.abs(p_cpu - pos)).max() > 0.0  # they moved
+    np.testing.assert_array_equal(f_gpu, f_cpu)
+    np.testing.assert_allclose(p_gpu, p_cpu, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(v_gpu, v_cpu, rtol=1e-12, atol=1e-15)

@@ -4,8 +4,8 @@ particle bodies and laws (backends/device.py says how they are reused, not copie
 It implements the interface's names as kernels (backends/cpu.py, `__all__` below; the grains'
 kernels are in backends/cuda_grains.py, the coupling's in backends/cuda_coupling.py), except
 HOST_NAMES: those run on the host through HOST_VIEW, the CPU backend's loops with the state
-brought back first (the list builds, the wall guard, the viscous gauge, and the paper model's
-grain sums and resting marks). A case with an option whose loops are not here yet is refused when the simulation is
+brought back first (the list builds, the viscous gauge, and the paper model's grain sums and
+resting marks). A case with an option whose loops are not here yet is refused when the simulation is
 built (`refusals`, backends.backend_for).
 
 Where the data live: on the device, from one kernel to the next (device.DeviceMirror). A step
@@ -23,6 +23,7 @@ from ..sph.drivers import (particle_pressure, particle_rates, particle_viscous_s
                            wall_particle_state)
 from ..sph.integrators import (correct_particle, predict_particle, verlet_particle,
                                wrap_periodic)
+from ..sph.wall_guard import guarded_particle
 from ..state import FLUID
 from ..timestep import particle_extrema
 from . import cpu as cpu_backend
@@ -69,17 +70,18 @@ _correct = device_body(correct_particle)
 _wrap = device_body(wrap_periodic)
 _extrema = device_body(particle_extrema)
 _fill_row = device_body(fill_row)
+_guarded = device_body(guarded_particle)
 
 #: the interface names that run on the host here (HOST_VIEW, below)
 HOST_NAMES = ["slab_layout", "keep_half", "transfer_history", "partner_ids", "slab_rows",
-              "count_near_walls", "carry_wall_springs", "cell_sort", "keep_fluid_out_of_walls",
-              "viscous_parts", "grains_near_fluid", "grain_solid_sums", "lattice_grain_sums",
+              "count_near_walls", "carry_wall_springs", "cell_sort", "viscous_parts", "grains_near_fluid", "grain_solid_sums", "lattice_grain_sums",
               "grains_at_rest"]
 #: the interface names this backend implements (backends/cpu.py documents them)
 __all__ = ["fluid_pressure", "wall_state", "strain_rate_and_viscosity", "fluid_rates",
            "integrate_fluid", "symplectic_predict", "symplectic_correct", "fluid_extrema",
            "fill_neighbor_table", "move_body", "fluid_bounds", "first_non_finite",
-           "add_acceleration", "to_host"] + KERNEL_NAMES + COUPLING_KERNEL_NAMES + HOST_NAMES
+           "add_acceleration", "keep_fluid_out_of_walls", "to_host"] + (
+               KERNEL_NAMES + COUPLING_KERNEL_NAMES + HOST_NAMES)
 
 #: the device copies of the state, kept between calls
 MIRROR = DeviceMirror(cuda)
@@ -88,8 +90,7 @@ MIRROR = DeviceMirror(cuda)
 HOST_VIEW = HostLoops(MIRROR, cpu_backend)
 # the names with no kernel, run on the host through HOST_VIEW: the grains' list builds and wall
 # markings (every few tens of sub-steps), the cell sort (it brings the state back first, for
-# the fluid's re-sort as for the grains' list), the wall guard (the flumes' grain walls) and
-# the viscous gauge (at outputs), and the coupling's row marks (at a list build) and the paper
+# the fluid's re-sort as for the grains' list) and the viscous gauge (at outputs), and the coupling's row marks (at a list build) and the paper
 # model's grain sums (with their cell sort) and resting marks (its bed surface)
 slab_layout = HOST_VIEW.slab_layout
 keep_half = HOST_VIEW.keep_half
@@ -99,7 +100,6 @@ slab_rows = HOST_VIEW.slab_rows
 count_near_walls = HOST_VIEW.count_near_walls
 carry_wall_springs = HOST_VIEW.carry_wall_springs
 cell_sort = HOST_VIEW.cell_sort
-keep_fluid_out_of_walls = HOST_VIEW.keep_fluid_out_of_walls
 viscous_parts = HOST_VIEW.viscous_parts
 grains_near_fluid = HOST_VIEW.grains_near_fluid
 grain_solid_sums = HOST_VIEW.grain_solid_sums
@@ -284,6 +284,25 @@ def _add_acceleration_kernel(acc, extra):
 
 
 @cuda.jit
+def _guard_kernel(fluid, walls, solid, allowance, depth, corrected, count):
+    i = cuda.grid(1)
+    if i < fluid.kind.shape[0]:
+        corrected[i] = 0
+        if fluid.kind[i] != FLUID:
+            return
+        moved, x0, x1, x2, v0, v1, v2 = _guarded(i, fluid, walls, solid, allowance, depth)
+        if moved:
+            corrected[i] = 1
+            fluid.pos[i, 0] = x0
+            fluid.pos[i, 1] = x1
+            fluid.pos[i, 2] = x2
+            fluid.vel[i, 0] = v0
+            fluid.vel[i, 1] = v1
+            fluid.vel[i, 2] = v2
+            cuda.atomic.add(count, 0, 1)
+
+
+@cuda.jit
 def _non_finite_kernel(pos, vel, first):
     i = cuda.grid(1)
     if i < pos.shape[0]:
@@ -357,6 +376,15 @@ def fluid_bounds(pos, kind, lo, hi):
     bounds = MIRROR.reduced(_bounds_kernel, pos.shape[0], (pos, kind), np.full(6, -math.inf))
     lo[:] = -bounds[:3]
     hi[:] = bounds[3:]
+
+
+def keep_fluid_out_of_walls(fluid, walls, solid, allowance, depth, corrected) -> int:
+    # the walls move on the host (dem/walls.py): their few numbers go down at every call
+    count = MIRROR.reduced(_guard_kernel, _n(fluid),
+                           (fluid, MIRROR.fresh(walls), MIRROR.fresh(solid), allowance, depth,
+                            corrected), np.zeros(1, dtype=np.int64))
+    MIRROR.wrote(fluid.pos, fluid.vel, corrected)
+    return int(count[0])
 
 
 def first_non_finite(pos, vel) -> int:

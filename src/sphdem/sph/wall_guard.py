@@ -52,34 +52,55 @@ def nearest_face_behind(px, py, pz, walls, solid, allowance, depth):
     return nearest, nearest_gap
 
 
+@njit(cache=True, inline="always")
+def guarded_particle(i, fluid, walls, solid, allowance, depth):
+    """Fluid particle i after the guard: (moved, x, y, z, v x, y, z). While it is behind a solid
+    face (solid[w]) past the allowance (nearest_face_behind), it moves onto the nearest such
+    face, and its normal velocity relative to that wall, if it points into the wall, is set to
+    zero; at most as many moves as there are walls (a concave corner takes two). The particle
+    body of keep_fluid_out_of_walls."""
+    x, y, z = fluid.pos[i, 0], fluid.pos[i, 1], fluid.pos[i, 2]
+    vx, vy, vz = fluid.vel[i, 0], fluid.vel[i, 1], fluid.vel[i, 2]
+    normal, velocity = walls.normal, walls.velocity
+    moved = False
+    for _ in range(normal.shape[0]):
+        w, gap = nearest_face_behind(x, y, z, walls, solid, allowance, depth)
+        if w < 0:
+            break
+        moved = True
+        x -= gap * normal[w, 0]
+        y -= gap * normal[w, 1]
+        z -= gap * normal[w, 2]
+        approach = ((vx - velocity[w, 0]) * normal[w, 0] + (vy - velocity[w, 1]) * normal[w, 1]
+                    + (vz - velocity[w, 2]) * normal[w, 2])
+        if approach < 0.0:
+            vx -= approach * normal[w, 0]
+            vy -= approach * normal[w, 1]
+            vz -= approach * normal[w, 2]
+    return moved, x, y, z, vx, vy, vz
+
+
 @njit(cache=True, parallel=True)
 def keep_fluid_out_of_walls(fluid, walls, solid, allowance, depth, corrected):
-    """For every fluid particle: while it is behind a solid face (solid[w]) past the allowance
-    (nearest_face_behind), it is moved onto the nearest such face, and its normal velocity
-    relative to that wall, if it points into the wall, is set to zero; at most as many moves
-    as there are walls (a concave corner takes two). corrected[i] = 1 where particle i was
-    moved; returns their count. fluid: state.FluidArrays; walls: dem/params.WallArrays (the
+    """The guard (guarded_particle) on every fluid particle. corrected[i] = 1 where particle i
+    was moved; returns their count. fluid: state.FluidArrays; walls: dem/params.WallArrays (the
     same plane walls)."""
-    pos, vel, kind = fluid.pos, fluid.vel, fluid.kind
-    wall_normal, wall_velocity = walls.normal, walls.velocity
+    pos = fluid.pos  # stored into: one name per line (docs/architecture.md)
+    vel = fluid.vel
+    kind = fluid.kind
     for i in prange(pos.shape[0]):
         corrected[i] = 0
         if kind[i] != FLUID:
             continue
-        for _ in range(wall_normal.shape[0]):
-            w, gap = nearest_face_behind(pos[i, 0], pos[i, 1], pos[i, 2], walls, solid,
-                                         allowance, depth)
-            if w < 0:
-                break
+        moved, x, y, z, vx, vy, vz = guarded_particle(i, fluid, walls, solid, allowance, depth)
+        if moved:
             corrected[i] = 1
-            for a in range(3):
-                pos[i, a] -= gap * wall_normal[w, a]
-            approach = 0.0
-            for a in range(3):
-                approach += (vel[i, a] - wall_velocity[w, a]) * wall_normal[w, a]
-            if approach < 0.0:
-                for a in range(3):
-                    vel[i, a] -= approach * wall_normal[w, a]
+            pos[i, 0] = x
+            pos[i, 1] = y
+            pos[i, 2] = z
+            vel[i, 0] = vx
+            vel[i, 1] = vy
+            vel[i, 2] = vz
     count = 0
     for i in range(pos.shape[0]):
         count += corrected[i]
