@@ -85,3 +85,24 @@ def test_a_coupled_case_says_no_phase_runs_on_the_host():
     case = sphdem.load_case("settling-grain", ["output.progress=false"])
     assert host_phases(gpu, case) == []
     assert host_phases(cpu, case) == []
+
+
+def test_the_averaged_bed_stays_on_the_device_between_list_builds(monkeypatch):
+    """Issue 22: the state stays on the device between outputs. Four fluid steps of the small
+    averaged bed (156 grain sub-steps, no list build on the way) bring nothing back to the host:
+    the fluid, the grains, the coupling and the wall guard all run as kernels. With the coupling's
+    loops on the host (session 24's form: HOST_PHASES = {"coupling"}) the same four steps
+    called to_host 36 times, three of them per step with state to copy."""
+    sim = sphdem.Simulation(sphdem.load_case("still-water-bed", SMALL_BED + [
+        "coupling.model=averaged", "run.backend=cuda"]))
+    for _ in range(2):
+        sim.advance()
+    copies_back = []
+    to_host = gpu.MIRROR.to_host
+    monkeypatch.setattr(gpu.MIRROR, "to_host", lambda: (copies_back.append(1), to_host()))
+    builds = (sim.grains.contacts.builds, sim.rebuilds)
+    for _ in range(4):
+        sim.advance()
+    assert (sim.grains.contacts.builds, sim.rebuilds) == builds  # no list build
+    assert sim.coupling.substeps > 10
+    assert len(copies_back) == 0
