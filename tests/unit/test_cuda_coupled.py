@@ -92,7 +92,7 @@ def test_the_averaged_bed_stays_on_the_device_between_list_builds(monkeypatch):
     averaged bed (156 grain sub-steps, no list build on the way) bring nothing back to the host:
     the fluid, the grains, the coupling and the wall guard all run as kernels. With the coupling's
     loops on the host (session 24's form: HOST_PHASES = {"coupling"}) the same four steps
-    called to_host 36 times, three of them per step with state to copy."""
+    called to_host 36 times."""
     sim = sphdem.Simulation(sphdem.load_case("still-water-bed", SMALL_BED + [
         "coupling.model=averaged", "run.backend=cuda"]))
     for _ in range(2):
