@@ -40,7 +40,7 @@ def _case(dim, law, extra=()):
         *extra])
 
 
-def _pack(dim, law, backend="cpu", seed=3, fine=False):
+def _pack(dim, law, backend="cpu", seed=3, fine=False, extra=()):
     """A GrainSystem of the lattice (module docstring) on `backend`, before any step; `fine`:
     every third grain is 15% smaller, and the grains below 0.95 d are stepped as the fine class."""
     nx, ny, nz = LATTICE[dim]
@@ -73,7 +73,7 @@ def _pack(dim, law, backend="cpu", seed=3, fine=False):
     stepping = ["dem.substepping=by-size", f"dem.fine_diameter={0.95 * DIAMETER}"] if fine \
         else []
     case = _case(dim, "hertz-mindlin" if law is hertz_mindlin else "linear",
-                 [f"run.backend={backend}", *stepping])
+                 [f"run.backend={backend}", *stepping, *extra])
     system = grain_system(case, grains, walls, (0.0, 0.0, 0.0),
                           (length, depth, (nz + 2) * SPACING), periodic=[True, False, False])
     return system
@@ -238,11 +238,45 @@ def test_a_grains_case_runs_with_outputs_as_on_the_cpu(tmp_path):
     assert float(np.abs(rows_cpu["grain_vz"]).max()) > 0.0
 
 
-@pytest.mark.parametrize("setting, key", [("dem.sleeping=at-rest", "dem.sleeping")])
-def test_options_not_on_the_device_yet_are_refused_by_key(setting, key):
-    with pytest.raises(CaseError, match=f"{key} = .*run.backend = 'cpu'"):
+#: sleeping grains that fall asleep within a few sub-steps of the moving pack: a short rest, a
+#: sleep speed and a net force allowance above the pack's (its contacts overlap by about 7%),
+#: a check every second sub-step
+SLEEPY = ["dem.sleeping=at-rest", "dem.sleep_time=5e-6", "dem.sleep_speed=0.5",
+          "dem.wake_speed=0.5", "dem.wake_force_change=1e5", "dem.sleep_check_every=2"]
+
+
+def test_sleeping_grains_follow_the_cpu_run():
+    """dem.sleeping = "at-rest" on the CUDA backend (its checks on the host: HOST_NAMES): 30
+    sub-steps of the 3D pack, in which grains fall asleep and wake again (9 and 9 on the CPU),
+    end with the CPU run's counts, sleepers, positions, velocities and forces."""
+    runs = []
+    for backend in ("cpu", "cuda"):
+        system = _pack(3, linear_spring_dashpot, backend, extra=SLEEPY)
+        system.prepare()  # the list, and the sleepers' arrays with it
+        system.run(30)
+        system.backend.to_host()
+        runs.append(system)
+    cpu_run, gpu_run = runs
+    assert cpu_run.sleep.sleeps > 5 and cpu_run.sleep.wakes > 0  # grains slept and woke
+    assert (gpu_run.sleep.sleeps, gpu_run.sleep.wakes) == (cpu_run.sleep.sleeps,
+                                                           cpu_run.sleep.wakes)
+    np.testing.assert_array_equal(gpu_run.sleep.asleep, cpu_run.sleep.asleep)
+    for name in ("pos", "vel", "omega", "force"):
+        a, b = getattr(cpu_run.grains, name), getattr(gpu_run.grains, name)
+        scale = float(np.abs(a).max())
+        assert float(np.abs(a - b).max()) <= TOLERANCE * scale, name
+
+
+def test_an_option_whose_loops_are_not_on_the_device_is_refused_by_key(monkeypatch):
+    """The refusal (backends.backend_for, cuda.refusals) with an entry of NOT_YET, which lists
+    none now: the error names the key and the way out."""
+    monkeypatch.setattr(gpu, "NOT_YET", [("dem.contact", "hertz-mindlin", "a test's loops")])
+    with pytest.raises(CaseError, match="dem.contact = 'hertz-mindlin': a test's loops .*"
+                                        "run.backend = 'cpu'"):
         sphdem.Simulation(sphdem.load_case("grain-impact", [
-            "run.backend=cuda", "output.progress=false", setting]))
+            "run.backend=cuda", "output.progress=false", "dem.contact=hertz-mindlin"]))
+    sphdem.Simulation(sphdem.load_case("grain-impact", [  # the other value runs
+        "run.backend=cuda", "output.progress=false", "dem.contact=linear"]))
 
 
 def test_a_bonded_pack_follows_the_cpu_run():

@@ -4,9 +4,10 @@ particle bodies and laws (backends/device.py says how they are reused, not copie
 It implements the interface's names as kernels (backends/cpu.py, `__all__` below; the grains'
 kernels are in backends/cuda_grains.py, the coupling's in backends/cuda_coupling.py), except
 HOST_NAMES: those run on the host through HOST_VIEW, the CPU backend's loops with the state
-brought back first (the list builds, the viscous gauge, and the paper model's grain sums and
-resting marks). A case with an option whose loops are not here yet is refused when the simulation is
-built (`refusals`, backends.backend_for).
+brought back first (the list builds, the viscous gauge, the paper model's grain sums and
+resting marks, and the sleeping grains' checks). A case with an option whose loops are not here
+yet would be refused when the simulation is built (`refusals`, backends.backend_for; none is,
+now).
 
 Where the data live: on the device, from one kernel to the next (device.DeviceMirror). A step
 with no neighbour rebuild and no fluid near an open face copies nothing but a few numbers
@@ -45,8 +46,9 @@ def check_ready() -> None:
 PHASES = frozenset({"fluid", "grains", "coupling"})
 HOST_PHASES = frozenset()
 
-#: (key, its value that this backend's loops do not run yet, the loops it would need)
-NOT_YET = [("dem.sleeping", "at-rest", "the sleeping grains' checks")]
+#: (key, its value that this backend's loops do not run yet, the loops it would need): none
+#: now (the sleeping grains' loops run on the host: HOST_NAMES)
+NOT_YET = []
 
 
 def refusals(case) -> list:
@@ -105,6 +107,14 @@ grains_near_fluid = HOST_VIEW.grains_near_fluid
 grain_solid_sums = HOST_VIEW.grain_solid_sums
 lattice_grain_sums = HOST_VIEW.lattice_grain_sums
 grains_at_rest = HOST_VIEW.grains_at_rest
+# the sleeping grains' loops (dem.sleeping = "at-rest", dem/sleep.AtRest): on the host, the
+# state brought back first. wake_by_neighbours runs after every drift while a grain sleeps, so
+# such a run copies the state back at every sub-step: it runs, it is not fast
+wake_by_neighbours = HOST_VIEW.wake_by_neighbours
+mark_resting = HOST_VIEW.mark_resting
+add_contact_loads = HOST_VIEW.add_contact_loads
+sleep_decide = HOST_VIEW.sleep_decide
+freeze_tallies = HOST_VIEW.freeze_tallies
 
 # the grains' kernels, on the same device copies
 _GRAINS = GrainKernels(MIRROR)
