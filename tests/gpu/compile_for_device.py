@@ -33,7 +33,7 @@ CALLS = ["fluid_pressure", "wall_state", "strain_rate_and_viscosity", "fluid_rat
          "fill_neighbor_table", "move_body", "fluid_bounds", "first_non_finite",
          "add_acceleration", "keep_fluid_out_of_walls"]
 GRAIN_CALLS = ["grain_body_forces", "grain_clear_forces", "grain_first_half", "grain_second_half",
-               "first_outside", "add_force_parts", "bond_forces"]
+               "first_outside", "add_force_parts", "bond_forces", "wake_by_neighbours"]
 
 
 class Recorder:
@@ -89,6 +89,10 @@ def call_grain_kernels() -> None:
                                          system.bond_intact, system.bond_shear),
                         system.index_of_pid, system.box, dt, prm, system.broken_tension),
     }
+    n = len(arrays.pos)
+    arguments["wake_by_neighbours"] = (system.contacts.slabs.grains, system.contacts.rows(),
+                                       arrays, np.zeros(n, dtype=np.uint8), 1e-3,
+                                       np.zeros(n, dtype=np.uint8))
     for name in GRAIN_CALLS:
         getattr(gpu, name)(*arguments[name])
     for law in cuda_grains.CONTACT_KERNELS:

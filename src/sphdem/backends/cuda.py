@@ -107,10 +107,9 @@ grains_near_fluid = HOST_VIEW.grains_near_fluid
 grain_solid_sums = HOST_VIEW.grain_solid_sums
 lattice_grain_sums = HOST_VIEW.lattice_grain_sums
 grains_at_rest = HOST_VIEW.grains_at_rest
-# the sleeping grains' loops (dem.sleeping = "at-rest", dem/sleep.AtRest): on the host, the
-# state brought back first. wake_by_neighbours runs after every drift while a grain sleeps, so
-# such a run copies the state back at every sub-step: it runs, it is not fast
-wake_by_neighbours = HOST_VIEW.wake_by_neighbours
+# the sleeping grains' checks (dem.sleeping = "at-rest", dem/sleep.AtRest, every
+# dem.sleep_check_every drifts): on the host, the state brought back first (the wake by a moving
+# neighbour, after every drift, is a kernel)
 mark_resting = HOST_VIEW.mark_resting
 add_contact_loads = HOST_VIEW.add_contact_loads
 sleep_decide = HOST_VIEW.sleep_decide
@@ -127,6 +126,7 @@ wall_contact_forces = _GRAINS.wall_contact_forces
 grain_first_half = _GRAINS.grain_first_half
 grain_second_half = _GRAINS.grain_second_half
 first_outside = _GRAINS.first_outside
+wake_by_neighbours = _GRAINS.wake_by_neighbours
 
 # the coupling's kernels, on the same device copies
 _COUPLING = CouplingKernels(MIRROR)

@@ -31,6 +31,7 @@ from ..dem.integrator import drift_grain, kick_grain
 from ..dem.laws import effective_mass
 from ..dem.wall_contacts import NO_ROW, close_wall_contact, finite_plane_contact
 from ..dem.params import ALL_PAIRS
+from ..dem.sleep import contact_speed
 from ..state import FIXED_GRAIN
 from .device import DeviceMirror, cuda_module, device_body
 
@@ -51,11 +52,12 @@ _kick = device_body(kick_grain)
 _plane_contact = device_body(finite_plane_contact)
 _point_velocity = device_body(contact_point_velocity)
 _close_wall = device_body(close_wall_contact)
+_contact_speed = device_body(contact_speed)
 
 #: the grains' names of the interface that run kernels (backends/cpu.py documents them)
 KERNEL_NAMES = ["grain_body_forces", "grain_clear_forces", "add_grain_contacts",
                 "wall_contact_forces", "grain_first_half", "grain_second_half", "first_outside",
-                "add_force_parts", "bond_forces"]
+                "add_force_parts", "bond_forces", "wake_by_neighbours"]
 
 
 # ---- kernels ---------------------------------------------------------------------------------
@@ -328,6 +330,24 @@ def _sums(grains, tallies):
             tallies.sliding)
 
 
+@cuda.jit
+def _wake_kernel(slab_grains, rows, grains, asleep, wake_speed, woken, any_woken):
+    """Row slab_grains[a]: a sleeper in it, or its partner, wakes when the other is awake and
+    faster than wake_speed (dem/sleep.wake_by_neighbours, the CPU's form)."""
+    a = cuda.grid(1)
+    if a >= slab_grains.shape[0]:
+        return
+    i = slab_grains[a]
+    for k in range(rows.counts[i]):
+        j = rows.table[i, k]
+        if asleep[i] == asleep[j]:
+            continue
+        mover, sleeper = (j, i) if asleep[i] else (i, j)
+        if _contact_speed(mover, grains.vel, grains.omega, grains.radius) > wake_speed:
+            woken[sleeper] = 1
+            any_woken[0] = 1
+
+
 class GrainKernels:
     """The grains' kernel functions (KERNEL_NAMES), with the CPU backend's parameters, over one
     DeviceMirror (the fluid's, backends/cuda.py: the phases share the state's device copies)."""
@@ -381,6 +401,15 @@ class GrainKernels:
     def add_force_parts(self, slow, fast, total):
         self.mirror.run(_force_parts_kernel, total.energy.shape[0], (slow, fast, total),
                         tuple(total))
+
+    def wake_by_neighbours(self, slab_grains, rows, grains, asleep, wake_speed, woken):
+        """As the CPU's; the marks stay on the device until the state comes back (AtRest reads
+        them after to_host)."""
+        any_woken = self.mirror.reduced(_wake_kernel, slab_grains.shape[0],
+                                        (slab_grains, rows, grains, asleep, wake_speed, woken),
+                                        np.zeros(1, dtype=np.int32))
+        self.mirror.wrote(woken)
+        return bool(any_woken[0])
 
     def first_outside(self, pos, lo, hi):
         return self.mirror.first_index(_outside_kernel, pos.shape[0], (pos, lo, hi))

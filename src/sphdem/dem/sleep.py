@@ -26,6 +26,7 @@ mobilisation rule read them). It wakes
 Sleeping and waking are counted (`sleeps`, `wakes`), and the sleeping count is a gauge of
 series.csv (`sleeping_grains`).
 """
+import math
 from collections import namedtuple
 
 import numpy as np
@@ -74,15 +75,15 @@ def hertz_elastic_load(overlap, radius_eff, prm):
 @njit(cache=True, inline="always")
 def contact_speed(i, vel, omega, radius):
     """The fastest a point of grain i moves: |v| + R |omega|."""
-    v = np.sqrt(vel[i, 0] ** 2 + vel[i, 1] ** 2 + vel[i, 2] ** 2)
-    w = np.sqrt(omega[i, 0] ** 2 + omega[i, 1] ** 2 + omega[i, 2] ** 2)
+    v = math.sqrt(vel[i, 0] ** 2 + vel[i, 1] ** 2 + vel[i, 2] ** 2)  # math: a device law too
+    w = math.sqrt(omega[i, 0] ** 2 + omega[i, 1] ** 2 + omega[i, 2] ** 2)
     return v + radius[i] * w
 
 
 @njit(cache=True, inline="always")
 def force_change(i, force, reference):
-    return np.sqrt((force[i, 0] - reference[i, 0]) ** 2 + (force[i, 1] - reference[i, 1]) ** 2
-                   + (force[i, 2] - reference[i, 2]) ** 2)
+    return math.sqrt((force[i, 0] - reference[i, 0]) ** 2 + (force[i, 1] - reference[i, 1]) ** 2
+                     + (force[i, 2] - reference[i, 2]) ** 2)
 
 
 @njit(cache=True, parallel=True)
@@ -365,6 +366,7 @@ class AtRest:
             slabs = self.contact_slabs(system)
             if system.backend.wake_by_neighbours(slabs.grains, rows, g.arrays(), self.asleep,
                                                  self.params.wake_speed, self.woken):
+                system.backend.to_host()  # the marks, where a device wrote them
                 hit = self.woken != 0
                 self.woken[:] = 0
                 self.wakes += int(hit.sum())
