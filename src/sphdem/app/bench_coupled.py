@@ -59,12 +59,14 @@ def bench_case(label, name, overrides, steps, checkpoint=None) -> dict:
     for _ in range(steps):
         sim.advance()
         substeps += sim.coupling.substeps
+    sim.state_on_host()  # a GPU's kernels are done, and the state on the host (CPU: no-op)
     wall = time.perf_counter() - start
     phases = sim.timers.per_step(steps)
     grain_phases = sim.grains.timers.per_step(steps)
     n_grains = len(sim.grains.grains)
     n_sph = len(sim.particles)
     bytes_per_particle = peak_bytes(sim, sim.advance) / (n_sph + n_grains)
+    sim.state_on_host()  # after that step too, for the counts below
     dt = (sim.time - start_time) / steps
     print(f"{label}: {1e3 * wall / steps:.2f} ms per fluid step  [{format_phases(phases)}]")
     print(f"  grains per fluid step: {format_phases(grain_phases)}")
