@@ -201,11 +201,11 @@ def test_every_kernel_compiles_for_the_h100():
 
 
 def test_the_kernels_take_the_interface_arguments():
-    """Each name of the CUDA backend is a name of the CPU backend's interface, called with the
-    same parameters."""
+    """The CUDA backend implements every name of the CPU backend's interface (a kernel, or the
+    CPU loop on the host: HOST_NAMES), each called with the same parameters."""
     import inspect
 
-    assert set(gpu.__all__) <= set(cpu.__all__)
+    assert sorted(gpu.__all__) == sorted(cpu.__all__)
     for name in gpu.__all__:
         theirs = getattr(cpu, name)
         theirs = getattr(theirs, "py_func", theirs)

@@ -2,12 +2,10 @@
 coupling run as kernels (backends/cuda_coupling.py; a few of the coupling's loops, at list
 builds and in the paper model, on the host: backends/cuda.py HOST_NAMES). A few steps of each
 case must follow the CPU run within RUN_TOLERANCE of each field's largest value. The paper
-model's runs agree to 1e-15; the averaged model's scatters (eps, the reaction) add with atomics
-in no fixed order, and the Tait law turns the density's rounding into pressure differences
-(x 7 rho0 / (rho - rho0), about 1e3 here): after two steps they agree to about 2e-12. With the
-reaction added to the fluid's rates on the host (`p.acc += p.coupling_acc`, in place of the
-backend's `add_acceleration`), the settling grain and the averaged bed fail: the rates on the
-device are newer than the host's."""
+model's runs agree to about 3e-15; the averaged model's scatters (eps, the reaction) add with
+atomics in no fixed order, and the Tait law turns the density's rounding into pressure
+differences (x 7 rho0 / (rho - rho0), about 1e3 here): after two steps they agree to about
+2e-12."""
 import numpy as np
 import pytest
 

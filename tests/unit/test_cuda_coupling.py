@@ -5,9 +5,9 @@ A small still-water bed (93 grains, 126 SPH particles, 2D) takes two coupled ste
 in the averaged model (eps at every SPH particle, the drag at the water's eps and the water's
 viscosity) and in the paper's (the bed boundary, sheltering, Eq. 30's grain sums, the drag at
 the suspension's viscosity), with Eq. 34 on so that every sum of the fields is taken. Then each
-coupling name of the interface takes copies of that state on both backends and must give the same arrays within 1e-12 of each
-field's largest value. The scatters onto the fluid add with atomics on the device, in no fixed
-order, so they agree to rounding, not bit for bit."""
+coupling name of the interface takes copies of that state on both backends and must give the
+same arrays within 1e-12 of each field's largest value. The scatters onto the fluid add with
+atomics on the device, in no fixed order, so they agree to rounding, not bit for bit."""
 from collections import namedtuple
 
 import numpy as np

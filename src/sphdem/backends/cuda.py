@@ -47,7 +47,7 @@ PHASES = frozenset({"fluid", "grains", "coupling"})
 HOST_PHASES = frozenset()
 
 #: (key, its value that this backend's loops do not run yet, the loops it would need): none
-#: now (the sleeping grains' loops run on the host: HOST_NAMES)
+#: now (the sleeping grains' checks run on the host: HOST_NAMES)
 NOT_YET = []
 
 
@@ -76,8 +76,9 @@ _guarded = device_body(guarded_particle)
 
 #: the interface names that run on the host here (HOST_VIEW, below)
 HOST_NAMES = ["slab_layout", "keep_half", "transfer_history", "partner_ids", "slab_rows",
-              "count_near_walls", "carry_wall_springs", "cell_sort", "viscous_parts", "grains_near_fluid", "grain_solid_sums", "lattice_grain_sums",
-              "grains_at_rest"]
+              "count_near_walls", "carry_wall_springs", "cell_sort", "viscous_parts",
+              "grains_near_fluid", "grain_solid_sums", "lattice_grain_sums", "grains_at_rest",
+              "mark_resting", "add_contact_loads", "sleep_decide", "freeze_tallies"]
 #: the interface names this backend implements (backends/cpu.py documents them)
 __all__ = ["fluid_pressure", "wall_state", "strain_rate_and_viscosity", "fluid_rates",
            "integrate_fluid", "symplectic_predict", "symplectic_correct", "fluid_extrema",
@@ -91,9 +92,10 @@ MIRROR = DeviceMirror(cuda)
 #: (device.HostLoops)
 HOST_VIEW = HostLoops(MIRROR, cpu_backend)
 # the names with no kernel, run on the host through HOST_VIEW: the grains' list builds and wall
-# markings (every few tens of sub-steps), the cell sort (it brings the state back first, for
-# the fluid's re-sort as for the grains' list) and the viscous gauge (at outputs), and the coupling's row marks (at a list build) and the paper
-# model's grain sums (with their cell sort) and resting marks (its bed surface)
+# markings (every few tens of sub-steps), the cell sort (it brings the state back first, for the
+# fluid's re-sort as for the grains' list), the viscous gauge (at outputs), the coupling's row marks
+# (at a list build), and the paper model's grain sums (with their cell sort) and resting marks (its
+# bed surface)
 slab_layout = HOST_VIEW.slab_layout
 keep_half = HOST_VIEW.keep_half
 transfer_history = HOST_VIEW.transfer_history
