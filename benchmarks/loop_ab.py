@@ -15,16 +15,16 @@ alternating blocks, and whether the two copies stay bit-identical:
     python benchmarks/loop_ab.py coupling /tmp/old_coupling_drivers.py \
         [fields|forces|reaction|porosity|laplacian|suspended] [wall-jet|CASE]
 
-`fluid`: wall_state and strain_rate_and_viscosity (both), one of them, or fluid_rates (rates)
-on the 28k 2D dam break of `sphdem bench sph` (or the coarse wall jet) after 3 steps, 9 blocks
-of 20 calls; `grains`: the linear contact pass (both colours) on the 2D 50k bed of `sphdem bench
-dem`, 9 blocks of 50 passes; `grain-body`, `grain-drift`: the body forces, and the first half
-of Verlet (kick and drift), on the same bed, 9 blocks of 50 calls; `coupling`: one coupling loop on the coarse wall jet
-in the averaged model (or the named case) after 3 steps, 9 blocks of 20 calls, its outputs
-filled with NaN first; `neighbours`: fill_neighbor_table on the 28k dam break after 3
-steps, 9 blocks of 20 fills. The old file is
-loaded as a module of the same package, so its relative imports resolve against this tree.
-Prints each side's median and minimum [ms] and the per-block ratio new / old, median [min, max]."""
+`fluid`: wall_state and strain_rate_and_viscosity (both), one of them, or fluid_rates (rates) on
+the 28k 2D dam break of `sphdem bench sph` (or the coarse wall jet) after 3 steps, 9 blocks of
+20 calls; `grains`: the linear contact pass (both colours) on the 2D 50k bed of `sphdem bench
+dem`, 9 blocks of 50 passes; `grain-body`, `grain-drift`: the body forces, and the first half of
+Verlet (kick and drift), on the same bed, 9 blocks of 50 calls; `coupling`: one coupling loop on
+the coarse wall jet in the averaged model (or the named case) after 3 steps, 9 blocks of 20
+calls, its outputs filled with NaN first; `neighbours`: fill_neighbor_table on the 28k dam break
+after 3 steps, 9 blocks of 20 fills. The old file is loaded as a module of the same package, so
+its relative imports resolve against this tree. Prints each side's median and minimum [ms] and
+the per-block ratio new / old, median [min, max]."""
 import importlib.util
 import sys
 import time
