@@ -134,6 +134,8 @@ def call_coupling_kernels() -> int:
     gpu.mobilised_grains(c.exposed, g.kind, system.contact_count, system.sliding_count, g.vel,
                          MOBILISATION_RULES["moving"], 1e-4, c.mobilised)
     gpu.exposed_grains(c.active, c.fluid_neighbours, c.exposed)
+    from sphdem.coupling.bed import NO_SURFACE
+    gpu.returning_grains(c.active, c.exposed, g.kind, g.pos, NO_SURFACE, c.returns)
     gpu.shift_external_force(g.force, g.external_force, c.force)
     gpu.set_rows(g.external_force, c.force)
     return sum(1 for name in dir(cuda_coupling) if name.endswith("_kernel"))

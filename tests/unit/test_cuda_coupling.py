@@ -18,6 +18,7 @@ pytest.importorskip("numba.cuda", reason="numba-cuda is not installed (the [cuda
 import sphdem  # noqa: E402
 from backend_comparison import TOLERANCE, assert_close, copy_bundle  # noqa: E402
 from sphdem.backends import cpu  # noqa: E402
+from sphdem.coupling.bed import NO_SURFACE  # noqa: E402
 from sphdem.coupling.coupler import MOBILISATION_RULES  # noqa: E402
 
 gpu = pytest.importorskip("sphdem.backends.cuda")
@@ -63,6 +64,7 @@ def _run(name, module, sim, st):
     box, prm, cprm = sim.box, sim.sph_params, c.params
     system = sim.grains
     volume = np.linspace(0.0, 1e-10, len(st["first"]))
+    surface = c.surface.grid() if c.surface is not None else NO_SURFACE  # the paper model's
     calls = {
         "fluid_velocity_laplacian": ({"laplacian": st["vector"]}, lambda: (
             module.fluid_velocity_laplacian(fluid, fluid_pairs, box, prm, st["vector"]))),
@@ -89,6 +91,8 @@ def _run(name, module, sim, st):
             MOBILISATION_RULES["moving"], 1e-4, st["marks"])),
         "exposed_grains": ({"exposed": st["marks"]}, lambda: module.exposed_grains(
             c.active, c.fluid_neighbours, st["marks"])),
+        "returning_grains": ({"returns": st["marks"]}, lambda: module.returning_grains(
+            c.active, c.exposed, grains.kind, grains.pos, surface, st["marks"])),
         "shift_external_force": ({"force": grains.force}, lambda: module.shift_external_force(
             grains.force, grains.external_force, c.force)),
         "set_rows": ({"external_force": grains.external_force}, lambda: module.set_rows(
@@ -123,8 +127,8 @@ def test_the_coupling_loops_on_the_device_are_the_whole_coupling():
     coupling_names = {"fluid_velocity_laplacian", "grain_fluid_fields", "grain_fluid_forces",
                       "spread_reaction", "fluid_porosity", "grain_volume_near_fluid",
                       "suspended_fraction_field", "mobilised_grains", "exposed_grains",
-                      "grains_near_fluid", "grain_solid_sums", "lattice_grain_sums",
-                      "grains_at_rest"}
+                      "returning_grains", "grains_near_fluid", "grain_solid_sums",
+                      "lattice_grain_sums", "grains_at_rest"}
     assert coupling_names <= set(cpu.__all__)
     on_host = coupling_names - set(gpu.COUPLING_KERNEL_NAMES)
     assert on_host == {"grains_near_fluid", "grain_solid_sums", "lattice_grain_sums",

@@ -55,6 +55,9 @@ the grain->fluid table):
 - grains_near_fluid(table, counts, fluid_kind) -> the rows with a fluid particle;
 - exposed_grains(active, fluid_neighbours, exposed): the grains with a fluid particle within
   2h (fields.fluid_neighbours > 0), every other grain False;
+- returning_grains(active, exposed, kind, grain_pos, surface, returns): the grains that hand
+  their fluid force back to the water (exposed, free, above the bed surface `surface` =
+  coupling/bed.SurfaceGrid);
 - grain_solid_sums(grain_pos, fluid_side_volume, needed, cells, prm, grain_sum) and
   lattice_grain_sums(grain_pos, fluid_side_volume, needed, spacing, prm, domain, grain_sum):
   the grain sums of Eq. 30's porosity (`domain` = geometry.Domain);
@@ -90,7 +93,7 @@ Grains (dem/system.py):
   sp), freeze_tallies(sleep, tallies, energy).
 """
 from ..coupling.drivers import (exposed_grains, fluid_porosity, fluid_velocity_laplacian,
-                                grain_fluid_fields,
+                                grain_fluid_fields, returning_grains,
                                 grain_fluid_forces, grain_solid_sums, grain_volume_near_fluid,
                                 grains_at_rest, grains_near_fluid, mobilised_grains,
                                 spread_reaction, suspended_fraction_field)
@@ -131,7 +134,8 @@ __all__ = ["fluid_pressure", "fluid_rates", "strain_rate_and_viscosity", "wall_s
            "cell_sort", "fill_neighbor_table", "keep_fluid_out_of_walls", "fluid_extrema",
            "first_non_finite", "first_outside",
            "grains_near_fluid", "grain_solid_sums", "lattice_grain_sums", "grains_at_rest",
-           "mobilised_grains", "exposed_grains", "shift_external_force", "set_rows",
+           "mobilised_grains", "exposed_grains", "returning_grains", "shift_external_force",
+           "set_rows",
            "slab_layout", "keep_half", "transfer_history", "partner_ids", "slab_rows",
            "count_near_walls", "carry_wall_springs",
            "wake_by_neighbours", "mark_resting", "add_contact_loads", "sleep_decide",

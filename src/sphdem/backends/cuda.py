@@ -141,6 +141,7 @@ grain_volume_near_fluid = _COUPLING.grain_volume_near_fluid
 suspended_fraction_field = _COUPLING.suspended_fraction_field
 mobilised_grains = _COUPLING.mobilised_grains
 exposed_grains = _COUPLING.exposed_grains
+returning_grains = _COUPLING.returning_grains
 shift_external_force = _COUPLING.shift_external_force
 set_rows = _COUPLING.set_rows
 

@@ -22,6 +22,7 @@ from ..coupling.drivers import (fields_switches, grain_fields_at, grain_force_at
                                 grain_reaction, particle_porosity, particle_suspended_fraction,
                                 particle_velocity_laplacian, reaction_share, solid_share,
                                 store_fields, store_grain_force, wall_porosity)
+from ..coupling.bed import surface_top
 from ..coupling.laws import grain_mobilised
 from ..state import FLUID, FREE_GRAIN
 from .device import DeviceMirror, cuda_module, device_body
@@ -41,12 +42,13 @@ _wall_porosity = device_body(wall_porosity)
 _laplacian = device_body(particle_velocity_laplacian)
 _suspended = device_body(particle_suspended_fraction)
 _mobilised = device_body(grain_mobilised)
+_surface_top = device_body(surface_top)
 
 #: the coupling's names of the interface that run kernels (backends/cpu.py documents them)
 KERNEL_NAMES = ["fluid_velocity_laplacian", "grain_fluid_fields", "grain_fluid_forces",
                 "spread_reaction", "fluid_porosity", "grain_volume_near_fluid",
                 "suspended_fraction_field", "mobilised_grains", "exposed_grains",
-                "shift_external_force", "set_rows"]
+                "returning_grains", "shift_external_force", "set_rows"]
 #: the fit's normal equations of one grain (grain_fields_at: 4 x 4 and 4)
 FIT_SIZE = 4
 
@@ -199,6 +201,15 @@ def _exposed_kernel(active, fluid_neighbours, exposed):
 
 
 @cuda.jit
+def _returns_kernel(active, exposed, kind, gpos, surface, returns):
+    n = cuda.grid(1)
+    if n < active.shape[0]:
+        k = active[n]
+        returns[k] = (exposed[k] and kind[k] == FREE_GRAIN
+                      and gpos[k, 2] > _surface_top(gpos[k, 0], gpos[k, 1], surface))
+
+
+@cuda.jit
 def _shift_kernel(force, old_external, new_external):
     k = cuda.grid(1)
     if k < force.shape[0]:
@@ -295,6 +306,11 @@ class CouplingKernels:
         self.mirror.run(_clear_marks_kernel, exposed.shape[0], (exposed,))
         self.mirror.run(_exposed_kernel, active.shape[0], (active, fluid_neighbours, exposed),
                         (exposed,))
+
+    def returning_grains(self, active, exposed, kind, gpos, surface, returns):
+        self.mirror.run(_clear_marks_kernel, returns.shape[0], (returns,))
+        self.mirror.run(_returns_kernel, active.shape[0],
+                        (active, exposed, kind, gpos, surface, returns), (returns,))
 
     def shift_external_force(self, force, old_external, new_external):
         self.mirror.run(_shift_kernel, force.shape[0], (force, old_external, new_external),

@@ -2,9 +2,51 @@
 are part of the fixed boundary. The fluid meets them as boundary particles on its own lattice,
 `wall_layers` deep under the bed surface, regenerated from the grains at every neighbour-list
 rebuild, so that the boundary follows the bed as it erodes or grows."""
+import math
+from collections import namedtuple
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
+
+#: the bed surface as the loops take it (BedSurface.grid): the tops (nx, ny) of the lattice
+#: columns from column `first` (2,), the lattice's origin (3,) and spacing, and whether the
+#: columns run along y too (3D)
+SurfaceGrid = namedtuple("SurfaceGrid", ["tops", "first", "origin", "dx", "three_d"])
+
+
+@njit(cache=True, inline="always")
+def column_index(coordinate, origin, dx):
+    """The lattice column of a coordinate along one axis: floor((x - x0) / dx)."""
+    return int(math.floor((coordinate - origin) / dx))
+
+
+@njit(cache=True, inline="always")
+def surface_top(x, y, surface):
+    """The bed surface above the point (x, y) (SurfaceGrid): the top of its column, -inf off
+    the bed."""
+    ix = column_index(x, surface.origin[0], surface.dx) - surface.first[0]
+    iy = -surface.first[1]
+    if surface.three_d:
+        iy += column_index(y, surface.origin[1], surface.dx)
+    if 0 <= ix < surface.tops.shape[0] and 0 <= iy < surface.tops.shape[1]:
+        return surface.tops[ix, iy]
+    return -math.inf
+
+
+@njit(cache=True)
+def _tops_at(pos, surface, out):
+    for k in range(pos.shape[0]):
+        out[k] = surface_top(pos[k, 0], pos[k, 1], surface)
+
+
+@njit(cache=True)
+def _columns_of(pos, origin, dx, three_d, first, ix, iy):
+    for k in range(pos.shape[0]):
+        ix[k] = column_index(pos[k, 0], origin[0], dx) - first[0]
+        iy[k] = -first[1]
+        if three_d:
+            iy[k] += column_index(pos[k, 1], origin[1], dx)
 
 
 @dataclass
@@ -33,25 +75,38 @@ class BedSurface:
     lattice: BedLattice
 
     def column_of(self, pos):
-        dx = self.lattice.dx
-        ix = np.floor((pos[:, 0] - self.lattice.origin[0]) / dx).astype(np.int64)
-        iy = np.floor((pos[:, 1] - self.lattice.origin[1]) / dx).astype(np.int64) \
-            if self.lattice.dim == 3 else np.zeros_like(ix)
-        return ix - self.first[0], iy - self.first[1]
+        """The column indices (ix, iy) of each point, from column `first` (column_index)."""
+        ix = np.empty(len(pos), dtype=np.int64)
+        iy = np.empty(len(pos), dtype=np.int64)
+        lattice = self.lattice
+        _columns_of(np.ascontiguousarray(pos, dtype=np.float64),
+                    np.asarray(lattice.origin, dtype=np.float64), float(lattice.dx),
+                    lattice.dim == 3, np.asarray(self.first, dtype=np.int64), ix, iy)
+        return ix, iy
 
     def top_at(self, pos) -> np.ndarray:
-        """The bed surface above each point (-inf off the bed)."""
-        ix, iy = self.column_of(pos)
-        nx, ny = self.tops.shape
-        inside = (ix >= 0) & (ix < nx) & (iy >= 0) & (iy < ny)
-        out = np.full(len(pos), -np.inf)
-        out[inside] = self.tops[ix[inside], iy[inside]]
+        """The bed surface above each point (-inf off the bed): surface_top."""
+        out = np.empty(len(pos))
+        _tops_at(np.ascontiguousarray(pos, dtype=np.float64), self.grid(), out)
         return out
+
+    def grid(self) -> SurfaceGrid:
+        """The surface as the loops take it (surface_top)."""
+        lattice = self.lattice
+        return SurfaceGrid(np.ascontiguousarray(self.tops, dtype=np.float64),
+                           np.asarray(self.first, dtype=np.int64),
+                           np.asarray(lattice.origin, dtype=np.float64), float(lattice.dx),
+                           lattice.dim == 3)
 
     def columns(self):
         """(column indices (n, 2), tops (n,)) of the columns that hold resting grains."""
         filled = np.argwhere(np.isfinite(self.tops))
         return filled + self.first[None, :], self.tops[filled[:, 0], filled[:, 1]]
+
+
+#: no bed surface: every point is above it (surface_top gives -inf)
+NO_SURFACE = SurfaceGrid(np.full((0, 0), -np.inf), np.zeros(2, dtype=np.int64), np.zeros(3), 1.0,
+                         False)
 
 
 def bed_surface(grain_pos, grain_radius, resting, lattice: BedLattice) -> BedSurface:

@@ -9,7 +9,8 @@ from ..backends import loops_for
 from ..neighbors import NeighborTable, Pairs
 from ..sph.kernels import SUPPORT
 from ..state import BED_WALL, FLUID, FREE_GRAIN, SphParticles
-from .bed import BedLattice, SurfaceHold, bed_boundary_points, bed_surface, clear_of_fluid
+from .bed import (NO_SURFACE, BedLattice, SurfaceHold, bed_boundary_points, bed_surface,
+                  clear_of_fluid)
 from .laws import MOBILISED_MOVING, MOBILISED_SLIDING, fluid_side_volume
 from .params import GrainFluidFields, GrainFluidForces
 
@@ -68,6 +69,7 @@ class Coupling:
         replaced between rebuilds, so a device backend keeps its copies)."""
         self.exposed = np.zeros(n, dtype=bool)
         self.mobilised = np.zeros(n, dtype=bool)
+        self.returns = np.zeros(n, dtype=bool)  # returns_to_fluid's marks
         self.force = np.zeros((n, 3))
         self.buoyancy = np.zeros((n, 3))  # its buoyancy part (Eq. 33), for the diagnostics
         self.porosity = np.ones(n)
@@ -279,15 +281,13 @@ class Coupling:
         grains whose centre lies under the surface of the resting grains, inside what the
         fluid sees as solid (4.5): their reaction goes to the boundary. Only grains in the
         water exchange momentum with the fluid particles."""
-        self.backend.to_host()  # the marks below are NumPy's
         g = self.sim.grains.grains
-        returns = np.zeros_like(self.exposed)
-        pos = g.pos[self.active]
-        in_water = self.exposed[self.active] & (g.kind[self.active] == FREE_GRAIN)
+        surface = NO_SURFACE
         if self.bed_lattice is not None and self.surface is not None:
-            in_water &= pos[:, 2] > self.surface.top_at(pos)
-        returns[self.active] = in_water
-        return returns
+            surface = self.surface.grid()
+        self.backend.returning_grains(self.active, self.exposed, g.kind, g.pos, surface,
+                                      self.returns)
+        return self.returns
 
     def _suspended_fraction(self, volume_fs, fluid, fluid_pairs, grain_pairs, fields) -> None:
         sim = self.sim

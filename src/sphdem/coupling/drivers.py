@@ -19,6 +19,7 @@ from ..sph.specialise import model_key, with_models
 from ..sph.laws import laminar_viscosity_morris
 from ..sph.rheology import mixed_viscosity
 from ..state import BED_WALL, FLUID, FREE_GRAIN
+from .bed import surface_top
 from .drag import drag_exchange
 from .laws import (POROSITY_MIXTURE, displaced_water_relief, drag_relaxation_time,
                    fluid_inertia_per_grain_volume, grain_at_rest, grain_mobilised,
@@ -359,6 +360,19 @@ def exposed_grains(active, fluid_neighbours, exposed):
     exposed[:] = False
     for n in range(active.shape[0]):
         exposed[active[n]] = fluid_neighbours[n] > 0
+
+
+@njit(cache=True, parallel=True)
+def returning_grains(active, exposed, kind, gpos, surface, returns):
+    """returns[k]: grain k = active[n] hands its fluid force back to the fluid (Coupling.
+    returns_to_fluid): exposed, free, and its centre above the bed surface (coupling/bed.
+    surface_top; bed.NO_SURFACE: every point is above it); False for every other grain."""
+    for k in prange(returns.shape[0]):
+        returns[k] = False
+    for n in prange(active.shape[0]):
+        k = active[n]
+        returns[k] = (exposed[k] and kind[k] == FREE_GRAIN
+                      and gpos[k, 2] > surface_top(gpos[k, 0], gpos[k, 1], surface))
 
 
 @njit(cache=True, parallel=True)
