@@ -19,12 +19,11 @@ import numpy as np
 from numba import float64
 
 from ..coupling.drivers import (fields_switches, grain_fields_at, grain_force_at,
-                                grain_reaction, particle_porosity, particle_suspended_fraction,
+                                grain_mobilised_at, grain_reaction, grain_returns_force,
+                                particle_porosity, particle_suspended_fraction,
                                 particle_velocity_laplacian, reaction_share, solid_share,
                                 store_fields, store_grain_force, wall_porosity)
-from ..coupling.bed import surface_top
-from ..coupling.laws import grain_mobilised
-from ..state import FLUID, FREE_GRAIN
+from ..state import FLUID
 from .device import DeviceMirror, cuda_module, device_body
 
 cuda = cuda_module()
@@ -41,8 +40,8 @@ _porosity = device_body(particle_porosity)
 _wall_porosity = device_body(wall_porosity)
 _laplacian = device_body(particle_velocity_laplacian)
 _suspended = device_body(particle_suspended_fraction)
-_mobilised = device_body(grain_mobilised)
-_surface_top = device_body(surface_top)
+_mobilised = device_body(grain_mobilised_at)
+_returns_force = device_body(grain_returns_force)
 
 #: the coupling's names of the interface that run kernels (backends/cpu.py documents them)
 KERNEL_NAMES = ["fluid_velocity_laplacian", "grain_fluid_fields", "grain_fluid_forces",
@@ -180,10 +179,8 @@ def _mobilised_kernel(exposed, kind, contact_count, sliding_count, vel, rule, mo
                       mobilised):
     k = cuda.grid(1)
     if k < kind.shape[0]:
-        speed = math.sqrt(vel[k, 0] * vel[k, 0] + vel[k, 1] * vel[k, 1]
-                          + vel[k, 2] * vel[k, 2])
-        mobilised[k] = _mobilised(exposed[k], kind[k] == FREE_GRAIN, contact_count[k],
-                                  sliding_count[k], speed, rule, mobilised_speed)
+        mobilised[k] = _mobilised(k, exposed, kind, contact_count, sliding_count, vel, rule,
+                                  mobilised_speed)
 
 
 @cuda.jit
@@ -205,8 +202,7 @@ def _returns_kernel(active, exposed, kind, gpos, surface, returns):
     n = cuda.grid(1)
     if n < active.shape[0]:
         k = active[n]
-        returns[k] = (exposed[k] and kind[k] == FREE_GRAIN
-                      and gpos[k, 2] > _surface_top(gpos[k, 0], gpos[k, 1], surface))
+        returns[k] = _returns_force(k, exposed, kind, gpos, surface)
 
 
 @cuda.jit

@@ -31,7 +31,7 @@ from ..dem.integrator import drift_grain, kick_grain
 from ..dem.laws import effective_mass
 from ..dem.wall_contacts import NO_ROW, close_wall_contact, finite_plane_contact
 from ..dem.params import ALL_PAIRS
-from ..dem.sleep import contact_speed
+from ..dem.sleep import woken_by_pair
 from ..state import FIXED_GRAIN
 from .device import DeviceMirror, cuda_module, device_body
 
@@ -52,7 +52,7 @@ _kick = device_body(kick_grain)
 _plane_contact = device_body(finite_plane_contact)
 _point_velocity = device_body(contact_point_velocity)
 _close_wall = device_body(close_wall_contact)
-_contact_speed = device_body(contact_speed)
+_woken_by_pair = device_body(woken_by_pair)
 
 #: the grains' names of the interface that run kernels (backends/cpu.py documents them)
 KERNEL_NAMES = ["grain_body_forces", "grain_clear_forces", "add_grain_contacts",
@@ -332,18 +332,15 @@ def _sums(grains, tallies):
 
 @cuda.jit
 def _wake_kernel(slab_grains, rows, grains, asleep, wake_speed, woken, any_woken):
-    """Row slab_grains[a]: a sleeper in it, or its partner, wakes when the other is awake and
-    faster than wake_speed (dem/sleep.wake_by_neighbours, the CPU's form)."""
+    """Row slab_grains[a]: each of its pairs' sleepers that woken_by_pair wakes is marked
+    (dem/sleep.wake_by_neighbours, the CPU's loop)."""
     a = cuda.grid(1)
     if a >= slab_grains.shape[0]:
         return
     i = slab_grains[a]
     for k in range(rows.counts[i]):
-        j = rows.table[i, k]
-        if asleep[i] == asleep[j]:
-            continue
-        mover, sleeper = (j, i) if asleep[i] else (i, j)
-        if _contact_speed(mover, grains.vel, grains.omega, grains.radius) > wake_speed:
+        sleeper = _woken_by_pair(i, rows.table[i, k], grains, asleep, wake_speed)
+        if sleeper >= 0:
             woken[sleeper] = 1
             any_woken[0] = 1
 

@@ -22,13 +22,21 @@ def column_index(coordinate, origin, dx):
 
 
 @njit(cache=True, inline="always")
-def surface_top(x, y, surface):
-    """The bed surface above the point (x, y) (SurfaceGrid): the top of its column, -inf off
-    the bed."""
+def surface_column(x, y, surface):
+    """The column (ix, iy) of the point (x, y) on the SurfaceGrid, counted from its `first`
+    (iy = 0 in 2D, where the columns run along x only)."""
     ix = column_index(x, surface.origin[0], surface.dx) - surface.first[0]
     iy = -surface.first[1]
     if surface.three_d:
         iy += column_index(y, surface.origin[1], surface.dx)
+    return ix, iy
+
+
+@njit(cache=True, inline="always")
+def surface_top(x, y, surface):
+    """The bed surface above the point (x, y) (SurfaceGrid): the top of its column, -inf off
+    the bed."""
+    ix, iy = surface_column(x, y, surface)
     if 0 <= ix < surface.tops.shape[0] and 0 <= iy < surface.tops.shape[1]:
         return surface.tops[ix, iy]
     return -math.inf
@@ -41,12 +49,9 @@ def _tops_at(pos, surface, out):
 
 
 @njit(cache=True)
-def _columns_of(pos, origin, dx, three_d, first, ix, iy):
+def _columns_of(pos, surface, ix, iy):
     for k in range(pos.shape[0]):
-        ix[k] = column_index(pos[k, 0], origin[0], dx) - first[0]
-        iy[k] = -first[1]
-        if three_d:
-            iy[k] += column_index(pos[k, 1], origin[1], dx)
+        ix[k], iy[k] = surface_column(pos[k, 0], pos[k, 1], surface)
 
 
 @dataclass
@@ -75,13 +80,10 @@ class BedSurface:
     lattice: BedLattice
 
     def column_of(self, pos):
-        """The column indices (ix, iy) of each point, from column `first` (column_index)."""
+        """The column indices (ix, iy) of each point, from column `first` (surface_column)."""
         ix = np.empty(len(pos), dtype=np.int64)
         iy = np.empty(len(pos), dtype=np.int64)
-        lattice = self.lattice
-        _columns_of(np.ascontiguousarray(pos, dtype=np.float64),
-                    np.asarray(lattice.origin, dtype=np.float64), float(lattice.dx),
-                    lattice.dim == 3, np.asarray(self.first, dtype=np.int64), ix, iy)
+        _columns_of(np.ascontiguousarray(pos, dtype=np.float64), self.grid(), ix, iy)
         return ix, iy
 
     def top_at(self, pos) -> np.ndarray:

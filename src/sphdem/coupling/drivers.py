@@ -362,6 +362,14 @@ def exposed_grains(active, fluid_neighbours, exposed):
         exposed[active[n]] = fluid_neighbours[n] > 0
 
 
+@njit(cache=True, inline="always")
+def grain_returns_force(k, exposed, kind, gpos, surface):
+    """Whether grain k hands its fluid force back to the fluid: exposed, free, and its centre
+    above the bed surface (returning_grains' grain body)."""
+    return (exposed[k] and kind[k] == FREE_GRAIN
+            and gpos[k, 2] > surface_top(gpos[k, 0], gpos[k, 1], surface))
+
+
 @njit(cache=True, parallel=True)
 def returning_grains(active, exposed, kind, gpos, surface, returns):
     """returns[k]: grain k = active[n] hands its fluid force back to the fluid (Coupling.
@@ -371,8 +379,7 @@ def returning_grains(active, exposed, kind, gpos, surface, returns):
         returns[k] = False
     for n in prange(active.shape[0]):
         k = active[n]
-        returns[k] = (exposed[k] and kind[k] == FREE_GRAIN
-                      and gpos[k, 2] > surface_top(gpos[k, 0], gpos[k, 1], surface))
+        returns[k] = grain_returns_force(k, exposed, kind, gpos, surface)
 
 
 @njit(cache=True, parallel=True)
@@ -645,15 +652,23 @@ def grains_at_rest(kind, contact_count, sliding_count, at_rest):
         at_rest[k] = grain_at_rest(kind[k] == FREE_GRAIN, contact_count[k], sliding_count[k])
 
 
+@njit(cache=True, inline="always")
+def grain_mobilised_at(k, exposed, kind, contact_count, sliding_count, vel, rule,
+                       mobilised_speed):
+    """laws.grain_mobilised of grain k at its speed |v| (mobilised_grains' grain body)."""
+    speed = math.sqrt(vel[k, 0] * vel[k, 0] + vel[k, 1] * vel[k, 1] + vel[k, 2] * vel[k, 2])
+    return grain_mobilised(exposed[k], kind[k] == FREE_GRAIN, contact_count[k],
+                           sliding_count[k], speed, rule, mobilised_speed)
+
+
 @njit(cache=True, parallel=True)
 def mobilised_grains(exposed, kind, contact_count, sliding_count, vel, rule, mobilised_speed,
                      mobilised):
     """laws.grain_mobilised of every grain (rule: laws.MOBILISED_SLIDING / _MOVING), into
     mobilised."""
     for k in prange(kind.shape[0]):
-        speed = math.sqrt(vel[k, 0] * vel[k, 0] + vel[k, 1] * vel[k, 1] + vel[k, 2] * vel[k, 2])
-        mobilised[k] = grain_mobilised(exposed[k], kind[k] == FREE_GRAIN, contact_count[k],
-                                       sliding_count[k], speed, rule, mobilised_speed)
+        mobilised[k] = grain_mobilised_at(k, exposed, kind, contact_count, sliding_count, vel,
+                                          rule, mobilised_speed)
 
 
 @njit(cache=True, inline="always")

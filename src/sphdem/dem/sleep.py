@@ -86,6 +86,18 @@ def force_change(i, force, reference):
                      + (force[i, 2] - reference[i, 2]) ** 2)
 
 
+@njit(cache=True, inline="always")
+def woken_by_pair(i, j, grains, asleep, wake_speed):
+    """The sleeper of the listed pair (i, j) that its awake partner wakes, moving faster than
+    wake_speed; -1 where none (both awake, both asleep, or the partner slow)."""
+    if asleep[i] == asleep[j]:
+        return -1
+    mover, sleeper = (j, i) if asleep[i] else (i, j)
+    if contact_speed(mover, grains.vel, grains.omega, grains.radius) > wake_speed:
+        return sleeper
+    return -1
+
+
 @njit(cache=True, parallel=True)
 def wake_by_neighbours(slab_grains, rows, grains, asleep, wake_speed, woken):
     """woken[s] = 1 for every sleeper s with a listed partner that is awake and moves faster than
@@ -93,16 +105,12 @@ def wake_by_neighbours(slab_grains, rows, grains, asleep, wake_speed, woken):
     list `rows` (ContactRows). Returns whether any woke (several rows may mark one sleeper: the
     same value)."""
     table, counts = rows.table, rows.counts
-    vel, omega, radius = grains.vel, grains.omega, grains.radius
     any_woken = 0
     for a in prange(slab_grains.shape[0]):
         i = slab_grains[a]
         for k in range(counts[i]):
-            j = table[i, k]
-            if asleep[i] == asleep[j]:
-                continue
-            mover, sleeper = (j, i) if asleep[i] else (i, j)
-            if contact_speed(mover, vel, omega, radius) > wake_speed:
+            sleeper = woken_by_pair(i, table[i, k], grains, asleep, wake_speed)
+            if sleeper >= 0:
                 woken[sleeper] = 1
                 any_woken += 1
     return any_woken > 0
