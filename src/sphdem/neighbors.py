@@ -42,6 +42,17 @@ def make_grid(pos: np.ndarray, cell_size: float, domain_lo: np.ndarray, domain_h
               periodic: np.ndarray, dim: int) -> CellGrid:
     """Grid with cells no smaller than `cell_size`: periodic axes span the domain exactly,
     open axes span the particles' bounding box."""
+    if len(pos):
+        return grid_from_bounds(pos.min(axis=0), pos.max(axis=0), cell_size, domain_lo,
+                                domain_hi, periodic, dim)
+    return grid_from_bounds(np.zeros(3), np.zeros(3), cell_size, domain_lo, domain_hi, periodic,
+                            dim)
+
+
+def grid_from_bounds(lo: np.ndarray, hi: np.ndarray, cell_size: float, domain_lo: np.ndarray,
+                     domain_hi: np.ndarray, periodic: np.ndarray, dim: int) -> CellGrid:
+    """make_grid's grid from the particles' bounding box [lo, hi] (per axis), which a backend
+    may reduce where the positions are (a device)."""
     origin = np.zeros(3)
     shape = np.ones(3, dtype=np.int64)
     box_length = np.zeros(3)
@@ -58,12 +69,11 @@ def make_grid(pos: np.ndarray, cell_size: float, domain_lo: np.ndarray, domain_h
             shape[axis] = n
             box_length[axis] = length
         else:
-            lo = pos[:, axis].min() if len(pos) else 0.0
-            hi = pos[:, axis].max() if len(pos) else 0.0
-            origin[axis] = lo - 1e-9 * max(1.0, abs(lo))
-            shape[axis] = max(1, int(np.floor((hi - origin[axis]) / cell_size)) + 1)
+            low, high = float(lo[axis]), float(hi[axis])
+            origin[axis] = low - 1e-9 * max(1.0, abs(low))
+            shape[axis] = max(1, int(np.floor((high - origin[axis]) / cell_size)) + 1)
     if dim == 2:
-        origin[1] = pos[:, 1].min() if len(pos) else 0.0
+        origin[1] = float(lo[1])
     cells = int(np.prod(shape))
     if cells > 200_000_000:
         raise ValueError(f"the cell grid would have {cells} cells: particles are spread far apart "
@@ -111,16 +121,22 @@ def adjacent_cell(cx, cy, cz, offset, shape, box_length):
     return kx + shape[0] * (ky + shape[1] * kz)
 
 
+@njit(cache=True, inline="always")
+def cell_id(pos, i, origin, cell_size, shape, box_length):
+    """The linear cell index of point i (x fastest): the body of cell_ids."""
+    cx = cell_coordinate(pos[i, 0], origin[0], cell_size, shape[0], box_length[0])
+    cy = cell_coordinate(pos[i, 1], origin[1], cell_size, shape[1], box_length[1])
+    cz = cell_coordinate(pos[i, 2], origin[2], cell_size, shape[2], box_length[2])
+    return cx + shape[0] * (cy + shape[1] * cz)
+
+
 @njit(cache=True)
 def cell_ids(pos, origin, cell_size, shape, box_length):
     """Linear cell index of each particle (x fastest)."""
     n = pos.shape[0]
     ids = np.empty(n, dtype=np.int64)
     for i in range(n):
-        cx = cell_coordinate(pos[i, 0], origin[0], cell_size, shape[0], box_length[0])
-        cy = cell_coordinate(pos[i, 1], origin[1], cell_size, shape[1], box_length[1])
-        cz = cell_coordinate(pos[i, 2], origin[2], cell_size, shape[2], box_length[2])
-        ids[i] = cx + shape[0] * (cy + shape[1] * cz)
+        ids[i] = cell_id(pos, i, origin, cell_size, shape, box_length)
     return ids
 
 

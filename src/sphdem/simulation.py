@@ -138,14 +138,16 @@ class Simulation:
             self.coupling is not None and self.coupling.stale())
 
     def rebuild_neighbours(self) -> None:
-        self.backend.to_host()  # the re-sort reads the positions and reorders every array
+        """Sort the particles by cell (every array: neighbours in memory are neighbours in
+        space) and rebuild the lists, where the state is (a device backend's sort and re-sort
+        run there; the coupling's rebuild brings the state to the host itself)."""
         if self.coupling is not None:
             self.coupling.regenerate_bed()
             self.wall_acc = np.zeros((len(self.particles), 3))
         p = self.particles
         grid, order, cell_start = self.backend.cell_sort(p.pos, self.cutoff, self.domain_lo,
                                                          self.domain_hi, self.periodic, self.dim)
-        p.reorder(order)  # locality: neighbours in memory are neighbours in space
+        self.backend.take_rows(p, order)
         identity = np.arange(len(p), dtype=np.int64)
         self.nbr.build(p.pos, p.pos, grid, identity, cell_start, self.cutoff, exclude_self=True)
         if self.coupling is not None:

@@ -7,7 +7,7 @@ included. It needs numba-cuda with NVVM (the [cuda] extra) and NUMBA_ENABLE_CUDA
 The kernels' argument types come from one call of each interface function on a small dam break
 (the stress-tensor operator and density diffusion on, so that their branches compile too) and
 on the grain impact (one grain on a floor; the grain-grain and wall kernels of each contact
-law), and of each coupling function on a small still-water bed in the averaged model with
+law), the cell sort's kernels on example arrays, and of each coupling function on a small still-water bed in the averaged model with
 Eq. 34 on, with the launches recorded instead of run. numba-cuda asks the current device for its compute
 capability when it compiles a device function; with no device, this script answers 9.0."""
 import os
@@ -24,7 +24,7 @@ from numba import cuda  # noqa: E402
 import sphdem  # noqa: E402
 from sphdem.backends import cpu  # noqa: E402
 from sphdem.backends import cuda as gpu  # noqa: E402
-from sphdem.backends import cuda_coupling, cuda_grains  # noqa: E402
+from sphdem.backends import cuda_coupling, cuda_grains, cuda_sort  # noqa: E402
 from sphdem.backends import device  # noqa: E402
 
 COMPUTE_CAPABILITY = (9, 0)
@@ -141,6 +141,28 @@ def call_coupling_kernels() -> int:
     return sum(1 for name in dir(cuda_coupling) if name.endswith("_kernel"))
 
 
+def record_sort_kernels() -> int:
+    """The cell sort's and re-sort's kernels (backends/cuda_sort.py) with example arguments of
+    the types their launches take (their functions make device arrays, which this machine
+    cannot); returns their count."""
+    pos, ints = np.zeros((4, 3)), np.zeros(4, dtype=np.int64)
+    examples = {
+        "_point_bounds_kernel": (pos, np.zeros(6)),
+        "_zero_kernel": (ints,),
+        "_count_kernel": (pos, np.zeros(3), 0.1, ints[:3].copy(), np.zeros(3), ints, ints),
+        "_scan_block_kernel": (ints, ints),
+        "_add_block_offsets_kernel": (ints, ints),
+        "_place_kernel": (ints, ints, ints),
+        "_order_cells_kernel": (ints, ints),
+        "_take_rows_kernel": (pos, ints, pos),
+        "_take_rows_kernel[int8]": (np.zeros((4, 1), dtype=np.int8), ints,
+                                    np.zeros((4, 1), dtype=np.int8)),
+    }
+    for name, args in examples.items():
+        Recorder.launches[name] = (getattr(cuda_sort, name.split("[")[0]), args)
+    return len(examples)
+
+
 def main() -> int:
     cuda_dispatcher.get_current_device = lambda: SimpleNamespace(
         compute_capability=COMPUTE_CAPABILITY)
@@ -191,6 +213,7 @@ def main() -> int:
         getattr(gpu, name)(*arguments[name])
     call_grain_kernels()
     coupling_kernels = call_coupling_kernels()
+    sort_kernels = record_sort_kernels()
     failed = 0
     for name, (kernel, args) in sorted(Recorder.launches.items()):
         types = tuple(numba.typeof(a) for a in args)
@@ -202,7 +225,7 @@ def main() -> int:
             print(f"{name:40s} FAILED: {type(err).__name__}: {str(err)[:2000]}")
     print(f"{len(Recorder.launches)} kernels, {failed} failed")
     expected = len(CALLS) + len(GRAIN_CALLS) + len(cuda_grains.CONTACT_KERNELS) + len(
-        cuda_grains.WALL_KERNELS) + coupling_kernels
+        cuda_grains.WALL_KERNELS) + coupling_kernels + sort_kernels
     return 1 if failed or len(Recorder.launches) < expected else 0
 
 

@@ -31,6 +31,8 @@ from . import cpu as cpu_backend
 from .cuda_coupling import KERNEL_NAMES as COUPLING_KERNEL_NAMES
 from .cuda_coupling import CouplingKernels
 from .cuda_grains import KERNEL_NAMES, GrainKernels
+from .cuda_sort import KERNEL_NAMES as SORT_KERNEL_NAMES
+from .cuda_sort import SortKernels
 from .device import DeviceMirror, HostLoops, cuda_module, device_body, require_gpu
 
 cuda = cuda_module()
@@ -76,7 +78,7 @@ _guarded = device_body(guarded_particle)
 
 #: the interface names that run on the host here (HOST_VIEW, below)
 HOST_NAMES = ["slab_layout", "keep_half", "transfer_history", "partner_ids", "slab_rows",
-              "count_near_walls", "carry_wall_springs", "cell_sort", "viscous_parts",
+              "count_near_walls", "carry_wall_springs", "viscous_parts",
               "grains_near_fluid", "grain_solid_sums", "lattice_grain_sums", "grains_at_rest",
               "mark_resting", "add_contact_loads", "sleep_decide", "freeze_tallies"]
 #: the interface names this backend implements (backends/cpu.py documents them)
@@ -84,7 +86,7 @@ __all__ = ["fluid_pressure", "wall_state", "strain_rate_and_viscosity", "fluid_r
            "integrate_fluid", "symplectic_predict", "symplectic_correct", "fluid_extrema",
            "fill_neighbor_table", "move_body", "fluid_bounds", "first_non_finite",
            "add_acceleration", "keep_fluid_out_of_walls", "to_host"] + (
-               KERNEL_NAMES + COUPLING_KERNEL_NAMES + HOST_NAMES)
+               KERNEL_NAMES + COUPLING_KERNEL_NAMES + SORT_KERNEL_NAMES + HOST_NAMES)
 
 #: the device copies of the state, kept between calls
 MIRROR = DeviceMirror(cuda)
@@ -92,10 +94,8 @@ MIRROR = DeviceMirror(cuda)
 #: (device.HostLoops)
 HOST_VIEW = HostLoops(MIRROR, cpu_backend)
 # the names with no kernel, run on the host through HOST_VIEW: the grains' list builds and wall
-# markings (every few tens of sub-steps), the cell sort (it brings the state back first, for the
-# fluid's re-sort as for the grains' list), the viscous gauge (at outputs), the coupling's row marks
-# (at a list build), and the paper model's grain sums (with their cell sort) and resting marks (its
-# bed surface)
+# markings (every few tens of sub-steps), the viscous gauge (at outputs), the coupling's row marks
+# (at a list build), and the paper model's grain sums and resting marks (its bed surface)
 slab_layout = HOST_VIEW.slab_layout
 keep_half = HOST_VIEW.keep_half
 transfer_history = HOST_VIEW.transfer_history
@@ -103,7 +103,6 @@ partner_ids = HOST_VIEW.partner_ids
 slab_rows = HOST_VIEW.slab_rows
 count_near_walls = HOST_VIEW.count_near_walls
 carry_wall_springs = HOST_VIEW.carry_wall_springs
-cell_sort = HOST_VIEW.cell_sort
 viscous_parts = HOST_VIEW.viscous_parts
 grains_near_fluid = HOST_VIEW.grains_near_fluid
 grain_solid_sums = HOST_VIEW.grain_solid_sums
@@ -129,6 +128,11 @@ grain_first_half = _GRAINS.grain_first_half
 grain_second_half = _GRAINS.grain_second_half
 first_outside = _GRAINS.first_outside
 wake_by_neighbours = _GRAINS.wake_by_neighbours
+
+# the cell sort and the re-sort of a neighbour rebuild, on the same device copies
+_SORT = SortKernels(MIRROR)
+cell_sort = _SORT.cell_sort
+take_rows = _SORT.take_rows
 
 # the coupling's kernels, on the same device copies
 _COUPLING = CouplingKernels(MIRROR)

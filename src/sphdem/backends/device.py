@@ -83,6 +83,8 @@ class DeviceMirror:
       by its device copy, made at the array's first use (one copy per array, however often the
       bundles hold it); `run` and `reduced` launch a kernel on such copies;
     - `wrote(*arrays)`: the kernels wrote these arrays' copies, so they are newer than the host's;
+    - `adopt(host, copy)`: a device array made by kernels becomes the newer copy of a new host
+      array (a re-sort's permuted arrays: the host's values are filled at `to_host()`);
     - `to_host()`: copy every newer copy back and forget them all: the host's arrays are the
       state again, and the next kernel copies what it uses anew (host code may now change them).
     An array that the host drops (a reorder makes new ones) drops its copy with it."""
@@ -111,6 +113,13 @@ class DeviceMirror:
         if isinstance(value, tuple):
             return tuple(self.device(v) for v in value)
         return value
+
+    def adopt(self, host: np.ndarray, copy) -> np.ndarray:
+        """Make device array `copy` the newer copy of `host` (a new host array whose values
+        come from a kernel: `to_host()` fills it); returns `host`."""
+        key = id(host)
+        self.copies[key] = [weakref.ref(host, self._forget(key)), copy, True]
+        return host
 
     def wrote(self, *written) -> None:
         for host in written:

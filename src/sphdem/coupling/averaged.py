@@ -42,7 +42,7 @@ class AveragedCoupling(Coupling):
         eps m and eps rho, so that its volume stays dx^dim and its intrinsic density the
         hydrostatic one."""
         sim = self.sim
-        sim.rebuild_neighbours()  # brings the state to the host, as the next call does
+        sim.rebuild_neighbours()  # its coupling rebuild brings the state to the host
         self.update_fluid_porosity()
         self.backend.to_host()  # eps, where a device wrote it: the scaling below is NumPy's
         p = sim.particles

@@ -1,0 +1,186 @@
+"""The CUDA backend's cell sort and re-sort: the points sorted by cell, and every array of a
+record permuted, on the device (backends/cuda.py).
+
+The sort is the CPU's counting sort (neighbors.counting_sort) done in parallel: the bounding
+box by atomic min and max (its 6 numbers come to the host, where neighbors.grid_from_bounds
+makes the CPU's grid from them), each point's cell (neighbors.cell_id) and the cells' counts by
+atomic adds, their prefix sum (a scan in shared memory, block by block, then over the blocks'
+totals), and each point put in its cell's next free slot by an atomic add. The atomics fill a
+cell in no fixed order, so each cell's points are then put in ascending index, which is the
+order the CPU's serial pass leaves: `order` and `cell_start` equal the CPU's exactly.
+"""
+import math
+from dataclasses import fields
+
+import numpy as np
+
+from ..neighbors import cell_id, grid_from_bounds
+from ..neighbors import cell_sort as host_cell_sort
+from .device import THREADS_PER_BLOCK, blocks, cuda_module, device_body
+
+cuda = cuda_module()
+
+_cell_id = device_body(cell_id)
+
+
+@cuda.jit
+def _point_bounds_kernel(pos, bounds):
+    """bounds[0:3] = -min, bounds[3:6] = max of every point's coordinates (atomic max)."""
+    i = cuda.grid(1)
+    if i < pos.shape[0]:
+        for d in range(3):
+            cuda.atomic.max(bounds, d, -pos[i, d])
+            cuda.atomic.max(bounds, 3 + d, pos[i, d])
+
+
+@cuda.jit
+def _zero_kernel(values):
+    i = cuda.grid(1)
+    if i < values.shape[0]:
+        values[i] = 0
+
+
+@cuda.jit
+def _count_kernel(pos, origin, cell_size, shape, box_length, ids, counts):
+    """ids[i] = point i's cell; counts[c + 1] = the points in cell c."""
+    i = cuda.grid(1)
+    if i < pos.shape[0]:
+        c = _cell_id(pos, i, origin, cell_size, shape, box_length)
+        ids[i] = c
+        cuda.atomic.add(counts, c + 1, 1)
+
+
+@cuda.jit
+def _scan_block_kernel(values, block_totals):
+    """Each block's THREADS_PER_BLOCK values replaced by their inclusive prefix sum
+    (Hillis-Steele in shared memory); the block's total into block_totals."""
+    shared = cuda.shared.array(THREADS_PER_BLOCK, dtype=np.int64)
+    t = cuda.threadIdx.x
+    i = cuda.grid(1)
+    shared[t] = values[i] if i < values.shape[0] else 0
+    cuda.syncthreads()
+    step = 1
+    while step < THREADS_PER_BLOCK:
+        below = shared[t - step] if t >= step else 0
+        cuda.syncthreads()
+        shared[t] += below
+        cuda.syncthreads()
+        step *= 2
+    if i < values.shape[0]:
+        values[i] = shared[t]
+    if t == THREADS_PER_BLOCK - 1:
+        block_totals[cuda.blockIdx.x] = shared[t]
+
+
+@cuda.jit
+def _add_block_offsets_kernel(values, scanned_totals):
+    """Each value after the first block gets the sum of the blocks before its own."""
+    i = cuda.grid(1)
+    b = cuda.blockIdx.x
+    if i < values.shape[0] and b > 0:
+        values[i] += scanned_totals[b - 1]
+
+
+@cuda.jit
+def _place_kernel(ids, next_free, order):
+    """Point i into the next free slot of its cell (slots taken in no fixed order)."""
+    i = cuda.grid(1)
+    if i < ids.shape[0]:
+        slot = cuda.atomic.add(next_free, ids[i], 1)
+        order[slot] = i
+
+
+@cuda.jit
+def _order_cells_kernel(cell_start, order):
+    """Each cell's points in ascending index (insertion sort: a cell holds a few tens)."""
+    c = cuda.grid(1)
+    if c < cell_start.shape[0] - 1:
+        first, end = cell_start[c], cell_start[c + 1]
+        for s in range(first + 1, end):
+            key = order[s]
+            t = s - 1
+            while t >= first and order[t] > key:
+                order[t + 1] = order[t]
+                t -= 1
+            order[t + 1] = key
+
+
+@cuda.jit
+def _take_rows_kernel(source, index, target):
+    """target[r] = source[index[r]], row by row (both arrays seen as 2D)."""
+    r = cuda.grid(1)
+    if r < target.shape[0]:
+        row = index[r]
+        for k in range(target.shape[1]):
+            target[r, k] = source[row, k]
+
+
+def inclusive_scan(values) -> None:
+    """values (a device array of int64) replaced by its inclusive prefix sum."""
+    n_blocks = blocks(values.shape[0])
+    totals = cuda.device_array(n_blocks, dtype=np.int64)
+    _scan_block_kernel[n_blocks, THREADS_PER_BLOCK](values, totals)
+    if n_blocks > 1:
+        inclusive_scan(totals)
+        _add_block_offsets_kernel[n_blocks, THREADS_PER_BLOCK](values, totals)
+
+
+def _launch(kernel, n, *args):
+    kernel[blocks(n), THREADS_PER_BLOCK](*args)
+
+
+class SortKernels:
+    """cell_sort and take_rows on the device copies of `mirror` (device.DeviceMirror)."""
+
+    def __init__(self, mirror):
+        self.mirror = mirror
+
+    def cell_sort(self, pos, cell_size, domain_lo, domain_hi, periodic, dim):
+        """neighbors.cell_sort on the device: (grid, order, cell_start), with order and
+        cell_start new host arrays whose values are on the device (the mirror's newer copies;
+        to_host() fills them). The grid is the CPU's, from the device's bounding box."""
+        n = pos.shape[0]
+        if n == 0:
+            return host_cell_sort(pos, cell_size, domain_lo, domain_hi, periodic, dim)
+        device_pos = self.mirror.device(pos)
+        bounds = cuda.to_device(np.full(6, -math.inf))
+        _launch(_point_bounds_kernel, n, device_pos, bounds)
+        bounds = bounds.copy_to_host()
+        grid = grid_from_bounds(-bounds[:3], bounds[3:], cell_size, domain_lo, domain_hi,
+                                periodic, dim)
+        n_cells = grid.count
+        ids = cuda.device_array(n, dtype=np.int64)
+        cell_start = cuda.device_array(n_cells + 1, dtype=np.int64)
+        _launch(_zero_kernel, n_cells + 1, cell_start)
+        _launch(_count_kernel, n, device_pos, cuda.to_device(grid.origin), grid.cell_size,
+                cuda.to_device(grid.shape), cuda.to_device(grid.box_length), ids, cell_start)
+        inclusive_scan(cell_start)
+        next_free = cuda.device_array(n_cells, dtype=np.int64)
+        next_free.copy_to_device(cell_start[:n_cells])
+        order = cuda.device_array(n, dtype=np.int64)
+        _launch(_place_kernel, n, ids, next_free, order)
+        _launch(_order_cells_kernel, n_cells, cell_start, order)
+        return (grid, self.mirror.adopt(np.empty(n, dtype=np.int64), order),
+                self.mirror.adopt(np.empty(n_cells + 1, dtype=np.int64), cell_start))
+
+    def take_rows(self, record, index) -> None:
+        """state.take_rows on the device: every array of the dataclass `record` replaced by a
+        new host array whose rows `index` of the old one are its device copy."""
+        device_index = self.mirror.device(index)
+        rows = index.shape[0]
+        for f in fields(record):
+            value = getattr(record, f.name)
+            if not isinstance(value, np.ndarray):
+                continue
+            source = self.mirror.device(value)
+            target = cuda.device_array((rows,) + value.shape[1:], dtype=value.dtype)
+            width = int(np.prod(value.shape[1:]))  # 1 for a 1D array
+            if rows:
+                _launch(_take_rows_kernel, rows, source.reshape(value.shape[0], width),
+                        device_index, target.reshape(rows, width))
+            host = np.empty((rows,) + value.shape[1:], dtype=value.dtype)
+            setattr(record, f.name, self.mirror.adopt(host, target))
+
+
+#: the interface names these kernels implement (backends/cpu.py documents them)
+KERNEL_NAMES = ["cell_sort", "take_rows"]
