@@ -42,6 +42,21 @@ def take_rows(record, index: np.ndarray) -> None:
             setattr(record, f.name, np.take(value, index, axis=0))
 
 
+def take(array: np.ndarray, index: np.ndarray) -> np.ndarray:
+    """array's rows `index`, a new array (np.take along the first axis)."""
+    return np.take(array, index, axis=0)
+
+
+def nonzero_rows(flags: np.ndarray) -> np.ndarray:
+    """The indices of the nonzero entries of a 1D array, ascending (np.flatnonzero), int64."""
+    return np.flatnonzero(flags).astype(np.int64, copy=False)
+
+
+def mark_rows(flags: np.ndarray, index: np.ndarray) -> None:
+    """flags[index] = True."""
+    flags[index] = True
+
+
 # ---- a grain's volume, mass and inertia (the state holds them per grain) ----------------
 @njit(cache=True, inline="always")
 def sphere_volume(radius):

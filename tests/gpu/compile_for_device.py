@@ -157,9 +157,17 @@ def record_sort_kernels() -> int:
         "_take_rows_kernel": (pos, ints, pos),
         "_take_rows_kernel[int8]": (np.zeros((4, 1), dtype=np.int8), ints,
                                     np.zeros((4, 1), dtype=np.int8)),
+        "_flag_kernel": (np.zeros(4, dtype=np.int32), ints),
+        "_compact_kernel": (np.zeros(4, dtype=np.int32), ints, ints),
+        "_mark_kernel": (ints, np.zeros(4, dtype=np.bool_)),
     }
     for name, args in examples.items():
         Recorder.launches[name] = (getattr(cuda_sort, name.split("[")[0]), args)
+    # the coupling's row marks make their output on the device too
+    Recorder.launches["_near_fluid_kernel"] = (
+        cuda_coupling._near_fluid_kernel.kernel,
+        (np.zeros((4, 2), dtype=np.int32), np.zeros(4, dtype=np.int32),
+         np.zeros(4, dtype=np.int8), np.zeros(4, dtype=np.bool_)))
     return len(examples)
 
 
@@ -213,7 +221,7 @@ def main() -> int:
         getattr(gpu, name)(*arguments[name])
     call_grain_kernels()
     coupling_kernels = call_coupling_kernels()
-    sort_kernels = record_sort_kernels()
+    sort_kernels = record_sort_kernels()  # after the coupling's: it adds one of theirs
     failed = 0
     for name, (kernel, args) in sorted(Recorder.launches.items()):
         types = tuple(numba.typeof(a) for a in args)

@@ -75,6 +75,31 @@ def test_the_still_water_bed_follows_the_cpu_run(model):
         assert states[0][1]["porosity"].min() < 0.9  # the water in the pores has its eps
 
 
+def test_the_averaged_bed_rebuilds_its_fluid_lists_on_the_device(monkeypatch):
+    """With no skin the fluid's lists and the grain->fluid rows are rebuilt at every step; on
+    the device those rebuilds copy nothing back while the grains keep their own list, and the
+    run follows the CPU's."""
+    overrides = SMALL_BED + ["coupling.model=averaged", "sph.skin=0"]
+    states = []
+    for backend in ("cpu", "cuda"):
+        sim = sphdem.Simulation(sphdem.load_case("still-water-bed",
+                                                 overrides + [f"run.backend={backend}"]))
+        sim.advance()
+        copies_back = []
+        if backend == "cuda":
+            to_host = gpu.MIRROR.to_host
+            monkeypatch.setattr(gpu.MIRROR, "to_host",
+                                lambda: (copies_back.append(1), to_host()))
+        rebuilds, grain_builds = sim.rebuilds, sim.grains.contacts.builds
+        for _ in range(STEPS):
+            sim.advance()
+        assert sim.rebuilds == rebuilds + STEPS
+        assert sim.grains.contacts.builds == grain_builds  # the grains' list held
+        assert not copies_back
+        states.append((sim, _state(sim)))
+    _assert_follows(states)
+
+
 def test_a_coupled_case_says_no_phase_runs_on_the_host():
     """summary.json's backend record names the phases run on the host (runner.py): none, now
     that the coupling has kernels."""

@@ -107,7 +107,8 @@ def _run(name, module, sim, st):
     return namedtuple("Written", list(written))(*written.values()), returned
 
 
-@pytest.mark.parametrize("name", gpu.COUPLING_KERNEL_NAMES)
+@pytest.mark.parametrize("name", [name for name in gpu.COUPLING_KERNEL_NAMES
+                                  if name != "grains_near_fluid"])  # test_cuda_sort.py's
 def test_each_coupling_kernel_matches_the_cpu_loop(coupled, name):
     a, returned_cpu = _run(name, cpu, coupled, _inputs(coupled))
     b, returned_gpu = _run(name, gpu, coupled, _inputs(coupled))
@@ -122,8 +123,8 @@ def test_each_coupling_kernel_matches_the_cpu_loop(coupled, name):
 
 def test_the_coupling_loops_on_the_device_are_the_whole_coupling():
     """Every coupling name of the interface runs a kernel here, or is one of the few named to
-    run on the host (HOST_NAMES: at a list build, or the paper model's grain sums and resting
-    marks); none runs through the phase-wide host view any more."""
+    run on the host (HOST_NAMES: the paper model's grain sums and resting marks); none runs
+    through the phase-wide host view any more."""
     coupling_names = {"fluid_velocity_laplacian", "grain_fluid_fields", "grain_fluid_forces",
                       "spread_reaction", "fluid_porosity", "grain_volume_near_fluid",
                       "suspended_fraction_field", "mobilised_grains", "exposed_grains",
@@ -131,7 +132,6 @@ def test_the_coupling_loops_on_the_device_are_the_whole_coupling():
                       "lattice_grain_sums", "grains_at_rest"}
     assert coupling_names <= set(cpu.__all__)
     on_host = coupling_names - set(gpu.COUPLING_KERNEL_NAMES)
-    assert on_host == {"grains_near_fluid", "grain_solid_sums", "lattice_grain_sums",
-                       "grains_at_rest"}
+    assert on_host == {"grain_solid_sums", "lattice_grain_sums", "grains_at_rest"}
     assert on_host <= set(gpu.HOST_NAMES)
     assert "coupling" not in gpu.HOST_PHASES

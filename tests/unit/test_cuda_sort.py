@@ -14,7 +14,8 @@ import sphdem  # noqa: E402
 from backend_comparison import assert_close  # noqa: E402
 from sphdem.backends import cpu  # noqa: E402
 from sphdem.backends.device import THREADS_PER_BLOCK  # noqa: E402
-from sphdem.state import SphParticles, take_rows  # noqa: E402
+from sphdem.coupling.drivers import grains_near_fluid  # noqa: E402
+from sphdem.state import FLUID, WALL, SphParticles, take_rows  # noqa: E402
 
 gpu = pytest.importorskip("sphdem.backends.cuda")
 sort = pytest.importorskip("sphdem.backends.cuda_sort")
@@ -79,6 +80,30 @@ def test_take_rows_is_nps_take():
         if isinstance(a, np.ndarray):
             assert a.shape[0] == n - 20
             np.testing.assert_array_equal(a, b, err_msg=f.name)
+
+
+def test_the_row_picks_are_numpys():
+    """take, nonzero_rows and mark_rows (the coupling's rebuild) against NumPy, and the rows of a
+    grain->fluid table that hold a fluid particle against a brute-force look at each row."""
+    rng = np.random.default_rng(5)
+    flags = (rng.random(1000) < 0.3).astype(np.int32)  # 1,000 entries: a scan over 8 blocks
+    rows = gpu.nonzero_rows(flags)
+    table = rng.integers(0, 50, (1000, 6)).astype(np.int32)
+    picked = gpu.take(table, rows)
+    marks = np.zeros(1000, dtype=bool)
+    gpu.mark_rows(marks, rows)
+    counts = rng.integers(0, 7, 1000).astype(np.int32)
+    kind = np.where(rng.random(50) < 0.8, WALL, FLUID).astype(np.int8)
+    near = gpu.grains_near_fluid(table, counts, kind)
+    gpu.to_host()
+    np.testing.assert_array_equal(rows, np.flatnonzero(flags))
+    np.testing.assert_array_equal(picked, table[np.flatnonzero(flags)])
+    np.testing.assert_array_equal(marks, flags != 0)
+    brute = [any(kind[j] == FLUID for j in table[k, :counts[k]]) for k in range(1000)]
+    np.testing.assert_array_equal(near, brute)
+    np.testing.assert_array_equal(grains_near_fluid(table, counts, kind), brute)
+    assert 0 < np.count_nonzero(brute) < 1000
+    assert gpu.nonzero_rows(np.zeros(5, dtype=np.int32)).shape == (0,)
 
 
 def test_a_water_run_rebuilds_its_lists_on_the_device(monkeypatch):

@@ -2,18 +2,19 @@
 particle bodies and laws (backends/device.py says how they are reused, not copied).
 
 It implements the interface's names as kernels (backends/cpu.py, `__all__` below; the grains'
-kernels are in backends/cuda_grains.py, the coupling's in backends/cuda_coupling.py), except
-HOST_NAMES: those run on the host through HOST_VIEW, the CPU backend's loops with the state
-brought back first (the list builds, the viscous gauge, the paper model's grain sums and
-resting marks, and the sleeping grains' checks). A case with an option whose loops are not here
+kernels are in backends/cuda_grains.py, the coupling's in backends/cuda_coupling.py, the cell
+sort's and the rebuilds' row picks in backends/cuda_sort.py), except HOST_NAMES: those run on
+the host through HOST_VIEW, the CPU backend's loops with the state brought back first (the
+grains' list builds, the viscous gauge, the paper model's grain sums and resting marks, and the
+sleeping grains' checks). A case with an option whose loops are not here
 yet would be refused when the simulation is built (`refusals`, backends.backend_for; none is,
 now).
 
 Where the data live: on the device, from one kernel to the next (device.DeviceMirror). A step
-with no neighbour rebuild and no fluid near an open face copies nothing but a few numbers
-(the step's extrema, the fluid's bounding box, the non-finite check). `to_host()` brings the
-state back for host code: the re-sort of a rebuild (the counting sort runs on the host), the
-outputs, checkpoints and failures.
+with no grain list build and no fluid near an open face copies nothing but a few numbers
+(the step's extrema, the fluid's bounding box, the non-finite check; at a fluid rebuild the
+bounding box of the sort and the coupling's row counts). `to_host()` brings the state back for
+host code: the grains' list builds, the outputs, checkpoints and failures.
 """
 import math
 
@@ -79,7 +80,7 @@ _guarded = device_body(guarded_particle)
 #: the interface names that run on the host here (HOST_VIEW, below)
 HOST_NAMES = ["slab_layout", "keep_half", "transfer_history", "partner_ids", "slab_rows",
               "count_near_walls", "carry_wall_springs", "viscous_parts",
-              "grains_near_fluid", "grain_solid_sums", "lattice_grain_sums", "grains_at_rest",
+              "grain_solid_sums", "lattice_grain_sums", "grains_at_rest",
               "mark_resting", "add_contact_loads", "sleep_decide", "freeze_tallies"]
 #: the interface names this backend implements (backends/cpu.py documents them)
 __all__ = ["fluid_pressure", "wall_state", "strain_rate_and_viscosity", "fluid_rates",
@@ -94,8 +95,8 @@ MIRROR = DeviceMirror(cuda)
 #: (device.HostLoops)
 HOST_VIEW = HostLoops(MIRROR, cpu_backend)
 # the names with no kernel, run on the host through HOST_VIEW: the grains' list builds and wall
-# markings (every few tens of sub-steps), the viscous gauge (at outputs), the coupling's row marks
-# (at a list build), and the paper model's grain sums and resting marks (its bed surface)
+# markings (every few tens of sub-steps), the viscous gauge (at outputs), and the paper model's
+# grain sums and resting marks (its bed surface)
 slab_layout = HOST_VIEW.slab_layout
 keep_half = HOST_VIEW.keep_half
 transfer_history = HOST_VIEW.transfer_history
@@ -104,7 +105,6 @@ slab_rows = HOST_VIEW.slab_rows
 count_near_walls = HOST_VIEW.count_near_walls
 carry_wall_springs = HOST_VIEW.carry_wall_springs
 viscous_parts = HOST_VIEW.viscous_parts
-grains_near_fluid = HOST_VIEW.grains_near_fluid
 grain_solid_sums = HOST_VIEW.grain_solid_sums
 lattice_grain_sums = HOST_VIEW.lattice_grain_sums
 grains_at_rest = HOST_VIEW.grains_at_rest
@@ -133,6 +133,9 @@ wake_by_neighbours = _GRAINS.wake_by_neighbours
 _SORT = SortKernels(MIRROR)
 cell_sort = _SORT.cell_sort
 take_rows = _SORT.take_rows
+take = _SORT.take
+nonzero_rows = _SORT.nonzero_rows
+mark_rows = _SORT.mark_rows
 
 # the coupling's kernels, on the same device copies
 _COUPLING = CouplingKernels(MIRROR)
@@ -148,6 +151,7 @@ exposed_grains = _COUPLING.exposed_grains
 returning_grains = _COUPLING.returning_grains
 shift_external_force = _COUPLING.shift_external_force
 set_rows = _COUPLING.set_rows
+grains_near_fluid = _COUPLING.grains_near_fluid
 
 
 # ---- kernels: thread i runs particle i's body and stores what it returns -------------------

@@ -21,8 +21,8 @@ from numba import float64
 from ..coupling.drivers import (fields_switches, grain_fields_at, grain_force_at,
                                 grain_mobilised_at, grain_reaction, grain_returns_force,
                                 particle_porosity, particle_suspended_fraction,
-                                particle_velocity_laplacian, reaction_share, solid_share,
-                                store_fields, store_grain_force, wall_porosity)
+                                particle_velocity_laplacian, reaction_share, row_has_fluid,
+                                solid_share, store_fields, store_grain_force, wall_porosity)
 from ..state import FLUID
 from .device import DeviceMirror, cuda_module, device_body
 
@@ -42,12 +42,13 @@ _laplacian = device_body(particle_velocity_laplacian)
 _suspended = device_body(particle_suspended_fraction)
 _mobilised = device_body(grain_mobilised_at)
 _returns_force = device_body(grain_returns_force)
+_row_has_fluid = device_body(row_has_fluid)
 
 #: the coupling's names of the interface that run kernels (backends/cpu.py documents them)
 KERNEL_NAMES = ["fluid_velocity_laplacian", "grain_fluid_fields", "grain_fluid_forces",
                 "spread_reaction", "fluid_porosity", "grain_volume_near_fluid",
                 "suspended_fraction_field", "mobilised_grains", "exposed_grains",
-                "returning_grains", "shift_external_force", "set_rows"]
+                "returning_grains", "shift_external_force", "set_rows", "grains_near_fluid"]
 #: the fit's normal equations of one grain (grain_fields_at: 4 x 4 and 4)
 FIT_SIZE = 4
 
@@ -184,6 +185,13 @@ def _mobilised_kernel(exposed, kind, contact_count, sliding_count, vel, rule, mo
 
 
 @cuda.jit
+def _near_fluid_kernel(table, counts, fkind, near):
+    k = cuda.grid(1)
+    if k < counts.shape[0]:
+        near[k] = _row_has_fluid(k, table, counts, fkind)
+
+
+@cuda.jit
 def _clear_marks_kernel(marks):
     k = cuda.grid(1)
     if k < marks.shape[0]:
@@ -297,6 +305,15 @@ class CouplingKernels:
         self.mirror.run(_mobilised_kernel, kind.shape[0],
                         (exposed, kind, contact_count, sliding_count, vel, rule,
                          mobilised_speed, mobilised), (mobilised,))
+
+    def grains_near_fluid(self, table, counts, fkind):
+        """coupling/drivers.grains_near_fluid on the device: the marks are a new host array
+        whose device copy holds them."""
+        near = self.mirror.adopt(np.empty(counts.shape[0], dtype=np.bool_),
+                                 cuda.device_array(counts.shape[0], dtype=np.bool_))
+        if counts.shape[0]:
+            self.mirror.run(_near_fluid_kernel, counts.shape[0], (table, counts, fkind, near))
+        return near
 
     def exposed_grains(self, active, fluid_neighbours, exposed):
         self.mirror.run(_clear_marks_kernel, exposed.shape[0], (exposed,))

@@ -1,5 +1,6 @@
-"""The CUDA backend's cell sort and re-sort: the points sorted by cell, and every array of a
-record permuted, on the device (backends/cuda.py).
+"""The CUDA backend's cell sort, re-sort and row picks: the points sorted by cell, every array
+of a record permuted, and the rows of a list picked and compacted, on the device
+(backends/cuda.py), so that a rebuild copies back only a few counts.
 
 The sort is the CPU's counting sort (neighbors.counting_sort) done in parallel: the bounding
 box by atomic min and max (its 6 numbers come to the host, where neighbors.grid_from_bounds
@@ -7,7 +8,9 @@ makes the CPU's grid from them), each point's cell (neighbors.cell_id) and the c
 atomic adds, their prefix sum (a scan in shared memory, block by block, then over the blocks'
 totals), and each point put in its cell's next free slot by an atomic add. The atomics fill a
 cell in no fixed order, so each cell's points are then put in ascending index, which is the
-order the CPU's serial pass leaves: `order` and `cell_start` equal the CPU's exactly.
+order the CPU's serial pass leaves: `order` and `cell_start` equal the CPU's exactly. The
+same scan gives each nonzero entry of a flag array its place (nonzero_rows, np.flatnonzero's
+order).
 """
 import math
 from dataclasses import fields
@@ -115,6 +118,30 @@ def _take_rows_kernel(source, index, target):
             target[r, k] = source[row, k]
 
 
+@cuda.jit
+def _flag_kernel(values, flags):
+    """flags[i] = 1 where values[i] is nonzero, else 0."""
+    i = cuda.grid(1)
+    if i < values.shape[0]:
+        flags[i] = 1 if values[i] != 0 else 0
+
+
+@cuda.jit
+def _compact_kernel(values, scanned, out):
+    """out[the count of nonzero entries before i] = i, for each nonzero entry i (the scan of
+    the flags gives each its place: ascending order, as np.flatnonzero)."""
+    i = cuda.grid(1)
+    if i < values.shape[0] and values[i] != 0:
+        out[scanned[i] - 1] = i
+
+
+@cuda.jit
+def _mark_kernel(index, flags):
+    r = cuda.grid(1)
+    if r < index.shape[0]:
+        flags[index[r]] = True
+
+
 def inclusive_scan(values) -> None:
     """values (a device array of int64) replaced by its inclusive prefix sum."""
     n_blocks = blocks(values.shape[0])
@@ -182,5 +209,39 @@ class SortKernels:
             setattr(record, f.name, self.mirror.adopt(host, target))
 
 
+    def take(self, array, index):
+        """state.take on the device: a new host array whose device copy holds array's rows
+        `index`."""
+        rows = index.shape[0]
+        target = cuda.device_array((rows,) + array.shape[1:], dtype=array.dtype)
+        width = int(np.prod(array.shape[1:]))  # 1 for a 1D array
+        if rows and width:
+            source = self.mirror.device(array)
+            _launch(_take_rows_kernel, rows, source.reshape(array.shape[0], width),
+                    self.mirror.device(index), target.reshape(rows, width))
+        return self.mirror.adopt(np.empty((rows,) + array.shape[1:], dtype=array.dtype), target)
+
+    def nonzero_rows(self, flags):
+        """state.nonzero_rows on the device: the flags' scan gives each nonzero entry its
+        place; the count (the scan's last value) is the one number that comes back."""
+        n = flags.shape[0]
+        if n == 0:
+            return np.zeros(0, dtype=np.int64)
+        values = self.mirror.device(flags)
+        scanned = cuda.device_array(n, dtype=np.int64)
+        _launch(_flag_kernel, n, values, scanned)
+        inclusive_scan(scanned)
+        count = int(scanned[n - 1:].copy_to_host()[0])
+        out = cuda.device_array(count, dtype=np.int64)
+        if count:
+            _launch(_compact_kernel, n, values, scanned, out)
+        return self.mirror.adopt(np.empty(count, dtype=np.int64), out)
+
+    def mark_rows(self, flags, index) -> None:
+        """state.mark_rows on the device copy of flags."""
+        if index.shape[0]:
+            self.mirror.run(_mark_kernel, index.shape[0], (index, flags), written=(flags,))
+
+
 #: the interface names these kernels implement (backends/cpu.py documents them)
-KERNEL_NAMES = ["cell_sort", "take_rows"]
+KERNEL_NAMES = ["cell_sort", "take_rows", "take", "nonzero_rows", "mark_rows"]

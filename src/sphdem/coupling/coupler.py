@@ -132,31 +132,32 @@ class Coupling:
 
     def rebuild(self, grid, cell_start) -> None:
         """Grain->fluid list on the fluid's cell grid (just built, identity order), one row for
-        each grain with a fluid particle within the fluid list's reach."""
+        each grain with a fluid particle within the fluid list's reach. Every step of it runs
+        where the state is (on a device: no copy back but the two counts)."""
         p = self.sim.particles
         g = self.sim.grains.grains
+        backend = self.backend
         identity = np.arange(len(p), dtype=np.int64)
         # rows only for the grains with fluid in reach (a quarter of the wall jet's bed): a
         # counting pass finds those with any particle in reach, their rows are filled, and the
         # rows without a fluid particle are dropped
-        self.backend.to_host()
         in_reach = np.zeros(len(g), dtype=np.int32)
-        self.backend.fill_neighbor_table(
+        backend.fill_neighbor_table(
             g.pos, p.pos, grid.sorted_cells(identity, cell_start), self.cutoff, False,
             Pairs(np.zeros((len(g), 0), dtype=np.int32), in_reach))
-        self.backend.to_host()  # the counts, where a device filled them
-        candidates = np.flatnonzero(in_reach)
+        candidates = backend.nonzero_rows(in_reach)
         del in_reach
         self.table.table = np.zeros((0, self.table.capacity), dtype=np.int32)  # free the old rows
-        self.table.build(g.pos[candidates], p.pos, grid, identity, cell_start, self.cutoff,
-                         exclude_self=False)
-        keep = self.backend.grains_near_fluid(self.table.table, self.table.counts, p.kind)
-        if not keep.all():
-            self.table.table = self.table.table[keep]
-            self.table.counts = self.table.counts[keep]
-        self.active = candidates[keep]  # the only grains the coupling loops visit; row n of
-        self.near_fluid = np.zeros(len(g), dtype=bool)  # the table is grain active[n]
-        self.near_fluid[self.active] = True
+        self.table.build(backend.take(g.pos, candidates), p.pos, grid, identity, cell_start,
+                         self.cutoff, exclude_self=False)
+        kept = backend.nonzero_rows(
+            backend.grains_near_fluid(self.table.table, self.table.counts, p.kind))
+        if len(kept) < len(candidates):
+            self.table.table = backend.take(self.table.table, kept)
+            self.table.counts = backend.take(self.table.counts, kept)
+        self.active = backend.take(candidates, kept)  # the only grains the coupling loops
+        self.near_fluid = np.zeros(len(g), dtype=bool)  # visit; row n of the table is grain
+        backend.mark_rows(self.near_fluid, self.active)  # active[n]
         self.sim.grains.travel = 0.0
         self.built_at_resort = self.sim.grains.resorts
         self._allocate(len(g), len(self.active))

@@ -382,16 +382,23 @@ def returning_grains(active, exposed, kind, gpos, surface, returns):
         returns[k] = grain_returns_force(k, exposed, kind, gpos, surface)
 
 
+@njit(cache=True, inline="always")
+def row_has_fluid(k, table, counts, fkind):
+    """Row k of the grain->fluid table holds a fluid particle (not only boundary particles):
+    the row body of grains_near_fluid."""
+    for m in range(counts[k]):
+        if fkind[table[k, m]] == FLUID:
+            return True
+    return False
+
+
 @njit(cache=True, parallel=True)
 def grains_near_fluid(table, counts, fkind):
     """True for the rows of the grain->fluid table that hold a fluid particle (within 2h plus
     the skin)."""
     near = np.zeros(counts.shape[0], dtype=np.bool_)
     for k in prange(counts.shape[0]):
-        for m in range(counts[k]):
-            if fkind[table[k, m]] == FLUID:
-                near[k] = True
-                break
+        near[k] = row_has_fluid(k, table, counts, fkind)
     return near
 
 
