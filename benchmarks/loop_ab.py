@@ -8,6 +8,7 @@ alternating blocks, and whether the two copies stay bit-identical:
     python benchmarks/loop_ab.py grains /tmp/old_dem_drivers.py
     git show REV:src/sphdem/neighbors.py > /tmp/old_neighbors.py
     python benchmarks/loop_ab.py neighbours /tmp/old_neighbors.py
+    python benchmarks/loop_ab.py cell-sort /tmp/old_neighbors.py
     python benchmarks/loop_ab.py grain-body /tmp/old_dem_drivers.py
     git show REV:src/sphdem/dem/integrator.py > /tmp/old_dem_integrator.py
     python benchmarks/loop_ab.py grain-drift /tmp/old_dem_integrator.py
@@ -22,7 +23,8 @@ dem`, 9 blocks of 50 passes; `grain-body`, `grain-drift`: the body forces, and t
 Verlet (kick and drift), on the same bed, 9 blocks of 50 calls; `coupling`: one coupling loop on
 the coarse wall jet in the averaged model (or the named case) after 3 steps, 9 blocks of 20
 calls, its outputs filled with NaN first; `neighbours`: fill_neighbor_table on the 28k dam break
-after 3 steps, 9 blocks of 20 fills. The old file is loaded as a module of the same package, so
+after 3 steps, 9 blocks of 20 fills; `cell-sort`: cell_sort (grid and counting sort) on the same
+particles, 9 blocks of 20 sorts. The old file is loaded as a module of the same package, so
 its relative imports resolve against this tree. Prints each side's median and minimum [ms] and
 the per-block ratio new / old, median [min, max]."""
 import importlib.util
@@ -170,6 +172,28 @@ def neighbours_case(old_path: str):
     return old, new, state, run, 20, lambda a, b: all(np.array_equal(x, y) for x, y in zip(a, b))
 
 
+def cell_sort_case(old_path: str):
+    """cell_sort (the grid, the counting sort) over the 28k 2D dam break's particles after 3
+    steps."""
+    import sphdem.neighbors as new
+    old = load_old(old_path, "sphdem")
+    sim = sphdem.Simulation(sphdem.load_case("dam-break", _dam_break_2d(0.00894)
+                                             + ["output.progress=false"]))
+    for _ in range(3):
+        sim.advance()
+    args = (sim.particles.pos, sim.cutoff, sim.domain_lo, sim.domain_hi, sim.periodic, sim.dim)
+
+    def run(module, out):
+        out[:] = module.cell_sort(*args)
+
+    def same(a, b):
+        return all(np.array_equal(getattr(a[0], f), getattr(b[0], f))
+                   for f in ("origin", "shape", "box_length")) and all(
+            np.array_equal(x, y) for x, y in zip(a[1:], b[1:]))
+
+    return old, new, lambda: [None, None, None], run, 20, same
+
+
 def coupling_case(old_path: str, which: str, case_name: str):
     """One coupling loop of coupling/drivers.py (fields, forces, reaction, porosity, laplacian or
     suspended) on the coarse wall jet in the averaged model after 3 steps, 9 blocks of 20 calls."""
@@ -240,6 +264,8 @@ def coupling_case(old_path: str, which: str, case_name: str):
 def main(argv) -> None:
     if argv[0] == "neighbours":
         old, new, state, run, calls, same = neighbours_case(argv[1])
+    elif argv[0] == "cell-sort":
+        old, new, state, run, calls, same = cell_sort_case(argv[1])
     elif argv[0] == "fluid":
         old, new, state, run, calls, same = fluid_case(argv[2] if len(argv) > 2 else "dam",
                                                       argv[1], argv[3] if len(argv) > 3 else "both")
