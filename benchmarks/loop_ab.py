@@ -9,6 +9,10 @@ alternating blocks, and whether the two copies stay bit-identical:
     git show REV:src/sphdem/neighbors.py > /tmp/old_neighbors.py
     python benchmarks/loop_ab.py neighbours /tmp/old_neighbors.py
     python benchmarks/loop_ab.py cell-sort /tmp/old_neighbors.py
+    git show REV:src/sphdem/dem/contacts.py > /tmp/old_dem_contacts.py
+    python benchmarks/loop_ab.py grain-list /tmp/old_dem_contacts.py
+    git show REV:src/sphdem/dem/wall_contacts.py > /tmp/old_dem_wall_contacts.py
+    python benchmarks/loop_ab.py wall-list /tmp/old_dem_wall_contacts.py
     python benchmarks/loop_ab.py grain-body /tmp/old_dem_drivers.py
     git show REV:src/sphdem/dem/integrator.py > /tmp/old_dem_integrator.py
     python benchmarks/loop_ab.py grain-drift /tmp/old_dem_integrator.py
@@ -24,7 +28,9 @@ Verlet (kick and drift), on the same bed, 9 blocks of 50 calls; `coupling`: one 
 the coarse wall jet in the averaged model (or the named case) after 3 steps, 9 blocks of 20
 calls, its outputs filled with NaN first; `neighbours`: fill_neighbor_table on the 28k dam break
 after 3 steps, 9 blocks of 20 fills; `cell-sort`: cell_sort (grid and counting sort) on the same
-particles, 9 blocks of 20 sorts. The old file is loaded as a module of the same package, so
+particles, 9 blocks of 20 sorts; `grain-list`, `wall-list`: the contact list's build loops
+(slab_indices, keep_half, transfer_history, partner_ids), or the wall marking's
+(count_near_walls, carry_wall_springs), on the 2D 50k bed after 20 sub-steps, 9 blocks of 20. The old file is loaded as a module of the same package, so
 its relative imports resolve against this tree. Prints each side's median and minimum [ms] and
 the per-block ratio new / old, median [min, max]."""
 import importlib.util
@@ -85,13 +91,19 @@ def fluid_case(which_case: str, old_path: str, which: str):
     return old, new, state, run, 20, lambda a, b: all(np.array_equal(x, y) for x, y in zip(a, b))
 
 
-def grains_case(old_path: str):
-    from sphdem.dem import drivers as new
-    old = load_old(old_path, "sphdem.dem")
+def settled_bed_2d():
+    """The 2D 50k bed of `sphdem bench dem`, restored and stepped 20 sub-steps."""
     case, saved, walls, lo, hi, periodic = tiled_bed(2, 25, 1)
     system = grain_system(case, Grains.from_persistent(saved), walls, lo, hi, periodic=periodic)
     system.restore(saved, {})
     system.run(20)
+    return system
+
+
+def grains_case(old_path: str):
+    from sphdem.dem import drivers as new
+    old = load_old(old_path, "sphdem.dem")
+    system = settled_bed_2d()
     order = system.contacts.slabs.order()
 
     def state():
@@ -118,15 +130,63 @@ def grains_case(old_path: str):
     return old, new, state, run, 50, same
 
 
+def grain_list_case(old_path: str, which: str):
+    """The contact list's build loops (dem/contacts.py: slab_indices, keep_half, partner_ids,
+    transfer_history) or the wall marking's (dem/wall_contacts.py: count_near_walls,
+    carry_wall_springs) on the 2D 50k bed after 20 sub-steps, 9 blocks of 20 builds."""
+    from sphdem.dem import contacts, wall_contacts
+    from sphdem.dem.params import ContactRows, WallRows
+    new = contacts if which == "grain-list" else wall_contacts
+    old = load_old(old_path, "sphdem.dem")
+    system = settled_bed_2d()
+    g, c, wc = system.grains, system.contacts, system.wall_contacts
+    full_table, full_counts = c._full
+    slabs = c.slabs
+    old_rows = ContactRows(c.partner_pids(g.pid), c.counts, c.shear, c.active)
+    identity = np.arange(len(g), dtype=np.int64)
+    wall_arrays, margin = system.walls.arrays(), system.skin
+
+    def state():
+        if which == "grain-list":
+            return (np.empty_like(c.table), np.empty_like(c.counts), np.empty_like(c.shear),
+                    np.empty_like(c.active), np.empty_like(c.table), np.empty_like(slabs.slab_of))
+        return (np.zeros(len(g), dtype=np.int32), np.zeros_like(wc.shear),
+                np.zeros_like(wc.age), np.zeros_like(wc.near),
+                system.last_contact_duration.copy())
+
+    def run(module, st):
+        if which == "grain-list":
+            table, counts, shear, active, ids, slab_of = st
+            module.slab_indices(g.pos, 0, 0.0, system.cutoff, 1000, 0.0, 10, slab_of)
+            module.keep_half(full_table, full_counts, slabs.slab_of, slabs.count, slabs.wrap,
+                             table, counts)
+            module.transfer_history(identity, g.pid, old_rows,
+                                    ContactRows(table, counts, shear, active))
+            module.partner_ids(table, counts, g.pid, ids)
+        else:
+            near_count, shear, age, near, duration = st
+            module.count_near_walls(g.pos, g.radius, wall_arrays, margin, near_count)
+            module.carry_wall_springs(g.pos, g.radius, wall_arrays, margin, wc.rows(),
+                                      WallRows(wc.row, near, shear, age), duration)
+
+    def same(a, b):
+        if which == "grain-list":  # the entries past each row's count are never written
+            live = np.arange(a[0].shape[1])[None, :] < a[1][:, None]
+            return (np.array_equal(a[1], b[1]) and np.array_equal(a[0][live], b[0][live])
+                    and np.array_equal(a[2][live], b[2][live])
+                    and np.array_equal(a[3][live], b[3][live])
+                    and np.array_equal(a[4][live], b[4][live]) and np.array_equal(a[5], b[5]))
+        return all(np.array_equal(x, y) for x, y in zip(a, b))
+
+    return old, new, state, run, 20, same
+
+
 def grain_pass_case(old_path: str, which: str):
     """body_forces (dem/drivers.py) or first_half (dem/integrator.py) on the 2D 50k bed."""
     from sphdem.dem import drivers, integrator
     new = drivers if which == "grain-body" else integrator
     old = load_old(old_path, "sphdem.dem")
-    case, saved, walls, lo, hi, periodic = tiled_bed(2, 25, 1)
-    system = grain_system(case, Grains.from_persistent(saved), walls, lo, hi, periodic=periodic)
-    system.restore(saved, {})
-    system.run(20)
+    system = settled_bed_2d()
 
     def state():
         g = system.bundle()
@@ -273,6 +333,8 @@ def main(argv) -> None:
         old, new, state, run, calls, same = coupling_case(
             argv[1], argv[2] if len(argv) > 2 else "fields",
             argv[3] if len(argv) > 3 else "wall-jet")
+    elif argv[0] in ("grain-list", "wall-list"):
+        old, new, state, run, calls, same = grain_list_case(argv[1], argv[0])
     elif argv[0] in ("grain-body", "grain-drift"):
         old, new, state, run, calls, same = grain_pass_case(argv[1], argv[0])
     else:

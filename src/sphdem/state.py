@@ -57,6 +57,11 @@ def mark_rows(flags: np.ndarray, index: np.ndarray) -> None:
     flags[index] = True
 
 
+def number_rows(out: np.ndarray, index: np.ndarray) -> None:
+    """out[index[r]] = r: the rows of a compacted list numbered in `index`'s order."""
+    out[index] = np.arange(len(index), dtype=out.dtype)
+
+
 # ---- a grain's volume, mass and inertia (the state holds them per grain) ----------------
 @njit(cache=True, inline="always")
 def sphere_volume(radius):

@@ -7,7 +7,8 @@ included. It needs numba-cuda with NVVM (the [cuda] extra) and NUMBA_ENABLE_CUDA
 The kernels' argument types come from one call of each interface function on a small dam break
 (the stress-tensor operator and density diffusion on, so that their branches compile too) and
 on the grain impact (one grain on a floor; the grain-grain and wall kernels of each contact
-law), the cell sort's kernels on example arrays, and of each coupling function on a small still-water bed in the averaged model with
+law) and the list builds' kernels on its arrays, the cell sort's kernels on example arrays,
+and of each coupling function on a small still-water bed in the averaged model with
 Eq. 34 on, with the launches recorded instead of run. numba-cuda asks the current device for its compute
 capability when it compiles a device function; with no device, this script answers 9.0."""
 import os
@@ -24,7 +25,7 @@ from numba import cuda  # noqa: E402
 import sphdem  # noqa: E402
 from sphdem.backends import cpu  # noqa: E402
 from sphdem.backends import cuda as gpu  # noqa: E402
-from sphdem.backends import cuda_coupling, cuda_grains, cuda_sort  # noqa: E402
+from sphdem.backends import cuda_coupling, cuda_grains, cuda_lists, cuda_sort  # noqa: E402
 from sphdem.backends import device  # noqa: E402
 
 COMPUTE_CAPABILITY = (9, 0)
@@ -95,11 +96,34 @@ def call_grain_kernels() -> None:
                                        np.zeros(n, dtype=np.uint8))
     for name in GRAIN_CALLS:
         getattr(gpu, name)(*arguments[name])
+    record_list_kernels(system)
     for law in cuda_grains.CONTACT_KERNELS:
         gpu.add_grain_contacts(arrays, system.contacts.slabs, system.contacts.rows(), system.box,
                                dt, prm, law, tallies, EVERY_PAIR)
         gpu.wall_contact_forces(arrays, system.walls.arrays(), system.wall_contacts.rows(),
                                 system.last_contact_duration, dt, prm, law, tallies, EVERY_PAIR)
+
+
+def record_list_kernels(system) -> None:
+    """The list builds' kernels (backends/cuda_lists.py) with the grain impact's arrays (their
+    functions make device arrays, which this machine cannot)."""
+    n = len(system.grains)
+    ints, ints32 = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int32)
+    rows, table = system.contacts.rows(), system.contacts.table
+    wall_rows, walls = system.wall_contacts.rows(), system.walls.arrays()
+    examples = {
+        "_slab_kernel": (system.grains.pos, 0, 0.0, 0.1, 4, 0.0, 2, ints, ints32, ints),
+        "_gather_kernel": (ints, ints, ints),
+        "_half_kernel": (table, rows.counts, ints32, 2, False, table, rows.counts,
+                         np.zeros(1, dtype=np.int32)),
+        "_partner_kernel": (table, rows.counts, system.grains.pid, table.copy()),
+        "_carry_kernel": (ints, system.grains.pid, rows, rows),
+        "_near_walls_kernel": (system.grains.pos, system.grains.radius, walls, 1e-3, ints32),
+        "_carry_walls_kernel": (system.grains.pos, system.grains.radius, walls, 1e-3,
+                                wall_rows, wall_rows, system.last_contact_duration),
+    }
+    for name, args in examples.items():
+        Recorder.launches[name] = (getattr(cuda_lists, name), args)
 
 
 def call_coupling_kernels() -> int:
@@ -160,6 +184,8 @@ def record_sort_kernels() -> int:
         "_flag_kernel": (np.zeros(4, dtype=np.int32), ints),
         "_compact_kernel": (np.zeros(4, dtype=np.int32), ints, ints),
         "_mark_kernel": (ints, np.zeros(4, dtype=np.bool_)),
+        "_number_kernel": (ints, np.zeros(4, dtype=np.int32)),
+        "_key_count_kernel": (ints, ints),
     }
     for name, args in examples.items():
         Recorder.launches[name] = (getattr(cuda_sort, name.split("[")[0]), args)
@@ -233,7 +259,8 @@ def main() -> int:
             print(f"{name:40s} FAILED: {type(err).__name__}: {str(err)[:2000]}")
     print(f"{len(Recorder.launches)} kernels, {failed} failed")
     expected = len(CALLS) + len(GRAIN_CALLS) + len(cuda_grains.CONTACT_KERNELS) + len(
-        cuda_grains.WALL_KERNELS) + coupling_kernels + sort_kernels
+        cuda_grains.WALL_KERNELS) + coupling_kernels + sort_kernels + sum(
+        1 for name in dir(cuda_lists) if name.endswith("_kernel"))
     return 1 if failed or len(Recorder.launches) < expected else 0
 
 

@@ -193,7 +193,8 @@ def test_the_escape_check_matches_the_cpu(stepped):
 @pytest.mark.parametrize("dim", [2, 3])
 def test_a_short_grain_run_follows_the_cpu_run(dim):
     """40 sub-steps on each backend from the same pack: the lists are rebuilt and the walls
-    marked on the way (host loops between kernels), and the states agree."""
+    marked on the way (kernels, and the first build's re-sort on the host), and the states
+    agree."""
     runs = []
     for backend in ("cpu", "cuda"):
         system = _pack(dim, linear_spring_dashpot, backend)
@@ -211,6 +212,24 @@ def test_a_short_grain_run_follows_the_cpu_run(dim):
     np.testing.assert_array_equal(gpu_run.contact_count, cpu_run.contact_count)
     moved = np.abs(cpu_run.grains.pos - _pack(dim, linear_spring_dashpot).grains.pos).max()
     assert moved > 0.02 * DIAMETER  # the pack moved
+
+
+def test_the_list_builds_stay_on_the_device(monkeypatch):
+    """After the first build (a re-sort of the grains in memory, on the host), sub-steps with
+    list builds and wall markings copy nothing back: the slabs, the half list, the springs
+    carried to it and the wall rows are kernels (backends/cuda_lists.py)."""
+    system = _pack(3, linear_spring_dashpot, "cuda")
+    system.run(1)
+    copies_back = []
+    to_host = gpu.MIRROR.to_host
+    monkeypatch.setattr(gpu.MIRROR, "to_host", lambda: (copies_back.append(1), to_host()))
+    builds, markings, resorts = (system.contacts.builds, system.wall_contacts.markings,
+                                 system.resorts)
+    system.run(40)
+    assert system.contacts.builds >= builds + 1
+    assert system.wall_contacts.markings >= markings + 1
+    assert system.resorts == resorts
+    assert not copies_back
 
 
 def test_a_grains_case_runs_with_outputs_as_on_the_cpu(tmp_path):

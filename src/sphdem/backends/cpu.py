@@ -13,6 +13,7 @@ Neighbours (simulation.py, coupling/coupler.py, dem/contacts.ContactList):
   by its rows `index` (the re-sort of a rebuild: simulation.py); take(array, index) -> its rows
   `index`, a new array; nonzero_rows(flags) -> the indices of the nonzero entries;
   mark_rows(flags, index): flags[index] = True (the coupling's rows: coupling/coupler.py);
+  number_rows(out, index): out[index[r]] = r (the wall rows: dem/wall_contacts.py);
 - fill_neighbor_table(query_pos, target_pos, cells, cutoff, exclude_self, pairs): the rows of
   a neighbour table (`cells` = neighbors.SortedCells); returns the largest count.
 
@@ -121,7 +122,7 @@ from ..sph.checks import fluid_bounds
 from ..sph.integrators import (add_acceleration, integrate_fluid, move_body, symplectic_correct,
                                symplectic_predict)
 from ..sph.wall_guard import keep_fluid_out_of_walls
-from ..state import mark_rows, nonzero_rows, take, take_rows
+from ..state import mark_rows, nonzero_rows, number_rows, take, take_rows
 from ..timestep import fluid_extrema
 
 #: the phases of a step this backend runs: all of them (a backend that runs fewer says so, and
@@ -136,7 +137,8 @@ __all__ = ["fluid_pressure", "fluid_rates", "strain_rate_and_viscosity", "wall_s
            "add_grain_contacts", "add_force_parts", "bond_forces", "wall_contact_forces",
            "integrate_fluid",
            "symplectic_predict", "symplectic_correct", "grain_first_half", "grain_second_half",
-           "cell_sort", "take_rows", "take", "nonzero_rows", "mark_rows", "fill_neighbor_table", "keep_fluid_out_of_walls", "fluid_extrema",
+           "cell_sort", "take_rows", "take", "nonzero_rows", "mark_rows", "number_rows",
+           "fill_neighbor_table", "keep_fluid_out_of_walls", "fluid_extrema",
            "first_non_finite", "first_outside",
            "grains_near_fluid", "grain_solid_sums", "lattice_grain_sums", "grains_at_rest",
            "mobilised_grains", "exposed_grains", "returning_grains", "shift_external_force",

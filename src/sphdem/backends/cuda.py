@@ -5,16 +5,17 @@ It implements the interface's names as kernels (backends/cpu.py, `__all__` below
 kernels are in backends/cuda_grains.py, the coupling's in backends/cuda_coupling.py, the cell
 sort's and the rebuilds' row picks in backends/cuda_sort.py), except HOST_NAMES: those run on
 the host through HOST_VIEW, the CPU backend's loops with the state brought back first (the
-grains' list builds, the viscous gauge, the paper model's grain sums and resting marks, and the
+rows a pass visits, the viscous gauge, the paper model's grain sums and resting marks, and the
 sleeping grains' checks). A case with an option whose loops are not here
 yet would be refused when the simulation is built (`refusals`, backends.backend_for; none is,
 now).
 
 Where the data live: on the device, from one kernel to the next (device.DeviceMirror). A step
-with no grain list build and no fluid near an open face copies nothing but a few numbers
-(the step's extrema, the fluid's bounding box, the non-finite check; at a fluid rebuild the
-bounding box of the sort and the coupling's row counts). `to_host()` brings the state back for
-host code: the grains' list builds, the outputs, checkpoints and failures.
+with no re-sort of the grains and no fluid near an open face copies nothing but a few numbers
+(the step's extrema, the fluid's bounding box, the non-finite check; at a list build the
+bounding box of the sort, the tables' largest rows, the slab starts and the row counts). `to_host()` brings the state back for
+host code: the grains' re-sort in memory (every 16th list build), the outputs, checkpoints
+and failures.
 """
 import math
 
@@ -32,6 +33,8 @@ from . import cpu as cpu_backend
 from .cuda_coupling import KERNEL_NAMES as COUPLING_KERNEL_NAMES
 from .cuda_coupling import CouplingKernels
 from .cuda_grains import KERNEL_NAMES, GrainKernels
+from .cuda_lists import KERNEL_NAMES as LIST_KERNEL_NAMES
+from .cuda_lists import ListKernels
 from .cuda_sort import KERNEL_NAMES as SORT_KERNEL_NAMES
 from .cuda_sort import SortKernels
 from .device import DeviceMirror, HostLoops, cuda_module, device_body, require_gpu
@@ -78,8 +81,7 @@ _fill_row = device_body(fill_row)
 _guarded = device_body(guarded_particle)
 
 #: the interface names that run on the host here (HOST_VIEW, below)
-HOST_NAMES = ["slab_layout", "keep_half", "transfer_history", "partner_ids", "slab_rows",
-              "count_near_walls", "carry_wall_springs", "viscous_parts",
+HOST_NAMES = ["slab_rows", "viscous_parts",
               "grain_solid_sums", "lattice_grain_sums", "grains_at_rest",
               "mark_resting", "add_contact_loads", "sleep_decide", "freeze_tallies"]
 #: the interface names this backend implements (backends/cpu.py documents them)
@@ -87,23 +89,18 @@ __all__ = ["fluid_pressure", "wall_state", "strain_rate_and_viscosity", "fluid_r
            "integrate_fluid", "symplectic_predict", "symplectic_correct", "fluid_extrema",
            "fill_neighbor_table", "move_body", "fluid_bounds", "first_non_finite",
            "add_acceleration", "keep_fluid_out_of_walls", "to_host"] + (
-               KERNEL_NAMES + COUPLING_KERNEL_NAMES + SORT_KERNEL_NAMES + HOST_NAMES)
+               KERNEL_NAMES + COUPLING_KERNEL_NAMES + SORT_KERNEL_NAMES + LIST_KERNEL_NAMES
+               + HOST_NAMES)
 
 #: the device copies of the state, kept between calls
 MIRROR = DeviceMirror(cuda)
 #: the loops of HOST_PHASES (none) and of HOST_NAMES: every CPU loop, run on the host's arrays
 #: (device.HostLoops)
 HOST_VIEW = HostLoops(MIRROR, cpu_backend)
-# the names with no kernel, run on the host through HOST_VIEW: the grains' list builds and wall
-# markings (every few tens of sub-steps), the viscous gauge (at outputs), and the paper model's
-# grain sums and resting marks (its bed surface)
-slab_layout = HOST_VIEW.slab_layout
-keep_half = HOST_VIEW.keep_half
-transfer_history = HOST_VIEW.transfer_history
-partner_ids = HOST_VIEW.partner_ids
+# the names with no kernel, run on the host through HOST_VIEW: the rows of the list a pass visits
+# (the by-size stepper's fine pass and the sleepers', at a list build), the viscous gauge (at
+# outputs), and the paper model's grain sums and resting marks (its bed surface)
 slab_rows = HOST_VIEW.slab_rows
-count_near_walls = HOST_VIEW.count_near_walls
-carry_wall_springs = HOST_VIEW.carry_wall_springs
 viscous_parts = HOST_VIEW.viscous_parts
 grain_solid_sums = HOST_VIEW.grain_solid_sums
 lattice_grain_sums = HOST_VIEW.lattice_grain_sums
@@ -136,6 +133,16 @@ take_rows = _SORT.take_rows
 take = _SORT.take
 nonzero_rows = _SORT.nonzero_rows
 mark_rows = _SORT.mark_rows
+number_rows = _SORT.number_rows
+
+# the grains' list builds, on the same device copies
+_LISTS = ListKernels(MIRROR)
+slab_layout = _LISTS.slab_layout
+keep_half = _LISTS.keep_half
+partner_ids = _LISTS.partner_ids
+transfer_history = _LISTS.transfer_history
+count_near_walls = _LISTS.count_near_walls
+carry_wall_springs = _LISTS.carry_wall_springs
 
 # the coupling's kernels, on the same device copies
 _COUPLING = CouplingKernels(MIRROR)

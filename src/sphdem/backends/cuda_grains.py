@@ -5,11 +5,12 @@ What runs where:
 - on the device, at every sub-step: the body forces, the grain-grain contacts with their
   tangential history, the wall contacts with theirs, the bonds, both halves of velocity Verlet,
   the sum of the two parts of a step by size class, the checks;
-- on the host, at a Verlet-list build and at a wall marking (every few tens of sub-steps): the
-  cell sort, the slabs, the half list and the carrying of the springs to it, the wall rows.
-  Each of these is the CPU backend's loop, run after the state has come back (backends/cuda.py
-  takes them from its HOST_VIEW, `device.HostLoops`): the next kernel copies anew what it
-  uses (HOST_NAMES there).
+- at a Verlet-list build and at a wall marking (every few tens of sub-steps): the cell sort,
+  the slabs, the half list and the springs carried to it, the wall rows, as kernels too
+  (backends/cuda_sort.py, backends/cuda_lists.py); on the host, the re-sort of the grains in
+  memory (every 16th build) and the rows of a partial pass (the by-size stepper's, the
+  sleepers'): the CPU backend's loops, run after the state has come back (backends/cuda.py
+  takes them from its HOST_VIEW, `device.HostLoops`; HOST_NAMES there).
 
 The contact loop differs from the CPU's in one way: the CPU visits the half list's slabs in two
 colours so that no two threads write one grain; here every row of the visited slabs runs at

@@ -136,6 +136,13 @@ def _compact_kernel(values, scanned, out):
 
 
 @cuda.jit
+def _number_kernel(index, out):
+    r = cuda.grid(1)
+    if r < index.shape[0]:
+        out[index[r]] = r
+
+
+@cuda.jit
 def _mark_kernel(index, flags):
     r = cuda.grid(1)
     if r < index.shape[0]:
@@ -150,6 +157,37 @@ def inclusive_scan(values) -> None:
     if n_blocks > 1:
         inclusive_scan(totals)
         _add_block_offsets_kernel[n_blocks, THREADS_PER_BLOCK](values, totals)
+
+
+@cuda.jit
+def _key_count_kernel(keys, counts):
+    i = cuda.grid(1)
+    if i < keys.shape[0]:
+        cuda.atomic.add(counts, keys[i] + 1, 1)
+
+
+def counting_sort(keys, start):
+    """neighbors.counting_sort on the device: `keys` (int64, on the device) in 0 .. n_keys - 1,
+    `start` (n_keys + 1 int64, on the device) holding the keys' counts at [key + 1] and 0 at
+    [0]; returns `order` (the indices sorted by key, ascending within a key: stable) and leaves
+    each key's start in `start`."""
+    n_keys = start.shape[0] - 1
+    inclusive_scan(start)
+    next_free = cuda.device_array(n_keys, dtype=np.int64)
+    next_free.copy_to_device(start[:n_keys])
+    order = cuda.device_array(keys.shape[0], dtype=np.int64)
+    _launch(_place_kernel, keys.shape[0], keys, next_free, order)
+    _launch(_order_cells_kernel, n_keys, start, order)
+    return order
+
+
+def sorted_by_key(keys, n_keys):
+    """(order, start) of a counting sort of `keys` (int64, on the device) over n_keys keys."""
+    start = cuda.device_array(n_keys + 1, dtype=np.int64)
+    _launch(_zero_kernel, n_keys + 1, start)
+    if keys.shape[0]:
+        _launch(_key_count_kernel, keys.shape[0], keys, start)
+    return counting_sort(keys, start), start
 
 
 def _launch(kernel, n, *args):
@@ -181,12 +219,7 @@ class SortKernels:
         _launch(_zero_kernel, n_cells + 1, cell_start)
         _launch(_count_kernel, n, device_pos, cuda.to_device(grid.origin), grid.cell_size,
                 cuda.to_device(grid.shape), cuda.to_device(grid.box_length), ids, cell_start)
-        inclusive_scan(cell_start)
-        next_free = cuda.device_array(n_cells, dtype=np.int64)
-        next_free.copy_to_device(cell_start[:n_cells])
-        order = cuda.device_array(n, dtype=np.int64)
-        _launch(_place_kernel, n, ids, next_free, order)
-        _launch(_order_cells_kernel, n_cells, cell_start, order)
+        order = counting_sort(ids, cell_start)
         return (grid, self.mirror.adopt(np.empty(n, dtype=np.int64), order),
                 self.mirror.adopt(np.empty(n_cells + 1, dtype=np.int64), cell_start))
 
@@ -243,5 +276,11 @@ class SortKernels:
             self.mirror.run(_mark_kernel, index.shape[0], (index, flags), written=(flags,))
 
 
+    def number_rows(self, out, index) -> None:
+        """state.number_rows on the device copy of out."""
+        if index.shape[0]:
+            self.mirror.run(_number_kernel, index.shape[0], (index, out), written=(out,))
+
+
 #: the interface names these kernels implement (backends/cpu.py documents them)
-KERNEL_NAMES = ["cell_sort", "take_rows", "take", "nonzero_rows", "mark_rows"]
+KERNEL_NAMES = ["cell_sort", "take_rows", "take", "nonzero_rows", "mark_rows", "number_rows"]

@@ -109,92 +109,114 @@ class SlabRows:
         return SlabOrder(self.grains, self.start)
 
 
+@njit(cache=True, inline="always")
+def slab_index(pos, i, axis, origin, cell_size, n_cells, periodic_length, n_slabs):
+    """The slab of grain i: its cell coordinate along `axis`, modulo n_slabs."""
+    return cell_coordinate(pos[i, axis], origin, cell_size, n_cells, periodic_length) % n_slabs
+
+
 @njit(cache=True, parallel=True)
 def slab_indices(pos, axis, origin, cell_size, n_cells, periodic_length, n_slabs, out):
-    """out[i] = the slab of grain i: its cell coordinate along `axis`, modulo n_slabs."""
+    """out[i] = the slab of grain i (slab_index)."""
     for i in prange(pos.shape[0]):
-        cell = cell_coordinate(pos[i, axis], origin, cell_size, n_cells, periodic_length)
-        out[i] = cell % n_slabs
+        out[i] = slab_index(pos, i, axis, origin, cell_size, n_cells, periodic_length, n_slabs)
+
+
+@njit(cache=True, inline="always")
+def half_row(i, full_table, full_counts, slab_of, n_slabs, wrap, table):
+    """Row i of the half list: the partners j of its full row in the next slab, or in its own
+    slab with j > i (every pair once), written to table[i] up to its width; returns their
+    count (the caller grows the table past the largest)."""
+    width = table.shape[1]
+    own = slab_of[i]
+    following = own + 1
+    if wrap and following == n_slabs:
+        following = 0
+    kept = 0
+    for k in range(full_counts[i]):
+        j = full_table[i, k]
+        other = slab_of[j]
+        if other == following or (other == own and j > i):
+            if kept < width:
+                table[i, kept] = j
+            kept += 1
+    return kept
 
 
 @njit(cache=True, parallel=True)
 def keep_half(full_table, full_counts, slab_of, n_slabs, wrap, table, counts):
-    """Row i of the half list keeps the partners j of its full row in the next slab, or in
-    its own slab with j > i: every pair once. Writes at most table.shape[1] entries per row
-    and the true count; returns the largest count (the caller grows the table past it)."""
-    width = table.shape[1]
+    """The half list's rows (half_row) and their true counts; returns the largest count."""
     for i in prange(full_table.shape[0]):
-        own = slab_of[i]
-        following = own + 1
-        if wrap and following == n_slabs:
-            following = 0
-        kept = 0
-        for k in range(full_counts[i]):
-            j = full_table[i, k]
-            other = slab_of[j]
-            if other == following or (other == own and j > i):
-                if kept < width:
-                    table[i, kept] = j
-                kept += 1
-        counts[i] = kept
+        counts[i] = half_row(i, full_table, full_counts, slab_of, n_slabs, wrap, table)
     largest = 0
     for i in range(counts.shape[0]):
         largest = max(largest, counts[i])
     return largest
 
 
+@njit(cache=True, inline="always")
+def partner_id(i, k, table, counts, pid):
+    """The id of grain i's k-th partner, -1 past the row's count."""
+    return pid[table[i, k]] if k < counts[i] else -1
+
+
 @njit(cache=True, parallel=True)
 def partner_ids(table, counts, pid, out):
-    """out[i, k] = the id of grain i's k-th partner, -1 past the row's count."""
+    """out[i, k] = partner_id(i, k)."""
     for i in prange(table.shape[0]):
         for k in range(out.shape[1]):
-            out[i, k] = pid[table[i, k]] if k < counts[i] else -1
+            out[i, k] = partner_id(i, k, table, counts, pid)
 
 
 @njit(cache=True, inline="always")
-def _copy_spring(old_shear, old_row, m, sign, new_shear, i, k):
-    new_shear[i, k, 0] = sign * old_shear[old_row, m, 0]
-    new_shear[i, k, 1] = sign * old_shear[old_row, m, 1]
-    new_shear[i, k, 2] = sign * old_shear[old_row, m, 2]
+def carried_spring(i, k, order, new_pid, new_table, old_partner_pid, old_counts, old_shear,
+                   old_active):
+    """The spring the new entry (i, k) carries over: (active, sx, sy, sz), the old spring of
+    the same pair found by partner id in i's old row, or else in the partner's old row
+    (negated: that row saw the pair from the other side); inactive and zero if neither held
+    it. order[i] is the old row of the grain now at i (-1: none); old_*: the old rows
+    (params.ContactRows, whose table holds the partners' ids), as arrays: read through the
+    bundle inside the body, transfer_history took 3.2x as long (session 26)."""
+    old_row = order[i]
+    if old_row < 0:
+        return 0, 0.0, 0.0, 0.0
+    j = new_table[i, k]
+    partner = new_pid[j]
+    for m in range(old_counts[old_row]):
+        if old_partner_pid[old_row, m] == partner:
+            if old_active[old_row, m]:
+                return (1, 1.0 * old_shear[old_row, m, 0], 1.0 * old_shear[old_row, m, 1],
+                        1.0 * old_shear[old_row, m, 2])
+            return 0, 0.0, 0.0, 0.0
+    partner_row = order[j]
+    if partner_row < 0:
+        return 0, 0.0, 0.0, 0.0
+    for m in range(old_counts[partner_row]):
+        if old_partner_pid[partner_row, m] == new_pid[i]:
+            if old_active[partner_row, m]:
+                return (1, -1.0 * old_shear[partner_row, m, 0],
+                        -1.0 * old_shear[partner_row, m, 1], -1.0 * old_shear[partner_row, m, 2])
+            return 0, 0.0, 0.0, 0.0
+    return 0, 0.0, 0.0, 0.0
 
 
 @njit(cache=True, parallel=True)
 def transfer_history(order, new_pid, old, new):
-    """new.shear[i, k] = the old spring of the same pair, found by partner id in i's old row,
-    or else in the partner's old row (negated: that row saw the pair from the other side);
-    inactive if neither held it. order[i] is the old row of the grain now at i (-1: none).
+    """new.shear[i, k] and new.active[i, k]: carried_spring of every new entry (every entry
+    below a row's count is written: the buffers are reused, so none keeps an older value).
     old, new: params.ContactRows; old.table holds the partners' ids, new.table their rows."""
     old_partner_pid, old_counts = old.table, old.counts
     old_shear, old_active = old.shear, old.active
     new_table, new_counts, new_shear, new_active = new.table, new.counts, new.shear, new.active
     for i in prange(new_table.shape[0]):
-        old_row = order[i]
         for k in range(new_counts[i]):
-            j = new_table[i, k]
-            new_active[i, k] = 0
-            new_shear[i, k, 0] = 0.0  # the buffers are reused: no entry keeps an older value
-            new_shear[i, k, 1] = 0.0
-            new_shear[i, k, 2] = 0.0
-            if old_row < 0:
-                continue
-            partner = new_pid[j]
-            found = False
-            for m in range(old_counts[old_row]):
-                if old_partner_pid[old_row, m] == partner:
-                    found = True
-                    if old_active[old_row, m]:
-                        new_active[i, k] = 1
-                        _copy_spring(old_shear, old_row, m, 1.0, new_shear, i, k)
-                    break
-            partner_row = order[j]
-            if found or partner_row < 0:
-                continue
-            for m in range(old_counts[partner_row]):
-                if old_partner_pid[partner_row, m] == new_pid[i]:
-                    if old_active[partner_row, m]:
-                        new_active[i, k] = 1
-                        _copy_spring(old_shear, partner_row, m, -1.0, new_shear, i, k)
-                    break
+            active, sx, sy, sz = carried_spring(i, k, order, new_pid, new_table,
+                                                old_partner_pid, old_counts, old_shear,
+                                                old_active)
+            new_active[i, k] = active
+            new_shear[i, k, 0] = sx
+            new_shear[i, k, 1] = sy
+            new_shear[i, k, 2] = sz
 
 
 class ContactList:
@@ -231,6 +253,7 @@ class ContactList:
     def spring(self, pid: np.ndarray, a: int, b: int):
         """The spring of the pair of grain ids (a, b) as seen from a (zeros if not listed), and
         whether it is active (an inactive entry's spring means nothing)."""
+        self.backend.to_host()  # the list, where a device built it
         index = {int(p): i for i, p in enumerate(pid)}
         for row, other, sign in ((index[a], b, 1.0), (index[b], a, -1.0)):
             for k in range(self.counts[row]):
@@ -304,6 +327,7 @@ class ContactList:
         """For checkpoints: partners by id and their springs (copies: the list's buffers are
         reused by later builds). The entries past a row's count are zero (the buffers hold
         whatever np.empty gave there), so that two runs of one case write the same arrays."""
+        self.backend.to_host()  # the list, where a device built it
         shear, active = self.shear.copy(), self.active.copy()
         past = np.arange(self.capacity)[None, :] >= self.counts[:, None]
         shear[past] = 0.0

@@ -143,6 +143,7 @@ class GrainSystem:
         if resort:
             # slab by slab, by cell within a slab: the order the contact passes visit them
             order = self.backend.slab_layout(g.pos, grid, cell_order).grains
+            self.backend.to_host()  # the re-sort below is NumPy's, on the host's arrays
             g.reorder(order)
             self.resorts += 1
             self.builds_since_sort = 0
@@ -172,6 +173,7 @@ class GrainSystem:
         """Bond every pair whose gap is below `tolerance` (a length) now; returns the count."""
         if self.drift == np.inf:
             self.rebuild()
+        self.backend.to_host()  # the list is read below, where a device built it
         g = self.grains
         n = len(g)
         rows = [[] for _ in range(n)]

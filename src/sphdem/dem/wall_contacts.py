@@ -81,29 +81,44 @@ def count_near_walls(pos, radius, walls, margin, near_count):
         near_count[i] = found
 
 
+@njit(cache=True, inline="always")
+def carried_wall_pair(i, w, pos, radius, walls, margin, before, after, old):
+    """Grain i and wall w at a marking (old row `before`, new row `after`; NO_ROW: none):
+    (near, carried, age, sx, sy, sz, closed_age): whether the pair is near now, and if it was
+    near before too, the age and spring it keeps; closed_age > 0 where a contact of the old
+    rows ends because the pair is no longer near (its duration). old: params.WallRows (its
+    near is not read)."""
+    near = after != NO_ROW and wall_is_near(pos, i, radius, margin, walls, w)
+    if before == NO_ROW:
+        return near, False, 0.0, 0.0, 0.0, 0.0, 0.0
+    if near:
+        return (True, True, old.age[before, w], old.shear[before, w, 0],
+                old.shear[before, w, 1], old.shear[before, w, 2], 0.0)
+    return False, False, 0.0, 0.0, 0.0, 0.0, old.age[before, w]
+
+
 @njit(cache=True, parallel=True)
 def carry_wall_springs(pos, radius, walls, margin, old, new, last_contact_duration):
     """The new rows (new.row, from count_near_walls): each near pair keeps its spring and age
-    from the old rows; a contact on a pair no longer near is closed (its duration recorded).
-    old, new: params.WallRows (old.near is not read)."""
-    old_row, old_shear, old_age = old.row, old.shear, old.age
+    from the old rows; a contact on a pair no longer near is closed (its duration recorded):
+    carried_wall_pair. old, new: params.WallRows (old.near is not read)."""
+    old_row = old.row
     new_row, new_shear, new_age, new_near = new.row, new.shear, new.age, new.near
     for i in prange(pos.shape[0]):
         before = old_row[i]
         after = new_row[i]
         for w in range(walls.point.shape[0]):
-            near = after != NO_ROW and wall_is_near(pos, i, radius, margin, walls, w)
+            near, carried, age, sx, sy, sz, closed_age = carried_wall_pair(
+                i, w, pos, radius, walls, margin, before, after, old)
             if after != NO_ROW:
                 new_near[after, w] = near
-            if before == NO_ROW:
-                continue
-            if near:
-                new_age[after, w] = old_age[before, w]
-                new_shear[after, w, 0] = old_shear[before, w, 0]
-                new_shear[after, w, 1] = old_shear[before, w, 1]
-                new_shear[after, w, 2] = old_shear[before, w, 2]
-            elif old_age[before, w] > 0.0:
-                last_contact_duration[i] = old_age[before, w]
+            if carried:
+                new_age[after, w] = age
+                new_shear[after, w, 0] = sx
+                new_shear[after, w, 1] = sy
+                new_shear[after, w, 2] = sz
+            elif closed_age > 0.0:
+                last_contact_duration[i] = closed_age
 
 
 @njit(cache=True, inline="always")
@@ -236,11 +251,11 @@ class WallContacts:
         near_count = np.zeros(len(pos), dtype=np.int32)
         bundle = walls.arrays()
         self.backend.count_near_walls(pos, radius, bundle, margin, near_count)
-        has_row = near_count > 0
+        has_row = self.backend.nonzero_rows(near_count)
         new_row = np.full(len(pos), NO_ROW, dtype=np.int32)
-        new_row[has_row] = np.arange(int(has_row.sum()), dtype=np.int32)
+        self.backend.number_rows(new_row, has_row)  # rows 0, 1, ... for the grains near a wall
+        rows = len(has_row)
         del near_count, has_row
-        rows = int(new_row.max(initial=NO_ROW)) + 1
         shear = np.zeros((rows, self.n_walls, 3))
         age = np.zeros((rows, self.n_walls))
         near = np.zeros((rows, self.n_walls), dtype=np.bool_)
@@ -264,7 +279,9 @@ class WallContacts:
         self.row = np.ascontiguousarray(self.row[order])
 
     def dense(self):
-        """(shear (n, walls, 3), contact age (n, walls)): the checkpoints' form."""
+        """(shear (n, walls, 3), contact age (n, walls)): the checkpoints' form (the rows
+        brought to the host first: a device marks them)."""
+        self.backend.to_host()
         shear = np.zeros((len(self.row), self.n_walls, 3))
         age = np.zeros((len(self.row), self.n_walls))
         held = self.row != NO_ROW
@@ -284,5 +301,7 @@ class WallContacts:
 
     @property
     def marked_fraction(self) -> float:
-        """The share of (grain, wall) pairs visited by the force loop."""
+        """The share of (grain, wall) pairs visited by the force loop (the state brought to
+        the host first)."""
+        self.backend.to_host()
         return float(self.near.sum()) / max(len(self.row) * self.n_walls, 1)
