@@ -113,7 +113,6 @@ def record_list_kernels(system) -> None:
     wall_rows, walls = system.wall_contacts.rows(), system.walls.arrays()
     examples = {
         "_slab_kernel": (system.grains.pos, 0, 0.0, 0.1, 4, 0.0, 2, ints, ints32, ints),
-        "_gather_kernel": (ints, ints, ints),
         "_half_kernel": (table, rows.counts, ints32, 2, False, table, rows.counts,
                          np.zeros(1, dtype=np.int32)),
         "_partner_kernel": (table, rows.counts, system.grains.pid, table.copy()),
@@ -173,7 +172,7 @@ def record_sort_kernels() -> int:
     examples = {
         "_point_bounds_kernel": (pos, np.zeros(6)),
         "_zero_kernel": (ints,),
-        "_count_kernel": (pos, np.zeros(3), 0.1, ints[:3].copy(), np.zeros(3), ints, ints),
+        "_cell_ids_kernel": (pos, np.zeros(3), 0.1, ints[:3].copy(), np.zeros(3), ints),
         "_scan_block_kernel": (ints, ints),
         "_add_block_offsets_kernel": (ints, ints),
         "_place_kernel": (ints, ints, ints),

@@ -4,7 +4,7 @@ the wall rows and theirs, one thread per grain or row, over the CPU loops' row b
 (dem/contacts.py: slab_index, half_row, partner_id, carried_spring; dem/wall_contacts.py:
 wall_is_near, carried_wall_pair).
 
-The slabs' counting sort is the cell sort's (backends/cuda_sort.counting_sort), so the layout
+The slabs' counting sort is the cell sort's (backends/cuda_sort.sorted_by_key), so the layout
 equals the CPU's exactly; its n_slabs + 1 starts come back to the host, where the contact passes
 read the visited range. The re-sort of the grains in memory (every RESORT_EVERY-th build,
 dem/system.py) still runs on the host.
@@ -15,7 +15,7 @@ from ..dem.contacts import (MIN_PERIODIC_SLABS, SlabLayout, carried_spring, half
                             partner_id, slab_index)
 from ..dem.wall_contacts import carried_wall_pair, wall_is_near
 from ..dem.wall_contacts import NO_ROW
-from .cuda_sort import sorted_by_key
+from .cuda_sort import gathered, sorted_by_key
 from .device import DeviceMirror, cuda_module, device_body
 
 cuda = cuda_module()
@@ -42,13 +42,6 @@ def _slab_kernel(pos, axis, origin, cell_size, n_cells, periodic_length, n_slabs
                                  n_slabs)
         keys[i] = _slab_index(pos, cell_order[i], axis, origin, cell_size, n_cells,
                               periodic_length, n_slabs)
-
-
-@cuda.jit
-def _gather_kernel(source, index, target):
-    r = cuda.grid(1)
-    if r < target.shape[0]:
-        target[r] = source[index[r]]
 
 
 @cuda.jit
@@ -133,16 +126,13 @@ class ListKernels:
         n = pos.shape[0]
         slab_of = cuda.device_array(n, dtype=np.int32)
         keys = cuda.device_array(n, dtype=np.int64)
-        grains = cuda.device_array(n, dtype=np.int64)
-        device_order = self.mirror.device(cell_order)
         if n:
             self.mirror.run(_slab_kernel, n, (pos, axis, float(grid.origin[axis]),
                                               float(grid.cell_size), int(grid.shape[axis]),
                                               float(grid.box_length[axis]), n_slabs,
                                               cell_order, slab_of, keys))
         by_slab, start = sorted_by_key(keys, n_slabs)
-        if n:
-            self.mirror.run(_gather_kernel, n, (device_order, by_slab, grains))
+        grains = gathered(self.mirror.device(cell_order), by_slab)
         return SlabLayout(self.mirror.adopt(np.empty(n, dtype=np.int32), slab_of),
                           self.mirror.adopt(np.empty(n, dtype=np.int64), grains),
                           start.copy_to_host(), periodic and n_slabs > 1)

@@ -44,13 +44,11 @@ def _zero_kernel(values):
 
 
 @cuda.jit
-def _count_kernel(pos, origin, cell_size, shape, box_length, ids, counts):
-    """ids[i] = point i's cell; counts[c + 1] = the points in cell c."""
+def _cell_ids_kernel(pos, origin, cell_size, shape, box_length, ids):
+    """ids[i] = point i's cell (neighbors.cell_ids)."""
     i = cuda.grid(1)
     if i < pos.shape[0]:
-        c = _cell_id(pos, i, origin, cell_size, shape, box_length)
-        ids[i] = c
-        cuda.atomic.add(counts, c + 1, 1)
+        ids[i] = _cell_id(pos, i, origin, cell_size, shape, box_length)
 
 
 @cuda.jit
@@ -166,28 +164,33 @@ def _key_count_kernel(keys, counts):
         cuda.atomic.add(counts, keys[i] + 1, 1)
 
 
-def counting_sort(keys, start):
-    """neighbors.counting_sort on the device: `keys` (int64, on the device) in 0 .. n_keys - 1,
-    `start` (n_keys + 1 int64, on the device) holding the keys' counts at [key + 1] and 0 at
-    [0]; returns `order` (the indices sorted by key, ascending within a key: stable) and leaves
-    each key's start in `start`."""
-    n_keys = start.shape[0] - 1
+def sorted_by_key(keys, n_keys):
+    """neighbors.counting_sort on the device: (order, start) for `keys` (on the device) in
+    0 .. n_keys - 1: the indices sorted by key, ascending within a key (stable), and each key's
+    start in order (n_keys + 1 values)."""
+    start = cuda.device_array(n_keys + 1, dtype=np.int64)
+    _launch(_zero_kernel, n_keys + 1, start)
+    order = cuda.device_array(keys.shape[0], dtype=np.int64)
+    if keys.shape[0] == 0:
+        return order, start
+    _launch(_key_count_kernel, keys.shape[0], keys, start)
     inclusive_scan(start)
     next_free = cuda.device_array(n_keys, dtype=np.int64)
     next_free.copy_to_device(start[:n_keys])
-    order = cuda.device_array(keys.shape[0], dtype=np.int64)
     _launch(_place_kernel, keys.shape[0], keys, next_free, order)
     _launch(_order_cells_kernel, n_keys, start, order)
-    return order
+    return order, start
 
 
-def sorted_by_key(keys, n_keys):
-    """(order, start) of a counting sort of `keys` (int64, on the device) over n_keys keys."""
-    start = cuda.device_array(n_keys + 1, dtype=np.int64)
-    _launch(_zero_kernel, n_keys + 1, start)
-    if keys.shape[0]:
-        _launch(_key_count_kernel, keys.shape[0], keys, start)
-    return counting_sort(keys, start), start
+def gathered(source, index):
+    """A new device array holding the rows `index` of `source` (both on the device)."""
+    rows = index.shape[0]
+    target = cuda.device_array((rows,) + source.shape[1:], dtype=source.dtype)
+    width = int(np.prod(source.shape[1:]))  # 1 for a 1D array
+    if rows and width:
+        _launch(_take_rows_kernel, rows, source.reshape(source.shape[0], width), index,
+                target.reshape(rows, width))
+    return target
 
 
 def _launch(kernel, n, *args):
@@ -213,46 +216,26 @@ class SortKernels:
         bounds = bounds.copy_to_host()
         grid = grid_from_bounds(-bounds[:3], bounds[3:], cell_size, domain_lo, domain_hi,
                                 periodic, dim)
-        n_cells = grid.count
         ids = cuda.device_array(n, dtype=np.int64)
-        cell_start = cuda.device_array(n_cells + 1, dtype=np.int64)
-        _launch(_zero_kernel, n_cells + 1, cell_start)
-        _launch(_count_kernel, n, device_pos, cuda.to_device(grid.origin), grid.cell_size,
-                cuda.to_device(grid.shape), cuda.to_device(grid.box_length), ids, cell_start)
-        order = counting_sort(ids, cell_start)
+        _launch(_cell_ids_kernel, n, device_pos, cuda.to_device(grid.origin), grid.cell_size,
+                cuda.to_device(grid.shape), cuda.to_device(grid.box_length), ids)
+        order, cell_start = sorted_by_key(ids, grid.count)
         return (grid, self.mirror.adopt(np.empty(n, dtype=np.int64), order),
-                self.mirror.adopt(np.empty(n_cells + 1, dtype=np.int64), cell_start))
+                self.mirror.adopt(np.empty(grid.count + 1, dtype=np.int64), cell_start))
 
     def take_rows(self, record, index) -> None:
         """state.take_rows on the device: every array of the dataclass `record` replaced by a
         new host array whose rows `index` of the old one are its device copy."""
-        device_index = self.mirror.device(index)
-        rows = index.shape[0]
         for f in fields(record):
             value = getattr(record, f.name)
-            if not isinstance(value, np.ndarray):
-                continue
-            source = self.mirror.device(value)
-            target = cuda.device_array((rows,) + value.shape[1:], dtype=value.dtype)
-            width = int(np.prod(value.shape[1:]))  # 1 for a 1D array
-            if rows:
-                _launch(_take_rows_kernel, rows, source.reshape(value.shape[0], width),
-                        device_index, target.reshape(rows, width))
-            host = np.empty((rows,) + value.shape[1:], dtype=value.dtype)
-            setattr(record, f.name, self.mirror.adopt(host, target))
-
+            if isinstance(value, np.ndarray):
+                setattr(record, f.name, self.take(value, index))
 
     def take(self, array, index):
         """state.take on the device: a new host array whose device copy holds array's rows
         `index`."""
-        rows = index.shape[0]
-        target = cuda.device_array((rows,) + array.shape[1:], dtype=array.dtype)
-        width = int(np.prod(array.shape[1:]))  # 1 for a 1D array
-        if rows and width:
-            source = self.mirror.device(array)
-            _launch(_take_rows_kernel, rows, source.reshape(array.shape[0], width),
-                    self.mirror.device(index), target.reshape(rows, width))
-        return self.mirror.adopt(np.empty((rows,) + array.shape[1:], dtype=array.dtype), target)
+        target = gathered(self.mirror.device(array), self.mirror.device(index))
+        return self.mirror.adopt(np.empty(target.shape, dtype=array.dtype), target)
 
     def nonzero_rows(self, flags):
         """state.nonzero_rows on the device: the flags' scan gives each nonzero entry its
