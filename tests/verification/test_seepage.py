@@ -1,9 +1,9 @@
 """Issue 18, bar 2: a falling-head permeameter (the built-in `seepage` case, averaged coupling):
 water drains through a fixed sand layer on a permeable floor, and the head's decay rate is
 compared with Darcy's law with the layer's Ergun permeability, both written here from the
-sources (Darcy 1856; Ergun 1952), not taken from the code. Marked `long` (about 5 minutes,
-most of it the deposition of the layer's 3,076 grains of 0.2 mm): not in the default run, so
-not in CI; `pytest -m long` runs it."""
+sources (Darcy 1856; Ergun 1952), not taken from the code. Marked `long` (6 min 20 s for
+both tests, most of it the deposition of the layer's 3,076 grains of 0.2 mm, which the tests'
+fresh bed cache repeats): not in the default run, so not in CI; `pytest -m long` runs it."""
 import numpy as np
 import pytest
 
@@ -37,16 +37,30 @@ def darcy_decay_rate(porosity, diameter, layer, viscosity, weight):
     return permeability * weight / (viscosity * layer)
 
 
-@pytest.fixture(scope="module")
-def permeameter():
-    case = load_case("seepage", ["output.progress=false"])
-    sim = Simulation(case)
+def drain(overrides=()):
+    """The `seepage` case (with `overrides`) to the window's end: the simulation and the rows
+    (t, decay rate) of every step in the window (benchmarks/seepage_convergence.py runs it at
+    other spacings)."""
+    sim = Simulation(load_case("seepage", [*overrides, "output.progress=false"]))
     rows = []
     while sim.time < WINDOW[1]:
         sim.advance()
         if sim.time >= WINDOW[0]:
             rows.append((sim.time, seepage_gauges(sim)["decay_rate"]))
     return sim, np.array(rows)
+
+
+def expected_decay_rate(sim):
+    """Darcy's decay rate with the Ergun permeability of the layer's porosity and diameter."""
+    case = sim.case
+    porosity, diameter = layer_porosity_and_diameter(sim)
+    return darcy_decay_rate(porosity, diameter, case.geometry.bed_height, case.fluid.viscosity,
+                            case.fluid.rest_density * abs(case.gravity.z))
+
+
+@pytest.fixture(scope="module")
+def permeameter():
+    return drain()
 
 
 @pytest.mark.long
@@ -63,15 +77,10 @@ def test_the_water_drains_through_the_layer_and_nothing_else(permeameter):
 
 
 @pytest.mark.long
-@pytest.mark.xfail(strict=True, reason="the decay is 18.5% faster than Darcy's (12 mm layer, "
-                                       "dx = 0.6 mm; docs/validation.md, bar 2)")
 def test_the_head_decays_at_darcys_rate_with_ergun_permeability(permeameter):
     """The decay rate U / z_s (= -d ln z_s / dt, the water being conserved) averaged over the
-    window, against Darcy's k rho g / (mu L) with the layer's Ergun permeability: within 10%."""
+    window, against Darcy's k rho g / (mu L) with the layer's Ergun permeability: within 10%.
+    At the case's dx = 0.4 mm (h = 2.6 d50, L / h = 23) measured +8.5%; the excess falls with
+    h / L: +18.8% at dx = 0.6 mm, +4.8% at 0.32 mm (docs/validation.md, bar 2)."""
     sim, rows = permeameter
-    case = sim.case
-    porosity, diameter = layer_porosity_and_diameter(sim)
-    expected = darcy_decay_rate(porosity, diameter, case.geometry.bed_height,
-                                case.fluid.viscosity,
-                                case.fluid.rest_density * abs(case.gravity.z))
-    assert rows[:, 1].mean() == pytest.approx(expected, rel=0.10)
+    assert rows[:, 1].mean() == pytest.approx(expected_decay_rate(sim), rel=0.10)
