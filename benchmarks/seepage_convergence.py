@@ -15,13 +15,13 @@ sys.path.insert(0, str(ROOT / "tests" / "verification"))
 from sphdem.app.plotting import plt, save_figure  # noqa: E402
 from test_seepage import drain, expected_decay_rate  # noqa: E402
 
-SPACINGS_MM = (0.6, 0.5, 0.4, 0.32)
+SPACINGS_MM = (0.625, 0.5, 0.4, 1.0 / 3.0)  # 16, 20, 25, 30 to the 10 mm periodic width
 
 
 def main(spacings_mm):
     rows = []
     for dx_mm in spacings_mm:
-        sim, rates = drain([f"sph.dx={dx_mm * 1e-3!r}"])
+        sim, rates = drain([f"sph.dx={dx_mm * 1e-3:.9g}"])
         measured, expected = rates[:, 1].mean(), expected_decay_rate(sim)
         h = sim.case.smoothing_length
         layer = sim.case.geometry.bed_height

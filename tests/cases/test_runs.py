@@ -173,7 +173,7 @@ COUPLED_3D = {
     "settling-grain": ["geometry.tank_width=0.012", "geometry.tank_depth=0.012",
                        "geometry.water_height=0.02", "geometry.release_height=0.015",
                        "sph.dx=0.002"],
-    "hindered-settling": ["geometry.box_width=0.0055", "geometry.box_depth=0.0055",
+    "hindered-settling": ["geometry.box_width=0.0054", "geometry.box_depth=0.0054",
                           "geometry.box_height=0.006", "sph.dx=0.0006"],
     "still-water-bed": ["geometry.tank_width=0.008", "geometry.tank_depth=0.008",
                         "geometry.bed_height=0.004", "geometry.water_depth=0.01",

@@ -61,6 +61,19 @@ def test_short_periodic_box_is_refused_before_the_run():
         load_case("hindered-settling", ["geometry.box_width=0.004", "sph.dx=0.0006"])
 
 
+@pytest.mark.parametrize("name,key,length,fits", [
+    ("hindered-settling", "box_width", 0.012, "0.0117 or 0.0126"),
+    ("seepage", "column_width", 0.0103, "0.0099 or 0.0108"),
+    ("poiseuille", "length", 0.012, "0.0117 or 0.0126")])
+def test_periodic_length_off_the_water_lattice_is_refused(name, key, length, fits):
+    """12 mm at dx = 0.9 mm is 13.33 spacings: the lattice would leave a seam (the packed bed's
+    Ergun figure moved by 4% with one); the error names the key and the lengths that fit."""
+    with pytest.raises(CaseError, match=rf"geometry.{key} = {length} is periodic and holds "
+                                        rf".* use geometry.{key} = {fits} m"):
+        load_case(name, [f"geometry.{key}={length}", "sph.dx=0.0009"])
+    load_case(name, [f"geometry.{key}={13 * 0.0009}", "sph.dx=0.0009"])  # 13 spacings
+
+
 @pytest.mark.parametrize("override,suggested", [
     (["sph.dxx=0.01"], "'sph.dx'"),
     (["geometry.tank_widht=0.3"], "'geometry.tank_width'"),

@@ -12,7 +12,7 @@ from sphdem.state import FIXED_GRAIN, FLUID, FREE_GRAIN
 WATER = 1000.0
 VISCOSITY = 1e-3
 DIAMETER = 0.3e-3
-BOX = 0.02
+BOX = 0.0198  # 22 x 0.9 mm and 33 x 0.6 mm: a periodic box holds whole spacings
 
 
 def ergun_pressure_gradient(porosity, superficial, d=DIAMETER, mu=VISCOSITY, rho=WATER):
@@ -43,8 +43,7 @@ def packing_porosity(sim):
 #: the packed bed's particle Reynolds numbers rho d U / mu (issue 18, bar 1)
 BED_REYNOLDS = (0.1, 1.0, 10.0)
 #: the packed bed's water spacing: h = 1.2 dx = 3.6 d (at the case's 0.6 mm, h = 2.4 d, each Re
-#: reads 0.2-0.5% further from Ergun: the grain's own volume in the eps it sees,
-#: docs/validation.md)
+#: reads +0.22-0.24% from Ergun against +0.13-0.21% here: docs/validation.md)
 BED_SPACING = 0.9e-3
 
 

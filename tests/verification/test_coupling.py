@@ -212,13 +212,15 @@ def test_momentum_is_conserved_with_the_sub_steps(dim):
     assert change < 1e-10 * scale, (change, scale)
 
 
-def suspension_case(phi, dim=2, model="paper"):
+def suspension_case(phi, dim=2, model="paper", dx=1.2e-3, width=0.012):
+    """The closed box of the hindered-settling tests (benchmarks/rz_spacing.py varies dx and the
+    periodic width)."""
     return load_case({
         "case": {"dim": dim},
-        "geometry": {"kind": "hindered-settling", "box_width": 0.012, "box_depth": 0.012,
+        "geometry": {"kind": "hindered-settling", "box_width": width, "box_depth": width,
                      "box_height": 0.024, "volume_fraction": phi, "suspension_height": 0.9},
         "grains": {"diameter": 0.3e-3},
-        "sph": {"dx": 1.2e-3, "h_factor": 1.2, "viscous_operator": "morris"},
+        "sph": {"dx": dx, "h_factor": 1.2, "viscous_operator": "morris"},
         "coupling": {"model": model}, "time": {"end": 1.0}})
 
 
@@ -361,10 +363,10 @@ def test_terminal_velocity_2d_averaged_model(label):
         assert speed == pytest.approx(u_t, rel=0.03), (label, reynolds, slip, u_t, speed)
 
 
-def averaged_suspension_speed(phi):
+def averaged_suspension_speed(phi, dx=1.2e-3, width=0.012):
     """measure_suspension's mean settling speed with the averaged model and Di Felice's drag
     (the water's viscosity in it, coupling.drag_viscosity = 'auto')."""
-    case = suspension_case(phi, model="averaged")
+    case = suspension_case(phi, model="averaged", dx=dx, width=width)
     case.coupling.drag = "di-felice"
     sim = Simulation(case)
     g = sim.grains.grains

@@ -81,6 +81,6 @@ def test_the_head_decays_at_darcys_rate_with_ergun_permeability(permeameter):
     """The decay rate U / z_s (= -d ln z_s / dt, the water being conserved) averaged over the
     window, against Darcy's k rho g / (mu L) with the layer's Ergun permeability: within 10%.
     At the case's dx = 0.4 mm (h = 2.6 d50, L / h = 23) measured +8.5%; the excess falls with
-    h / L: +18.8% at dx = 0.6 mm, +4.8% at 0.32 mm (docs/validation.md, bar 2)."""
+    h / L: +10.7% at dx = 0.625 mm, +6.7% at 1/3 mm (docs/validation.md, bar 2)."""
     sim, rows = permeameter
     assert rows[:, 1].mean() == pytest.approx(expected_decay_rate(sim), rel=0.10)

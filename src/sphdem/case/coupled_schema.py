@@ -2,6 +2,7 @@
 verification cases. SI units."""
 from __future__ import annotations
 
+import math
 from typing import Annotated, Literal
 
 from pydantic import Field, field_validator
@@ -11,6 +12,8 @@ from .schema_base import LOOPS, NonNegative, Positive, Section
 
 #: the unresolved coupling needs the fluid's support to hold several grains: h >= 2 d50
 MIN_H_OVER_D50 = 2.0
+#: a periodic length may differ from a whole number of sph.dx by this fraction of it (round-off)
+PERIODIC_SPACING_TOLERANCE = 1e-6
 
 
 class CouplingSection(Section):
@@ -178,13 +181,32 @@ COUPLED_KINDS = tuple(g.model_fields["kind"].default for g in COUPLED_GEOMETRIES
 
 def check_periodic_extents(case, periodic) -> None:
     """Each periodic (key, length) of the geometry spans at least 3 interaction radii
-    2h (1 + sph.skin) of the neighbour search, or the error names the key."""
+    2h (1 + sph.skin) of the neighbour search and a whole number of sph.dx, or the error names
+    the key."""
     reach = 2.0 * case.smoothing_length * (1.0 + case.sph.skin)
     for key, length in periodic:
         if length < 3.0 * reach:
             raise ValueError(f"geometry.{key} = {length} is periodic and must span at least "
                              f"3 interaction radii 2h(1 + sph.skin) = {3 * reach:.3g} m: "
                              "enlarge it or reduce sph.dx")
+        check_whole_spacings(key, length, case.sph.dx)
+
+
+def check_whole_spacings(key, length, dx) -> None:
+    """A periodic length holds a whole number of water spacings: the lattice (case/lattice.py,
+    round(L / dx) points) otherwise meets its own image across the seam closer or further than
+    dx, and the water starts squeezed or stretched by up to dx / (2 L) on average, with a seam
+    of tension or compression (the fixed packed bed of docs/validation.md read -4.2% against
+    Ergun in a 20 mm box at dx = 0.9 mm, +0.2% in 19.8 mm)."""
+    spacings = length / dx
+    whole = round(spacings)
+    if abs(spacings - whole) > PERIODIC_SPACING_TOLERANCE * max(whole, 1):
+        fits = [n * dx for n in (math.floor(spacings), math.ceil(spacings)) if n > 0]
+        raise ValueError(f"geometry.{key} = {length} is periodic and holds {spacings:.4g} "
+                         f"water spacings sph.dx = {dx}: the lattice would meet itself across "
+                         f"the seam {100 * abs(whole - spacings) / spacings:.2g}% off; use "
+                         f"geometry.{key} = {' or '.join(f'{f:.6g}' for f in fits)} m, or "
+                         f"sph.dx = {length / max(whole, 1):.6g} m")
 
 
 def check_coupling(case) -> None:

@@ -16,7 +16,8 @@ from typing import Annotated, Literal, Union
 from pydantic import Field, ValidationError, field_validator, model_validator
 
 from .coupled_schema import (COUPLED_GEOMETRIES, COUPLED_KINDS, CouplingSection, check_coupling,
-                             coupled_extent, coupled_grain_estimate, water_column)
+                             check_whole_spacings, coupled_extent, coupled_grain_estimate,
+                             water_column)
 from .dem_schema import (DEM_GEOMETRIES, DEM_KINDS, BedSection, BondsSection, DemSection,
                          GrainsSection, check_dem, grain_count_estimate)
 from .keys import did_you_mean
@@ -248,6 +249,9 @@ class Case(Section):
             _resolved(g.column_height, dx, "geometry.column_height")
         elif isinstance(g, ChannelGeometry):
             _resolved(2 * g.half_width, dx, "geometry.half_width (x2)")
+            for key in ("length", "depth") if self.case.dim == 3 else ("length",):
+                if getattr(g, key) is not None:
+                    check_whole_spacings(key, getattr(g, key), dx)
         if self.case.dim == 3 and hasattr(g, "tank_depth"):
             _resolved(g.tank_depth, dx, "geometry.tank_depth")
         check_sound_speed(self)
