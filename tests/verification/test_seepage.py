@@ -7,9 +7,12 @@ fresh bed cache repeats): not in the default run, so not in CI; `pytest -m long`
 import numpy as np
 import pytest
 
+from sphdem.case.coupled_schema import seepage_acceleration
 from sphdem.case.schema import load_case
 from sphdem.simulation import Simulation
 from sphdem.analysis.coupled_gauges import seepage_gauges
+from sphdem.state import FLUID
+from test_averaged_coupling import ergun_pressure_gradient
 
 WINDOW = (0.03, 0.06)  # s: after the start-up (the drag relaxes in 0.2 ms, sound crosses in 5 ms)
 
@@ -84,3 +87,73 @@ def test_the_head_decays_at_darcys_rate_with_ergun_permeability(permeameter):
     h / L: +10.7% at dx = 0.625 mm, +6.7% at 1/3 mm (docs/validation.md, bar 2)."""
     sim, rows = permeameter
     assert rows[:, 1].mean() == pytest.approx(expected_decay_rate(sim), rel=0.10)
+
+
+#: issue 18's bar 1 on the deposited layer (a random packing, eps 0.44): the water's extra
+#: downward acceleration geometry.body_force that gives a particle Reynolds number rho d50 U / mu
+#: of about 0.3 (gravity alone), 1 and 10 through the 12 mm layer under a 12 mm column
+ERGUN_BODY_FORCES = {"Re0.3": 0.0, "Re1": 23.4, "Re10": 385.0}
+#: the steady window of the fast seepage [s]
+ERGUN_WINDOW = (0.01, 0.02)
+
+
+def core_flow(sim):
+    """The middle half of the layer: its water's superficial velocity down (sum m (-u_z) over
+    rho0 A L'), the driving gradient dP/dz + rho0 (g + b) (the least-squares slope of its
+    water's pressures, plus the body force's weight) and its water's mean eps."""
+    case = sim.case
+    p = sim.particles
+    layer = case.geometry.bed_height
+    z = p.pos[:, 2]
+    core = (p.kind == FLUID) & (z > 0.25 * layer) & (z < 0.75 * layer)
+    rho0 = case.fluid.rest_density
+    superficial = -(p.mass[core] * p.vel[core, 2]).sum() / (rho0 * case.geometry.column_width
+                                                             * 0.5 * layer)
+    slope = np.polyfit(z[core], p.pressure[core], 1)[0]
+    return superficial, slope + rho0 * seepage_acceleration(case), p.porosity[core].mean()
+
+
+def core_porosity(sim):
+    """The packing's porosity over the layer's middle half (as layer_porosity_and_diameter)."""
+    case = sim.case
+    g = sim.grains.grains
+    layer = case.geometry.bed_height
+    inside = (g.pos[:, 2] >= 0.25 * layer) & (g.pos[:, 2] < 0.75 * layer)
+    volume = case.geometry.column_width * 0.5 * layer * case.grains.diameter
+    return 1.0 - (4.0 / 3.0 * np.pi * g.radius[inside] ** 3).sum() / volume
+
+
+def fast_seepage(body_force):
+    """The seepage case with the water's extra acceleration, over ERGUN_WINDOW: the
+    simulation and the rows (U, driving gradient, eps) of core_flow at every step."""
+    sim = Simulation(load_case("seepage", [f"geometry.body_force={body_force}",
+                                           "output.progress=false"]))
+    rows = []
+    while sim.time < ERGUN_WINDOW[1]:
+        sim.advance()
+        if sim.time >= ERGUN_WINDOW[0]:
+            rows.append(core_flow(sim))
+    return sim, np.array(rows)
+
+
+@pytest.mark.long
+@pytest.mark.parametrize("label", ERGUN_BODY_FORCES)
+def test_flow_through_the_deposited_layer_meets_ergun(label):
+    """Bar 1 on a random packing: in the middle half of the deposited layer (eps 0.44), the
+    driving gradient against the superficial velocity is Ergun's dP/L at U, the core's packing
+    porosity and the layer's Sauter diameter, within 5%; the water's eps there is the
+    packing's within 0.02; the flow is steady (U's means over the window's halves within 2%:
+    the head falls by 0.1-2% over it). Measured (session 27): Re 0.315, 1.063, 9.53; Ergun
+    against the driving gradient -0.97%, -1.64%, -1.06%; eps 0.4417-0.4425 against the
+    packing's 0.4415. About 35 s, 45 s and 12 minutes (c0 = 43 m/s at Re 10), with CI beside."""
+    sim, rows = fast_seepage(ERGUN_BODY_FORCES[label])
+    superficial, driving, eps = rows.mean(axis=0)
+    halves = [half[:, 0].mean() for half in np.array_split(rows, 2)]
+    assert halves[1] == pytest.approx(halves[0], rel=0.02)
+    porosity = core_porosity(sim)
+    _, diameter = layer_porosity_and_diameter(sim)
+    assert eps == pytest.approx(porosity, abs=0.02)
+    case = sim.case
+    expected = ergun_pressure_gradient(porosity, superficial, diameter, case.fluid.viscosity,
+                                       case.fluid.rest_density)
+    assert expected == pytest.approx(driving, rel=0.05), (label, superficial, driving, eps)

@@ -2,6 +2,7 @@
 mobilised grains, alpha_s) and each coupled case's gauges."""
 import numpy as np
 
+from ..case.coupled_schema import seepage_acceleration
 from ..state import FLUID, FREE_GRAIN
 from .flume_gauges import FlumeGauges
 from .gauges import probe_pressure
@@ -123,7 +124,7 @@ def seepage_gauges(sim) -> dict:
     section = g.column_width * (g.column_depth if case.case.dim == 3 else 1.0)
     superficial = -float((p.mass[layer] * p.vel[layer, 2]).sum()) / (rho0 * section
                                                                      * g.bed_height)
-    weight = rho0 * abs(case.gravity.z)
+    weight = rho0 * seepage_acceleration(case)
     return {"head": head, "superficial_velocity": superficial,
             "decay_rate": superficial / head,
             "permeability": case.fluid.viscosity * superficial * g.bed_height / (weight * head)}

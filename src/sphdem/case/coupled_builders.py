@@ -5,12 +5,12 @@ from ..coupling.laws import ergun_permeability, kozeny_carman_permeability, saut
 from ..dem.packing import draw_radii
 from ..dem.walls import PlaneWalls
 from ..state import FIXED_GRAIN, FLUID, Grains, SphParticles
-from .builders import (DOMAIN_HEADROOM, Scene, assemble_scene, case_sound_speed,
-                       closed_periodic_box, densities_at, hydrostatic_fluid, saturated_bed,
-                       tank_scene)
+from ..sph.eos import default_sound_speed
+from .builders import (DOMAIN_HEADROOM, Scene, assemble_scene, closed_periodic_box, densities_at,
+                       hydrostatic_fluid, saturated_bed, tank_scene)
 from .lattice import fill_box
 from .coupled_schema import (HinderedSettlingGeometry, SeepageGeometry, SettlingGrainGeometry,
-                             StillWaterBedGeometry)
+                             StillWaterBedGeometry, seepage_acceleration)
 from .grain_builders import (GrainScene, bed_info, box_walls, deposit_bed, grain_system,
                              restored_system)
 from .schema_base import CaseError
@@ -136,16 +136,17 @@ def seepage_fluid(case) -> Scene:
     dim, dx = case.case.dim, case.sph.dx
     depth = g.column_depth if dim == 3 else 0.0
     top = g.bed_height + g.water_height
-    c0 = case_sound_speed(case, top)
+    weight = case.fluid.rest_density * seepage_acceleration(case)
+    c0 = case.fluid.sound_speed or default_sound_speed(seepage_acceleration(case), top)
     pts = fill_box((0.0, 0.0, 0.0), (g.column_width, depth, top), dx, dim)
-    weight = case.fluid.rest_density * abs(case.gravity.z)
     z = pts[:, 2]
     pressure = np.where(z >= g.bed_height, weight * (top - z),
                         weight * g.water_height * z / g.bed_height)
     parts = assemble_scene(case, pts, densities_at(pressure, case, c0), np.zeros((0, 3)))
     lo = np.array([0.0, 0.0, -g.drop])
     hi = np.array([g.column_width, depth, top * (1.0 + DOMAIN_HEADROOM)])
-    return Scene(parts, lo, hi, np.array([True, dim == 3, False]), ["z-"], top, c0)
+    return Scene(parts, lo, hi, np.array([True, dim == 3, False]), ["z-"], top, c0,
+                 body_force=np.array([0.0, 0.0, -g.body_force]))
 
 
 def seepage_grains(case) -> GrainScene:

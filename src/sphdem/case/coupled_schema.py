@@ -168,10 +168,19 @@ class SeepageGeometry(Section):
                                                       "t = 0, h0 [m]")
     drop: Positive = Field(0.004, description="open fall under the floor before the outflow "
                                               "face [m]")
+    body_force: NonNegative = Field(
+        0.0, description="a downward acceleration on the water alone, added to gravity's (the "
+                         "grains and their deposition keep gravity): the drive through the "
+                         "layer becomes rho0 (|g_z| + b) z_s / L, for faster seepage [m/s^2]")
     bed_grains: Literal["fixed", "free"] = Field(
         "fixed", description="'fixed': the layer's grains are held (the permeability is the "
                              "deposited packing's); 'free': they rest on the floor under the "
                              "seepage force")
+
+
+def seepage_acceleration(case) -> float:
+    """The downward acceleration on the permeameter's water: |g_z| plus geometry.body_force."""
+    return abs(case.gravity.z) + case.geometry.body_force
 
 
 COUPLED_GEOMETRIES = (SettlingGrainGeometry, HinderedSettlingGeometry, StillWaterBedGeometry,

@@ -16,8 +16,8 @@ from typing import Annotated, Literal, Union
 from pydantic import Field, ValidationError, field_validator, model_validator
 
 from .coupled_schema import (COUPLED_GEOMETRIES, COUPLED_KINDS, CouplingSection, check_coupling,
-                             check_whole_spacings, coupled_extent, coupled_grain_estimate,
-                             water_column)
+                             SeepageGeometry, check_whole_spacings, coupled_extent,
+                             coupled_grain_estimate, seepage_acceleration, water_column)
 from .dem_schema import (DEM_GEOMETRIES, DEM_KINDS, BedSection, BondsSection, DemSection,
                          GrainsSection, check_dem, grain_count_estimate)
 from .keys import did_you_mean
@@ -291,6 +291,8 @@ def expected_max_speed(case: Case) -> float:
         return math.sqrt(2 * gravity * g.water_height)
     if isinstance(g, DamBreakGeometry):
         return math.sqrt(2 * gravity * g.column_height)
+    if isinstance(g, SeepageGeometry):
+        gravity = seepage_acceleration(case)
     if isinstance(g, COUPLED_GEOMETRIES):
         return math.sqrt(2 * gravity * water_column(g))
     nu = case.fluid.viscosity / case.fluid.rest_density
