@@ -145,7 +145,7 @@ def test_flow_through_the_deposited_layer_meets_ergun(label):
     packing's within 0.02; the flow is steady (U's means over the window's halves within 2%:
     the head falls by 0.1-2% over it). Measured (session 27): Re 0.315, 1.063, 9.53; Ergun
     against the driving gradient -0.97%, -1.64%, -1.06%; eps 0.4417-0.4425 against the
-    packing's 0.4415. About 35 s, 45 s and 12 minutes (c0 = 43 m/s at Re 10), with CI beside."""
+    packing's 0.4415. 16 s, 33 s and 124 s after the deposition (c0 = 43 m/s at Re 10)."""
     sim, rows = fast_seepage(ERGUN_BODY_FORCES[label])
     superficial, driving, eps = rows.mean(axis=0)
     halves = [half[:, 0].mean() for half in np.array_split(rows, 2)]
