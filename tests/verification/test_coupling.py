@@ -381,15 +381,15 @@ def averaged_suspension_speed(phi, dx=1.2e-3, width=0.012):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("phi", [0.1, pytest.param(0.2, marks=[pytest.mark.long, pytest.mark.xfail(
-    strict=True, reason="measured -10.5% against Richardson-Zaki (issue 18's bar 3)")]),
+    strict=True, reason="measured -10.9% against Richardson-Zaki (issue 18's bar 3)")]),
     pytest.param(0.3, marks=[pytest.mark.long, pytest.mark.xfail(
-        strict=True, reason="measured -17.4% against Richardson-Zaki (issue 18's bar 3)")])])
+        strict=True, reason="measured -17.7% against Richardson-Zaki (issue 18's bar 3)")])])
 def test_averaged_sedimentation_against_richardson_zaki(phi):
     """Issue 18's bar 3, the external law: with the averaged model and Di Felice's drag the
     suspension's mean settling speed in the closed box (zero volume flux: the water displaced
-    flows up) is u_t (1 - phi)^n within 10% (n from Re_t, as above). Measured -8.2%, -10.5%,
-    -17.4% at phi = 0.1, 0.2, 0.3; the closure's own balance in that frame gives -5.8%, -5.6%,
-    -8.4% (docs/validation.md)."""
+    flows up) is u_t (1 - phi)^n within 10% (n from Re_t, as above). Measured -8.3%, -10.9%,
+    -17.7% at phi = 0.1, 0.2, 0.3 (session 27; -8.2%, -10.5%, -17.4% in session 11); the
+    closure's own balance in that frame gives -5.8%, -5.6%, -8.4% (docs/validation.md)."""
     from sphdem.analysis.references import richardson_zaki_exponent
 
     d, mu = 0.3e-3, 1e-3
