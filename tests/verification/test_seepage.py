@@ -40,17 +40,27 @@ def darcy_decay_rate(porosity, diameter, layer, viscosity, weight):
     return permeability * weight / (viscosity * layer)
 
 
-def drain(overrides=()):
+def seepage_window(overrides, window, gauge):
     """The `seepage` case (with `overrides`) to the window's end: the simulation and the rows
-    (t, decay rate) of every step in the window (benchmarks/seepage_convergence.py runs it at
-    other spacings)."""
+    gauge(sim) of every step in the window (the benchmarks seepage_convergence.py and
+    ergun_deposited_layer.py run it too)."""
     sim = Simulation(load_case("seepage", [*overrides, "output.progress=false"]))
     rows = []
-    while sim.time < WINDOW[1]:
+    while sim.time < window[1]:
         sim.advance()
-        if sim.time >= WINDOW[0]:
-            rows.append((sim.time, seepage_gauges(sim)["decay_rate"]))
+        if sim.time >= window[0]:
+            rows.append(gauge(sim))
     return sim, np.array(rows)
+
+
+def decay_row(sim):
+    """(t, decay rate) of one step."""
+    return sim.time, seepage_gauges(sim)["decay_rate"]
+
+
+def drain(overrides=()):
+    """The rows (t, decay rate) of bar 2's window."""
+    return seepage_window(overrides, WINDOW, decay_row)
 
 
 def expected_decay_rate(sim):
@@ -124,16 +134,9 @@ def core_porosity(sim):
 
 
 def fast_seepage(body_force):
-    """The seepage case with the water's extra acceleration, over ERGUN_WINDOW: the
-    simulation and the rows (U, driving gradient, eps) of core_flow at every step."""
-    sim = Simulation(load_case("seepage", [f"geometry.body_force={body_force}",
-                                           "output.progress=false"]))
-    rows = []
-    while sim.time < ERGUN_WINDOW[1]:
-        sim.advance()
-        if sim.time >= ERGUN_WINDOW[0]:
-            rows.append(core_flow(sim))
-    return sim, np.array(rows)
+    """The rows (U, driving gradient, eps) of core_flow over ERGUN_WINDOW, with the water's
+    extra acceleration."""
+    return seepage_window([f"geometry.body_force={body_force}"], ERGUN_WINDOW, core_flow)
 
 
 @pytest.mark.long

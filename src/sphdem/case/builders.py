@@ -63,10 +63,14 @@ def assemble_scene(case, fluid_pts, fluid_rho, walls, moving=None):
     return SphParticles.from_arrays(pos, np.zeros_like(pos), rho, mass, kind, body)
 
 
-def case_sound_speed(case, height, velocity_scale=0.0):
+def case_sound_speed(case, height, velocity_scale=0.0, acceleration=None):
+    """The case's fluid.sound_speed, or the default rule for a water column of this height
+    under this downward acceleration (the case's gravity unless given)."""
     if case.fluid.sound_speed is not None:
         return case.fluid.sound_speed
-    return default_sound_speed(case.gravity.z if case.gravity.z else 9.81, height, velocity_scale)
+    if acceleration is None:
+        acceleration = case.gravity.z if case.gravity.z else 9.81
+    return default_sound_speed(acceleration, height, velocity_scale)
 
 
 def build_tank(case: Case) -> Scene:

@@ -5,9 +5,9 @@ from ..coupling.laws import ergun_permeability, kozeny_carman_permeability, saut
 from ..dem.packing import draw_radii
 from ..dem.walls import PlaneWalls
 from ..state import FIXED_GRAIN, FLUID, Grains, SphParticles
-from ..sph.eos import default_sound_speed
-from .builders import (DOMAIN_HEADROOM, Scene, assemble_scene, closed_periodic_box, densities_at,
-                       hydrostatic_fluid, saturated_bed, tank_scene)
+from .builders import (DOMAIN_HEADROOM, Scene, assemble_scene, case_sound_speed,
+                       closed_periodic_box, densities_at, hydrostatic_fluid, saturated_bed,
+                       tank_scene)
 from .lattice import fill_box
 from .coupled_schema import (HinderedSettlingGeometry, SeepageGeometry, SettlingGrainGeometry,
                              StillWaterBedGeometry, seepage_acceleration)
@@ -136,8 +136,9 @@ def seepage_fluid(case) -> Scene:
     dim, dx = case.case.dim, case.sph.dx
     depth = g.column_depth if dim == 3 else 0.0
     top = g.bed_height + g.water_height
-    weight = case.fluid.rest_density * seepage_acceleration(case)
-    c0 = case.fluid.sound_speed or default_sound_speed(seepage_acceleration(case), top)
+    acceleration = seepage_acceleration(case)
+    weight = case.fluid.rest_density * acceleration
+    c0 = case_sound_speed(case, top, acceleration=acceleration)
     pts = fill_box((0.0, 0.0, 0.0), (g.column_width, depth, top), dx, dim)
     z = pts[:, 2]
     pressure = np.where(z >= g.bed_height, weight * (top - z),
