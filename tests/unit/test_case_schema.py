@@ -74,6 +74,13 @@ def test_periodic_length_off_the_water_lattice_is_refused(name, key, length, fit
     load_case(name, [f"geometry.{key}={13 * 0.0009}", "sph.dx=0.0009"])  # 13 spacings
 
 
+def test_a_seepage_drive_that_cancels_gravity_is_refused():
+    """geometry.body_force may slow the seepage (b < 0, bar 1's Re 0.1) but not undo it."""
+    with pytest.raises(CaseError, match=r"geometry.body_force = -9.81 cancels gravity"):
+        load_case("seepage", ["geometry.body_force=-9.81"])
+    load_case("seepage", ["geometry.body_force=-6.7"])
+
+
 @pytest.mark.parametrize("override,suggested", [
     (["sph.dxx=0.01"], "'sph.dx'"),
     (["geometry.tank_widht=0.3"], "'geometry.tank_width'"),

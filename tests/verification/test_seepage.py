@@ -101,8 +101,9 @@ def test_the_head_decays_at_darcys_rate_with_ergun_permeability(permeameter):
 
 #: issue 18's bar 1 on the deposited layer (a random packing, eps 0.44): the water's extra
 #: downward acceleration geometry.body_force that gives a particle Reynolds number rho d50 U / mu
-#: of about 0.3 (gravity alone), 1 and 10 through the 12 mm layer under a 12 mm column
-ERGUN_BODY_FORCES = {"Re0.3": 0.0, "Re1": 23.4, "Re10": 385.0}
+#: of about 0.1 (an upward one: gravity alone gives 0.315), 1 and 10 through the 12 mm layer
+#: under a 12 mm column
+ERGUN_BODY_FORCES = {"Re0.1": -6.7, "Re1": 23.4, "Re10": 385.0}
 #: the steady window of the fast seepage [s]
 ERGUN_WINDOW = (0.01, 0.02)
 
@@ -144,19 +145,20 @@ def fast_seepage(body_force):
 def test_flow_through_the_deposited_layer_meets_ergun(label):
     """Bar 1 on a random packing: in the middle half of the deposited layer (eps 0.44), the
     driving gradient against the superficial velocity is Ergun's dP/L at U, the core's packing
-    porosity and the layer's Sauter diameter, within 5%; the water's eps there is the
-    packing's within 0.02; the flow is steady (U's means over the window's halves within 2%:
-    the head falls by 0.1-2% over it). Measured (session 27): Re 0.315, 1.063, 9.53; Ergun
-    against the driving gradient -0.97%, -1.64%, -1.06%; eps 0.4417-0.4425 against the
-    packing's 0.4415. 16 s, 33 s and 124 s after the deposition (c0 = 43 m/s at Re 10)."""
+    porosity and the layer's Sauter diameter, within 5%, over the window and over each of its
+    halves (the flow is quasi-steady: at Re 0.1 the column's acoustic swing moves U by +-3%
+    over the window, and the driving gradient with it); the water's eps there is the packing's
+    within 0.02. Measured (session 28): Re 0.101, 1.063, 9.53; Ergun against the driving
+    gradient -0.89%, -1.64%, -1.06% (docs/validation.md gives the halves); eps 0.4417-0.4425
+    against the packing's 0.4415. About 20 s, 33 s and 124 s after the deposition (c0 =
+    43 m/s at Re 10)."""
     sim, rows = fast_seepage(ERGUN_BODY_FORCES[label])
-    superficial, driving, eps = rows.mean(axis=0)
-    halves = [half[:, 0].mean() for half in np.array_split(rows, 2)]
-    assert halves[1] == pytest.approx(halves[0], rel=0.02)
     porosity = core_porosity(sim)
     _, diameter = layer_porosity_and_diameter(sim)
-    assert eps == pytest.approx(porosity, abs=0.02)
-    case = sim.case
-    expected = ergun_pressure_gradient(porosity, superficial, diameter, case.fluid.viscosity,
-                                       case.fluid.rest_density)
-    assert expected == pytest.approx(driving, rel=0.05), (label, superficial, driving, eps)
+    assert rows[:, 2].mean() == pytest.approx(porosity, abs=0.02)
+    fluid = sim.case.fluid
+    for part in (rows, *np.array_split(rows, 2)):
+        superficial, driving, _ = part.mean(axis=0)
+        expected = ergun_pressure_gradient(porosity, superficial, diameter, fluid.viscosity,
+                                           fluid.rest_density)
+        assert expected == pytest.approx(driving, rel=0.05), (label, superficial, driving)

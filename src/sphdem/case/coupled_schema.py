@@ -168,10 +168,11 @@ class SeepageGeometry(Section):
                                                       "t = 0, h0 [m]")
     drop: Positive = Field(0.004, description="open fall under the floor before the outflow "
                                               "face [m]")
-    body_force: NonNegative = Field(
+    body_force: float = Field(
         0.0, description="a downward acceleration on the water alone, added to gravity's (the "
                          "grains and their deposition keep gravity): the drive through the "
-                         "layer becomes rho0 (|g_z| + b) z_s / L, for faster seepage [m/s^2]")
+                         "layer becomes rho0 (|g_z| + b) z_s / L, for faster seepage, or "
+                         "slower with b < 0 (|g_z| + b must stay positive) [m/s^2]")
     bed_grains: Literal["fixed", "free"] = Field(
         "fixed", description="'fixed': the layer's grains are held (the permeability is the "
                              "deposited packing's); 'free': they rest on the floor under the "
@@ -259,6 +260,10 @@ def check_coupling(case) -> None:
         if case.case.dim == 3:
             periodic.append(("column_depth", g.column_depth))
         check_periodic_extents(case, periodic)
+        if seepage_acceleration(case) <= 0.0:
+            raise ValueError(f"geometry.body_force = {g.body_force} cancels gravity's "
+                             f"{abs(case.gravity.z):g} m/s^2: the water would not drain; keep "
+                             f"it above {-abs(case.gravity.z):g}")
         if g.bed_height < 2.0 * h:
             raise ValueError(f"geometry.bed_height = {g.bed_height} is thinner than the "
                              f"fluid's support 2h = {2 * h:.3g} m: raise it or reduce sph.dx")
