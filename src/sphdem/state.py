@@ -224,6 +224,9 @@ class Grains:
     elastic_energy: np.ndarray = field(default=None)  # stored in this grain's contacts
 
     PERSISTENT = ("pos", "vel", "omega", "radius", "mass", "inertia", "kind", "pid")
+    #: the arrays that only host code writes (no loop changes them), so that their host values
+    #: are always current, and host code reads them between kernels
+    HOST_WRITTEN = ("radius", "mass", "inertia", "kind", "pid")
 
     def arrays(self) -> GrainArrays:
         """The arrays as one bundle for the loops (taken anew after a re-sort or a restore)."""
@@ -257,8 +260,14 @@ class Grains:
     def volume(self) -> np.ndarray:
         return sphere_volume(self.radius)
 
-    def reorder(self, order: np.ndarray) -> None:
-        take_rows(self, order)
+    def reorder(self, order: np.ndarray, take_array=take) -> None:
+        """Permute every array by `order` (on the host): HOST_WRITTEN by np.take, the others by
+        take_array (a backend's `take`, so that a device permutes its own copies of them)."""
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, np.ndarray):
+                setattr(self, f.name, take(value, order) if f.name in self.HOST_WRITTEN
+                        else take_array(value, order))
 
     def persistent_arrays(self) -> dict:
         return {name: getattr(self, name) for name in self.PERSISTENT}

@@ -120,6 +120,11 @@ def record_list_kernels(system) -> None:
         "_near_walls_kernel": (system.grains.pos, system.grains.radius, walls, 1e-3, ints32),
         "_carry_walls_kernel": (system.grains.pos, system.grains.radius, walls, 1e-3,
                                 wall_rows, wall_rows, system.last_contact_duration),
+        "_marked_rows_kernel": (system.contacts.slabs.grains, table, rows.counts,
+                                np.zeros(n, dtype=np.uint8), ints),
+        "_compact_rows_kernel": (system.contacts.slabs.grains, ints, ints.copy()),
+        "_slab_starts_kernel": (system.contacts.slabs.start.astype(np.int64), ints,
+                                ints.copy()),
     }
     for name, args in examples.items():
         Recorder.launches[name] = (getattr(cuda_lists, name), args)

@@ -39,11 +39,9 @@ def test_the_phase_modules_call_no_loop_by_name(module_name):
 @pytest.mark.parametrize("module_name, class_name", HELPERS)
 def test_the_helper_classes_call_no_loop_by_name(module_name, class_name):
     """A loop that the class's own module defines (or imports) is reached through the backend
-    the class was given; SlabRows is the CPU backend's slab_rows, whose loop it runs."""
+    the class was given."""
     module = importlib.import_module(module_name)
     names = compiled_names(vars(module))
-    if class_name == "SlabRows":
-        names.discard("rows_with_marked")  # the CPU backend's own constructor of the rows
     assert direct_calls(inspect.getsource(getattr(module, class_name)), names) == set()
 
 

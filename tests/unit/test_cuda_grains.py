@@ -177,6 +177,30 @@ def test_contacts_of_one_class_and_part_of_the_list_match_the_cpu(stepped):
     assert touched.any() and not touched.all()  # some pairs taken, others left out
 
 
+@pytest.mark.parametrize("every", [1, 4, 100])
+def test_the_rows_of_a_partial_pass_match_the_cpu_and_an_oracle(stepped, every):
+    """slab_rows on the device (flags, scan, compaction): the rows that hold a marked grain
+    (every `every`-th; 100: one grain) in the list's order, and each slab's start in them,
+    equal the CPU's exactly, and both equal the rows picked one by one in Python."""
+    rows = stepped.contacts.rows()
+    slabs = stepped.contacts.slabs
+    marked = (np.arange(len(stepped.grains)) % every == 0).astype(np.uint8)
+    cpu_rows = cpu.slab_rows(slabs, rows.table, rows.counts, marked)
+    gpu_rows = gpu.slab_rows(slabs, rows.table, rows.counts, marked)
+    gpu.to_host()
+    oracle, starts = [], []
+    for slab in range(len(slabs.start) - 1):
+        starts.append(len(oracle))
+        for i in slabs.grains[slabs.start[slab]:slabs.start[slab + 1]]:
+            if marked[i] or marked[rows.table[i, :rows.counts[i]]].any():
+                oracle.append(i)
+    starts.append(len(oracle))
+    assert 0 < len(oracle) and (len(oracle) < len(stepped.grains)) == (every > 1)
+    for found in (cpu_rows, gpu_rows):
+        np.testing.assert_array_equal(found.grains, oracle)
+        np.testing.assert_array_equal(found.start, starts)
+
+
 def test_the_escape_check_matches_the_cpu(stepped):
     pos = stepped.grains.pos.copy()
     lo, hi = stepped.domain_lo, stepped.domain_hi
@@ -230,6 +254,42 @@ def test_the_list_builds_stay_on_the_device(monkeypatch):
     assert system.wall_contacts.markings >= markings + 1
     assert system.resorts == resorts
     assert not copies_back
+
+
+@pytest.mark.parametrize("stepping", ["single", "by-size", "at-rest"])
+def test_a_resort_in_the_run_stays_on_the_device_and_follows_the_cpu(monkeypatch, stepping):
+    """Two re-sorts of the grains in memory in the middle of a run (dem/system.py), with the
+    single stepper, the step by size class and the sleepers: on the device they copy back only
+    the permutation (host_values), never the state (to_host), and the run's states, springs,
+    wall rows and tallies equal the CPU run's."""
+    extra = ['dem.sleeping="at-rest"', "dem.sleep_check_every=4"] if stepping == "at-rest" \
+        else []
+    runs = []
+    for backend in ("cpu", "cuda"):
+        system = _pack(3, linear_spring_dashpot, backend, fine=stepping == "by-size",
+                       extra=extra)
+        system.run(6)
+        copies_back = []
+        if backend == "cuda":
+            to_host = gpu.MIRROR.to_host
+            monkeypatch.setattr(gpu.MIRROR, "to_host",
+                                lambda: (copies_back.append(1), to_host()))
+        for _ in range(2):
+            system.rebuild(resort=True)
+            if stepping != "at-rest":  # the sleepers' checks run on the host: they copy back
+                assert not copies_back
+            system.run(6)
+        monkeypatch.undo()
+        system.backend.to_host()
+        runs.append(system)
+    cpu_run, gpu_run = runs
+    assert gpu_run.resorts == cpu_run.resorts == 3
+    np.testing.assert_array_equal(gpu_run.grains.pid, cpu_run.grains.pid)
+    assert_close(cpu_run.grains.arrays(), gpu_run.grains.arrays(), f"{stepping} run")
+    _compare(cpu_run.contacts.rows(), gpu_run.contacts.rows(), f"{stepping} springs")
+    assert_close(cpu_run.wall_contacts.rows(), gpu_run.wall_contacts.rows(), f"{stepping} walls")
+    np.testing.assert_array_equal(gpu_run.contact_count, cpu_run.contact_count)
+    assert not np.array_equal(cpu_run.grains.pid, np.arange(len(cpu_run.grains)))  # re-sorted
 
 
 def test_a_grains_case_runs_with_outputs_as_on_the_cpu(tmp_path):

@@ -7,7 +7,7 @@ import pytest
 
 import sphdem
 from sphdem.case.registry import build_grain_scene
-from sphdem.dem.contacts import SlabRows
+from sphdem.dem.contacts import marked_slab_rows
 from sphdem.dem.sleep import AtRest, CheckArrays, linear_load_pass, wake_by_neighbours
 
 #: the settled 2D bed of test_dem.py (the same cache key): 0.85 mm sand, 30 mm x 10 mm
@@ -44,7 +44,8 @@ def test_loops_match_brute_force():
     omega = np.zeros((n, 3))
     wake_speed = 2e-3
     rows = system.contacts.rows()
-    slabs = SlabRows(system.contacts.slabs, rows.table, rows.counts, (asleep == 0).view(np.uint8))
+    slabs = marked_slab_rows(system.contacts.slabs, rows.table, rows.counts,
+                             (asleep == 0).view(np.uint8))
     woken = np.zeros(n, dtype=np.uint8)
     wake_by_neighbours(slabs.grains, rows, g.arrays()._replace(vel=vel, omega=omega), asleep,
                        wake_speed, woken)

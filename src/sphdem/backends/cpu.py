@@ -41,7 +41,9 @@ Fluid (step.py, simulation.py):
 Where the state lives (simulation.py, runner.py):
 - to_host(): the host's arrays hold the state on return, and host code may change them; a GPU
   backend copies back what its kernels wrote and copies anew at the next kernel (here: nothing
-  to do, the loops work on the host's arrays).
+  to do, the loops work on the host's arrays); host_values(array) -> the array, its values
+  current on the host (a GPU backend copies back that one array where a kernel wrote it, and
+  keeps its copy: the grains' re-sort reads its permutation so, dem/system.py).
 
 Coupling (coupling/coupler.py; `active` the grains with fluid in reach, `pairs` their rows of
 the grain->fluid table):
@@ -104,7 +106,7 @@ from ..coupling.drivers import (exposed_grains, fluid_porosity, fluid_velocity_l
                                 spread_reaction, suspended_fraction_field)
 from ..coupling.porosity_lattice import lattice_grain_sums
 from ..dem.checks import first_non_finite, first_outside
-from ..dem.contacts import SlabRows as slab_rows
+from ..dem.contacts import marked_slab_rows as slab_rows
 from ..dem.contacts import keep_half, partner_ids, slab_layout, transfer_history
 from ..dem.drivers import (add_force_parts, add_grain_contacts, bond_forces, set_rows,
                            shift_external_force)
@@ -146,8 +148,14 @@ __all__ = ["fluid_pressure", "fluid_rates", "strain_rate_and_viscosity", "wall_s
            "slab_layout", "keep_half", "transfer_history", "partner_ids", "slab_rows",
            "count_near_walls", "carry_wall_springs",
            "wake_by_neighbours", "mark_resting", "add_contact_loads", "sleep_decide",
-           "freeze_tallies", "move_body", "fluid_bounds", "add_acceleration", "to_host"]
+           "freeze_tallies", "move_body", "fluid_bounds", "add_acceleration", "to_host",
+           "host_values"]
 
 
 def to_host() -> None:
     """The state is always on the host here: nothing to copy."""
+
+
+def host_values(array):
+    """The array itself: its values are always the host's here."""
+    return array

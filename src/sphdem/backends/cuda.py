@@ -5,17 +5,17 @@ It implements the interface's names as kernels (backends/cpu.py, `__all__` below
 kernels are in backends/cuda_grains.py, the coupling's in backends/cuda_coupling.py, the cell
 sort's and the rebuilds' row picks in backends/cuda_sort.py), except HOST_NAMES: those run on
 the host through HOST_VIEW, the CPU backend's loops with the state brought back first (the
-rows a pass visits, the viscous gauge, the paper model's grain sums and resting marks, and the
-sleeping grains' checks). A case with an option whose loops are not here
+viscous gauge, the paper model's grain sums and resting marks, and the sleeping grains'
+checks). A case with an option whose loops are not here
 yet would be refused when the simulation is built (`refusals`, backends.backend_for; none is,
 now).
 
 Where the data live: on the device, from one kernel to the next (device.DeviceMirror). A step
-with no re-sort of the grains and no fluid near an open face copies nothing but a few numbers
-(the step's extrema, the fluid's bounding box, the non-finite check; at a list build the
-bounding box of the sort, the tables' largest rows, the slab starts and the row counts). `to_host()` brings the state back for
-host code: the grains' re-sort in memory (every 16th list build), the outputs, checkpoints
-and failures.
+with no fluid near an open face copies nothing but a few numbers (the step's extrema, the
+fluid's bounding box, the non-finite check; at a list build the bounding box of the sort, the
+tables' largest rows, the slab starts and the row counts; at a re-sort of the grains in memory,
+every 16th list build, its permutation: host_values). `to_host()` brings the state back for
+host code: the set-up's first re-sort, the outputs, checkpoints and failures.
 """
 import math
 
@@ -81,14 +81,14 @@ _fill_row = device_body(fill_row)
 _guarded = device_body(guarded_particle)
 
 #: the interface names that run on the host here (HOST_VIEW, below)
-HOST_NAMES = ["slab_rows", "viscous_parts",
+HOST_NAMES = ["viscous_parts",
               "grain_solid_sums", "lattice_grain_sums", "grains_at_rest",
               "mark_resting", "add_contact_loads", "sleep_decide", "freeze_tallies"]
 #: the interface names this backend implements (backends/cpu.py documents them)
 __all__ = ["fluid_pressure", "wall_state", "strain_rate_and_viscosity", "fluid_rates",
            "integrate_fluid", "symplectic_predict", "symplectic_correct", "fluid_extrema",
            "fill_neighbor_table", "move_body", "fluid_bounds", "first_non_finite",
-           "add_acceleration", "keep_fluid_out_of_walls", "to_host"] + (
+           "add_acceleration", "keep_fluid_out_of_walls", "to_host", "host_values"] + (
                KERNEL_NAMES + COUPLING_KERNEL_NAMES + SORT_KERNEL_NAMES + LIST_KERNEL_NAMES
                + HOST_NAMES)
 
@@ -97,10 +97,8 @@ MIRROR = DeviceMirror(cuda)
 #: the loops of HOST_PHASES (none) and of HOST_NAMES: every CPU loop, run on the host's arrays
 #: (device.HostLoops)
 HOST_VIEW = HostLoops(MIRROR, cpu_backend)
-# the names with no kernel, run on the host through HOST_VIEW: the rows of the list a pass visits
-# (the by-size stepper's fine pass and the sleepers', at a list build), the viscous gauge (at
-# outputs), and the paper model's grain sums and resting marks (its bed surface)
-slab_rows = HOST_VIEW.slab_rows
+# the names with no kernel, run on the host through HOST_VIEW: the viscous gauge (at outputs),
+# and the paper model's grain sums and resting marks (its bed surface)
 viscous_parts = HOST_VIEW.viscous_parts
 grain_solid_sums = HOST_VIEW.grain_solid_sums
 lattice_grain_sums = HOST_VIEW.lattice_grain_sums
@@ -143,6 +141,7 @@ partner_ids = _LISTS.partner_ids
 transfer_history = _LISTS.transfer_history
 count_near_walls = _LISTS.count_near_walls
 carry_wall_springs = _LISTS.carry_wall_springs
+slab_rows = _LISTS.slab_rows
 
 # the coupling's kernels, on the same device copies
 _COUPLING = CouplingKernels(MIRROR)
@@ -347,6 +346,11 @@ def _n(fluid) -> int:
 def to_host() -> None:
     """Copy back what the kernels wrote; the next kernel copies the host's arrays anew."""
     MIRROR.to_host()
+
+
+def host_values(array):
+    """The array with its device copy's values, where a kernel wrote it (that copy kept)."""
+    return MIRROR.host_values(array)
 
 
 def fluid_pressure(fluid, prm):

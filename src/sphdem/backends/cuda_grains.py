@@ -7,10 +7,9 @@ What runs where:
   the sum of the two parts of a step by size class, the checks;
 - at a Verlet-list build and at a wall marking (every few tens of sub-steps): the cell sort,
   the slabs, the half list and the springs carried to it, the wall rows, as kernels too
-  (backends/cuda_sort.py, backends/cuda_lists.py); on the host, the re-sort of the grains in
-  memory (every 16th build) and the rows of a partial pass (the by-size stepper's, the
-  sleepers'): the CPU backend's loops, run after the state has come back (backends/cuda.py
-  takes them from its HOST_VIEW, `device.HostLoops`; HOST_NAMES there).
+  (backends/cuda_sort.py, backends/cuda_lists.py), and so are the re-sort of the grains in
+  memory (every 16th build: `take` of the arrays that loops write, dem/system.py) and the rows
+  of a partial pass (the by-size stepper's, the sleepers').
 
 The contact loop differs from the CPU's in one way: the CPU visits the half list's slabs in two
 colours so that no two threads write one grain; here every row of the visited slabs runs at

@@ -1,22 +1,25 @@
 """The grains' list builds on the CUDA backend (dem/contacts.ContactList.build and
 dem/wall_contacts.WallContacts.mark): the slabs, the half list and the springs carried to it,
-the wall rows and theirs, one thread per grain or row, over the CPU loops' row bodies
-(dem/contacts.py: slab_index, half_row, partner_id, carried_spring; dem/wall_contacts.py:
-wall_is_near, carried_wall_pair).
+the wall rows and theirs, and the rows a partial pass visits (slab_rows), one thread per grain
+or row, over the CPU loops' row bodies (dem/contacts.py: slab_index, half_row, partner_id,
+carried_spring, row_holds_marked; dem/wall_contacts.py: wall_is_near, carried_wall_pair).
 
 The slabs' counting sort is the cell sort's (backends/cuda_sort.sorted_by_key), so the layout
 equals the CPU's exactly; its n_slabs + 1 starts come back to the host, where the contact passes
 read the visited range. The re-sort of the grains in memory (every RESORT_EVERY-th build,
-dem/system.py) still runs on the host.
+dem/system.py) is the backend's `take` (backends/cuda_sort.py). The rows of a partial pass are flagged by
+row_holds_marked, their places given by the flags' scan (cuda_sort.inclusive_scan) and compacted
+in the list's order, so they equal the CPU's rows_with_marked exactly; the n_slabs + 1 starts
+come back to the host.
 """
 import numpy as np
 
-from ..dem.contacts import (MIN_PERIODIC_SLABS, SlabLayout, carried_spring, half_row,
-                            partner_id, slab_index)
+from ..dem.contacts import (MIN_PERIODIC_SLABS, SlabLayout, SlabRows, carried_spring,
+                            half_row, partner_id, row_holds_marked, slab_index)
 from ..dem.wall_contacts import carried_wall_pair, wall_is_near
 from ..dem.wall_contacts import NO_ROW
-from .cuda_sort import gathered, sorted_by_key
-from .device import DeviceMirror, cuda_module, device_body
+from .cuda_sort import gathered, inclusive_scan, sorted_by_key
+from .device import THREADS_PER_BLOCK, DeviceMirror, blocks, cuda_module, device_body
 
 cuda = cuda_module()
 
@@ -26,10 +29,11 @@ _partner_id = device_body(partner_id)
 _carried_spring = device_body(carried_spring)
 _wall_is_near = device_body(wall_is_near)
 _carried_wall_pair = device_body(carried_wall_pair)
+_row_holds_marked = device_body(row_holds_marked)
 
 #: the interface names these kernels implement (backends/cpu.py documents them)
 KERNEL_NAMES = ["slab_layout", "keep_half", "partner_ids", "transfer_history",
-                "count_near_walls", "carry_wall_springs"]
+                "count_near_walls", "carry_wall_springs", "slab_rows"]
 
 
 @cuda.jit
@@ -105,6 +109,34 @@ def _carry_walls_kernel(pos, radius, walls, margin, old, new, last_contact_durat
                 last_contact_duration[i] = closed_age
 
 
+@cuda.jit
+def _marked_rows_kernel(slab_grains, table, counts, marked, flags):
+    """flags[a] = 1 where the row of slab_grains[a] holds a marked grain, else 0."""
+    a = cuda.grid(1)
+    if a < slab_grains.shape[0]:
+        flags[a] = 1 if _row_holds_marked(slab_grains[a], table, counts, marked) else 0
+
+
+@cuda.jit
+def _compact_rows_kernel(slab_grains, scanned, out):
+    """out[the flagged rows before a] = slab_grains[a], for each flagged a (scanned: the
+    flags' inclusive scan)."""
+    a = cuda.grid(1)
+    if a < slab_grains.shape[0]:
+        before = scanned[a - 1] if a > 0 else 0
+        if scanned[a] > before:
+            out[before] = slab_grains[a]
+
+
+@cuda.jit
+def _slab_starts_kernel(slab_start, scanned, out_start):
+    """out_start[s] = the flagged rows before slab s begins."""
+    s = cuda.grid(1)
+    if s < slab_start.shape[0]:
+        a = slab_start[s]
+        out_start[s] = scanned[a - 1] if a > 0 else 0
+
+
 class ListKernels:
     """The contact list's build functions (KERNEL_NAMES), with the CPU backend's parameters,
     over one DeviceMirror (backends/cuda.py)."""
@@ -163,3 +195,23 @@ class ListKernels:
     def transfer_history(self, order, new_pid, old, new):
         self.mirror.run(_carry_kernel, new.table.shape[0], (order, new_pid, old, new),
                         (new.shear, new.active))
+
+    def slab_rows(self, slabs, table, counts, marked) -> SlabRows:
+        """dem/contacts.marked_slab_rows on the device: the rows of `slabs` that hold a marked
+        grain, in the list's order; the slabs' starts in them come back to the host."""
+        n = slabs.grains.shape[0]
+        scanned = cuda.device_array(n, dtype=np.int64)
+        if n:
+            self.mirror.run(_marked_rows_kernel, n,
+                            (slabs.grains, table, counts, marked, scanned))
+            inclusive_scan(scanned)
+        out_start = cuda.device_array(slabs.start.shape[0], dtype=np.int64)
+        _slab_starts_kernel[blocks(slabs.start.shape[0]), THREADS_PER_BLOCK](
+            cuda.to_device(slabs.start.astype(np.int64)), scanned, out_start)
+        start = out_start.copy_to_host().astype(slabs.start.dtype)
+        taken = int(start[-1])
+        grains = cuda.device_array(taken, dtype=slabs.grains.dtype)
+        if taken:
+            self.mirror.run(_compact_rows_kernel, n, (slabs.grains, scanned, grains))
+        return SlabRows(self.mirror.adopt(np.empty(taken, dtype=slabs.grains.dtype), grains),
+                        start)

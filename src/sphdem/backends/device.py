@@ -86,7 +86,9 @@ class DeviceMirror:
     - `adopt(host, copy)`: a device array made by kernels becomes the newer copy of a new host
       array (a re-sort's permuted arrays: the host's values are filled at `to_host()`);
     - `to_host()`: copy every newer copy back and forget them all: the host's arrays are the
-      state again, and the next kernel copies what it uses anew (host code may now change them).
+      state again, and the next kernel copies what it uses anew (host code may now change them);
+    - `host_values(array)`: copy that one array back where its copy is newer, and keep the
+      copy (the two are equal then: host code may read the array, not change it).
     An array that the host drops (a reorder makes new ones) drops its copy with it."""
 
     def __init__(self, cuda):
@@ -150,6 +152,13 @@ class DeviceMirror:
         (an atomic min, from n); returns it, or -1 where no item failed."""
         first = int(self.reduced(kernel, n, args, np.array([n], dtype=np.int64))[0])
         return -1 if first == n else first
+
+    def host_values(self, array: np.ndarray) -> np.ndarray:
+        entry = self.copies.get(id(array))
+        if entry is not None and entry[0]() is array and entry[2]:
+            entry[1].copy_to_host(array)
+            entry[2] = False
+        return array
 
     def to_host(self) -> None:
         for reference, copy, newer in self.copies.values():

@@ -63,22 +63,28 @@ def slab_layout(pos, grid, cell_order) -> SlabLayout:
     return SlabLayout(slab_of, cell_order[order], start, bool(periodic and n_slabs > 1))
 
 
+@njit(cache=True, inline="always")
+def row_holds_marked(i, table, counts, marked):
+    """Whether row i of the half list holds a marked grain: i itself or one of its partners."""
+    if marked[i] != 0:
+        return True
+    for k in range(counts[i]):
+        if marked[table[i, k]] != 0:
+            return True
+    return False
+
+
 @njit(cache=True)
 def rows_with_marked(slab_grains, slab_start, table, counts, marked, out_grains, out_start):
-    """The rows of the half list (slab by slab, in the list's order) that hold a marked grain:
-    the marked grains' own rows and the rows with a marked partner. Returns their count;
-    out_start[s] is where slab s begins in out_grains."""
+    """The rows of the half list (slab by slab, in the list's order) that hold a marked grain
+    (row_holds_marked). Returns their count; out_start[s] is where slab s begins in
+    out_grains."""
     taken = 0
     for slab in range(slab_start.shape[0] - 1):
         out_start[slab] = taken
         for a in range(slab_start[slab], slab_start[slab + 1]):
             i = slab_grains[a]
-            keep = marked[i] != 0
-            k = 0
-            while not keep and k < counts[i]:
-                keep = marked[table[i, k]] != 0
-                k += 1
-            if keep:
+            if row_holds_marked(i, table, counts, marked):
                 out_grains[taken] = i
                 taken += 1
     out_start[slab_start.shape[0] - 1] = taken
@@ -94,19 +100,24 @@ def in_two_colours(slab_pass, slabs, *args) -> None:
         slab_pass(colour, order, *args)
 
 
+@dataclass
 class SlabRows:
-    """A part of the list's SlabLayout (the rows a pass visits): drivers.add_grain_contacts
-    reads .grains and .start."""
-
-    def __init__(self, slabs, table, counts, marked):
-        out_grains = np.empty_like(slabs.grains)
-        self.start = np.empty_like(slabs.start)
-        taken = rows_with_marked(slabs.grains, slabs.start, table, counts, marked, out_grains,
-                                 self.start)
-        self.grains = out_grains[:taken]
+    """A part of the list's SlabLayout (the rows a pass visits): the rows grains[start[s]:
+    start[s + 1]] of slab s; drivers.add_grain_contacts reads .grains and .start."""
+    grains: np.ndarray
+    start: np.ndarray
 
     def order(self) -> SlabOrder:
         return SlabOrder(self.grains, self.start)
+
+
+def marked_slab_rows(slabs, table, counts, marked) -> SlabRows:
+    """The CPU backend's slab_rows: the rows of `slabs` that hold a grain marked nonzero
+    (rows_with_marked)."""
+    out_grains = np.empty_like(slabs.grains)
+    start = np.empty_like(slabs.start)
+    taken = rows_with_marked(slabs.grains, slabs.start, table, counts, marked, out_grains, start)
+    return SlabRows(out_grains[:taken], start)
 
 
 @njit(cache=True, inline="always")

@@ -358,6 +358,8 @@ class AtRest:
         return self.rows if self.rows is not None else system.contacts.slabs
 
     def awake_free(self, system):
+        if len(self.asleep) != len(system.grains):
+            self._update(system)  # before the first list build
         return system.free() & (self.asleep == 0)
 
     # ---- the tests ----------------------------------------------------------------------------

@@ -59,7 +59,7 @@ class SingleRate:
     def after_build(self, system) -> None:
         pass
 
-    def reorder(self, order) -> None:
+    def reorder(self, order, take) -> None:
         pass
 
     def saved_arrays(self) -> dict:
@@ -132,12 +132,13 @@ class BySize:
                                                    rows.counts,
                                                    (self.step_class == FINE).view(np.uint8))
 
-    def reorder(self, order) -> None:
+    def reorder(self, order, take) -> None:
+        """The parts' per-grain sums follow the grains (take: the backend's)."""
         for part in (self.slow, self.fast):
             if len(part.force) != len(order):
                 continue  # a restore replaces the parts next
             for name in PART_FIELDS:
-                setattr(part, name, np.ascontiguousarray(getattr(part, name)[order]))
+                setattr(part, name, take(getattr(part, name), order))
 
     # ---- forces -----------------------------------------------------------------------------
     def slow_forces(self, system) -> None:

@@ -141,20 +141,26 @@ class GrainSystem:
         grid, cell_order, cell_start = self.contacts.sort_order(
             g.pos, self.cutoff, self.domain_lo, self.domain_hi, self.periodic, self.dim)
         if resort:
-            # slab by slab, by cell within a slab: the order the contact passes visit them
-            order = self.backend.slab_layout(g.pos, grid, cell_order).grains
-            self.backend.to_host()  # the re-sort below is NumPy's, on the host's arrays
-            g.reorder(order)
+            # slab by slab, by cell within a slab: the order the contact passes visit them. The
+            # arrays that loops write are permuted by the backend (a device permutes its own
+            # copies), those that host code reads between kernels on the host, which therefore
+            # reads the permutation (Grains.HOST_WRITTEN; the sleepers' state: dem/sleep.py)
+            take = self.backend.take
+            order = self.backend.host_values(self.backend.slab_layout(g.pos, grid,
+                                                                      cell_order).grains)
+            g.reorder(order, take)
             self.resorts += 1
             self.builds_since_sort = 0
             for name in self._per_grain():
-                setattr(self, name, np.ascontiguousarray(getattr(self, name)[order]))
-            self.wall_contacts.reorder(order)
-            self.stepper.reorder(order)
+                setattr(self, name, take(getattr(self, name), order))
+            self.wall_contacts.reorder(order, take)
+            self.stepper.reorder(order, take)
             self.sleep.reorder(order)
             new_index = np.empty_like(order)
             new_index[order] = np.arange(len(g), dtype=np.int64)
-            cell_order = new_index[cell_order]
+            cell_order = take(new_index, cell_order)
+            if self.resorts == 1:
+                self.backend.to_host()  # the set-up's first build: host code reads the grains
         else:
             self.builds_since_sort += 1
             order = np.arange(len(g), dtype=np.int64)
@@ -378,6 +384,7 @@ class GrainSystem:
         self.contacts.shear = np.ascontiguousarray(arrays["contact_shear"])
         self.contacts.active = np.ascontiguousarray(arrays["contact_active"])
         order = self._resort_and_build(np.ascontiguousarray(arrays["contact_partner_pid"]))
+        self.backend.to_host()  # the restore below is NumPy's, on the host's arrays
         # the saved forces belong to the saved state: recomputing them would advance the springs
         for name in ("force", "torque", "elastic_energy", "external_force"):
             setattr(self.grains, name, np.ascontiguousarray(arrays[name])[order])

@@ -275,8 +275,10 @@ class WallContacts:
         wall_travel = float(np.sqrt(np.einsum("ij,ij->i", moved, moved)).max(initial=0.0))
         return self.grain_travel + wall_travel >= margin
 
-    def reorder(self, order) -> None:
-        self.row = np.ascontiguousarray(self.row[order])
+    def reorder(self, order, take) -> None:
+        """The grains re-sorted by `order`: each grain's row of springs follows it (take: the
+        backend's)."""
+        self.row = take(self.row, order)
 
     def dense(self):
         """(shear (n, walls, 3), contact age (n, walls)): the checkpoints' form (the rows
