@@ -55,7 +55,9 @@ SMALL = {
                            "bed.max_time=0.3"],
 }
 #: keys whose growth multiplies the work (particle or grain counts): only invalid values for them
-SIZE_KEYS = {"grains.diameter", "geometry.bed_length", "geometry.bed_height",
+#: (sph.dx too: dropped, it falls back to the full-size case's spacing, minutes of work, and the
+#: still-water bed so took more than HANG_SECONDS in a loaded window)
+SIZE_KEYS = {"sph.dx", "grains.diameter", "geometry.bed_length", "geometry.bed_height",
              "geometry.bed_depth", "geometry.column_width", "geometry.column_height",
              "geometry.channel_length", "geometry.channel_depth", "bed.max_time",
              "geometry.tank_width", "geometry.tank_depth", "geometry.tank_height",
