@@ -4,9 +4,26 @@ import os
 # simulator unless the caller asks for the device (NUMBA_ENABLE_CUDASIM=0 on a GPU machine)
 os.environ.setdefault("NUMBA_ENABLE_CUDASIM", "1")
 
+import numba  # noqa: E402
 import pytest  # noqa: E402
 
 import sphdem  # noqa: E402
+
+#: under pytest-xdist (pyproject.toml: two workers on the CI's two cores) each worker runs its
+#: loops on one thread, so that the two workers do not share a core's threads; the loops'
+#: thread safety is still tested with every thread (threaded_loops)
+XDIST_WORKER = os.environ.get("PYTEST_XDIST_WORKER")
+if XDIST_WORKER:
+    numba.set_num_threads(1)
+
+
+@pytest.fixture
+def threaded_loops():
+    """The test's loops on all of Numba's threads (NUMBA_NUM_THREADS), even under xdist."""
+    before = numba.get_num_threads()
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    yield numba.get_num_threads()
+    numba.set_num_threads(before)
 
 
 def run(name, tmp_path, *overrides, progress=False):
@@ -31,7 +48,12 @@ def _bed_cache(tmp_path_factory):
     (and may reuse them within the session), never a user's cached ones."""
     import os
 
-    path = tmp_path_factory.mktemp("bed-cache")
+    # one cache for all xdist workers (their base temp's parent is shared; a bed is written
+    # atomically, so two workers that deposit the same bed at once both read a whole one)
+    root = tmp_path_factory.getbasetemp().parent if XDIST_WORKER else \
+        tmp_path_factory.getbasetemp()
+    path = root / "bed-cache"
+    path.mkdir(exist_ok=True)
     old = os.environ.get("SPHDEM_CACHE_DIR")
     os.environ["SPHDEM_CACHE_DIR"] = str(path)
     yield path

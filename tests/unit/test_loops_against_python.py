@@ -69,7 +69,9 @@ RUNS = [("dam-break", ["sph.dx=0.1", "time.scheme=verlet"], 3),
 
 
 @pytest.mark.parametrize("name, overrides, steps", RUNS)
-def test_compiled_loops_match_their_python(monkeypatch, name, overrides, steps):
+def test_compiled_loops_match_their_python(monkeypatch, threaded_loops, name, overrides, steps):
+    """On all of Numba's threads (threaded_loops, also under xdist), so that a race between
+    the threads of a loop shows as a difference."""
     calls, differences = {}, []
     for loop_name in cpu.__all__:
         loop = getattr(cpu, loop_name)
