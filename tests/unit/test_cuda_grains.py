@@ -256,6 +256,29 @@ def test_the_list_builds_stay_on_the_device(monkeypatch):
     assert not copies_back
 
 
+def test_a_list_builds_buffers_are_made_on_the_device(monkeypatch):
+    """The list builds' buffers (the table, its counts, springs and the full rows' scratch:
+    backend.empty) are made in device memory: after the first build, sub-steps with list builds
+    copy no per-grain table host to device (with np.empty buffers, each build's went down; the
+    wall rows, one per grain near a wall, are still made on the host)."""
+    system = _pack(3, linear_spring_dashpot, "cuda")
+    system.run(1)
+    n = len(system.grains)
+    tables_down = []
+    to_device = gpu.MIRROR.cuda.to_device
+
+    def counted(value, *args, **kwargs):
+        if isinstance(value, np.ndarray) and value.ndim >= 2 and value.shape[0] == n:
+            tables_down.append((value.shape, value.dtype))
+        return to_device(value, *args, **kwargs)
+
+    monkeypatch.setattr(gpu.MIRROR.cuda, "to_device", counted)
+    builds = system.contacts.builds
+    system.run(40)
+    assert system.contacts.builds >= builds + 1
+    assert tables_down == []
+
+
 @pytest.mark.parametrize("stepping", ["single", "by-size", "at-rest"])
 def test_a_resort_in_the_run_stays_on_the_device_and_follows_the_cpu(monkeypatch, stepping):
     """Two re-sorts of the grains in memory in the middle of a run (dem/system.py), with the

@@ -43,7 +43,9 @@ Where the state lives (simulation.py, runner.py):
   backend copies back what its kernels wrote and copies anew at the next kernel (here: nothing
   to do, the loops work on the host's arrays); host_values(array) -> the array, its values
   current on the host (a GPU backend copies back that one array where a kernel wrote it, and
-  keeps its copy: the grains' re-sort reads its permutation so, dem/system.py).
+  keeps its copy: the grains' re-sort reads its permutation so, dem/system.py); empty(shape,
+  dtype) -> a new array for loops to fill (a GPU backend makes it in device memory: the list
+  builds' buffers, dem/contacts.py).
 
 Coupling (coupling/coupler.py; `active` the grains with fluid in reach, `pairs` their rows of
 the grain->fluid table):
@@ -99,6 +101,8 @@ Grains (dem/system.py):
   box, dem, contact_law, check), sleep_decide(grains, tallies, near_moving_wall, sleep, check,
   sp), freeze_tallies(sleep, tallies, energy).
 """
+import numpy as np
+
 from ..coupling.drivers import (exposed_grains, fluid_porosity, fluid_velocity_laplacian,
                                 grain_fluid_fields, returning_grains,
                                 grain_fluid_forces, grain_solid_sums, grain_volume_near_fluid,
@@ -149,7 +153,7 @@ __all__ = ["fluid_pressure", "fluid_rates", "strain_rate_and_viscosity", "wall_s
            "count_near_walls", "carry_wall_springs",
            "wake_by_neighbours", "mark_resting", "add_contact_loads", "sleep_decide",
            "freeze_tallies", "move_body", "fluid_bounds", "add_acceleration", "to_host",
-           "host_values"]
+           "host_values", "empty"]
 
 
 def to_host() -> None:
@@ -159,3 +163,8 @@ def to_host() -> None:
 def host_values(array):
     """The array itself: its values are always the host's here."""
     return array
+
+
+def empty(shape, dtype):
+    """np.empty(shape, dtype)."""
+    return np.empty(shape, dtype=dtype)

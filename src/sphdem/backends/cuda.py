@@ -88,7 +88,7 @@ HOST_NAMES = ["viscous_parts",
 __all__ = ["fluid_pressure", "wall_state", "strain_rate_and_viscosity", "fluid_rates",
            "integrate_fluid", "symplectic_predict", "symplectic_correct", "fluid_extrema",
            "fill_neighbor_table", "move_body", "fluid_bounds", "first_non_finite",
-           "add_acceleration", "keep_fluid_out_of_walls", "to_host", "host_values"] + (
+           "add_acceleration", "keep_fluid_out_of_walls", "to_host", "host_values", "empty"] + (
                KERNEL_NAMES + COUPLING_KERNEL_NAMES + SORT_KERNEL_NAMES + LIST_KERNEL_NAMES
                + HOST_NAMES)
 
@@ -351,6 +351,12 @@ def to_host() -> None:
 def host_values(array):
     """The array with its device copy's values, where a kernel wrote it (that copy kept)."""
     return MIRROR.host_values(array)
+
+
+def empty(shape, dtype):
+    """A new host array whose copy is made in device memory (the kernels fill it; to_host()
+    fills the host's), so that it never goes host to device."""
+    return MIRROR.adopt(np.empty(shape, dtype=dtype), cuda.device_array(shape, dtype=dtype))
 
 
 def fluid_pressure(fluid, prm):

@@ -257,7 +257,7 @@ class ContactList:
     def partner_pids(self, pid: np.ndarray) -> np.ndarray:
         """Partner ids per row, -1 past each row's count (int32: they are taken at every build,
         next to both lists' springs, and count in the step's peak memory)."""
-        out = np.empty(self.table.shape, dtype=np.int32)
+        out = self.backend.empty(self.table.shape, np.int32)
         self.backend.partner_ids(self.table, self.counts, pid, out)
         return out
 
@@ -272,21 +272,23 @@ class ContactList:
                     return sign * self.shear[row, k].copy(), bool(self.active[row, k])
         return np.zeros(3), False
 
-    @staticmethod
-    def _buffers(n: int, capacity: int):
-        """(table, counts, shear, active) for a build. Fresh arrays: keeping the last build's
-        for reuse (0.88x the build time of the wall jet's 54,000 grains with the full list,
-        measured in session 6) doubled the springs' memory between builds."""
-        return (np.empty((n, capacity), dtype=np.int32), np.empty(n, dtype=np.int32),
-                np.empty((n, capacity, 3)), np.empty((n, capacity), dtype=np.uint8))
+    def _buffers(self, n: int, capacity: int):
+        """(table, counts, shear, active) for a build, made by the backend (a device makes
+        them in its own memory). Fresh arrays: keeping the last build's for reuse (0.88x the
+        build time of the wall jet's 54,000 grains with the full list, measured in session 6)
+        doubled the springs' memory between builds."""
+        empty = self.backend.empty
+        return (empty((n, capacity), np.int32), empty(n, np.int32), empty((n, capacity, 3),
+                                                                           np.float64),
+                empty((n, capacity), np.uint8))
 
     def _full_rows(self, pos, grid, cell_start, cutoff, cell_order):
         """Every grain's partners (both directions) into the scratch table, grown to fit."""
         n = len(pos)
         while True:
             if self._full is None or self._full[0].shape != (n, self.full_width):
-                self._full = (np.empty((n, self.full_width), dtype=np.int32),
-                              np.empty(n, dtype=np.int32))
+                self._full = (self.backend.empty((n, self.full_width), np.int32),
+                              self.backend.empty(n, np.int32))
             table, counts = self._full
             # writes every count, and every table entry below it
             largest = self.backend.fill_neighbor_table(
@@ -327,9 +329,9 @@ class ContactList:
             old_rows = ContactRows(old_partner_pid, old_counts, old_shear, old_active)
             self.backend.transfer_history(order_from_old, pid, old_rows,
                                           ContactRows(table, counts, shear, active))
-        else:
-            shear[:] = 0.0
-            active[:] = 0
+        else:  # no history (the first build): host arrays of zeros
+            shear = np.zeros(shear.shape)
+            active = np.zeros(active.shape, dtype=np.uint8)
         self.table, self.counts, self.shear, self.active = table, counts, shear, active
         self.slabs = slabs
         self.builds += 1
