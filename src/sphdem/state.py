@@ -58,7 +58,9 @@ def mark_rows(flags: np.ndarray, index: np.ndarray) -> None:
 
 
 def number_rows(out: np.ndarray, index: np.ndarray) -> None:
-    """out[index[r]] = r: the rows of a compacted list numbered in `index`'s order."""
+    """out[index[r]] = r and -1 elsewhere: the rows of a compacted list numbered in `index`'s
+    order (dem/wall_contacts.NO_ROW is -1: no row)."""
+    out[:] = -1
     out[index] = np.arange(len(index), dtype=out.dtype)
 
 

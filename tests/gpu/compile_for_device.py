@@ -7,10 +7,11 @@ included. It needs numba-cuda with NVVM (the [cuda] extra) and NUMBA_ENABLE_CUDA
 The kernels' argument types come from one call of each interface function on a small dam break
 (the stress-tensor operator and density diffusion on, so that their branches compile too) and
 on the grain impact (one grain on a floor; the grain-grain and wall kernels of each contact
-law) and the list builds' kernels on its arrays, the cell sort's kernels on example arrays,
-and of each coupling function on a small still-water bed in the averaged model with
-Eq. 34 on, with the launches recorded instead of run. numba-cuda asks the current device for its compute
-capability when it compiles a device function; with no device, this script answers 9.0."""
+law), the sleepers' kernels and the list builds' kernels on its arrays, the cell sort's kernels
+on example arrays, and of each coupling function on a small still-water bed in the averaged
+model with Eq. 34 on, with the launches recorded instead of run. numba-cuda asks the current
+device for its compute capability when it compiles a device function; with no device, this
+script answers 9.0."""
 import os
 import sys
 from types import SimpleNamespace
@@ -25,7 +26,8 @@ from numba import cuda  # noqa: E402
 import sphdem  # noqa: E402
 from sphdem.backends import cpu  # noqa: E402
 from sphdem.backends import cuda as gpu  # noqa: E402
-from sphdem.backends import cuda_coupling, cuda_grains, cuda_lists, cuda_sort  # noqa: E402
+from sphdem.backends import (cuda_coupling, cuda_grains, cuda_lists, cuda_sleep,  # noqa: E402
+                             cuda_sort)
 from sphdem.backends import device  # noqa: E402
 
 COMPUTE_CAPABILITY = (9, 0)
@@ -62,8 +64,10 @@ def record_module_launches(module) -> None:
 def record_grain_launches() -> None:
     """The grains' kernels (backends/cuda_grains.py) as Recorders, one per contact law too."""
     record_module_launches(cuda_grains)
+    record_module_launches(cuda_sleep)
     for label, table in (("_grain_contact_kernel", cuda_grains.CONTACT_KERNELS),
-                         ("_grain_wall_kernel", cuda_grains.WALL_KERNELS)):
+                         ("_grain_wall_kernel", cuda_grains.WALL_KERNELS),
+                         ("_sleep_load_kernel", cuda_sleep.LOAD_KERNELS)):
         for law, kernel in list(table.items()):
             table[law] = Recorder(f"{label}[{law.py_func.__name__}]", kernel)
 
@@ -102,6 +106,26 @@ def call_grain_kernels() -> None:
                                dt, prm, law, tallies, EVERY_PAIR)
         gpu.wall_contact_forces(arrays, system.walls.arrays(), system.wall_contacts.rows(),
                                 system.last_contact_duration, dt, prm, law, tallies, EVERY_PAIR)
+    call_sleep_kernels(system)
+
+
+def call_sleep_kernels(system) -> None:
+    """One call of each sleepers' function (backends/cuda_sleep.py) on the grain impact's
+    arrays, the load kernel for each contact law."""
+    from sphdem.dem.sleep import AtRest, CheckArrays, SleepParams
+
+    n = len(system.grains)
+    sleep = AtRest(SleepParams(1e-3, 1e-3, 1e-3, 0.1, 9.81), 4)
+    sleep._fit(n)
+    sp, arrays, tallies = sleep.params, system.grains.arrays(), system.tallies()
+    check = CheckArrays(np.zeros(n, dtype=np.uint8), np.zeros(n), np.zeros(n, dtype=np.uint8))
+    gpu.mark_resting(arrays, sleep.arrays(), 1e-4, sp, check)
+    for law in cuda_sleep.LOAD_KERNELS:
+        gpu.add_contact_loads(system.contacts.slabs, arrays, system.contacts.rows(), system.box,
+                              system.params, law, check)
+    gpu.sleep_decide(arrays, tallies, system.wall_contacts.row, True, sleep.arrays(), check, sp)
+    gpu.freeze_tallies(sleep.arrays(), tallies, arrays.elastic_energy)
+    gpu.wake_marked(np.zeros(n, dtype=np.uint8), sleep.arrays())
 
 
 def record_list_kernels(system) -> None:
@@ -165,6 +189,10 @@ def call_coupling_kernels() -> int:
     from sphdem.coupling.bed import NO_SURFACE
     gpu.returning_grains(c.active, c.exposed, g.kind, g.pos, NO_SURFACE, c.returns)
     gpu.shift_external_force(g.force, g.external_force, c.force)
+    grid, order, cell_start = cpu.cell_sort(g.pos, 2.0 * sim.h, system.domain_lo,
+                                            system.domain_hi, system.periodic, sim.dim)
+    gpu.grain_solid_sums(g.pos, c.volume_fs, c.near_fluid, grid.sorted_cells(order, cell_start),
+                         prm, c.grain_sum)
     gpu.set_rows(g.external_force, c.force)
     return sum(1 for name in dir(cuda_coupling) if name.endswith("_kernel"))
 
@@ -190,6 +218,7 @@ def record_sort_kernels() -> int:
         "_mark_kernel": (ints, np.zeros(4, dtype=np.bool_)),
         "_number_kernel": (ints, np.zeros(4, dtype=np.int32)),
         "_key_count_kernel": (ints, ints),
+        "_unnumbered_kernel": (np.zeros(4, dtype=np.int32),),
     }
     for name, args in examples.items():
         Recorder.launches[name] = (getattr(cuda_sort, name.split("[")[0]), args)
@@ -264,7 +293,8 @@ def main() -> int:
     print(f"{len(Recorder.launches)} kernels, {failed} failed")
     expected = len(CALLS) + len(GRAIN_CALLS) + len(cuda_grains.CONTACT_KERNELS) + len(
         cuda_grains.WALL_KERNELS) + coupling_kernels + sort_kernels + sum(
-        1 for name in dir(cuda_lists) if name.endswith("_kernel"))
+        1 for name in dir(cuda_lists) if name.endswith("_kernel")) + len(
+        cuda_sleep.LOAD_KERNELS) + sum(1 for name in dir(cuda_sleep) if name.endswith("_kernel"))
     return 1 if failed or len(Recorder.launches) < expected else 0
 
 

@@ -20,6 +20,7 @@ from backend_comparison import TOLERANCE, assert_close, copy_bundle  # noqa: E40
 from sphdem.backends import cpu  # noqa: E402
 from sphdem.coupling.bed import NO_SURFACE  # noqa: E402
 from sphdem.coupling.coupler import MOBILISATION_RULES  # noqa: E402
+from sphdem.sph.kernels import SUPPORT  # noqa: E402
 
 gpu = pytest.importorskip("sphdem.backends.cuda")
 
@@ -47,7 +48,7 @@ def _inputs(sim):
     return {"fluid": copy_bundle(p.arrays()), "fields": copy_bundle(c.fields()),
             "forces": copy_bundle(c.forces()), "grains": copy_bundle(g.arrays()),
             "vector": np.zeros((n, 3)), "first": np.zeros(n), "second": np.zeros(n),
-            "marks": np.ones(len(g), dtype=bool)}
+            "marks": np.ones(len(g), dtype=bool), "per_grain": np.zeros(len(g))}
 
 
 #: what a sentinel-filled output holds before a call (a kernel that wrote nothing keeps it)
@@ -65,6 +66,9 @@ def _run(name, module, sim, st):
     system = sim.grains
     volume = np.linspace(0.0, 1e-10, len(st["first"]))
     surface = c.surface.grid() if c.surface is not None else NO_SURFACE  # the paper model's
+    grid, order, cell_start = cpu.cell_sort(grains.pos, SUPPORT * sim.h, system.domain_lo,
+                                            system.domain_hi, system.periodic, c.dim)
+    needed = np.arange(len(grains.pos)) % 3 != 0  # a grain not needed gets 0
     calls = {
         "fluid_velocity_laplacian": ({"laplacian": st["vector"]}, lambda: (
             module.fluid_velocity_laplacian(fluid, fluid_pairs, box, prm, st["vector"]))),
@@ -97,6 +101,9 @@ def _run(name, module, sim, st):
             grains.force, grains.external_force, c.force)),
         "set_rows": ({"external_force": grains.external_force}, lambda: module.set_rows(
             grains.external_force, c.force)),
+        "grain_solid_sums": ({"grain_sum": st["per_grain"]}, lambda: module.grain_solid_sums(
+            grains.pos, c.volume_fs, needed, grid.sorted_cells(order, cell_start), prm,
+            st["per_grain"])),
     }
     written, call = calls[name]
     if name != "shift_external_force":  # that one adds to what it writes
@@ -123,7 +130,8 @@ def test_each_coupling_kernel_matches_the_cpu_loop(coupled, name):
 
 def test_the_coupling_loops_on_the_device_are_the_whole_coupling():
     """Every coupling name of the interface runs a kernel here, or is one of the few named to
-    run on the host (HOST_NAMES: the paper model's grain sums and resting marks); none runs
+    run on the host (HOST_NAMES: the paper model's grain sums through a lattice and its
+    resting marks, which its bed surface reads on the host); none runs
     through the phase-wide host view any more."""
     coupling_names = {"fluid_velocity_laplacian", "grain_fluid_fields", "grain_fluid_forces",
                       "spread_reaction", "fluid_porosity", "grain_volume_near_fluid",
@@ -132,6 +140,6 @@ def test_the_coupling_loops_on_the_device_are_the_whole_coupling():
                       "lattice_grain_sums", "grains_at_rest"}
     assert coupling_names <= set(cpu.__all__)
     on_host = coupling_names - set(gpu.COUPLING_KERNEL_NAMES)
-    assert on_host == {"grain_solid_sums", "lattice_grain_sums", "grains_at_rest"}
+    assert on_host == {"lattice_grain_sums", "grains_at_rest"}
     assert on_host <= set(gpu.HOST_NAMES)
     assert "coupling" not in gpu.HOST_PHASES

@@ -21,6 +21,7 @@ from sphdem.case.grain_builders import grain_system  # noqa: E402
 from sphdem.dem.contact import hertz_mindlin, linear_spring_dashpot  # noqa: E402
 from sphdem.dem.drivers import EVERY_PAIR  # noqa: E402
 from sphdem.dem.params import FINE, PairSelection  # noqa: E402
+from sphdem.dem.sleep import CheckArrays, SleepArrays, SleepParams  # noqa: E402
 from sphdem.dem.walls import PlaneWalls  # noqa: E402
 from sphdem.errors import CaseError  # noqa: E402
 from sphdem.state import FIXED_GRAIN, Grains  # noqa: E402
@@ -201,6 +202,74 @@ def test_the_rows_of_a_partial_pass_match_the_cpu_and_an_oracle(stepped, every):
         np.testing.assert_array_equal(found.start, starts)
 
 
+def _sleep_state(system, rng):
+    """SleepParams, a SleepArrays of the stepped pack and a copy of its grains' bundle in which
+    every branch of a check is taken: a tenth of the grains fast, the others slow and their net
+    forces about the threshold, a third of
+    the free grains asleep, rest times about the sleep time, reference loads from a third to
+    three times the contacts' load, small fluid forces."""
+    n = len(system.grains)
+    g = copy_bundle(system.grains.arrays())
+    weight = g.mass * 9.81
+    moving = rng.random(n) < 0.1  # the others slow and nearly balanced
+    g.vel[:] = rng.normal(0.0, 0.003, (n, 3)) * np.where(moving, 30.0, 1.0)[:, None]
+    g.omega[:] = rng.normal(0.0, 2.0, (n, 3))
+    g.force[:] = rng.normal(0.0, 0.15, (n, 3)) * weight[:, None]
+    g.external_force[:] = rng.normal(0.0, 1e-6, (n, 3))
+    loads = CheckArrays(np.ones(n, dtype=np.uint8), np.zeros(n), np.zeros(n, dtype=np.uint8))
+    cpu.add_contact_loads(system.contacts.slabs, g, system.contacts.rows(), system.box,
+                          system.params, system.contact_law, loads)
+    sleep = SleepArrays(
+        asleep=((rng.random(n) < 0.35) & (g.kind != FIXED_GRAIN)).astype(np.uint8),
+        rest_time=rng.uniform(0.0, 2e-4, n),
+        load_reference=loads.load * rng.uniform(0.3, 3.0, n) + weight,
+        external_reference=rng.normal(0.0, 1e-6, (n, 3)),
+        frozen_contacts=rng.integers(0, 6, n).astype(np.int32),
+        frozen_sliding=rng.integers(0, 3, n).astype(np.int32), frozen_energy=rng.random(n))
+    return SleepParams(sleep_speed=0.02, wake_speed=0.05, sleep_time=1e-4,
+                       wake_force_change=0.5, weight_per_mass=9.81), sleep, g
+
+
+def test_each_sleep_kernel_matches_the_cpu_loop(stepped):
+    """One check of the sleepers (backends/cuda_sleep.py) on the stepped pack, a moving wall
+    on and off, and the marked wakes: each kernel's outputs against the CPU loop's, the
+    counts equal, and every branch taken (grains resting and not, busy and not, asleep and
+    woken)."""
+    system = stepped
+    rng = np.random.default_rng(11)
+    sp, sleep, grains = _sleep_state(system, rng)
+    n = len(system.grains)
+    rows = system.contacts.rows()
+    check = CheckArrays(np.ones(n, dtype=np.uint8), np.full(n, 7.0), np.ones(n, dtype=np.uint8))
+    sides = {}
+    for module in (cpu, gpu):
+        state = (copy_bundle(grains), copy_bundle(sleep), copy_bundle(check),
+                 copy_bundle(system.tallies()))
+        g, sl, ch, tallies = state
+        module.mark_resting(g, sl, 3e-5, sp, ch)
+        module.add_contact_loads(system.contacts.slabs, g, rows, system.box, system.params,
+                                 system.contact_law, ch)
+        changes = [module.sleep_decide(g, tallies, system.wall_contacts.row, moving, sl, ch, sp)
+                   for moving in (False, True)]
+        module.freeze_tallies(sl, tallies, g.elastic_energy)
+        woken = (rng.random(n) < 0.5).astype(np.uint8) if module is cpu else sides["woken"]
+        sides["woken"] = woken.copy()
+        woke = module.wake_marked(woken, sl)
+        module.to_host()
+        sides[module] = (state, changes, woke, woken)
+    (cpu_state, cpu_changes, cpu_woke, cpu_marks), (gpu_state, gpu_changes, gpu_woke,
+                                                    gpu_marks) = sides[cpu], sides[gpu]
+    for a, b, label in zip(cpu_state, gpu_state, ("grains", "sleep", "check", "tallies")):
+        assert_close(a, b, label)
+    assert gpu_changes == cpu_changes and gpu_woke == cpu_woke > 0
+    assert not cpu_marks.any() and not gpu_marks.any()  # the marks are cleared
+    (slept, woke), (slept_near_wall, woke_near_wall) = cpu_changes
+    assert slept > 0 and woke > 0 and woke_near_wall > 0  # a moving wall wakes its sleepers
+    check_cpu = cpu_state[2]
+    assert 0 < check_cpu.resting.sum() < n and 0 < check_cpu.busy.sum() < n
+    assert check_cpu.load.max() > 0.0
+
+
 def test_the_escape_check_matches_the_cpu(stepped):
     pos = stepped.grains.pos.copy()
     lo, hi = stepped.domain_lo, stepped.domain_hi
@@ -257,26 +326,31 @@ def test_the_list_builds_stay_on_the_device(monkeypatch):
 
 
 def test_a_list_builds_buffers_are_made_on_the_device(monkeypatch):
-    """The list builds' buffers (the table, its counts, springs and the full rows' scratch:
-    backend.empty) are made in device memory: after the first build, sub-steps with list builds
-    copy no per-grain table host to device (with np.empty buffers, each build's went down; the
-    wall rows, one per grain near a wall, are still made on the host)."""
+    """The list builds' and wall markings' buffers (the table, its counts, springs and the full
+    rows' scratch; the near counts, row numbers and new wall rows: backend.empty) are made in
+    device memory, and a build without a re-sort reuses one identity order: after the first
+    builds, sub-steps with list builds and markings copy no per-grain array and no wall row host
+    to device (with np.zeros buffers, each build's and marking's went down, and so did a new
+    identity order at every build)."""
     system = _pack(3, linear_spring_dashpot, "cuda")
     system.run(1)
+    system.rebuild()  # after the set-up's copy back: the ids and the identity order go down
     n = len(system.grains)
-    tables_down = []
+    down = []
     to_device = gpu.MIRROR.cuda.to_device
 
     def counted(value, *args, **kwargs):
-        if isinstance(value, np.ndarray) and value.ndim >= 2 and value.shape[0] == n:
-            tables_down.append((value.shape, value.dtype))
+        if isinstance(value, np.ndarray) and value.ndim >= 1 and (
+                value.shape[0] == n or value.ndim == 3 or value.dtype == np.bool_):
+            down.append((value.shape, value.dtype))
         return to_device(value, *args, **kwargs)
 
     monkeypatch.setattr(gpu.MIRROR.cuda, "to_device", counted)
-    builds = system.contacts.builds
+    builds, markings = system.contacts.builds, system.wall_contacts.markings
     system.run(40)
     assert system.contacts.builds >= builds + 1
-    assert tables_down == []
+    assert system.wall_contacts.markings >= markings + 1
+    assert down == []
 
 
 @pytest.mark.parametrize("stepping", ["single", "by-size", "at-rest"])
@@ -299,9 +373,9 @@ def test_a_resort_in_the_run_stays_on_the_device_and_follows_the_cpu(monkeypatch
                                 lambda: (copies_back.append(1), to_host()))
         for _ in range(2):
             system.rebuild(resort=True)
-            if stepping != "at-rest":  # the sleepers' checks run on the host: they copy back
-                assert not copies_back
+            assert not copies_back
             system.run(6)
+        assert not copies_back  # the sleepers' checks too
         monkeypatch.undo()
         system.backend.to_host()
         runs.append(system)
@@ -347,19 +421,31 @@ SLEEPY = ["dem.sleeping=at-rest", "dem.sleep_time=5e-6", "dem.sleep_speed=0.5",
           "dem.wake_speed=0.5", "dem.wake_force_change=1e5", "dem.sleep_check_every=2"]
 
 
-def test_sleeping_grains_follow_the_cpu_run():
-    """dem.sleeping = "at-rest" on the CUDA backend (its checks on the host: HOST_NAMES): 30
-    sub-steps of the 3D pack, in which grains fall asleep and wake again (9 and 9 on the CPU),
-    end with the CPU run's counts, sleepers, positions, velocities and forces."""
+def test_sleeping_grains_follow_the_cpu_run(monkeypatch):
+    """dem.sleeping = "at-rest" on the CUDA backend (its checks and wakes are kernels,
+    backends/cuda_sleep.py): 30 sub-steps of the 3D pack, in which grains fall asleep and wake
+    again, copy no state back to the host (only the counts and, where they changed, the sleep
+    flags) and end with the CPU run's counts, sleepers, rest times, loads, positions, velocities
+    and forces (each contact law's load kernel: test_each_sleep_kernel_matches_the_cpu_loop)."""
     runs = []
     for backend in ("cpu", "cuda"):
         system = _pack(3, linear_spring_dashpot, backend, extra=SLEEPY)
         system.prepare()  # the list, and the sleepers' arrays with it
+        copies_back = []
+        if backend == "cuda":
+            to_host = gpu.MIRROR.to_host
+            monkeypatch.setattr(gpu.MIRROR, "to_host",
+                                lambda: (copies_back.append(1), to_host()))
         system.run(30)
+        assert not copies_back
+        monkeypatch.undo()
         system.backend.to_host()
         runs.append(system)
     cpu_run, gpu_run = runs
     assert cpu_run.sleep.sleeps > 5 and cpu_run.sleep.wakes > 0  # grains slept and woke
+    for name in ("rest_time", "load_reference", "external_reference", "frozen_contacts"):
+        np.testing.assert_allclose(getattr(gpu_run.sleep, name), getattr(cpu_run.sleep, name),
+                                   rtol=TOLERANCE, atol=1e-18, err_msg=name)
     assert (gpu_run.sleep.sleeps, gpu_run.sleep.wakes) == (cpu_run.sleep.sleeps,
                                                            cpu_run.sleep.wakes)
     np.testing.assert_array_equal(gpu_run.sleep.asleep, cpu_run.sleep.asleep)

@@ -13,7 +13,8 @@ Neighbours (simulation.py, coupling/coupler.py, dem/contacts.ContactList):
   by its rows `index` (the re-sort of a rebuild: simulation.py); take(array, index) -> its rows
   `index`, a new array; nonzero_rows(flags) -> the indices of the nonzero entries;
   mark_rows(flags, index): flags[index] = True (the coupling's rows: coupling/coupler.py);
-  number_rows(out, index): out[index[r]] = r (the wall rows: dem/wall_contacts.py);
+  number_rows(out, index): out[index[r]] = r, -1 elsewhere (the wall rows:
+  dem/wall_contacts.py);
 - fill_neighbor_table(query_pos, target_pos, cells, cutoff, exclude_self, pairs): the rows of
   a neighbour table (`cells` = neighbors.SortedCells); returns the largest count.
 
@@ -96,10 +97,12 @@ Grains (dem/system.py):
   margin, near_count), carry_wall_springs(pos, radius, walls, margin, old_rows, new_rows,
   last_contact_duration);
 - sleeping grains (dem/sleep.AtRest; `sleep` = SleepArrays, `check` = CheckArrays):
-  wake_by_neighbours(slab_grains, rows, grains, asleep, wake_speed, woken),
-  mark_resting(grains, sleep, elapsed, sp, resting), add_contact_loads(slabs, grains, rows,
-  box, dem, contact_law, check), sleep_decide(grains, tallies, near_moving_wall, sleep, check,
-  sp), freeze_tallies(sleep, tallies, energy).
+  wake_by_neighbours(slab_grains, rows, grains, asleep, wake_speed, woken) (marks the
+  sleepers to wake, returns whether any) and wake_marked(woken, sleep) (wakes them, clears
+  the marks, returns how many); a check: mark_resting(grains, sleep, elapsed, sp, check)
+  (check.resting; zeroes check.load and check.busy), add_contact_loads(slabs, grains, rows,
+  box, dem, contact_law, check), sleep_decide(grains, tallies, wall_row, walls_move, sleep,
+  check, sp) -> (fallen asleep, woken); freeze_tallies(sleep, tallies, energy).
 """
 import numpy as np
 
@@ -118,7 +121,8 @@ from ..dem.drivers import body_forces as grain_body_forces
 from ..dem.drivers import clear_forces as grain_clear_forces
 from ..dem.integrator import first_half as grain_first_half
 from ..dem.integrator import second_half as grain_second_half
-from ..dem.sleep import add_contact_loads, freeze_tallies, mark_resting, wake_by_neighbours
+from ..dem.sleep import (add_contact_loads, freeze_tallies, mark_resting, wake_by_neighbours,
+                         wake_marked)
 from ..dem.sleep import decide as sleep_decide
 from ..dem.wall_contacts import carry_wall_springs, count_near_walls, wall_contact_forces
 from ..neighbors import cell_sort, fill_neighbor_table
@@ -151,9 +155,9 @@ __all__ = ["fluid_pressure", "fluid_rates", "strain_rate_and_viscosity", "wall_s
            "set_rows",
            "slab_layout", "keep_half", "transfer_history", "partner_ids", "slab_rows",
            "count_near_walls", "carry_wall_springs",
-           "wake_by_neighbours", "mark_resting", "add_contact_loads", "sleep_decide",
-           "freeze_tallies", "move_body", "fluid_bounds", "add_acceleration", "to_host",
-           "host_values", "empty"]
+           "wake_by_neighbours", "wake_marked", "mark_resting", "add_contact_loads",
+           "sleep_decide", "freeze_tallies", "move_body", "fluid_bounds", "add_acceleration",
+           "to_host", "host_values", "empty"]
 
 
 def to_host() -> None:

@@ -2,11 +2,11 @@
 particle bodies and laws (backends/device.py says how they are reused, not copied).
 
 It implements the interface's names as kernels (backends/cpu.py, `__all__` below; the grains'
-kernels are in backends/cuda_grains.py, the coupling's in backends/cuda_coupling.py, the cell
-sort's and the rebuilds' row picks in backends/cuda_sort.py), except HOST_NAMES: those run on
-the host through HOST_VIEW, the CPU backend's loops with the state brought back first (the
-viscous gauge, the paper model's grain sums and resting marks, and the sleeping grains'
-checks). A case with an option whose loops are not here
+kernels are in backends/cuda_grains.py, the sleepers' in backends/cuda_sleep.py, the
+coupling's in backends/cuda_coupling.py, the cell sort's and the rebuilds' row picks in
+backends/cuda_sort.py), except HOST_NAMES: those run on the host through HOST_VIEW, the CPU
+backend's loops with the state brought back first (the viscous gauge, the paper model's grain
+sums through a lattice and its resting marks). A case with an option whose loops are not here
 yet would be refused when the simulation is built (`refusals`, backends.backend_for; none is,
 now).
 
@@ -36,6 +36,8 @@ from .cuda_grains import KERNEL_NAMES, GrainKernels
 from .cuda_lists import KERNEL_NAMES as LIST_KERNEL_NAMES
 from .cuda_lists import ListKernels
 from .cuda_sort import KERNEL_NAMES as SORT_KERNEL_NAMES
+from .cuda_sleep import KERNEL_NAMES as SLEEP_KERNEL_NAMES
+from .cuda_sleep import SleepKernels
 from .cuda_sort import SortKernels
 from .device import DeviceMirror, HostLoops, cuda_module, device_body, require_gpu
 
@@ -53,7 +55,7 @@ PHASES = frozenset({"fluid", "grains", "coupling"})
 HOST_PHASES = frozenset()
 
 #: (key, its value that this backend's loops do not run yet, the loops it would need): none
-#: now (the sleeping grains' checks run on the host: HOST_NAMES)
+#: now
 NOT_YET = []
 
 
@@ -81,16 +83,14 @@ _fill_row = device_body(fill_row)
 _guarded = device_body(guarded_particle)
 
 #: the interface names that run on the host here (HOST_VIEW, below)
-HOST_NAMES = ["viscous_parts",
-              "grain_solid_sums", "lattice_grain_sums", "grains_at_rest",
-              "mark_resting", "add_contact_loads", "sleep_decide", "freeze_tallies"]
+HOST_NAMES = ["viscous_parts", "lattice_grain_sums", "grains_at_rest"]
 #: the interface names this backend implements (backends/cpu.py documents them)
 __all__ = ["fluid_pressure", "wall_state", "strain_rate_and_viscosity", "fluid_rates",
            "integrate_fluid", "symplectic_predict", "symplectic_correct", "fluid_extrema",
            "fill_neighbor_table", "move_body", "fluid_bounds", "first_non_finite",
            "add_acceleration", "keep_fluid_out_of_walls", "to_host", "host_values", "empty"] + (
                KERNEL_NAMES + COUPLING_KERNEL_NAMES + SORT_KERNEL_NAMES + LIST_KERNEL_NAMES
-               + HOST_NAMES)
+               + SLEEP_KERNEL_NAMES + HOST_NAMES)
 
 #: the device copies of the state, kept between calls
 MIRROR = DeviceMirror(cuda)
@@ -98,18 +98,19 @@ MIRROR = DeviceMirror(cuda)
 #: (device.HostLoops)
 HOST_VIEW = HostLoops(MIRROR, cpu_backend)
 # the names with no kernel, run on the host through HOST_VIEW: the viscous gauge (at outputs),
-# and the paper model's grain sums and resting marks (its bed surface)
+# the paper model's grain sums through a lattice, and its resting marks (its bed surface, which
+# is host code: coupling/coupler.regenerate_bed)
 viscous_parts = HOST_VIEW.viscous_parts
-grain_solid_sums = HOST_VIEW.grain_solid_sums
 lattice_grain_sums = HOST_VIEW.lattice_grain_sums
 grains_at_rest = HOST_VIEW.grains_at_rest
 # the sleeping grains' checks (dem.sleeping = "at-rest", dem/sleep.AtRest, every
-# dem.sleep_check_every drifts): on the host, the state brought back first (the wake by a moving
-# neighbour, after every drift, is a kernel)
-mark_resting = HOST_VIEW.mark_resting
-add_contact_loads = HOST_VIEW.add_contact_loads
-sleep_decide = HOST_VIEW.sleep_decide
-freeze_tallies = HOST_VIEW.freeze_tallies
+# dem.sleep_check_every drifts) and their wakes, on the same device copies
+_SLEEP = SleepKernels(MIRROR)
+mark_resting = _SLEEP.mark_resting
+add_contact_loads = _SLEEP.add_contact_loads
+sleep_decide = _SLEEP.sleep_decide
+freeze_tallies = _SLEEP.freeze_tallies
+wake_marked = _SLEEP.wake_marked
 
 # the grains' kernels, on the same device copies
 _GRAINS = GrainKernels(MIRROR)
@@ -158,6 +159,7 @@ returning_grains = _COUPLING.returning_grains
 shift_external_force = _COUPLING.shift_external_force
 set_rows = _COUPLING.set_rows
 grains_near_fluid = _COUPLING.grains_near_fluid
+grain_solid_sums = _COUPLING.grain_solid_sums
 
 
 # ---- kernels: thread i runs particle i's body and stores what it returns -------------------

@@ -9,9 +9,10 @@ grains in their order, so those sums match the CPU's to rounding, not bit for bi
 the forces, the Laplacian, eps and alpha_s at a particle given those sums, and the grain marks
 are the CPU's own bodies.
 
-What stays on the host (backends/cuda.py, HOST_NAMES): the rows of the grain->fluid table with
-fluid in them (at a list build), the paper model's grain sums (Eq. 30, with their cell sort)
-and the bed rule's resting marks (the paper model's bed surface).
+What stays on the host (backends/cuda.py, HOST_NAMES): the paper model's grain sums through a
+lattice (`coupling.porosity_sum = "lattice"`) and the bed rule's resting marks, which its bed
+surface reads on the host (`Coupler.regenerate_bed`, with the state brought back, at each
+fluid list rebuild). The grain sums over pairs (the default, Eq. 30) are a kernel.
 """
 import math
 
@@ -20,6 +21,7 @@ from numba import float64
 
 from ..coupling.drivers import (fields_switches, grain_fields_at, grain_force_at,
                                 grain_mobilised_at, grain_reaction, grain_returns_force,
+                                grain_solid_sum,
                                 particle_porosity, particle_suspended_fraction,
                                 particle_velocity_laplacian, reaction_share, row_has_fluid,
                                 solid_share, store_fields, store_grain_force, wall_porosity)
@@ -43,12 +45,14 @@ _suspended = device_body(particle_suspended_fraction)
 _mobilised = device_body(grain_mobilised_at)
 _returns_force = device_body(grain_returns_force)
 _row_has_fluid = device_body(row_has_fluid)
+_solid_sum = device_body(grain_solid_sum)
 
 #: the coupling's names of the interface that run kernels (backends/cpu.py documents them)
 KERNEL_NAMES = ["fluid_velocity_laplacian", "grain_fluid_fields", "grain_fluid_forces",
                 "spread_reaction", "fluid_porosity", "grain_volume_near_fluid",
                 "suspended_fraction_field", "mobilised_grains", "exposed_grains",
-                "returning_grains", "shift_external_force", "set_rows", "grains_near_fluid"]
+                "returning_grains", "shift_external_force", "set_rows", "grains_near_fluid",
+                "grain_solid_sums"]
 #: the fit's normal equations of one grain (grain_fields_at: 4 x 4 and 4)
 FIT_SIZE = 4
 
@@ -192,6 +196,13 @@ def _near_fluid_kernel(table, counts, fkind, near):
 
 
 @cuda.jit
+def _solid_sums_kernel(gpos, fluid_side_volume, needed, cells, prm, grain_sum):
+    k = cuda.grid(1)
+    if k < gpos.shape[0]:
+        grain_sum[k] = _solid_sum(k, gpos, fluid_side_volume, cells, prm) if needed[k] else 0.0
+
+
+@cuda.jit
 def _clear_marks_kernel(marks):
     k = cuda.grid(1)
     if k < marks.shape[0]:
@@ -314,6 +325,10 @@ class CouplingKernels:
         if counts.shape[0]:
             self.mirror.run(_near_fluid_kernel, counts.shape[0], (table, counts, fkind, near))
         return near
+
+    def grain_solid_sums(self, gpos, fluid_side_volume, needed, cells, prm, grain_sum):
+        self.mirror.run(_solid_sums_kernel, gpos.shape[0],
+                        (gpos, fluid_side_volume, needed, cells, prm, grain_sum), (grain_sum,))
 
     def exposed_grains(self, active, fluid_neighbours, exposed):
         self.mirror.run(_clear_marks_kernel, exposed.shape[0], (exposed,))

@@ -400,8 +400,8 @@ class GrainKernels:
                         tuple(total))
 
     def wake_by_neighbours(self, slab_grains, rows, grains, asleep, wake_speed, woken):
-        """As the CPU's; the marks stay on the device until the state comes back (AtRest reads
-        them after to_host)."""
+        """As the CPU's; the marks stay on the device (wake_marked, backends/cuda_sleep.py,
+        wakes the grains they mark and clears them there)."""
         any_woken = self.mirror.reduced(_wake_kernel, slab_grains.shape[0],
                                         (slab_grains, rows, grains, asleep, wake_speed, woken),
                                         np.zeros(1, dtype=np.int32))

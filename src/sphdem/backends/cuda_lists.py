@@ -16,8 +16,7 @@ import numpy as np
 
 from ..dem.contacts import (MIN_PERIODIC_SLABS, SlabLayout, SlabRows, carried_spring,
                             half_row, partner_id, row_holds_marked, slab_index)
-from ..dem.wall_contacts import carried_wall_pair, wall_is_near
-from ..dem.wall_contacts import NO_ROW
+from ..dem.wall_contacts import NO_ROW, carried_wall_pair, wall_is_near
 from .cuda_sort import gathered, inclusive_scan, sorted_by_key
 from .device import THREADS_PER_BLOCK, DeviceMirror, blocks, cuda_module, device_body
 
@@ -100,12 +99,11 @@ def _carry_walls_kernel(pos, radius, walls, margin, old, new, last_contact_durat
                 i, w, pos, radius, walls, margin, before, after, old)
             if after != NO_ROW:
                 new.near[after, w] = near
-            if carried:
                 new.age[after, w] = age
                 new.shear[after, w, 0] = sx
                 new.shear[after, w, 1] = sy
                 new.shear[after, w, 2] = sz
-            elif closed_age > 0.0:
+            if not carried and closed_age > 0.0:
                 last_contact_duration[i] = closed_age
 
 

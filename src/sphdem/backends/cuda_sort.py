@@ -141,6 +141,13 @@ def _number_kernel(index, out):
 
 
 @cuda.jit
+def _unnumbered_kernel(out):
+    i = cuda.grid(1)
+    if i < out.shape[0]:
+        out[i] = -1
+
+
+@cuda.jit
 def _mark_kernel(index, flags):
     r = cuda.grid(1)
     if r < index.shape[0]:
@@ -261,6 +268,7 @@ class SortKernels:
 
     def number_rows(self, out, index) -> None:
         """state.number_rows on the device copy of out."""
+        self.mirror.run(_unnumbered_kernel, out.shape[0], (out,), written=(out,))
         if index.shape[0]:
             self.mirror.run(_number_kernel, index.shape[0], (index, out), written=(out,))
 

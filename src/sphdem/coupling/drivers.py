@@ -402,42 +402,47 @@ def grains_near_fluid(table, counts, fkind):
     return near
 
 
-@njit(cache=True, parallel=True)
-def grain_solid_sums(gpos, fluid_side_volume, needed, cells, prm, grain_sum):
-    """sum_l W_kl V_l over every other grain l within 2h of grain k, for the grains marked
-    `needed`; the grains are sorted on cells no smaller than 2h (cells: neighbors.SortedCells,
-    its box lengths the periodic ones). The grain
-    itself is left out: a lone grain then sees eps = 1 and the drag reduces to the single-sphere
-    law, and in a uniform suspension the sum estimates phi without a bias of W(0) V_k."""
+@njit(cache=True, inline="always")
+def grain_solid_sum(k, gpos, fluid_side_volume, cells, prm):
+    """sum_l W_kl V_l over every other grain l within 2h of grain k, by a walk of the cells
+    around it (the grain body of grain_solid_sums)."""
     order, cell_start, origin, cell_size, shape, box = (
         cells.order, cells.cell_start, cells.origin, cells.cell_size, cells.shape,
         cells.box_length)
     h = prm.h
     reach2 = (SUPPORT * h) ** 2  # most candidates of the cell walk lie beyond 2h: no sqrt
-    for k in prange(gpos.shape[0]):
-        grain_sum[k] = 0.0
-        if not needed[k]:
+    cx = cell_coordinate(gpos[k, 0], origin[0], cell_size, shape[0], box[0])
+    cy = cell_coordinate(gpos[k, 1], origin[1], cell_size, shape[1], box[1])
+    cz = cell_coordinate(gpos[k, 2], origin[2], cell_size, shape[2], box[2])
+    total = 0.0
+    for offset in range(ADJACENT_CELLS):
+        cell = adjacent_cell(cx, cy, cz, offset, shape, box)
+        if cell < 0:
             continue
-        cx = cell_coordinate(gpos[k, 0], origin[0], cell_size, shape[0], box[0])
-        cy = cell_coordinate(gpos[k, 1], origin[1], cell_size, shape[1], box[1])
-        cz = cell_coordinate(gpos[k, 2], origin[2], cell_size, shape[2], box[2])
-        total = 0.0
-        for offset in range(ADJACENT_CELLS):
-            cell = adjacent_cell(cx, cy, cz, offset, shape, box)
-            if cell < 0:
+        for s in range(cell_start[cell], cell_start[cell + 1]):
+            j = order[s]
+            if j == k:
                 continue
-            for s in range(cell_start[cell], cell_start[cell + 1]):
-                j = order[s]
-                if j == k:
-                    continue
-                r0, r1, r2 = separation(gpos, k, gpos, j, box)
-                r2_sum = r0 * r0 + r1 * r1 + r2 * r2
-                if r2_sum >= reach2:
-                    continue
-                q = math.sqrt(r2_sum) / h
-                if q < SUPPORT:
-                    total += kernel_value(prm.kernel_id, q, prm.alpha_d) * fluid_side_volume[j]
-        grain_sum[k] = total
+            r0, r1, r2 = separation(gpos, k, gpos, j, box)
+            r2_sum = r0 * r0 + r1 * r1 + r2 * r2
+            if r2_sum >= reach2:
+                continue
+            q = math.sqrt(r2_sum) / h
+            if q < SUPPORT:
+                total += kernel_value(prm.kernel_id, q, prm.alpha_d) * fluid_side_volume[j]
+    return total
+
+
+@njit(cache=True, parallel=True)
+def grain_solid_sums(gpos, fluid_side_volume, needed, cells, prm, grain_sum):
+    """grain_solid_sum for the grains marked `needed` (0 for the others); the grains are
+    sorted on cells no smaller than 2h (cells: neighbors.SortedCells, its box lengths the
+    periodic ones). The grain itself is left out: a lone grain then sees eps = 1 and the drag
+    reduces to the single-sphere law, and in a uniform suspension the sum estimates phi without
+    a bias of W(0) V_k."""
+    for k in prange(gpos.shape[0]):
+        grain_sum[k] = grain_solid_sum(k, gpos, fluid_side_volume, cells, prm) if needed[k] \
+            else 0.0
 
 
 @njit(cache=True, inline="always")

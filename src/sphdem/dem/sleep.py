@@ -116,36 +116,62 @@ def wake_by_neighbours(slab_grains, rows, grains, asleep, wake_speed, woken):
     return any_woken > 0
 
 
+@njit(cache=True, inline="always")
+def rest_of_grain(i, grains, asleep, external_reference, sp):
+    """(1 when grain i is at rest now, else 0; whether its rest time counts): a sleeper is at
+    rest; a fixed grain is when slow; an awake free grain when slow, its net force within
+    wake_force_change x m g of balance and its fluid force steady, and its rest time counts.
+    Reads only (a loop over prange loses writes made through a bundle's fields, so the loops
+    store): the grain body of mark_resting."""
+    if asleep[i]:
+        return 1, False
+    still = contact_speed(i, grains.vel, grains.omega, grains.radius) < sp.sleep_speed
+    if grains.kind[i] == FIXED_GRAIN:
+        return (1 if still else 0), False
+    force = grains.force
+    floor = sp.wake_force_change * grains.mass[i] * sp.weight_per_mass
+    balanced = math.sqrt(force[i, 0] ** 2 + force[i, 1] ** 2 + force[i, 2] ** 2) <= floor
+    steady = force_change(i, grains.external_force, external_reference) <= floor
+    return (1 if still and balanced and steady else 0), True
+
+
+@njit(cache=True, inline="always")
+def count_rest(i, resting, elapsed, rest_time, external_reference, external_force):
+    """Grain i's rest time grows by `elapsed` while it rests, or restarts, with the reference of
+    its fluid force, when it does not."""
+    if resting:
+        rest_time[i] += elapsed
+        return
+    rest_time[i] = 0.0
+    for a in range(3):
+        external_reference[i, a] = external_force[i, a]
+
+
 @njit(cache=True, parallel=True)
-def mark_resting(grains, sleep, elapsed, sp, resting):
-    """resting[i]: grain i at rest now (a sleeper is): slow, its net force within
-    wake_force_change x m g of balance, its fluid force steady. The rest time of the awake free
-    grains grows by `elapsed`, or restarts (with the fluid force's reference) when they are not
-    at rest. grains: state.GrainArrays (the grains' own motion kinds); sleep: SleepArrays."""
-    vel, omega, radius, mass, kind = (grains.vel, grains.omega, grains.radius, grains.mass,
-                                      grains.kind)
-    force, external_force = grains.force, grains.external_force
+def mark_resting(grains, sleep, elapsed, sp, check):
+    """The start of a check: check.resting (CheckArrays) by rest_of_grain for every grain, the
+    rest times by count_rest, and check.load and check.busy zeroed for the load pass.
+    grains: state.GrainArrays (the grains' own motion kinds); sleep: SleepArrays."""
     asleep, rest_time, external_reference = (sleep.asleep, sleep.rest_time,
                                              sleep.external_reference)
-    for i in prange(vel.shape[0]):
-        if asleep[i]:
-            resting[i] = 1
-            continue
-        still = contact_speed(i, vel, omega, radius) < sp.sleep_speed
-        if kind[i] == FIXED_GRAIN:
-            resting[i] = 1 if still else 0
-            continue
-        floor = sp.wake_force_change * mass[i] * sp.weight_per_mass
-        balanced = np.sqrt(force[i, 0] ** 2 + force[i, 1] ** 2 + force[i, 2] ** 2) <= floor
-        steady = force_change(i, external_force, external_reference) <= floor
-        if still and balanced and steady:
-            resting[i] = 1
-            rest_time[i] += elapsed
-        else:
-            resting[i] = 0
-            rest_time[i] = 0.0
-            for a in range(3):
-                external_reference[i, a] = external_force[i, a]
+    external_force = grains.external_force
+    resting, load, busy = check.resting, check.load, check.busy
+    for i in prange(grains.vel.shape[0]):
+        at_rest, counted = rest_of_grain(i, grains, asleep, external_reference, sp)
+        resting[i] = at_rest
+        load[i] = 0.0
+        busy[i] = 0
+        if counted:
+            count_rest(i, at_rest, elapsed, rest_time, external_reference, external_force)
+
+
+@njit(cache=True, inline="always")
+def pair_overlap(i, j, pos, radius, box):
+    """(overlap, R* = R_i R_j / (R_i + R_j)) of grains i and j; the overlap is <= 0 where they
+    do not touch. The pair body of the load pass."""
+    dx, dy, dz = pair_separation(i, j, pos, box)
+    reach = radius[i] + radius[j]
+    return reach - math.sqrt(dx * dx + dy * dy + dz * dz), radius[i] * radius[j] / reach
 
 
 @njit(inline="always")
@@ -165,12 +191,10 @@ def load_pass(colour, slabs, grains, rows, box, prm, elastic_load, check):
             i = slab_grains[a]
             for k in range(counts[i]):
                 j = table[i, k]
-                dx, dy, dz = pair_separation(i, j, pos, box)
-                reach = radius[i] + radius[j]
-                dist = np.sqrt(dx * dx + dy * dy + dz * dz)
-                if dist >= reach:
+                overlap, radius_eff = pair_overlap(i, j, pos, radius, box)
+                if overlap <= 0.0:
                     continue
-                f = elastic_load(reach - dist, radius[i] * radius[j] / reach, prm)
+                f = elastic_load(overlap, radius_eff, prm)
                 load[i] += f
                 load[j] += f
                 if not resting[j]:
@@ -193,6 +217,8 @@ def hertz_load_pass(colour, slabs, grains, rows, box, prm, check):
 
 #: contact law -> its load pass (compiled with the law inlined, as drivers.GRAIN_PASSES)
 LOAD_PASSES = {linear_spring_dashpot: linear_load_pass, hertz_mindlin: hertz_load_pass}
+#: contact law -> its elastic normal load (a device's load kernels take it from here)
+ELASTIC_LOADS = {linear_spring_dashpot: linear_elastic_load, hertz_mindlin: hertz_elastic_load}
 
 
 def add_contact_loads(slabs, grains, rows, box, prm, contact_law, check):
@@ -201,60 +227,92 @@ def add_contact_loads(slabs, grains, rows, box, prm, contact_law, check):
     in_two_colours(LOAD_PASSES[contact_law], slabs, grains, rows, box, prm, check)
 
 
+@njit(cache=True, inline="always")
+def decide_grain(i, grains, tallies, wall_row, walls_move, sleep, check, sp):
+    """Grain i's sleep or wake by the tests of the module docstring: returns 1 when it falls
+    asleep, -1 when it wakes, 0 otherwise (the grain body of decide). A moving wall is near
+    where walls_move and the grain has a wall row (wall_row[i] >= 0)."""
+    if grains.kind[i] == FIXED_GRAIN:
+        return 0
+    external_force = grains.external_force
+    near_moving_wall = walls_move and wall_row[i] >= 0
+    floor = grains.mass[i] * sp.weight_per_mass
+    if sleep.asleep[i]:
+        reference = sleep.load_reference[i]
+        loaded = abs(check.load[i] - reference) > sp.wake_force_change * max(reference, floor)
+        flowed = force_change(i, external_force, sleep.external_reference) > (
+            sp.wake_force_change * floor)
+        if loaded or flowed or near_moving_wall:
+            sleep.asleep[i] = 0
+            sleep.rest_time[i] = 0.0
+            return -1
+        return 0
+    if sleep.rest_time[i] < sp.sleep_time or check.busy[i] or near_moving_wall:
+        return 0
+    sleep.asleep[i] = 1
+    sleep.load_reference[i] = check.load[i]
+    sleep.frozen_contacts[i] = tallies.contacts[i]
+    sleep.frozen_sliding[i] = tallies.sliding[i]
+    sleep.frozen_energy[i] = grains.elastic_energy[i]
+    for a in range(3):
+        grains.vel[i, a] = 0.0
+        grains.omega[i, a] = 0.0
+        sleep.external_reference[i, a] = external_force[i, a]
+    return 1
+
+
 @njit(cache=True)
-def decide(grains, tallies, near_moving_wall, sleep, check, sp):
-    """Each grain's sleep or wake by the tests of the module docstring; returns (fallen asleep,
-    woken). grains: state.GrainArrays (own motion kinds); tallies: params.ContactTallies;
-    sleep: SleepArrays; check: CheckArrays."""
-    vel, omega, mass, kind = grains.vel, grains.omega, grains.mass, grains.kind
-    external_force, energy = grains.external_force, grains.elastic_energy
-    contacts, sliding = tallies.contacts, tallies.sliding
-    asleep, rest_time, load_reference, external_reference = (
-        sleep.asleep, sleep.rest_time, sleep.load_reference, sleep.external_reference)
-    frozen_contacts, frozen_sliding, frozen_energy = (
-        sleep.frozen_contacts, sleep.frozen_sliding, sleep.frozen_energy)
-    load, busy = check.load, check.busy
+def decide(grains, tallies, wall_row, walls_move, sleep, check, sp):
+    """decide_grain for every grain; returns (fallen asleep, woken). grains: state.GrainArrays
+    (own motion kinds); tallies: params.ContactTallies; wall_row: the grains' wall rows
+    (wall_contacts.WallRows.row); sleep: SleepArrays; check: CheckArrays. A serial loop: its
+    body writes through the bundles' fields, which a prange loop would lose."""
     slept = 0
     woke = 0
-    for i in range(vel.shape[0]):
-        if kind[i] == FIXED_GRAIN:
-            continue
-        floor = mass[i] * sp.weight_per_mass
-        if asleep[i]:
-            loaded = abs(load[i] - load_reference[i]) > sp.wake_force_change * max(
-                load_reference[i], floor)
-            flowed = force_change(i, external_force, external_reference) > (
-                sp.wake_force_change * floor)
-            if loaded or flowed or near_moving_wall[i]:
-                asleep[i] = 0
-                rest_time[i] = 0.0
-                woke += 1
-        elif rest_time[i] >= sp.sleep_time and not busy[i] and not near_moving_wall[i]:
-            asleep[i] = 1
-            slept += 1
-            load_reference[i] = load[i]
-            frozen_contacts[i] = contacts[i]
-            frozen_sliding[i] = sliding[i]
-            frozen_energy[i] = energy[i]
-            for a in range(3):
-                vel[i, a] = 0.0
-                omega[i, a] = 0.0
-                external_reference[i, a] = external_force[i, a]
+    for i in range(grains.vel.shape[0]):
+        change = decide_grain(i, grains, tallies, wall_row, walls_move, sleep, check, sp)
+        slept += 1 if change > 0 else 0
+        woke += 1 if change < 0 else 0
     return slept, woke
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, inline="always")
+def freeze_grain(i, sleep, tallies, energy):
+    """A sleeper's contact and sliding counts and elastic energy as when it fell asleep (the
+    grain body of freeze_tallies)."""
+    if sleep.asleep[i]:
+        tallies.contacts[i] = sleep.frozen_contacts[i]
+        tallies.sliding[i] = sleep.frozen_sliding[i]
+        energy[i] = sleep.frozen_energy[i]
+
+
+@njit(cache=True)
 def freeze_tallies(sleep, tallies, energy):
-    """The sleepers' contact and sliding counts (tallies: params.ContactTallies) and elastic
-    energy, as when they fell asleep (sleep: SleepArrays)."""
-    asleep, frozen_contacts, frozen_sliding, frozen_energy = (
-        sleep.asleep, sleep.frozen_contacts, sleep.frozen_sliding, sleep.frozen_energy)
-    contacts, sliding = tallies.contacts, tallies.sliding
-    for i in prange(asleep.shape[0]):
-        if asleep[i]:
-            contacts[i] = frozen_contacts[i]
-            sliding[i] = frozen_sliding[i]
-            energy[i] = frozen_energy[i]
+    """freeze_grain for every grain (tallies: params.ContactTallies; sleep: SleepArrays; a
+    serial loop, as decide's, once at a run's end)."""
+    for i in range(sleep.asleep.shape[0]):
+        freeze_grain(i, sleep, tallies, energy)
+
+
+@njit(cache=True, inline="always")
+def wake_marked_grain(i, woken, sleep):
+    """Grain i wakes where wake_by_neighbours marked it, and its mark is cleared: returns 1
+    then, else 0 (the grain body of wake_marked)."""
+    if woken[i] == 0:
+        return 0
+    woken[i] = 0
+    sleep.asleep[i] = 0
+    sleep.rest_time[i] = 0.0
+    return 1
+
+
+@njit(cache=True)
+def wake_marked(woken, sleep):
+    """wake_marked_grain for every grain; returns how many woke (a serial loop, as decide's)."""
+    count = 0
+    for i in range(woken.shape[0]):
+        count += wake_marked_grain(i, woken, sleep)
+    return count
 
 
 class NeverSleep:
@@ -285,7 +343,7 @@ class NeverSleep:
     def after_build(self, system) -> None:
         pass
 
-    def reorder(self, order) -> None:
+    def reorder(self, order, take) -> None:
         pass
 
     def freeze(self, system) -> None:
@@ -315,6 +373,7 @@ class AtRest:
         self.rows = None  # SlabRows of the awake grains
         self.motion_kind = np.zeros(0, dtype=np.int8)
         self.woken = np.zeros(0, dtype=np.uint8)  # wake_by_neighbours' marks, kept zeroed
+        self.check_arrays = None  # CheckArrays, made by the backend (in a device's memory)
         self._fit(0)
 
     def _fit(self, n: int) -> None:
@@ -374,15 +433,11 @@ class AtRest:
             if len(self.woken) != len(g):
                 self.woken = np.zeros(len(g), dtype=np.uint8)
             slabs = self.contact_slabs(system)
-            if system.backend.wake_by_neighbours(slabs.grains, rows, g.arrays(), self.asleep,
-                                                 self.params.wake_speed, self.woken):
-                system.backend.to_host()  # the marks, where a device wrote them
-                hit = self.woken != 0
-                self.woken[:] = 0
-                self.wakes += int(hit.sum())
-                self.asleep[hit] = 0
-                self.rest_time[hit] = 0.0
-                self._update(system)
+            backend = system.backend
+            if backend.wake_by_neighbours(slabs.grains, rows, g.arrays(), self.asleep,
+                                          self.params.wake_speed, self.woken):
+                self.wakes += int(backend.wake_marked(self.woken, self.arrays()))
+                self._sleepers_changed(system)
         if self.since_check >= self.check_every:
             self.check(system, self.elapsed)
 
@@ -408,36 +463,44 @@ class AtRest:
             return  # no list yet
         sp = self.params
         grains, sleep = g.arrays(), self.arrays()
-        check = CheckArrays(np.zeros(n, dtype=np.uint8), np.zeros(n), np.zeros(n, dtype=np.uint8))
         backend = system.backend
-        backend.mark_resting(grains, sleep, elapsed, sp, check.resting)
+        if self.check_arrays is None or len(self.check_arrays.load) != n:
+            self.check_arrays = CheckArrays(backend.empty((n,), np.uint8),
+                                            backend.empty((n,), np.float64),
+                                            backend.empty((n,), np.uint8))
+        check = self.check_arrays
+        backend.mark_resting(grains, sleep, elapsed, sp, check)
         backend.add_contact_loads(system.contacts.slabs, grains, system.contacts.rows(),
                                   system.box, system.params, system.contact_law, check)
         self.since_check = 0
         self.elapsed = 0.0
-        slept, woke = backend.sleep_decide(grains, system.tallies(),
-                                           self._near_moving_wall(system), sleep, check, sp)
-        self.sleeps += slept
-        self.wakes += woke
+        # a grain near a moving wall (the gate) stays awake: its wall row, when walls move
+        slept, woke = backend.sleep_decide(grains, system.tallies(), system.wall_contacts.row,
+                                           bool(system.walls.motions), sleep, check, sp)
+        self.sleeps += int(slept)
+        self.wakes += int(woke)
         if slept or woke:
-            self._update(system)
+            self._sleepers_changed(system)
 
-    @staticmethod
-    def _near_moving_wall(system) -> np.ndarray:
-        """The grains within the skin of a wall, when a wall moves (the gate)."""
-        if not system.walls.motions:
-            return np.zeros(len(system.grains), dtype=np.bool_)
-        return system.wall_contacts.row >= 0
+    def _sleepers_changed(self, system) -> None:
+        """After a wake or a check that changed who sleeps: the sleep flags back on the host
+        (a device's loops wrote them; host code reads them), then the motion kinds and rows."""
+        system.backend.host_values(self.asleep)
+        self._update(system)
 
     # ---- lists, checkpoints -------------------------------------------------------------------
     def after_build(self, system) -> None:
         self._update(system)
 
-    def reorder(self, order) -> None:
+    def reorder(self, order, take) -> None:
+        """The sleepers' state in the grains' new order: the flags on the host (host code reads
+        them, and they are kept equal to a device's copy), the rest by the backend's `take`
+        (a device's loops write them)."""
         if len(self.asleep) != len(order):
             return  # a restore replaces the state next
-        for name in SLEEP_FIELDS:
-            setattr(self, name, np.ascontiguousarray(getattr(self, name)[order]))
+        self.asleep = np.ascontiguousarray(self.asleep[order])
+        for name in SLEEP_FIELDS[1:]:
+            setattr(self, name, take(getattr(self, name), order))
 
     def freeze(self, system) -> None:
         """The sleepers' tallies and energy as when they fell asleep (after a run)."""

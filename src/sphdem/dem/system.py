@@ -74,6 +74,7 @@ class GrainSystem:
         self.travel = 0.0  # largest distance a grain may have moved since the coupling's lists
         self.resorts = 0  # grain indices change at each re-sort; the coupling's lists follow
         self.builds_since_sort = 0
+        self._identity = np.zeros(0, dtype=np.int64)  # the order of a build without a re-sort
         # marked at every list build
         self.wall_contacts = WallContacts(n, len(walls), self.backend)
         self.last_contact_duration = np.zeros(n)
@@ -155,7 +156,7 @@ class GrainSystem:
                 setattr(self, name, take(getattr(self, name), order))
             self.wall_contacts.reorder(order, take)
             self.stepper.reorder(order, take)
-            self.sleep.reorder(order)
+            self.sleep.reorder(order, take)
             new_index = np.empty_like(order)
             new_index[order] = np.arange(len(g), dtype=np.int64)
             cell_order = take(new_index, cell_order)
@@ -163,7 +164,10 @@ class GrainSystem:
                 self.backend.to_host()  # the set-up's first build: host code reads the grains
         else:
             self.builds_since_sort += 1
-            order = np.arange(len(g), dtype=np.int64)
+            # one identity kept between builds, so that a device keeps its copy of it
+            if len(self._identity) != len(g):
+                self._identity = np.arange(len(g), dtype=np.int64)
+            order = self._identity
         self.contacts.build(g.pos, g.pid, grid, cell_start, self.cutoff, order, old_partners,
                             cell_order)
         self.stepper.after_build(self)

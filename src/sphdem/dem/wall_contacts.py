@@ -99,8 +99,9 @@ def carried_wall_pair(i, w, pos, radius, walls, margin, before, after, old):
 
 @njit(cache=True, parallel=True)
 def carry_wall_springs(pos, radius, walls, margin, old, new, last_contact_duration):
-    """The new rows (new.row, from count_near_walls): each near pair keeps its spring and age
-    from the old rows; a contact on a pair no longer near is closed (its duration recorded):
+    """The new rows (new.row, from count_near_walls), written whole: each near pair keeps its
+    spring and age from the old rows (zero where nothing is carried, so the new rows need no
+    zeroing first); a contact on a pair no longer near is closed (its duration recorded):
     carried_wall_pair. old, new: params.WallRows (old.near is not read)."""
     old_row = old.row
     new_row, new_shear, new_age, new_near = new.row, new.shear, new.age, new.near
@@ -112,12 +113,11 @@ def carry_wall_springs(pos, radius, walls, margin, old, new, last_contact_durati
                 i, w, pos, radius, walls, margin, before, after, old)
             if after != NO_ROW:
                 new_near[after, w] = near
-            if carried:
                 new_age[after, w] = age
                 new_shear[after, w, 0] = sx
                 new_shear[after, w, 1] = sy
                 new_shear[after, w, 2] = sz
-            elif closed_age > 0.0:
+            if not carried and closed_age > 0.0:
                 last_contact_duration[i] = closed_age
 
 
@@ -248,17 +248,20 @@ class WallContacts:
 
     def mark(self, pos, radius, walls, margin: float, last_contact_duration) -> None:
         """Rows for the grains within `margin` of a wall, with the springs they held."""
-        near_count = np.zeros(len(pos), dtype=np.int32)
+        # every buffer is written whole by the loops (in a device's memory there)
+        empty = self.backend.empty
+        near_count = empty((len(pos),), np.int32)
         bundle = walls.arrays()
         self.backend.count_near_walls(pos, radius, bundle, margin, near_count)
         has_row = self.backend.nonzero_rows(near_count)
-        new_row = np.full(len(pos), NO_ROW, dtype=np.int32)
-        self.backend.number_rows(new_row, has_row)  # rows 0, 1, ... for the grains near a wall
+        new_row = empty((len(pos),), np.int32)
+        # rows 0, 1, ... for the grains near a wall, NO_ROW for the others
+        self.backend.number_rows(new_row, has_row)
         rows = len(has_row)
         del near_count, has_row
-        shear = np.zeros((rows, self.n_walls, 3))
-        age = np.zeros((rows, self.n_walls))
-        near = np.zeros((rows, self.n_walls), dtype=np.bool_)
+        shear = empty((rows, self.n_walls, 3), np.float64)
+        age = empty((rows, self.n_walls), np.float64)
+        near = empty((rows, self.n_walls), np.bool_)
         self.backend.carry_wall_springs(pos, radius, bundle, margin, self.rows(),
                                         WallRows(new_row, near, shear, age),
                                         last_contact_duration)
