@@ -193,8 +193,30 @@ def call_coupling_kernels() -> int:
                                             system.domain_hi, system.periodic, sim.dim)
     gpu.grain_solid_sums(g.pos, c.volume_fs, c.near_fluid, grid.sorted_cells(order, cell_start),
                          prm, c.grain_sum)
+    record_lattice_kernels(g.pos, c.volume_fs, c.near_fluid, sim.h / 8, prm, system.domain(),
+                           c.grain_sum)
     gpu.set_rows(g.external_force, c.force)
     return sum(1 for name in dir(cuda_coupling) if name.endswith("_kernel"))
+
+
+def record_lattice_kernels(gpos, volume, needed, spacing, prm, domain, grain_sum) -> None:
+    """The lattice grain sums' kernels with the host's lattice arrays (their function makes its
+    arrays on the device, which this machine cannot)."""
+    from sphdem.coupling.porosity_lattice import lattice_setup, point_bounds
+
+    grid, stencil, reach = lattice_setup(*point_bounds(gpos), spacing, prm, domain)
+    nodes = grid.nodes()
+    shape = tuple(int(m) for m in grid.shape)
+    lattice, read, smoothed = np.zeros(shape), np.zeros(shape, dtype=np.bool_), np.zeros(shape)
+    examples = {
+        "_clear_lattice_kernel": (lattice, read),
+        "_spread_kernel": (gpos, volume, needed, nodes, lattice, read),
+        "_smooth_kernel": (lattice, stencil, reach, nodes.shape, nodes.wrap, read, smoothed),
+        "_lattice_sums_kernel": (gpos, volume, needed, nodes, stencil, reach, smoothed,
+                                 grain_sum),
+    }
+    for name, args in examples.items():
+        Recorder.launches[name] = (getattr(cuda_coupling, name).kernel, args)
 
 
 def record_sort_kernels() -> int:

@@ -9,10 +9,11 @@ grains in their order, so those sums match the CPU's to rounding, not bit for bi
 the forces, the Laplacian, eps and alpha_s at a particle given those sums, and the grain marks
 are the CPU's own bodies.
 
-What stays on the host (backends/cuda.py, HOST_NAMES): the paper model's grain sums through a
-lattice (`coupling.porosity_sum = "lattice"`) and the bed rule's resting marks, which its bed
-surface reads on the host (`Coupler.regenerate_bed`, with the state brought back, at each
-fluid list rebuild). The grain sums over pairs (the default, Eq. 30) are a kernel.
+What stays on the host (backends/cuda.py, HOST_NAMES): the bed rule's resting marks, which the
+paper model's bed surface reads on the host (`Coupler.regenerate_bed`, with the state brought
+back, at each fluid list rebuild). Its grain sums (Eq. 30) are kernels, over pairs and through
+a lattice (`coupling.porosity_sum`): the lattice's spread adds with atomics, so its sums match
+the CPU's serial spread to rounding.
 """
 import math
 
@@ -25,7 +26,10 @@ from ..coupling.drivers import (fields_switches, grain_fields_at, grain_force_at
                                 particle_porosity, particle_suspended_fraction,
                                 particle_velocity_laplacian, reaction_share, row_has_fluid,
                                 solid_share, store_fields, store_grain_force, wall_porosity)
+from ..coupling.porosity_lattice import (corner_share, lattice_cell, lattice_grain_sum,
+                                         lattice_setup, node_of, smoothed_node)
 from ..state import FLUID
+from .cuda_sort import point_bounds
 from .device import DeviceMirror, cuda_module, device_body
 
 cuda = cuda_module()
@@ -46,13 +50,18 @@ _mobilised = device_body(grain_mobilised_at)
 _returns_force = device_body(grain_returns_force)
 _row_has_fluid = device_body(row_has_fluid)
 _solid_sum = device_body(grain_solid_sum)
+_lattice_cell = device_body(lattice_cell)
+_corner_share = device_body(corner_share)
+_node_of = device_body(node_of)
+_smoothed_node = device_body(smoothed_node)
+_lattice_sum = device_body(lattice_grain_sum)
 
 #: the coupling's names of the interface that run kernels (backends/cpu.py documents them)
 KERNEL_NAMES = ["fluid_velocity_laplacian", "grain_fluid_fields", "grain_fluid_forces",
                 "spread_reaction", "fluid_porosity", "grain_volume_near_fluid",
                 "suspended_fraction_field", "mobilised_grains", "exposed_grains",
                 "returning_grains", "shift_external_force", "set_rows", "grains_near_fluid",
-                "grain_solid_sums"]
+                "grain_solid_sums", "lattice_grain_sums"]
 #: the fit's normal equations of one grain (grain_fields_at: 4 x 4 and 4)
 FIT_SIZE = 4
 
@@ -203,6 +212,47 @@ def _solid_sums_kernel(gpos, fluid_side_volume, needed, cells, prm, grain_sum):
 
 
 @cuda.jit
+def _clear_lattice_kernel(lattice, read):
+    flat = cuda.grid(1)
+    if flat < lattice.size:
+        mx, my, mz = _node_of(flat, lattice.shape)
+        lattice[mx, my, mz] = 0.0
+        read[mx, my, mz] = False
+
+
+@cuda.jit
+def _spread_kernel(gpos, volume, needed, nodes, lattice, read):
+    """M_n += w_kn V_k of grain k (atomic: grains share nodes), and the nodes a needed grain
+    reads back marked (porosity_lattice.spread_volumes and mark_read_nodes)."""
+    k = cuda.grid(1)
+    if k < gpos.shape[0]:
+        cell = _lattice_cell(k, gpos, nodes)
+        for corner in range(8):
+            nx, ny, nz, w = _corner_share(corner, cell, nodes)
+            if nx >= 0:
+                cuda.atomic.add(lattice, (nx, ny, nz), w * volume[k])
+                if needed[k]:
+                    read[nx, ny, nz] = True
+
+
+@cuda.jit
+def _smooth_kernel(lattice, stencil, reach, shape, wrap, read, smoothed):
+    flat = cuda.grid(1)
+    if flat < lattice.size:
+        mx, my, mz = _node_of(flat, shape)
+        smoothed[mx, my, mz] = _smoothed_node(mx, my, mz, lattice, stencil, reach, shape,
+                                              wrap) if read[mx, my, mz] else 0.0
+
+
+@cuda.jit
+def _lattice_sums_kernel(gpos, volume, needed, nodes, stencil, reach, smoothed, grain_sum):
+    k = cuda.grid(1)
+    if k < gpos.shape[0]:
+        grain_sum[k] = _lattice_sum(k, gpos, volume, nodes, stencil, reach, smoothed) \
+            if needed[k] else 0.0
+
+
+@cuda.jit
 def _clear_marks_kernel(marks):
     k = cuda.grid(1)
     if k < marks.shape[0]:
@@ -329,6 +379,30 @@ class CouplingKernels:
     def grain_solid_sums(self, gpos, fluid_side_volume, needed, cells, prm, grain_sum):
         self.mirror.run(_solid_sums_kernel, gpos.shape[0],
                         (gpos, fluid_side_volume, needed, cells, prm, grain_sum), (grain_sum,))
+
+    def lattice_grain_sums(self, gpos, volume, needed, spacing, prm, domain, grain_sum):
+        """porosity_lattice.lattice_grain_sums on the device: the lattice's geometry and kernel
+        stencil from the grains' bounds (six numbers back), its three fields in device
+        memory."""
+        n = gpos.shape[0]
+        if n == 0:
+            return
+        lo, hi = point_bounds(self.mirror.device(gpos))
+        grid, stencil, reach = lattice_setup(lo, hi, spacing, prm, domain)
+        shape = tuple(int(m) for m in grid.shape)
+        nodes = self.mirror.fresh(grid.nodes())
+        lattice = cuda.device_array(shape)
+        read = cuda.device_array(shape, dtype=np.bool_)
+        smoothed = cuda.device_array(shape)
+        stencil, reach = cuda.to_device(stencil), cuda.to_device(reach)
+        size = int(np.prod(shape))
+        self.mirror.run(_clear_lattice_kernel, size, (lattice, read))
+        self.mirror.run(_spread_kernel, n, (gpos, volume, needed, nodes, lattice, read))
+        self.mirror.run(_smooth_kernel, size,
+                        (lattice, stencil, reach, nodes.shape, nodes.wrap, read, smoothed))
+        self.mirror.run(_lattice_sums_kernel, n,
+                        (gpos, volume, needed, nodes, stencil, reach, smoothed, grain_sum),
+                        (grain_sum,))
 
     def exposed_grains(self, active, fluid_neighbours, exposed):
         self.mirror.run(_clear_marks_kernel, exposed.shape[0], (exposed,))

@@ -204,6 +204,15 @@ def _launch(kernel, n, *args):
     kernel[blocks(n), THREADS_PER_BLOCK](*args)
 
 
+def point_bounds(device_pos):
+    """(lowest, highest) coordinate along each axis of n >= 1 points on the device, on the
+    host (the one copy back: six numbers)."""
+    bounds = cuda.to_device(np.full(6, -math.inf))
+    _launch(_point_bounds_kernel, device_pos.shape[0], device_pos, bounds)
+    bounds = bounds.copy_to_host()
+    return -bounds[:3], bounds[3:]
+
+
 class SortKernels:
     """cell_sort and take_rows on the device copies of `mirror` (device.DeviceMirror)."""
 
@@ -218,11 +227,8 @@ class SortKernels:
         if n == 0:
             return host_cell_sort(pos, cell_size, domain_lo, domain_hi, periodic, dim)
         device_pos = self.mirror.device(pos)
-        bounds = cuda.to_device(np.full(6, -math.inf))
-        _launch(_point_bounds_kernel, n, device_pos, bounds)
-        bounds = bounds.copy_to_host()
-        grid = grid_from_bounds(-bounds[:3], bounds[3:], cell_size, domain_lo, domain_hi,
-                                periodic, dim)
+        lo, hi = point_bounds(device_pos)
+        grid = grid_from_bounds(lo, hi, cell_size, domain_lo, domain_hi, periodic, dim)
         ids = cuda.device_array(n, dtype=np.int64)
         _launch(_cell_ids_kernel, n, device_pos, cuda.to_device(grid.origin), grid.cell_size,
                 cuda.to_device(grid.shape), cuda.to_device(grid.box_length), ids)

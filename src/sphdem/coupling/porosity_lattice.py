@@ -30,10 +30,18 @@ MAX_LATTICE_NODES = 50_000_000
 LatticeNodes = namedtuple("LatticeNodes", ["origin", "step", "shape", "wrap"])
 
 
-class PorosityLattice:
-    """Lattice geometry for one call: origin, spacing, node counts and periodic flags per axis."""
+def point_bounds(pos):
+    """(lowest, highest) coordinate of the points along each axis (zeros with no point)."""
+    if not len(pos):
+        return np.zeros(3), np.zeros(3)
+    return pos.min(axis=0), pos.max(axis=0)
 
-    def __init__(self, pos, spacing, domain):
+
+class PorosityLattice:
+    """Lattice geometry for one call: origin, spacing, node counts and periodic flags per axis,
+    over grains whose coordinates lie in [lo, hi] (point_bounds)."""
+
+    def __init__(self, lo, hi, spacing, domain):
         dim, domain_lo, domain_hi, periodic = domain.dim, domain.lo, domain.hi, domain.periodic
         origin = np.zeros(3)
         shape = np.ones(3, dtype=np.int64)
@@ -41,7 +49,7 @@ class PorosityLattice:
         wrap = np.zeros(3, dtype=np.bool_)
         for axis in range(3):
             if dim == 2 and axis == 1:
-                origin[axis] = pos[:, 1].min() if len(pos) else 0.0
+                origin[axis] = lo[1]
                 continue
             if periodic[axis]:
                 length = domain_hi[axis] - domain_lo[axis]
@@ -50,9 +58,8 @@ class PorosityLattice:
                 origin[axis] = domain_lo[axis]
                 wrap[axis] = True
             else:
-                lo, hi = pos[:, axis].min(), pos[:, axis].max()
-                origin[axis] = lo - spacing
-                shape[axis] = int(math.ceil((hi - lo) / spacing)) + 3
+                origin[axis] = lo[axis] - spacing
+                shape[axis] = int(math.ceil((hi[axis] - lo[axis]) / spacing)) + 3
         nodes = int(np.prod(shape))
         if nodes > MAX_LATTICE_NODES:
             raise ValueError(
@@ -137,20 +144,38 @@ def _corner_node(corner, ix, iy, iz, shape, wrap):
     return nx, ny, nz
 
 
+@njit(cache=True, inline="always")
+def lattice_cell(k, gpos, nodes):
+    """(ix, iy, iz, ux, uy, uz): the lower node of grain k's lattice cell and the upper nodes'
+    linear weights along each axis."""
+    origin, step, shape, wrap = nodes.origin, nodes.step, nodes.shape, nodes.wrap
+    ix, ux = _lower_node(gpos[k, 0], origin[0], step[0], shape[0], wrap[0])
+    iy, uy = _lower_node(gpos[k, 1], origin[1], step[1], shape[1], wrap[1])
+    iz, uz = _lower_node(gpos[k, 2], origin[2], step[2], shape[2], wrap[2])
+    return ix, iy, iz, ux, uy, uz
+
+
+@njit(cache=True, inline="always")
+def corner_share(corner, cell, nodes):
+    """(nx, ny, nz, w): corner 0..7 of a grain's lattice cell (lattice_cell) and its linear
+    weight; nx = -1 where the node is off the lattice or its weight is zero. The grain body of
+    the spread and of the read marks."""
+    ix, iy, iz, ux, uy, uz = cell
+    w = _corner_weight(corner, ux, uy, uz)
+    nx, ny, nz = _corner_node(corner, ix, iy, iz, nodes.shape, nodes.wrap)
+    if w == 0.0:
+        nx = -1
+    return nx, ny, nz, w
+
+
 @njit(cache=True)
 def spread_volumes(gpos, volume, nodes, lattice):
     """M_n = sum_l w_ln V_l (serial: grains share nodes); nodes: LatticeNodes."""
-    origin, step, shape, wrap = nodes.origin, nodes.step, nodes.shape, nodes.wrap
     lattice[:] = 0.0
     for k in range(gpos.shape[0]):
-        ix, ux = _lower_node(gpos[k, 0], origin[0], step[0], shape[0], wrap[0])
-        iy, uy = _lower_node(gpos[k, 1], origin[1], step[1], shape[1], wrap[1])
-        iz, uz = _lower_node(gpos[k, 2], origin[2], step[2], shape[2], wrap[2])
+        cell = lattice_cell(k, gpos, nodes)
         for corner in range(8):
-            w = _corner_weight(corner, ux, uy, uz)
-            if w == 0.0:
-                continue
-            nx, ny, nz = _corner_node(corner, ix, iy, iz, shape, wrap)
+            nx, ny, nz, w = corner_share(corner, cell, nodes)
             if nx >= 0:
                 lattice[nx, ny, nz] += w * volume[k]
 
@@ -158,85 +183,98 @@ def spread_volumes(gpos, volume, nodes, lattice):
 @njit(cache=True)
 def mark_read_nodes(gpos, needed, nodes, read):
     """The nodes that a needed grain reads back from."""
-    origin, step, shape, wrap = nodes.origin, nodes.step, nodes.shape, nodes.wrap
     read[:] = False
     for k in range(gpos.shape[0]):
         if not needed[k]:
             continue
-        ix, ux = _lower_node(gpos[k, 0], origin[0], step[0], shape[0], wrap[0])
-        iy, uy = _lower_node(gpos[k, 1], origin[1], step[1], shape[1], wrap[1])
-        iz, uz = _lower_node(gpos[k, 2], origin[2], step[2], shape[2], wrap[2])
+        cell = lattice_cell(k, gpos, nodes)
         for corner in range(8):
-            nx, ny, nz = _corner_node(corner, ix, iy, iz, shape, wrap)
+            nx, ny, nz, _ = corner_share(corner, cell, nodes)
             if nx >= 0:
                 read[nx, ny, nz] = True
 
 
+@njit(cache=True, inline="always")
+def node_of(flat, shape):
+    """(mx, my, mz) of node `flat` of the lattice (x fastest)."""
+    return flat % shape[0], (flat // shape[0]) % shape[1], flat // (shape[0] * shape[1])
+
+
+@njit(cache=True, inline="always")
+def smoothed_node(mx, my, mz, lattice, stencil, reach, shape, wrap):
+    """F_m = sum_n W(x_m - x_n) M_n at node (mx, my, mz): the node body of smooth_lattice."""
+    total = 0.0
+    for c in range(-reach[2], reach[2] + 1):
+        nz = _node(mz + c, shape[2], wrap[2])
+        if nz < 0:
+            continue
+        for b in range(-reach[1], reach[1] + 1):
+            ny = _node(my + b, shape[1], wrap[1])
+            if ny < 0:
+                continue
+            for a in range(-reach[0], reach[0] + 1):
+                nx = _node(mx + a, shape[0], wrap[0])
+                if nx < 0:
+                    continue
+                total += stencil[a + reach[0], b + reach[1], c + reach[2]] * \
+                    lattice[nx, ny, nz]
+    return total
+
+
 @njit(cache=True, parallel=True)
 def smooth_lattice(lattice, stencil, reach, shape, wrap, read, smoothed):
-    """F_m = sum_n W(x_m - x_n) M_n at the nodes that are read back."""
-    nodes = shape[0] * shape[1] * shape[2]
-    for flat in prange(nodes):
-        mx = flat % shape[0]
-        my = (flat // shape[0]) % shape[1]
-        mz = flat // (shape[0] * shape[1])
-        total = 0.0
-        if read[mx, my, mz]:
-            for c in range(-reach[2], reach[2] + 1):
-                nz = _node(mz + c, shape[2], wrap[2])
-                if nz < 0:
-                    continue
-                for b in range(-reach[1], reach[1] + 1):
-                    ny = _node(my + b, shape[1], wrap[1])
-                    if ny < 0:
-                        continue
-                    for a in range(-reach[0], reach[0] + 1):
-                        nx = _node(mx + a, shape[0], wrap[0])
-                        if nx < 0:
-                            continue
-                        total += stencil[a + reach[0], b + reach[1], c + reach[2]] * \
-                            lattice[nx, ny, nz]
-        smoothed[mx, my, mz] = total
+    """F_m at the nodes that are read back (smoothed_node; 0 at the others)."""
+    for flat in prange(shape[0] * shape[1] * shape[2]):
+        mx, my, mz = node_of(flat, shape)
+        smoothed[mx, my, mz] = smoothed_node(mx, my, mz, lattice, stencil, reach, shape, wrap) \
+            if read[mx, my, mz] else 0.0
+
+
+@njit(cache=True, inline="always")
+def lattice_grain_sum(k, gpos, volume, nodes, stencil, reach, smoothed):
+    """S_k from the smoothed field at grain k's nodes, less its own share (module docstring):
+    the grain body of read_grain_sums."""
+    cell = lattice_cell(k, gpos, nodes)
+    ux, uy, uz = cell[3], cell[4], cell[5]
+    total = 0.0
+    own = 0.0
+    for corner in range(8):
+        nx, ny, nz, w = corner_share(corner, cell, nodes)
+        if nx < 0:
+            continue
+        total += w * smoothed[nx, ny, nz]
+        for other in range(8):
+            w2 = _corner_weight(other, ux, uy, uz)
+            if w2 == 0.0:
+                continue
+            own += w * w2 * stencil[(corner & 1) - (other & 1) + reach[0],
+                                    ((corner >> 1) & 1) - ((other >> 1) & 1) + reach[1],
+                                    (corner >> 2) - (other >> 2) + reach[2]]
+    return total - volume[k] * own
 
 
 @njit(cache=True, parallel=True)
 def read_grain_sums(gpos, volume, needed, nodes, stencil, reach, smoothed, grain_sum):
-    """S_k from the smoothed field at the grain's nodes, less its own share (module docstring)."""
-    origin, step, shape, wrap = nodes.origin, nodes.step, nodes.shape, nodes.wrap
+    """lattice_grain_sum of every needed grain (0 for the others)."""
     for k in prange(gpos.shape[0]):
-        grain_sum[k] = 0.0
-        if not needed[k]:
-            continue
-        ix, ux = _lower_node(gpos[k, 0], origin[0], step[0], shape[0], wrap[0])
-        iy, uy = _lower_node(gpos[k, 1], origin[1], step[1], shape[1], wrap[1])
-        iz, uz = _lower_node(gpos[k, 2], origin[2], step[2], shape[2], wrap[2])
-        total = 0.0
-        own = 0.0
-        for corner in range(8):
-            w = _corner_weight(corner, ux, uy, uz)
-            if w == 0.0:
-                continue
-            nx, ny, nz = _corner_node(corner, ix, iy, iz, shape, wrap)
-            if nx < 0:
-                continue
-            total += w * smoothed[nx, ny, nz]
-            for other in range(8):
-                w2 = _corner_weight(other, ux, uy, uz)
-                if w2 == 0.0:
-                    continue
-                own += w * w2 * stencil[(corner & 1) - (other & 1) + reach[0],
-                                        ((corner >> 1) & 1) - ((other >> 1) & 1) + reach[1],
-                                        (corner >> 2) - (other >> 2) + reach[2]]
-        grain_sum[k] = total - volume[k] * own
+        grain_sum[k] = lattice_grain_sum(k, gpos, volume, nodes, stencil, reach, smoothed) \
+            if needed[k] else 0.0
+
+
+def lattice_setup(lo, hi, spacing, prm, domain):
+    """(PorosityLattice, stencil, reach) of one call: the lattice over grains within [lo, hi]
+    and the kernel of prm (h, kernel_id, alpha_d: sph/params.SphParams) at its node offsets."""
+    grid = PorosityLattice(lo, hi, spacing, domain)
+    stencil, reach = kernel_stencil(prm.kernel_id, prm.alpha_d, prm.h, grid.step, grid.shape,
+                                    grid.wrap, domain.dim)
+    return grid, stencil, reach
 
 
 def lattice_grain_sums(gpos, volume, needed, spacing, prm, domain, grain_sum):
     """sum_{l != k} W_kl V_l for the grains marked `needed`, through the lattice of this
     spacing, with the kernel of prm (h, kernel_id, alpha_d: sph/params.SphParams) over the
     domain (geometry.Domain)."""
-    grid = PorosityLattice(gpos, spacing, domain)
-    stencil, reach = kernel_stencil(prm.kernel_id, prm.alpha_d, prm.h, grid.step, grid.shape,
-                                    grid.wrap, domain.dim)
+    grid, stencil, reach = lattice_setup(*point_bounds(gpos), spacing, prm, domain)
     shape = tuple(int(n) for n in grid.shape)
     lattice = np.zeros(shape)
     read = np.zeros(shape, dtype=np.bool_)
