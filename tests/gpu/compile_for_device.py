@@ -195,6 +195,8 @@ def call_coupling_kernels() -> int:
                          prm, c.grain_sum)
     record_lattice_kernels(g.pos, c.volume_fs, c.near_fluid, sim.h / 8, prm, system.domain(),
                            c.grain_sum)
+    gpu.grains_at_rest(g.kind, system.contact_count, system.sliding_count,
+                       np.zeros(len(g), dtype=np.bool_))
     gpu.set_rows(g.external_force, c.force)
     return sum(1 for name in dir(cuda_coupling) if name.endswith("_kernel"))
 

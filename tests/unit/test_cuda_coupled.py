@@ -1,6 +1,6 @@
 """Coupled cases on the CUDA backend, on Numba's CUDA simulator: the fluid, the grains and the
-coupling run as kernels (backends/cuda_coupling.py; a few of the coupling's loops, at list
-builds and in the paper model, on the host: backends/cuda.py HOST_NAMES). A few steps of each
+coupling run as kernels (backends/cuda_coupling.py; the paper model's bed boundary, rebuilt on
+the host at each fluid list rebuild, brings back only what it reads). A few steps of each
 case must follow the CPU run within RUN_TOLERANCE of each field's largest value. The paper
 model's runs agree to about 3e-15; the averaged model's scatters (eps, the reaction) add with
 atomics in no fixed order, and the Tait law turns the density's rounding into pressure
@@ -13,6 +13,7 @@ pytest.importorskip("numba.cuda", reason="numba-cuda is not installed (the [cuda
 
 import sphdem  # noqa: E402
 from backend_comparison import TOLERANCE  # noqa: E402
+from sphdem.state import BED_WALL  # noqa: E402
 
 #: a run's fields agree within this share of their largest value (the module docstring says
 #: why it is above the kernels' TOLERANCE)
@@ -75,29 +76,51 @@ def test_the_still_water_bed_follows_the_cpu_run(model):
         assert states[0][1]["porosity"].min() < 0.9  # the water in the pores has its eps
 
 
-def test_the_averaged_bed_rebuilds_its_fluid_lists_on_the_device(monkeypatch):
-    """With no skin the fluid's lists and the grain->fluid rows are rebuilt at every step; on
-    the device those rebuilds copy nothing back while the grains keep their own list, and the
-    run follows the CPU's."""
-    overrides = SMALL_BED + ["coupling.model=averaged", "sph.skin=0"]
-    states = []
+def _runs_with_a_rebuild_at_every_step(monkeypatch, overrides):
+    """The shrunk still-water bed with no skin (a fluid list rebuild at every step) on both
+    backends: one step, then STEPS steps in which the device run may not call to_host();
+    returns the runs' (simulation, state) and the grains' list builds in those steps."""
+    states, grain_builds = [], []
     for backend in ("cpu", "cuda"):
-        sim = sphdem.Simulation(sphdem.load_case("still-water-bed",
-                                                 overrides + [f"run.backend={backend}"]))
+        sim = sphdem.Simulation(sphdem.load_case("still-water-bed", SMALL_BED + overrides + [
+            "sph.skin=0", f"run.backend={backend}"]))
         sim.advance()
         copies_back = []
         if backend == "cuda":
             to_host = gpu.MIRROR.to_host
             monkeypatch.setattr(gpu.MIRROR, "to_host",
                                 lambda: (copies_back.append(1), to_host()))
-        rebuilds, grain_builds = sim.rebuilds, sim.grains.contacts.builds
+        rebuilds, builds = sim.rebuilds, sim.grains.contacts.builds
         for _ in range(STEPS):
             sim.advance()
         assert sim.rebuilds == rebuilds + STEPS
-        assert sim.grains.contacts.builds == grain_builds  # the grains' list held
         assert not copies_back
+        monkeypatch.undo()
+        grain_builds.append(sim.grains.contacts.builds - builds)
         states.append((sim, _state(sim)))
+    return states, grain_builds
+
+
+def test_the_averaged_bed_rebuilds_its_fluid_lists_on_the_device(monkeypatch):
+    """With no skin the fluid's lists and the grain->fluid rows are rebuilt at every step; on
+    the device those rebuilds copy nothing back while the grains keep their own list, and the
+    run follows the CPU's."""
+    states, grain_builds = _runs_with_a_rebuild_at_every_step(monkeypatch,
+                                                              ["coupling.model=averaged"])
+    assert grain_builds == [0, 0]  # the grains' list held
     _assert_follows(states)
+
+
+def test_the_paper_bed_rebuilds_its_boundary_without_the_grains_state(monkeypatch):
+    """The paper model rebuilds its bed's boundary particles at every fluid list rebuild (host
+    code: coupling/coupler.regenerate_bed). With no skin that is every step; on the device
+    those rebuilds bring back only what they read (host_values: the particles' arrays, the
+    grains' positions, velocities and contact tallies, the resting marks), never the whole
+    state (to_host), and the run follows the CPU's (with to_host in place of the host_values
+    the test fails on its count)."""
+    states, _ = _runs_with_a_rebuild_at_every_step(monkeypatch, ["coupling.model=paper"])
+    _assert_follows(states, reaction=False)
+    assert (states[0][0].particles.kind == BED_WALL).sum() > 0  # the bed's boundary stands
 
 
 def test_a_coupled_case_says_no_phase_runs_on_the_host():

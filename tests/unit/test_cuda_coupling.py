@@ -104,6 +104,8 @@ def _run(name, module, sim, st):
         "grain_solid_sums": ({"grain_sum": st["per_grain"]}, lambda: module.grain_solid_sums(
             grains.pos, c.volume_fs, needed, grid.sorted_cells(order, cell_start), prm,
             st["per_grain"])),
+        "grains_at_rest": ({"at_rest": st["marks"]}, lambda: module.grains_at_rest(
+            grains.kind, system.contact_count, system.sliding_count, st["marks"])),
         "lattice_grain_sums": ({"grain_sum": st["per_grain"]},
                                lambda: module.lattice_grain_sums(
             grains.pos, c.volume_fs, needed, sim.h / 8, prm, system.domain(), st["per_grain"])),
@@ -132,9 +134,8 @@ def test_each_coupling_kernel_matches_the_cpu_loop(coupled, name):
 
 
 def test_the_coupling_loops_on_the_device_are_the_whole_coupling():
-    """Every coupling name of the interface runs a kernel here, or is one of the few named to
-    run on the host (HOST_NAMES: the paper model's resting marks, which its bed surface reads
-    on the host); none runs
+    """Every coupling name of the interface runs a kernel here (the paper model's bed boundary,
+    host code, brings back what it reads: test_cuda_coupled.py); none runs
     through the phase-wide host view any more."""
     coupling_names = {"fluid_velocity_laplacian", "grain_fluid_fields", "grain_fluid_forces",
                       "spread_reaction", "fluid_porosity", "grain_volume_near_fluid",
@@ -143,6 +144,6 @@ def test_the_coupling_loops_on_the_device_are_the_whole_coupling():
                       "lattice_grain_sums", "grains_at_rest"}
     assert coupling_names <= set(cpu.__all__)
     on_host = coupling_names - set(gpu.COUPLING_KERNEL_NAMES)
-    assert on_host == {"grains_at_rest"}
-    assert on_host <= set(gpu.HOST_NAMES)
+    assert on_host == set()
+    assert gpu.HOST_NAMES == ["viscous_parts"]  # a gauge, at outputs
     assert "coupling" not in gpu.HOST_PHASES

@@ -5,8 +5,7 @@ It implements the interface's names as kernels (backends/cpu.py, `__all__` below
 kernels are in backends/cuda_grains.py, the sleepers' in backends/cuda_sleep.py, the
 coupling's in backends/cuda_coupling.py, the cell sort's and the rebuilds' row picks in
 backends/cuda_sort.py), except HOST_NAMES: those run on the host through HOST_VIEW, the CPU
-backend's loops with the state brought back first (the viscous gauge and the paper model's
-resting marks). A case with an option whose loops are not here
+backend's loops with the state brought back first (the viscous gauge, at outputs). A case with an option whose loops are not here
 yet would be refused when the simulation is built (`refusals`, backends.backend_for; none is,
 now).
 
@@ -83,7 +82,7 @@ _fill_row = device_body(fill_row)
 _guarded = device_body(guarded_particle)
 
 #: the interface names that run on the host here (HOST_VIEW, below)
-HOST_NAMES = ["viscous_parts", "grains_at_rest"]
+HOST_NAMES = ["viscous_parts"]
 #: the interface names this backend implements (backends/cpu.py documents them)
 __all__ = ["fluid_pressure", "wall_state", "strain_rate_and_viscosity", "fluid_rates",
            "integrate_fluid", "symplectic_predict", "symplectic_correct", "fluid_extrema",
@@ -97,9 +96,7 @@ MIRROR = DeviceMirror(cuda)
 #: the loops of HOST_PHASES (none) and of HOST_NAMES: every CPU loop, run on the host's arrays
 #: (device.HostLoops)
 HOST_VIEW = HostLoops(MIRROR, cpu_backend)
-# the names with no kernel, run on the host through HOST_VIEW: the viscous gauge (at outputs)
-# and the paper model's resting marks (its bed surface, which is host code:
-# coupling/coupler.regenerate_bed)
+# the name with no kernel, run on the host through HOST_VIEW: the viscous gauge (at outputs)
 viscous_parts = HOST_VIEW.viscous_parts
 grains_at_rest = HOST_VIEW.grains_at_rest
 # the sleeping grains' checks (dem.sleeping = "at-rest", dem/sleep.AtRest, every
@@ -160,6 +157,7 @@ set_rows = _COUPLING.set_rows
 grains_near_fluid = _COUPLING.grains_near_fluid
 grain_solid_sums = _COUPLING.grain_solid_sums
 lattice_grain_sums = _COUPLING.lattice_grain_sums
+grains_at_rest = _COUPLING.grains_at_rest
 
 
 # ---- kernels: thread i runs particle i's body and stores what it returns -------------------

@@ -9,11 +9,12 @@ grains in their order, so those sums match the CPU's to rounding, not bit for bi
 the forces, the Laplacian, eps and alpha_s at a particle given those sums, and the grain marks
 are the CPU's own bodies.
 
-What stays on the host (backends/cuda.py, HOST_NAMES): the bed rule's resting marks, which the
-paper model's bed surface reads on the host (`Coupler.regenerate_bed`, with the state brought
-back, at each fluid list rebuild). Its grain sums (Eq. 30) are kernels, over pairs and through
-a lattice (`coupling.porosity_sum`): the lattice's spread adds with atomics, so its sums match
-the CPU's serial spread to rounding.
+What stays on the host: the paper model's bed boundary (`Coupler.regenerate_bed`, at each fluid
+list rebuild), which brings back what it reads (the particles' arrays, which it replaces, the
+grains' positions, velocities and contact tallies, and the bed rule's resting marks, a kernel
+here) and leaves the rest of the state on the device. The paper model's grain sums (Eq. 30) are
+kernels, over pairs and through a lattice (`coupling.porosity_sum`): the lattice's spread adds
+with atomics, so its sums match the CPU's serial spread to rounding.
 """
 import math
 
@@ -26,9 +27,10 @@ from ..coupling.drivers import (fields_switches, grain_fields_at, grain_force_at
                                 particle_porosity, particle_suspended_fraction,
                                 particle_velocity_laplacian, reaction_share, row_has_fluid,
                                 solid_share, store_fields, store_grain_force, wall_porosity)
+from ..coupling.laws import grain_at_rest
 from ..coupling.porosity_lattice import (corner_share, lattice_cell, lattice_grain_sum,
                                          lattice_setup, node_of, smoothed_node)
-from ..state import FLUID
+from ..state import FLUID, FREE_GRAIN
 from .cuda_sort import point_bounds
 from .device import DeviceMirror, cuda_module, device_body
 
@@ -50,6 +52,7 @@ _mobilised = device_body(grain_mobilised_at)
 _returns_force = device_body(grain_returns_force)
 _row_has_fluid = device_body(row_has_fluid)
 _solid_sum = device_body(grain_solid_sum)
+_at_rest = device_body(grain_at_rest)
 _lattice_cell = device_body(lattice_cell)
 _corner_share = device_body(corner_share)
 _node_of = device_body(node_of)
@@ -61,7 +64,7 @@ KERNEL_NAMES = ["fluid_velocity_laplacian", "grain_fluid_fields", "grain_fluid_f
                 "spread_reaction", "fluid_porosity", "grain_volume_near_fluid",
                 "suspended_fraction_field", "mobilised_grains", "exposed_grains",
                 "returning_grains", "shift_external_force", "set_rows", "grains_near_fluid",
-                "grain_solid_sums", "lattice_grain_sums"]
+                "grain_solid_sums", "lattice_grain_sums", "grains_at_rest"]
 #: the fit's normal equations of one grain (grain_fields_at: 4 x 4 and 4)
 FIT_SIZE = 4
 
@@ -209,6 +212,13 @@ def _solid_sums_kernel(gpos, fluid_side_volume, needed, cells, prm, grain_sum):
     k = cuda.grid(1)
     if k < gpos.shape[0]:
         grain_sum[k] = _solid_sum(k, gpos, fluid_side_volume, cells, prm) if needed[k] else 0.0
+
+
+@cuda.jit
+def _at_rest_kernel(kind, contact_count, sliding_count, at_rest):
+    k = cuda.grid(1)
+    if k < kind.shape[0]:
+        at_rest[k] = _at_rest(kind[k] == FREE_GRAIN, contact_count[k], sliding_count[k])
 
 
 @cuda.jit
@@ -403,6 +413,10 @@ class CouplingKernels:
         self.mirror.run(_lattice_sums_kernel, n,
                         (gpos, volume, needed, nodes, stencil, reach, smoothed, grain_sum),
                         (grain_sum,))
+
+    def grains_at_rest(self, kind, contact_count, sliding_count, at_rest):
+        self.mirror.run(_at_rest_kernel, kind.shape[0],
+                        (kind, contact_count, sliding_count, at_rest), (at_rest,))
 
     def exposed_grains(self, active, fluid_neighbours, exposed):
         self.mirror.run(_clear_marks_kernel, exposed.shape[0], (exposed,))

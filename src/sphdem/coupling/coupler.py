@@ -1,6 +1,7 @@
 """The coupling of one simulation: its pair lists, its per-grain fields and forces, and what it
 hands to each side. step.py calls it; the laws are in laws.py, the loops in drivers.py."""
 import math
+from dataclasses import fields
 
 import numba
 import numpy as np
@@ -115,7 +116,7 @@ class Coupling:
         """Replace the bed boundary particles by those under the current resting grains."""
         if self.bed_lattice is None:
             return
-        self.backend.to_host()
+        self._bed_inputs_on_host()
         p = self.sim.particles
         p.remove(p.kind != BED_WALL)
         g = self.sim.grains.grains
@@ -129,6 +130,22 @@ class Coupling:
                                            np.full(len(pts), rho0 * self.bed_lattice.dx ** self.dim),
                                            np.full(len(pts), BED_WALL, dtype=np.int8))
             p.append(new)
+
+    def _bed_inputs_on_host(self) -> None:
+        """What the bed's rebuild reads on the host, brought back alone (the backend's
+        host_values; the rest of the state, the grains' forces, springs and lists, stays where
+        it is): the particles' arrays, which the rebuild replaces, and the grains' positions,
+        velocities and contact tallies, which the bed rule and the surface read."""
+        backend = self.backend
+        p = self.sim.particles
+        for field in fields(p):
+            value = getattr(p, field.name)
+            if isinstance(value, np.ndarray):
+                backend.host_values(value)
+        system = self.sim.grains
+        for value in (system.grains.pos, system.grains.vel, system.contact_count,
+                      system.sliding_count):
+            backend.host_values(value)
 
     def rebuild(self, grid, cell_start) -> None:
         """Grain->fluid list on the fluid's cell grid (just built, identity order), one row for
@@ -180,7 +197,7 @@ class Coupling:
         at_rest = np.zeros(len(system.grains.kind), dtype=bool)
         self.backend.grains_at_rest(system.grains.kind, system.contact_count,
                                     system.sliding_count, at_rest)
-        return at_rest
+        return self.backend.host_values(at_rest)  # the bed's surface reads it on the host
 
     def in_bed(self) -> np.ndarray:
         """Grains that make the bed surface the fluid stands on (coupling.bed_rest_rule): the
