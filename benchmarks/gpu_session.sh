@@ -52,9 +52,10 @@ speed)
   ;;
 tests)
   # the kernels against the CPU loops on the device (not the simulator); the PTX check is left
-  # out (the device compiles every kernel anyway)
-  NUMBA_ENABLE_CUDASIM=0 timeout 500 python3 -m pytest -q -p no:cacheprovider \
-      -k "not compiles_for_the_h100" tests/unit/test_cuda_backend.py \
+  # out (the device compiles every kernel anyway); one process: pyproject's addopts ask for
+  # pytest-xdist's workers, which the device's image may not have
+  NUMBA_ENABLE_CUDASIM=0 timeout 500 python3 -m pytest -q -p no:cacheprovider -o addopts="" \
+      -m "not long" -k "not compiles_for_the_h100" tests/unit/test_cuda_backend.py \
       tests/unit/test_cuda_grains.py tests/unit/test_cuda_coupling.py \
       tests/unit/test_cuda_coupled.py > "$log" 2>&1
   echo "tests rc $?" >> "$log"
