@@ -36,7 +36,8 @@ CALLS = ["fluid_pressure", "wall_state", "strain_rate_and_viscosity", "fluid_rat
          "fill_neighbor_table", "move_body", "fluid_bounds", "first_non_finite",
          "add_acceleration", "keep_fluid_out_of_walls"]
 GRAIN_CALLS = ["grain_body_forces", "grain_clear_forces", "grain_first_half", "grain_second_half",
-               "first_outside", "add_force_parts", "bond_forces", "wake_by_neighbours"]
+               "first_outside", "add_force_parts", "bond_forces", "wake_by_neighbours",
+               "first_moving"]
 
 
 class Recorder:
@@ -89,6 +90,7 @@ def call_grain_kernels() -> None:
         "grain_first_half": (arrays, 0.5 * dt, dt, prm, system.domain_lo, system.box),
         "grain_second_half": (arrays, dt, prm),
         "first_outside": (arrays.pos, system.domain_lo, system.domain_hi),
+        "first_moving": (arrays.vel, arrays.omega),
         "add_force_parts": tuple(ForcePart.zeros(len(arrays.pos)).sums() for _ in range(3)),
         "bond_forces": (arrays, BondRows(system.bond_partner, system.bond_length,
                                          system.bond_intact, system.bond_shear),

@@ -197,7 +197,7 @@ def test_every_kernel_compiles_for_the_h100():
     done = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, env=env,
                           timeout=1200)
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
-    assert "80 kernels, 0 failed" in done.stdout
+    assert "81 kernels, 0 failed" in done.stdout
 
 
 def test_the_kernels_take_the_interface_arguments():

@@ -283,6 +283,28 @@ def test_the_escape_check_matches_the_cpu(stepped):
         gpu.first_non_finite(pos, stepped.grains.vel) == 2
 
 
+def test_the_motion_check_reads_the_devices_velocities():
+    """first_moving on both backends: -1 for a bed at rest, the first grain that moves or spins
+    otherwise; and on the device it reads the device's copies, which kernels write after the
+    host's (GrainSystem.motionless read the host's, stale there)."""
+    vel, omega = np.zeros((54, 3)), np.zeros((54, 3))
+    assert cpu.first_moving(vel, omega) == gpu.first_moving(vel, omega) == -1
+    gpu.to_host()
+    vel[9, 2], omega[4, 0] = 1e-9, -2.0
+    assert cpu.first_moving(vel, omega) == gpu.first_moving(vel, omega) == 4
+    gpu.to_host()
+    pack = _pack(3, linear_spring_dashpot, "cuda")
+    pack.run(1)  # the grains move on the device
+    g = pack.grains
+    gpu.to_host()
+    moving = g.vel.copy()
+    assert gpu.first_moving(g.vel, g.omega) >= 0
+    gpu.MIRROR.device(g.vel).copy_to_device(np.zeros_like(g.vel))  # as a sleep check does
+    gpu.MIRROR.device(g.omega).copy_to_device(np.zeros_like(g.omega))
+    assert gpu.first_moving(g.vel, g.omega) == -1  # the device's zeros, not the host's copy
+    np.testing.assert_array_equal(g.vel, moving)  # the host's is the older
+
+
 @pytest.mark.parametrize("dim", [2, 3])
 def test_a_short_grain_run_follows_the_cpu_run(dim):
     """40 sub-steps on each backend from the same pack: the lists are rebuilt and the walls

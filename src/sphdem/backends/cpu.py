@@ -37,7 +37,8 @@ Fluid (step.py, simulation.py):
 - fluid_bounds(pos, kind, lo, hi): the fluid's bounding box into lo and hi (the outflow check);
 - fluid_extrema(acc, vel, viscosity, rho, kind) -> (max |a|, max |v|, max nu) for the step's
   limits; first_non_finite(pos, vel) and first_outside(pos, lo, hi) -> the first particle or
-  grain that fails the run's checks (-1: none).
+  grain that fails the run's checks (-1: none); first_moving(vel, omega) -> the first grain
+  that moves or spins (-1: none; a held or sleeping bed idles, dem/system.motionless).
 
 Where the state lives (simulation.py, runner.py):
 - to_host(): the host's arrays hold the state on return, and host code may change them; a GPU
@@ -112,7 +113,7 @@ from ..coupling.drivers import (exposed_grains, fluid_porosity, fluid_velocity_l
                                 grains_at_rest, grains_near_fluid, mobilised_grains,
                                 spread_reaction, suspended_fraction_field)
 from ..coupling.porosity_lattice import lattice_grain_sums
-from ..dem.checks import first_non_finite, first_outside
+from ..dem.checks import first_moving, first_non_finite, first_outside
 from ..dem.contacts import marked_slab_rows as slab_rows
 from ..dem.contacts import keep_half, partner_ids, slab_layout, transfer_history
 from ..dem.drivers import (add_force_parts, add_grain_contacts, bond_forces, set_rows,
@@ -149,7 +150,7 @@ __all__ = ["fluid_pressure", "fluid_rates", "strain_rate_and_viscosity", "wall_s
            "symplectic_predict", "symplectic_correct", "grain_first_half", "grain_second_half",
            "cell_sort", "take_rows", "take", "nonzero_rows", "mark_rows", "number_rows",
            "fill_neighbor_table", "keep_fluid_out_of_walls", "fluid_extrema",
-           "first_non_finite", "first_outside",
+           "first_non_finite", "first_outside", "first_moving",
            "grains_near_fluid", "grain_solid_sums", "lattice_grain_sums", "grains_at_rest",
            "mobilised_grains", "exposed_grains", "returning_grains", "shift_external_force",
            "set_rows",

@@ -119,6 +119,7 @@ wall_contact_forces = _GRAINS.wall_contact_forces
 grain_first_half = _GRAINS.grain_first_half
 grain_second_half = _GRAINS.grain_second_half
 first_outside = _GRAINS.first_outside
+first_moving = _GRAINS.first_moving
 wake_by_neighbours = _GRAINS.wake_by_neighbours
 
 # the cell sort and the re-sort of a neighbour rebuild, on the same device copies

@@ -57,7 +57,7 @@ _woken_by_pair = device_body(woken_by_pair)
 #: the grains' names of the interface that run kernels (backends/cpu.py documents them)
 KERNEL_NAMES = ["grain_body_forces", "grain_clear_forces", "add_grain_contacts",
                 "wall_contact_forces", "grain_first_half", "grain_second_half", "first_outside",
-                "add_force_parts", "bond_forces", "wake_by_neighbours"]
+                "add_force_parts", "bond_forces", "wake_by_neighbours", "first_moving"]
 
 
 # ---- kernels ---------------------------------------------------------------------------------
@@ -315,6 +315,15 @@ def _force_parts_kernel(slow, fast, total):
 
 
 @cuda.jit
+def _moving_kernel(vel, omega, first):
+    i = cuda.grid(1)
+    if i < vel.shape[0]:
+        for a in range(3):
+            if vel[i, a] != 0.0 or omega[i, a] != 0.0:
+                cuda.atomic.min(first, 0, i)
+
+
+@cuda.jit
 def _outside_kernel(pos, lo, hi, first):
     i = cuda.grid(1)
     if i < pos.shape[0]:
@@ -410,3 +419,6 @@ class GrainKernels:
 
     def first_outside(self, pos, lo, hi):
         return self.mirror.first_index(_outside_kernel, pos.shape[0], (pos, lo, hi))
+
+    def first_moving(self, vel, omega):
+        return self.mirror.first_index(_moving_kernel, vel.shape[0], (vel, omega))

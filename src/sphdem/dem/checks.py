@@ -17,6 +17,17 @@ def first_non_finite(pos, vel) -> int:
 
 
 @njit(cache=True)
+def first_moving(vel, omega) -> int:
+    """The index of the first grain with a velocity or spin component that is not zero, else
+    -1 (GrainSystem.motionless: a bed held or asleep)."""
+    for i in range(vel.shape[0]):
+        for axis in range(3):
+            if vel[i, axis] != 0.0 or omega[i, axis] != 0.0:
+                return i
+    return -1
+
+
+@njit(cache=True)
 def first_outside(pos, lo, hi) -> int:
     """The index of the first grain outside the box [lo, hi], else -1 (finite positions)."""
     for i in range(pos.shape[0]):

@@ -332,7 +332,9 @@ class GrainSystem:
         seepage checks; a bed asleep): no force can move any of them, so a sub-step changes
         nothing but the time."""
         g = self.grains
-        return not self.sleep.awake_free(self).any() and not g.vel.any() and not g.omega.any()
+        # where the state is: a device's velocities are newer than the host's
+        return not self.sleep.awake_free(self).any() and self.backend.first_moving(
+            g.vel, g.omega) < 0
 
     # ---- diagnostics --------------------------------------------------------------------
     def free(self) -> np.ndarray:
