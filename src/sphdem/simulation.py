@@ -143,7 +143,7 @@ class Simulation:
         run there; the coupling's rebuild brings the state to the host itself)."""
         if self.coupling is not None:
             self.coupling.regenerate_bed()
-            self.wall_acc = np.zeros((len(self.particles), 3))
+            self.wall_acc = self.backend.full((len(self.particles), 3), 0.0, np.float64)
         p = self.particles
         grid, order, cell_start = self.backend.cell_sort(p.pos, self.cutoff, self.domain_lo,
                                                          self.domain_hi, self.periodic, self.dim)

@@ -52,6 +52,21 @@ def nonzero_rows(flags: np.ndarray) -> np.ndarray:
     return np.flatnonzero(flags).astype(np.int64, copy=False)
 
 
+def full(shape, value, dtype) -> np.ndarray:
+    """np.full(shape, value, dtype): a new array for loops to fill or add into."""
+    return np.full(shape, value, dtype=dtype)
+
+
+def stack_rows(first: np.ndarray, second: np.ndarray) -> np.ndarray:
+    """first's rows, then second's: a new array (np.concatenate along the first axis)."""
+    return np.ascontiguousarray(np.concatenate([first, second]))
+
+
+def flag_other_kinds(kind: np.ndarray, which: int, flags: np.ndarray) -> None:
+    """flags[i] = kind[i] != which (the particles a rebuild keeps: coupling/coupler.py)."""
+    np.not_equal(kind, which, out=flags)
+
+
 def mark_rows(flags: np.ndarray, index: np.ndarray) -> None:
     """flags[index] = True."""
     flags[index] = True
@@ -153,19 +168,16 @@ class SphParticles:
                    body=np.ascontiguousarray(body, dtype=np.int16),
                    coupling_acc=np.zeros((n, 3)))
 
-    def allocate_work(self):
+    def allocate_work(self, make=full):
+        """The work arrays, zero (eps = 1), made by `make` (a backend's `full`: on a device, in
+        its memory)."""
         n = len(self.pos)
-        self.pressure = np.zeros(n)
-        self.acc = np.zeros((n, 3))
-        self.pressure_acc = np.zeros((n, 3))
-        self.drho = np.zeros(n)
-        self.ghost_vel = np.zeros((n, 3))
-        self.viscosity = np.zeros(n)
-        self.shear_rate = np.zeros(n)
-        self.stress = np.zeros((n, 6))
-        self.spin = np.zeros((n, 3))
-        self.pos_start = np.zeros((n, 3))
-        self.porosity = np.ones(n)
+        for name, shape in (("pressure", n), ("acc", (n, 3)), ("pressure_acc", (n, 3)),
+                            ("drho", n), ("ghost_vel", (n, 3)), ("viscosity", n),
+                            ("shear_rate", n), ("stress", (n, 6)), ("spin", (n, 3)),
+                            ("pos_start", (n, 3))):
+            setattr(self, name, make(shape, 0.0, np.float64))
+        self.porosity = make(n, 1.0, np.float64)
 
     def __len__(self):
         return len(self.pos)
@@ -182,10 +194,15 @@ class SphParticles:
         """Add the particles of `other` at the end, with new identities after the largest one."""
         start = int(self.pid.max()) + 1 if len(self) else 0
         other.pid = start + np.arange(len(other), dtype=np.int64)
+        self.extend(other.persistent_arrays())
+
+    def extend(self, persistent: dict, stack=stack_rows, make=full) -> None:
+        """Add particles at the end: `persistent` holds each of PERSISTENT's arrays for them
+        (their pids too); `stack` and `make` are a backend's stack_rows and full (on a device,
+        the arrays stay in its memory). The work arrays are made anew."""
         for name in self.PERSISTENT:
-            setattr(self, name, np.ascontiguousarray(
-                np.concatenate([getattr(self, name), getattr(other, name)])))
-        self.allocate_work()
+            setattr(self, name, stack(getattr(self, name), persistent[name]))
+        self.allocate_work(make)
 
     @property
     def fluid(self) -> np.ndarray:

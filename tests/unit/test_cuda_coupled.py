@@ -1,6 +1,6 @@
 """Coupled cases on the CUDA backend, on Numba's CUDA simulator: the fluid, the grains and the
-coupling run as kernels (backends/cuda_coupling.py; the paper model's bed boundary, rebuilt on
-the host at each fluid list rebuild, brings back only what it reads). A few steps of each
+coupling run as kernels (backends/cuda_coupling.py; the paper model's bed boundary, rebuilt at
+each fluid list rebuild, in backends/cuda_bed.py). A few steps of each
 case must follow the CPU run within RUN_TOLERANCE of each field's largest value. The paper
 model's runs agree to about 3e-15; the averaged model's scatters (eps, the reaction) add with
 atomics in no fixed order, and the Tait law turns the density's rounding into pressure
@@ -78,8 +78,9 @@ def test_the_still_water_bed_follows_the_cpu_run(model):
 
 def _runs_with_a_rebuild_at_every_step(monkeypatch, overrides):
     """The shrunk still-water bed with no skin (a fluid list rebuild at every step) on both
-    backends: one step, then STEPS steps in which the device run may not call to_host();
-    returns the runs' (simulation, state) and the grains' list builds in those steps."""
+    backends: one step, then STEPS steps in which the device run may not call to_host() nor
+    bring an array back (host_values of an array a kernel wrote); returns the runs'
+    (simulation, state) and the grains' list builds in those steps."""
     states, grain_builds = [], []
     for backend in ("cpu", "cuda"):
         sim = sphdem.Simulation(sphdem.load_case("still-water-bed", SMALL_BED + overrides + [
@@ -87,9 +88,16 @@ def _runs_with_a_rebuild_at_every_step(monkeypatch, overrides):
         sim.advance()
         copies_back = []
         if backend == "cuda":
-            to_host = gpu.MIRROR.to_host
+            to_host, host_values = gpu.MIRROR.to_host, gpu.MIRROR.host_values
             monkeypatch.setattr(gpu.MIRROR, "to_host",
-                                lambda: (copies_back.append(1), to_host()))
+                                lambda: (copies_back.append("to_host"), to_host()))
+
+            def counted(array):
+                entry = gpu.MIRROR.copies.get(id(array))
+                if entry is not None and entry[2]:
+                    copies_back.append(array.shape)
+                return host_values(array)
+            monkeypatch.setattr(gpu.MIRROR, "host_values", counted)
         rebuilds, builds = sim.rebuilds, sim.grains.contacts.builds
         for _ in range(STEPS):
             sim.advance()
@@ -111,16 +119,23 @@ def test_the_averaged_bed_rebuilds_its_fluid_lists_on_the_device(monkeypatch):
     _assert_follows(states)
 
 
-def test_the_paper_bed_rebuilds_its_boundary_without_the_grains_state(monkeypatch):
-    """The paper model rebuilds its bed's boundary particles at every fluid list rebuild (host
-    code: coupling/coupler.regenerate_bed). With no skin that is every step; on the device
-    those rebuilds bring back only what they read (host_values: the particles' arrays, the
-    grains' positions, velocities and contact tallies, the resting marks), never the whole
-    state (to_host), and the run follows the CPU's (with to_host in place of the host_values
-    the test fails on its count)."""
-    states, _ = _runs_with_a_rebuild_at_every_step(monkeypatch, ["coupling.model=paper"])
+@pytest.mark.parametrize("rule", [[], ["coupling.bed_rest_rule=slow",
+                                         "coupling.bed_hold_time=0.1"]],
+                         ids=["no-sliding", "slow-held"])
+def test_the_paper_bed_rebuilds_its_boundary_on_the_device(monkeypatch, rule):
+    """The paper model rebuilds its bed's boundary particles at every fluid list rebuild
+    (coupling/coupler.regenerate_bed). With no skin that is every step; on the device those
+    rebuilds run as kernels (backends/cuda_bed.py) and bring no array back (session 29's form,
+    host code on host_values of the particles' arrays and four grain arrays, fails on the
+    count), with both bed rules and the hold on descent, and the run follows the CPU's."""
+    states, _ = _runs_with_a_rebuild_at_every_step(monkeypatch, ["coupling.model=paper"] + rule)
     _assert_follows(states, reaction=False)
-    assert (states[0][0].particles.kind == BED_WALL).sum() > 0  # the bed's boundary stands
+    cpu_run, gpu_run = states[0][0], states[1][0]
+    bed = cpu_run.particles.kind == BED_WALL
+    assert bed.sum() > 0  # the bed's boundary stands
+    np.testing.assert_array_equal(gpu_run.particles.kind, cpu_run.particles.kind)
+    np.testing.assert_array_equal(gpu_run.particles.pid, cpu_run.particles.pid)
+    np.testing.assert_array_equal(gpu_run.coupling.surface.tops, cpu_run.coupling.surface.tops)
 
 
 def test_a_coupled_case_says_no_phase_runs_on_the_host():

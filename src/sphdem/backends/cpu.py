@@ -72,8 +72,17 @@ the grain->fluid table):
 - grain_solid_sums(grain_pos, fluid_side_volume, needed, cells, prm, grain_sum) and
   lattice_grain_sums(grain_pos, fluid_side_volume, needed, spacing, prm, domain, grain_sum):
   the grain sums of Eq. 30's porosity (`domain` = geometry.Domain);
-- grains_at_rest(kind, contacts, sliding, out) and mobilised_grains(exposed, kind, contacts,
-  sliding, vel, rule, speed, out): the bed's and alpha_s's rules (coupling/laws.py).
+- grains_at_rest(kind, contacts, sliding, out), slow_grains(kind, contacts, vel, rest_speed,
+  out) and mobilised_grains(exposed, kind, contacts, sliding, vel, rule, speed, out): the
+  bed's two rules and alpha_s's (coupling/laws.py);
+- the paper model's bed boundary (coupling/bed.py; `surface` = bed.SurfaceGrid, `layout` =
+  bed.BedLevels): column_tops(pos, radius, in_bed, x_range, surface, tops),
+  hold_columns(resting_tops, seen_tops, lower_since, time, hold_time), highest_top(tops) ->
+  the highest, mark_fluid_cells(pos, kind, surface, layout, occupied), bed_node_flags(surface,
+  layout, occupied, kept), bed_nodes(nodes, surface, layout, pid_start, pos, pid); the
+  particles' rebuild: flag_other_kinds(kind, which, flags) (kind != which),
+  stack_rows(first, second) -> first's rows then second's, full(shape, value, dtype) -> a new
+  array of `value` (a GPU backend makes it in device memory).
 
 Grains (dem/system.py):
 - grain_body_forces(grains, dem, tallies) (overwrites force, torque, energy and tallies),
@@ -107,11 +116,13 @@ Grains (dem/system.py):
 """
 import numpy as np
 
+from ..coupling.bed import (bed_node_flags, bed_nodes, column_tops, highest_top, hold_columns,
+                           mark_fluid_cells)
 from ..coupling.drivers import (exposed_grains, fluid_porosity, fluid_velocity_laplacian,
                                 grain_fluid_fields, returning_grains,
                                 grain_fluid_forces, grain_solid_sums, grain_volume_near_fluid,
                                 grains_at_rest, grains_near_fluid, mobilised_grains,
-                                spread_reaction, suspended_fraction_field)
+                                slow_grains, spread_reaction, suspended_fraction_field)
 from ..coupling.porosity_lattice import lattice_grain_sums
 from ..dem.checks import first_moving, first_non_finite, first_outside
 from ..dem.contacts import marked_slab_rows as slab_rows
@@ -133,7 +144,8 @@ from ..sph.checks import fluid_bounds
 from ..sph.integrators import (add_acceleration, integrate_fluid, move_body, symplectic_correct,
                                symplectic_predict)
 from ..sph.wall_guard import keep_fluid_out_of_walls
-from ..state import mark_rows, nonzero_rows, number_rows, take, take_rows
+from ..state import (flag_other_kinds, full, mark_rows, nonzero_rows, number_rows, stack_rows,
+                     take, take_rows)
 from ..timestep import fluid_extrema
 
 #: the phases of a step this backend runs: all of them (a backend that runs fewer says so, and
@@ -158,7 +170,9 @@ __all__ = ["fluid_pressure", "fluid_rates", "strain_rate_and_viscosity", "wall_s
            "count_near_walls", "carry_wall_springs",
            "wake_by_neighbours", "wake_marked", "mark_resting", "add_contact_loads",
            "sleep_decide", "freeze_tallies", "move_body", "fluid_bounds", "add_acceleration",
-           "to_host", "host_values", "empty"]
+           "to_host", "host_values", "empty",
+           "slow_grains", "column_tops", "hold_columns", "highest_top", "mark_fluid_cells",
+           "bed_node_flags", "bed_nodes", "flag_other_kinds", "stack_rows", "full"]
 
 
 def to_host() -> None:

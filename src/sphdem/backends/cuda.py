@@ -29,6 +29,8 @@ from ..sph.wall_guard import guarded_particle
 from ..state import FLUID
 from ..timestep import particle_extrema
 from . import cpu as cpu_backend
+from .cuda_bed import KERNEL_NAMES as BED_KERNEL_NAMES
+from .cuda_bed import BedKernels
 from .cuda_coupling import KERNEL_NAMES as COUPLING_KERNEL_NAMES
 from .cuda_coupling import CouplingKernels
 from .cuda_grains import KERNEL_NAMES, GrainKernels
@@ -89,7 +91,7 @@ __all__ = ["fluid_pressure", "wall_state", "strain_rate_and_viscosity", "fluid_r
            "fill_neighbor_table", "move_body", "fluid_bounds", "first_non_finite",
            "add_acceleration", "keep_fluid_out_of_walls", "to_host", "host_values", "empty"] + (
                KERNEL_NAMES + COUPLING_KERNEL_NAMES + SORT_KERNEL_NAMES + LIST_KERNEL_NAMES
-               + SLEEP_KERNEL_NAMES + HOST_NAMES)
+               + SLEEP_KERNEL_NAMES + BED_KERNEL_NAMES + HOST_NAMES)
 
 #: the device copies of the state, kept between calls
 MIRROR = DeviceMirror(cuda)
@@ -98,7 +100,6 @@ MIRROR = DeviceMirror(cuda)
 HOST_VIEW = HostLoops(MIRROR, cpu_backend)
 # the name with no kernel, run on the host through HOST_VIEW: the viscous gauge (at outputs)
 viscous_parts = HOST_VIEW.viscous_parts
-grains_at_rest = HOST_VIEW.grains_at_rest
 # the sleeping grains' checks (dem.sleeping = "at-rest", dem/sleep.AtRest, every
 # dem.sleep_check_every drifts) and their wakes, on the same device copies
 _SLEEP = SleepKernels(MIRROR)
@@ -159,6 +160,19 @@ grains_near_fluid = _COUPLING.grains_near_fluid
 grain_solid_sums = _COUPLING.grain_solid_sums
 lattice_grain_sums = _COUPLING.lattice_grain_sums
 grains_at_rest = _COUPLING.grains_at_rest
+
+# the paper model's bed boundary and the particles' rebuild, on the same device copies
+_BED = BedKernels(MIRROR)
+slow_grains = _BED.slow_grains
+column_tops = _BED.column_tops
+hold_columns = _BED.hold_columns
+highest_top = _BED.highest_top
+mark_fluid_cells = _BED.mark_fluid_cells
+bed_node_flags = _BED.bed_node_flags
+bed_nodes = _BED.bed_nodes
+flag_other_kinds = _BED.flag_other_kinds
+stack_rows = _BED.stack_rows
+full = _BED.full
 
 
 # ---- kernels: thread i runs particle i's body and stores what it returns -------------------

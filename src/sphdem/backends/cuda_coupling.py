@@ -9,10 +9,9 @@ grains in their order, so those sums match the CPU's to rounding, not bit for bi
 the forces, the Laplacian, eps and alpha_s at a particle given those sums, and the grain marks
 are the CPU's own bodies.
 
-What stays on the host: the paper model's bed boundary (`Coupler.regenerate_bed`, at each fluid
-list rebuild), which brings back what it reads (the particles' arrays, which it replaces, the
-grains' positions, velocities and contact tallies, and the bed rule's resting marks, a kernel
-here) and leaves the rest of the state on the device. The paper model's grain sums (Eq. 30) are
+The paper model's bed boundary (`Coupler.regenerate_bed`, at each fluid list rebuild) has its
+kernels in backends/cuda_bed.py; the bed rule's resting marks are here. The paper model's grain
+sums (Eq. 30) are
 kernels, over pairs and through a lattice (`coupling.porosity_sum`): the lattice's spread adds
 with atomics, so its sums match the CPU's serial spread to rounding.
 """

@@ -176,16 +176,16 @@ def sorted_by_key(keys, n_keys):
     0 .. n_keys - 1: the indices sorted by key, ascending within a key (stable), and each key's
     start in order (n_keys + 1 values)."""
     start = cuda.device_array(n_keys + 1, dtype=np.int64)
-    _launch(_zero_kernel, n_keys + 1, start)
+    launch(_zero_kernel, n_keys + 1, start)
     order = cuda.device_array(keys.shape[0], dtype=np.int64)
     if keys.shape[0] == 0:
         return order, start
-    _launch(_key_count_kernel, keys.shape[0], keys, start)
+    launch(_key_count_kernel, keys.shape[0], keys, start)
     inclusive_scan(start)
     next_free = cuda.device_array(n_keys, dtype=np.int64)
     next_free.copy_to_device(start[:n_keys])
-    _launch(_place_kernel, keys.shape[0], keys, next_free, order)
-    _launch(_order_cells_kernel, n_keys, start, order)
+    launch(_place_kernel, keys.shape[0], keys, next_free, order)
+    launch(_order_cells_kernel, n_keys, start, order)
     return order, start
 
 
@@ -195,12 +195,13 @@ def gathered(source, index):
     target = cuda.device_array((rows,) + source.shape[1:], dtype=source.dtype)
     width = int(np.prod(source.shape[1:]))  # 1 for a 1D array
     if rows and width:
-        _launch(_take_rows_kernel, rows, source.reshape(source.shape[0], width), index,
+        launch(_take_rows_kernel, rows, source.reshape(source.shape[0], width), index,
                 target.reshape(rows, width))
     return target
 
 
-def _launch(kernel, n, *args):
+def launch(kernel, n, *args):
+    """kernel over n items, one thread each, on device arrays."""
     kernel[blocks(n), THREADS_PER_BLOCK](*args)
 
 
@@ -208,7 +209,7 @@ def point_bounds(device_pos):
     """(lowest, highest) coordinate along each axis of n >= 1 points on the device, on the
     host (the one copy back: six numbers)."""
     bounds = cuda.to_device(np.full(6, -math.inf))
-    _launch(_point_bounds_kernel, device_pos.shape[0], device_pos, bounds)
+    launch(_point_bounds_kernel, device_pos.shape[0], device_pos, bounds)
     bounds = bounds.copy_to_host()
     return -bounds[:3], bounds[3:]
 
@@ -230,7 +231,7 @@ class SortKernels:
         lo, hi = point_bounds(device_pos)
         grid = grid_from_bounds(lo, hi, cell_size, domain_lo, domain_hi, periodic, dim)
         ids = cuda.device_array(n, dtype=np.int64)
-        _launch(_cell_ids_kernel, n, device_pos, cuda.to_device(grid.origin), grid.cell_size,
+        launch(_cell_ids_kernel, n, device_pos, cuda.to_device(grid.origin), grid.cell_size,
                 cuda.to_device(grid.shape), cuda.to_device(grid.box_length), ids)
         order, cell_start = sorted_by_key(ids, grid.count)
         return (grid, self.mirror.adopt(np.empty(n, dtype=np.int64), order),
@@ -258,12 +259,12 @@ class SortKernels:
             return np.zeros(0, dtype=np.int64)
         values = self.mirror.device(flags)
         scanned = cuda.device_array(n, dtype=np.int64)
-        _launch(_flag_kernel, n, values, scanned)
+        launch(_flag_kernel, n, values, scanned)
         inclusive_scan(scanned)
         count = int(scanned[n - 1:].copy_to_host()[0])
         out = cuda.device_array(count, dtype=np.int64)
         if count:
-            _launch(_compact_kernel, n, values, scanned, out)
+            launch(_compact_kernel, n, values, scanned, out)
         return self.mirror.adopt(np.empty(count, dtype=np.int64), out)
 
     def mark_rows(self, flags, index) -> None:

@@ -1,7 +1,6 @@
 """The coupling of one simulation: its pair lists, its per-grain fields and forces, and what it
 hands to each side. step.py calls it; the laws are in laws.py, the loops in drivers.py."""
 import math
-from dataclasses import fields
 
 import numba
 import numpy as np
@@ -9,9 +8,8 @@ import numpy as np
 from ..backends import loops_for
 from ..neighbors import NeighborTable, Pairs
 from ..sph.kernels import SUPPORT
-from ..state import BED_WALL, FLUID, FREE_GRAIN, SphParticles
-from .bed import (NO_SURFACE, BedLattice, SurfaceHold, bed_boundary_points, bed_surface,
-                  clear_of_fluid)
+from ..state import BED_WALL, FLUID, FREE_GRAIN
+from .bed import NO_SURFACE, BedLattice, SurfaceHold, bed_particle_nodes, bed_surface
 from .laws import MOBILISED_MOVING, MOBILISED_SLIDING, fluid_side_volume
 from .params import GrainFluidFields, GrainFluidForces
 
@@ -37,7 +35,13 @@ class Coupling:
         self.fluid_side_scale = params.fluid_side_scale
         self.bed_lattice = bed_lattice if section.bed_boundary else None
         self.surface = None  # of the resting grains, set with the bed boundary particles
-        self.hold = SurfaceHold(section.bed_hold_time) if section.bed_hold_time > 0 else None
+        self.hold = None
+        if self.bed_lattice is not None:
+            self.bed_columns = self.bed_lattice.columns(sim.grains.domain_lo,
+                                                        sim.grains.domain_hi)
+            if section.bed_hold_time > 0:
+                self.hold = SurfaceHold(section.bed_hold_time, self.bed_columns)
+        self.bed_pid_start = None  # the first bed particle's pid, after every other one's
         self.cutoff = sim.cutoff  # the fluid list's reach: 2h (1 + skin)
         # the coupling's loops: the backend's, or its host view where it runs this phase on the
         # host (backends.loops_for). Each entry point below brings the state to the host first
@@ -113,39 +117,33 @@ class Coupling:
                 or system.resorts != self.built_at_resort)
 
     def regenerate_bed(self) -> None:
-        """Replace the bed boundary particles by those under the current resting grains."""
+        """Replace the bed boundary particles by those under the current resting grains, where
+        the state is (coupling/bed.py: on a device, only the highest top and the counts of the
+        rows kept come back)."""
         if self.bed_lattice is None:
             return
-        self._bed_inputs_on_host()
-        p = self.sim.particles
-        p.remove(p.kind != BED_WALL)
-        g = self.sim.grains.grains
-        surface = bed_surface(g.pos, g.radius, self.in_bed(), self.bed_lattice)
-        self.surface = surface if self.hold is None else self.hold.apply(surface, self.sim.time)
-        pts = clear_of_fluid(bed_boundary_points(self.surface), p.pos[p.kind == FLUID],
-                             self.bed_lattice)
-        if len(pts):
-            rho0 = self.sim.case.fluid.rest_density
-            new = SphParticles.from_arrays(pts, np.zeros_like(pts), np.full(len(pts), rho0),
-                                           np.full(len(pts), rho0 * self.bed_lattice.dx ** self.dim),
-                                           np.full(len(pts), BED_WALL, dtype=np.int8))
-            p.append(new)
-
-    def _bed_inputs_on_host(self) -> None:
-        """What the bed's rebuild reads on the host, brought back alone (the backend's
-        host_values; the rest of the state, the grains' forces, springs and lists, stays where
-        it is): the particles' arrays, which the rebuild replaces, and the grains' positions,
-        velocities and contact tallies, which the bed rule and the surface read."""
         backend = self.backend
         p = self.sim.particles
-        for field in fields(p):
-            value = getattr(p, field.name)
-            if isinstance(value, np.ndarray):
-                backend.host_values(value)
-        system = self.sim.grains
-        for value in (system.grains.pos, system.grains.vel, system.contact_count,
-                      system.sliding_count):
-            backend.host_values(value)
+        g = self.sim.grains.grains
+        if self.bed_pid_start is None:  # at the set-up or a restart: the state is on the host
+            pid, kind = backend.host_values(p.pid), backend.host_values(p.kind)
+            self.bed_pid_start = int(pid[kind != BED_WALL].max(initial=-1)) + 1
+        self.surface = bed_surface(backend, self.bed_lattice, self.bed_columns, g.pos, g.radius,
+                                   self.in_bed(), self.sim.time, self.hold)
+        pos, pid = bed_particle_nodes(backend, self.surface, p.pos, p.kind, self.bed_pid_start)
+        others = backend.empty(len(p), np.bool_)
+        backend.flag_other_kinds(p.kind, BED_WALL, others)
+        backend.take_rows(p, backend.nonzero_rows(others))
+        rho0 = self.sim.case.fluid.rest_density
+        n, full = len(pos), backend.full
+        p.extend({"pos": pos, "vel": full((n, 3), 0.0, np.float64),
+                  "rho": full(n, rho0, np.float64),
+                  "mass": full(n, rho0 * self.bed_lattice.dx ** self.dim, np.float64),
+                  "kind": full(n, BED_WALL, np.int8), "pid": pid, "pos_ref": pos,
+                  "sediment_fraction": full(n, 0.0, np.float64),
+                  "vel_prev": full((n, 3), 0.0, np.float64), "rho_prev": full(n, rho0, np.float64),
+                  "body": full(n, -1, np.int16), "coupling_acc": full((n, 3), 0.0, np.float64)},
+                 backend.stack_rows, full)
 
     def rebuild(self, grid, cell_start) -> None:
         """Grain->fluid list on the fluid's cell grid (just built, identity order), one row for
@@ -194,10 +192,10 @@ class Coupling:
         """Grains held in the bed: fixed, or free with a contact and none on the Coulomb limit
         (laws.grain_at_rest)."""
         system = self.sim.grains
-        at_rest = np.zeros(len(system.grains.kind), dtype=bool)
+        at_rest = self.backend.empty(len(system.grains.kind), np.bool_)
         self.backend.grains_at_rest(system.grains.kind, system.contact_count,
                                     system.sliding_count, at_rest)
-        return self.backend.host_values(at_rest)  # the bed's surface reads it on the host
+        return at_rest
 
     def in_bed(self) -> np.ndarray:
         """Grains that make the bed surface the fluid stands on (coupling.bed_rest_rule): the
@@ -208,9 +206,10 @@ class Coupling:
         if self.section.bed_rest_rule == "no-sliding":
             return self.resting()
         system = self.sim.grains
-        free = system.grains.kind == FREE_GRAIN
-        slow = np.linalg.norm(system.grains.vel, axis=1) < self.section.bed_rest_speed
-        return ~free | ((system.contact_count > 0) & slow)
+        slow = self.backend.empty(len(system.grains.kind), np.bool_)
+        self.backend.slow_grains(system.grains.kind, system.contact_count, system.grains.vel,
+                                 self.section.bed_rest_speed, slow)
+        return slow
 
     def update_mobilised(self) -> None:
         """docs/paper_model.md 4.4: a grain is mobilised when a fluid particle lies within 2h

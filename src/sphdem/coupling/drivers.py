@@ -23,7 +23,8 @@ from .bed import surface_top
 from .drag import drag_exchange
 from .laws import (POROSITY_MIXTURE, displaced_water_relief, drag_relaxation_time,
                    fluid_inertia_per_grain_volume, grain_at_rest, grain_mobilised,
-                   local_porosity, mixture_porosity, suspended_fraction, water_gradient_share)
+                   grain_slow_in_bed, local_porosity, mixture_porosity, suspended_fraction,
+                   water_gradient_share)
 
 #: a pivot below this share of the largest one makes the linear pressure fit singular
 FIT_PIVOT_TOLERANCE = 1e-9
@@ -662,6 +663,20 @@ def grains_at_rest(kind, contact_count, sliding_count, at_rest):
     """laws.grain_at_rest of every grain, into at_rest."""
     for k in prange(kind.shape[0]):
         at_rest[k] = grain_at_rest(kind[k] == FREE_GRAIN, contact_count[k], sliding_count[k])
+
+
+@njit(cache=True, inline="always")
+def grain_slow_at(k, kind, contact_count, vel, rest_speed):
+    """laws.grain_slow_in_bed of grain k at its speed |v| (slow_grains' grain body)."""
+    speed = math.sqrt(vel[k, 0] * vel[k, 0] + vel[k, 1] * vel[k, 1] + vel[k, 2] * vel[k, 2])
+    return grain_slow_in_bed(kind[k] == FREE_GRAIN, contact_count[k], speed, rest_speed)
+
+
+@njit(cache=True, parallel=True)
+def slow_grains(kind, contact_count, vel, rest_speed, out):
+    """grain_slow_at of every grain, into out."""
+    for k in prange(kind.shape[0]):
+        out[k] = grain_slow_at(k, kind, contact_count, vel, rest_speed)
 
 
 @njit(cache=True, inline="always")

@@ -39,6 +39,13 @@ def grain_at_rest(free, contacts, sliding):
 
 
 @njit(cache=True, inline="always")
+def grain_slow_in_bed(free, contacts, speed, rest_speed):
+    """coupling.bed_rest_rule = 'slow' (docs/model.md): a grain makes the bed when it is fixed,
+    or free with a contact and slower than `rest_speed`."""
+    return not free or (contacts > 0 and speed < rest_speed)
+
+
+@njit(cache=True, inline="always")
 def grain_mobilised(exposed, free, contacts, sliding, speed, rule, mobilised_speed):
     """docs/paper_model.md 4.4: a grain counts in alpha_s (Eq. 17) when a fluid particle lies
     within 2h (`exposed`) and it yields: not at rest (grain_at_rest). With rule =
