@@ -13,6 +13,8 @@ from .sph.params import (DIFFUSION_FORMS, PAIR_VISCOSITIES, PRESSURE_DENSITY_PRO
                          PRESSURE_DENSITY_SQUARED, STRESS_OPERATORS, VISCOUS_OPERATORS,
                          WALL_BODY_ALL, WALL_BODY_GRAVITY, YIELD_MODELS, RheologyParams,
                          SphParams)
+from .sph.checks import (DRAINED, ESCAPED, FACE_CLOSED, FACE_OUTFLOW, FACE_UNCHECKED, OUTFLOW,
+                         STAYS, OutflowCheck)
 from .state import FLUID
 from .step import InstabilityError, advance
 from .timers import PhaseTimers
@@ -68,6 +70,8 @@ class Simulation:
         self.drained_mass = 0.0  # water the drains took (leaked under or past a floor)
         self.drained_count = 0
         self.fluid_wall_corrections = 0  # by the wall guard (guard_walls), over the run
+        self.outflow_check = self._outflow_check()
+        self._leaving_codes = np.zeros(0, dtype=np.int8)
         self._guard_flags = np.zeros(0, dtype=np.uint8)
         self.rebuilds = 0
         self.timers = PhaseTimers()
@@ -169,41 +173,57 @@ class Simulation:
 
     def remove_outflow(self) -> None:
         """Fluid beyond an outflow face, or inside one of the scene's drains, is removed and
-        counted; fluid beyond any other face of the domain has escaped, which stops the run."""
+        counted; fluid beyond any other face of the domain has escaped, which stops the run.
+        Where the state is (sph/checks.particle_leaving per particle): a step whose water all
+        stays copies back four counts, and a removal two masses and a count."""
         p = self.particles
         if not self.scene.drains and self._fluid_inside():
             return
-        self.backend.to_host()
-        fluid = p.kind == FLUID
-        drained = np.zeros(len(p), dtype=bool)
-        for lo, hi in self.scene.drains:
-            drained |= fluid & np.all((p.pos >= lo) & (p.pos <= hi), axis=1)
-        if drained.any():  # leaked past the floor's edge: counted apart from the outflow
-            self.drained_mass += float(p.mass[drained].sum())
-            self.drained_count += int(drained.sum())
-        leaving = drained.copy()
-        axes = (0, 2) if self.dim == 2 else (0, 1, 2)
-        for axis in axes:
-            if self.periodic[axis]:
-                continue
-            for side, beyond in ((-1, p.pos[:, axis] < self.domain_lo[axis]),
-                                 (1, p.pos[:, axis] > self.domain_hi[axis])):
-                out = beyond & fluid & ~leaving
-                if not out.any():
-                    continue
-                if FACES[(axis, side)] not in self.scene.outflow_faces:
-                    i = int(np.flatnonzero(out)[0])
-                    self.fail(f"fluid particle {int(p.pid[i])} escaped the domain through face "
-                              f"{FACES[(axis, side)]} at x = {p.pos[i].round(6).tolist()} "
-                              f"(t = {self.time:.6g} s, step {self.step})")
-                leaving |= out
-        if leaving.any():
-            outflow = leaving & ~drained
-            self.outflow_mass += float(p.mass[outflow].sum())
-            self.outflow_count += int(outflow.sum())
-            p.remove(~leaving)
-            self.wall_acc = np.zeros((len(p), 3))
+        backend = self.backend
+        if len(self._leaving_codes) != len(p):
+            self._leaving_codes = backend.empty(len(p), np.int8)
+        codes = self._leaving_codes
+        _, drained, outflow, escaped = backend.mark_leaving(p.pos, p.kind, self.outflow_check,
+                                                            codes)
+        if escaped:
+            self.state_on_host()
+            i = int(np.flatnonzero(codes == ESCAPED)[0])
+            self.fail(f"fluid particle {int(p.pid[i])} escaped the domain through face "
+                      f"{self._escape_face(p.pos[i])} at x = {p.pos[i].round(6).tolist()} "
+                      f"(t = {self.time:.6g} s, step {self.step})")
+        if drained:  # leaked past the floor's edge: counted apart from the outflow
+            self.drained_mass += backend.leaving_mass(codes, p.mass, DRAINED)
+            self.drained_count += drained
+        if outflow:
+            self.outflow_mass += backend.leaving_mass(codes, p.mass, OUTFLOW)
+            self.outflow_count += outflow
+        if drained or outflow:
+            stays = backend.empty(len(p), np.bool_)
+            backend.flag_values(codes, STAYS, True, stays)
+            backend.take_rows(p, backend.nonzero_rows(stays))
+            self.wall_acc = backend.full((len(p), 3), 0.0, np.float64)
             self.drift = np.inf  # indices changed: rebuild before the next step
+
+    def _outflow_check(self) -> OutflowCheck:
+        """The drains and the faces as the outflow check takes them (sph/checks.OutflowCheck)."""
+        faces = np.full((3, 2), FACE_UNCHECKED, dtype=np.int8)
+        for axis in ((0, 2) if self.dim == 2 else (0, 1, 2)):
+            for side in range(2):
+                if not self.periodic[axis]:
+                    outflow = FACES[(axis, 2 * side - 1)] in self.scene.outflow_faces
+                    faces[axis, side] = FACE_OUTFLOW if outflow else FACE_CLOSED
+        drains = self.scene.drains
+        drain_lo = np.array([lo for lo, _ in drains], dtype=np.float64).reshape(-1, 3)
+        drain_hi = np.array([hi for _, hi in drains], dtype=np.float64).reshape(-1, 3)
+        return OutflowCheck(drain_lo, drain_hi, faces, self.domain_lo, self.domain_hi)
+
+    def _escape_face(self, x) -> str:
+        """The closed face a particle at x escaped through (particle_leaving's order)."""
+        for (axis, side), name in FACES.items():
+            beyond = x[axis] < self.domain_lo[axis] if side < 0 else x[axis] > self.domain_hi[axis]
+            if beyond and self.outflow_check.faces[axis, (side + 1) // 2] == FACE_CLOSED:
+                return name
+        return "?"
 
     def _fluid_inside(self) -> bool:
         """Whether the fluid's bounding box lies inside the domain along every open axis."""

@@ -62,9 +62,10 @@ def stack_rows(first: np.ndarray, second: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(np.concatenate([first, second]))
 
 
-def flag_other_kinds(kind: np.ndarray, which: int, flags: np.ndarray) -> None:
-    """flags[i] = kind[i] != which (the particles a rebuild keeps: coupling/coupler.py)."""
-    np.not_equal(kind, which, out=flags)
+def flag_values(values: np.ndarray, which: int, equal: bool, flags: np.ndarray) -> None:
+    """flags[i] = (values[i] == which) == equal: the particles a rebuild or an outflow keeps
+    (coupling/coupler.py, simulation.py)."""
+    (np.equal if equal else np.not_equal)(values, which, out=flags)
 
 
 def mark_rows(flags: np.ndarray, index: np.ndarray) -> None:

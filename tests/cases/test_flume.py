@@ -306,7 +306,10 @@ def test_water_that_slips_under_the_tail_floor_is_outflow_not_an_escape(preset):
                           periodic=scene.periodic, domain_lo=scene.domain_lo,
                           domain_hi=scene.domain_hi, outflow_mass=0.0, outflow_count=0,
                           drained_mass=0.0, drained_count=0, time=0.0, step=0,
-                          backend=cpu_backend)
+                          backend=cpu_backend, _leaving_codes=np.zeros(0, np.int8),
+                          state_on_host=lambda: None)
+    sim.outflow_check = Simulation._outflow_check(sim)
+    sim._escape_face = lambda x: Simulation._escape_face(sim, x)
     sim.fail = lambda message: Simulation.fail(
         SimpleNamespace(on_failure=None, state_on_host=lambda: None), message)
     mass = sim.particles.mass[sim.particles.kind == FLUID].sum()

@@ -26,15 +26,15 @@ from numba import cuda  # noqa: E402
 import sphdem  # noqa: E402
 from sphdem.backends import cpu  # noqa: E402
 from sphdem.backends import cuda as gpu  # noqa: E402
-from sphdem.backends import (cuda_coupling, cuda_grains, cuda_lists, cuda_sleep,  # noqa: E402
-                             cuda_sort)
+from sphdem.backends import (cuda_bed, cuda_coupling, cuda_grains, cuda_lists,  # noqa: E402
+                             cuda_sleep, cuda_sort)
 from sphdem.backends import device  # noqa: E402
 
 COMPUTE_CAPABILITY = (9, 0)
 CALLS = ["fluid_pressure", "wall_state", "strain_rate_and_viscosity", "fluid_rates",
          "integrate_fluid", "symplectic_predict", "symplectic_correct", "fluid_extrema",
          "fill_neighbor_table", "move_body", "fluid_bounds", "first_non_finite",
-         "add_acceleration", "keep_fluid_out_of_walls"]
+         "add_acceleration", "keep_fluid_out_of_walls", "mark_leaving", "leaving_mass"]
 GRAIN_CALLS = ["grain_body_forces", "grain_clear_forces", "grain_first_half", "grain_second_half",
                "first_outside", "add_force_parts", "bond_forces", "wake_by_neighbours",
                "first_moving"]
@@ -256,6 +256,38 @@ def record_sort_kernels() -> int:
     return len(examples)
 
 
+def record_bed_kernels() -> int:
+    """The bed boundary's kernels (backends/cuda_bed.py) with example arguments of the types
+    their launches take (their functions make device arrays, which this machine cannot), the
+    row stack and the fill for each dtype of the particles' arrays; returns their count."""
+    from sphdem.coupling.bed import BedLevels, SurfaceGrid
+
+    pos, ints, tops = np.zeros((4, 3)), np.zeros(4, dtype=np.int64), np.zeros((3, 2))
+    surface = SurfaceGrid(tops, np.zeros(2, dtype=np.int64), np.zeros(3), 0.01, True)
+    layout = BedLevels(4, 1e-3, 0.0)
+    flags, occupied = np.zeros(4, dtype=np.bool_), np.zeros(24, dtype=np.uint8)
+    examples = {
+        "_slow_kernel": (np.zeros(4, dtype=np.int8), np.zeros(4, dtype=np.int32), pos, 0.02,
+                         flags),
+        "_column_tops_kernel": (pos, np.zeros(4), flags, np.zeros(2), surface, tops),
+        "_hold_kernel": (tops, tops.copy(), tops.copy(), 0.1, 0.1),
+        "_highest_kernel": (tops, np.zeros(1)),
+        "_fluid_cells_kernel": (pos, np.zeros(4, dtype=np.int8), surface, layout, occupied),
+        "_node_flags_kernel": (surface, layout, occupied, np.zeros(24, dtype=np.bool_)),
+        "_nodes_kernel": (ints, surface, layout, 5, pos, ints),
+        "_flag_values_kernel": (np.zeros(4, dtype=np.int8), 3, False, flags),
+    }
+    for dtype in (np.float64, np.int8, np.int16, np.int64):
+        rows = np.zeros((4, 1), dtype=dtype)
+        examples[f"_stack_kernel[{dtype.__name__}]"] = (rows, rows[:2], np.zeros((6, 1), dtype))
+        examples[f"_fill_kernel[{dtype.__name__}]"] = (rows[:, 0], 1)
+    examples["_fill_kernel[uint8]"] = (occupied, 0)
+    examples["_fill_kernel[float64, -inf]"] = (np.zeros(4), -np.inf)
+    for name, args in examples.items():
+        Recorder.launches[name] = (getattr(cuda_bed, name.split("[")[0]), args)
+    return len(examples)
+
+
 def main() -> int:
     cuda_dispatcher.get_current_device = lambda: SimpleNamespace(
         compute_capability=COMPUTE_CAPABILITY)
@@ -302,11 +334,15 @@ def main() -> int:
     walls.add("floor", (0, 0, 0), (0, 0, 1), solid=True)
     arguments["keep_fluid_out_of_walls"] = (fluid, walls.arrays(), walls.solid, 1e-3, 1e-2,
                                             np.zeros(len(p), dtype=np.uint8))
+    codes = np.zeros(len(p), dtype=np.int8)
+    arguments["mark_leaving"] = (p.pos, p.kind, sim.outflow_check, codes)
+    arguments["leaving_mass"] = (codes, p.mass, 1)
     for name in CALLS:
         getattr(gpu, name)(*arguments[name])
     call_grain_kernels()
     coupling_kernels = call_coupling_kernels()
     sort_kernels = record_sort_kernels()  # after the coupling's: it adds one of theirs
+    bed_kernels = record_bed_kernels()
     failed = 0
     for name, (kernel, args) in sorted(Recorder.launches.items()):
         types = tuple(numba.typeof(a) for a in args)
@@ -318,7 +354,7 @@ def main() -> int:
             print(f"{name:40s} FAILED: {type(err).__name__}: {str(err)[:2000]}")
     print(f"{len(Recorder.launches)} kernels, {failed} failed")
     expected = len(CALLS) + len(GRAIN_CALLS) + len(cuda_grains.CONTACT_KERNELS) + len(
-        cuda_grains.WALL_KERNELS) + coupling_kernels + sort_kernels + sum(
+        cuda_grains.WALL_KERNELS) + coupling_kernels + sort_kernels + bed_kernels + sum(
         1 for name in dir(cuda_lists) if name.endswith("_kernel")) + len(
         cuda_sleep.LOAD_KERNELS) + sum(1 for name in dir(cuda_sleep) if name.endswith("_kernel"))
     return 1 if failed or len(Recorder.launches) < expected else 0

@@ -197,7 +197,7 @@ def test_every_kernel_compiles_for_the_h100():
     done = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, env=env,
                           timeout=1200)
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
-    assert "81 kernels, 0 failed" in done.stdout
+    assert "101 kernels, 0 failed" in done.stdout
 
 
 def test_the_kernels_take_the_interface_arguments():
@@ -213,3 +213,73 @@ def test_the_kernels_take_the_interface_arguments():
             continue
         assert list(inspect.signature(getattr(gpu, name)).parameters) == \
             list(inspect.signature(theirs).parameters), name
+
+
+def test_the_outflow_check_matches_the_cpu_and_numpy(state):
+    """sph/checks.particle_leaving on both backends against NumPy's masks (the form of
+    Simulation.remove_outflow before session 30): water in a drain's box is drained, other
+    water beyond the outflow face x+ leaves, beyond a closed face escapes."""
+    from sphdem.sph.checks import (DRAINED, ESCAPED, FACE_CLOSED, FACE_OUTFLOW, OUTFLOW,
+                                   STAYS, OutflowCheck)
+
+    p = state.particles
+    pos = p.pos.copy()
+    fluid = np.flatnonzero(p.kind == 0)
+    lo, hi = state.domain_lo, state.domain_hi
+    pos[fluid[:5], 0] = hi[0] + 0.01  # beyond x+, the outflow face
+    pos[fluid[5:8], 2] = lo[2] - 0.01  # beyond z-, closed
+    pos[fluid[8], [0, 2]] = hi[0] + 0.01, lo[2] - 0.01  # beyond both: x first, it leaves
+    corner = pos[fluid[20]]  # a drain's box round three fluid particles' worth of water
+    drain_lo, drain_hi = (corner - 0.15)[None, :], (corner + 0.15)[None, :]
+    faces = np.full((3, 2), FACE_CLOSED, dtype=np.int8)
+    faces[1] = 0  # y in 2D: not checked
+    faces[0, 1] = FACE_OUTFLOW
+    check = OutflowCheck(drain_lo, drain_hi, faces, lo, hi)
+    results = []
+    for module in (cpu, gpu):
+        codes = module.empty(len(p), np.int8)
+        counts = module.mark_leaving(pos, p.kind, check, codes)
+        masses = [module.leaving_mass(codes, p.mass, code) for code in (DRAINED, OUTFLOW)]
+        module.to_host()
+        results.append((counts, codes.copy(), masses))
+    is_fluid = p.kind == 0
+    drained = is_fluid & np.all((pos >= drain_lo[0]) & (pos <= drain_hi[0]), axis=1)
+    leaves = is_fluid & ~drained & (pos[:, 0] > hi[0])
+    escaped = is_fluid & ~drained & ~leaves & ((pos[:, 2] < lo[2]) | (pos[:, 2] > hi[2])
+                                              | (pos[:, 0] < lo[0]))
+    expected = np.select([drained, leaves, escaped], [DRAINED, OUTFLOW, ESCAPED], STAYS)
+    for counts, codes, masses in results:
+        np.testing.assert_array_equal(codes, expected)
+        assert counts == tuple(int((expected == c).sum()) for c in range(4))
+        assert masses[0] == pytest.approx(p.mass[drained].sum(), rel=TOLERANCE)
+        assert masses[1] == pytest.approx(p.mass[leaves].sum(), rel=TOLERANCE)
+    assert results[0][0][DRAINED] > 0 and results[0][0][OUTFLOW] == 6
+    assert results[0][0][ESCAPED] == 3
+
+
+def test_a_run_with_drains_keeps_its_state_on_the_device(monkeypatch):
+    """A flume's drains made the outflow check bring the whole state back at every step
+    (to_host, before session 30). The dam break with a drain box over part of its water: on
+    the device the steps, the drained water's removal and its count call no to_host, and the
+    run drains what the CPU run drains."""
+    runs = []
+    for backend in ("cpu", "cuda"):
+        sim = sphdem.Simulation(sphdem.load_case("dam-break", CASE + [f"run.backend={backend}"]))
+        water = sim.particles.pos[sim.particles.kind == 0]
+        sim.scene.drains = [(water.min(axis=0) - 1.0, water.min(axis=0) + 0.15)]
+        sim.outflow_check = sim._outflow_check()
+        copies_back = []
+        if backend == "cuda":
+            to_host = gpu.MIRROR.to_host
+            monkeypatch.setattr(gpu.MIRROR, "to_host",
+                                lambda: (copies_back.append(1), to_host()))
+        for _ in range(3):
+            sim.advance()
+        assert not copies_back
+        monkeypatch.undo()
+        sim.state_on_host()
+        runs.append(sim)
+    cpu_run, gpu_run = runs
+    assert cpu_run.drained_count == gpu_run.drained_count > 0
+    assert gpu_run.drained_mass == pytest.approx(cpu_run.drained_mass, rel=TOLERANCE)
+    assert_close(cpu_run.particles.arrays(), gpu_run.particles.arrays(), "drained run")

@@ -70,7 +70,7 @@ def test_the_slow_rule_and_the_particles_rebuild_match_the_cpu():
     made = []
     for backend in (cpu, gpu):
         flags = backend.empty(n, np.bool_)
-        backend.flag_other_kinds(particle_kind, BED_WALL, flags)
+        backend.flag_values(particle_kind, BED_WALL, False, flags)
         stacked = backend.stack_rows(first, second)
         stacked_1d = backend.stack_rows(np.ascontiguousarray(first[:, 0]), second[:, 1].copy())
         filled = backend.full((5, 3), -2.5, np.float64), backend.full(4, BED_WALL, np.int8)

@@ -34,7 +34,10 @@ Fluid (step.py, simulation.py):
 - move_body(pos, vel, pos_ref, body, which, offset, velocity): the boundary particles of moving
   body `which` at x_ref + offset with velocity v (a gate's prescribed motion);
 - add_acceleration(acc, extra): acc += extra (the coupling's reaction onto the fluid's rates);
-- fluid_bounds(pos, kind, lo, hi): the fluid's bounding box into lo and hi (the outflow check);
+- fluid_bounds(pos, kind, lo, hi): the fluid's bounding box into lo and hi (the outflow check's
+  shortcut where no drain is); mark_leaving(pos, kind, check, codes) -> the counts (stays,
+  drained, outflow, escaped) with each particle's code (`check` = sph/checks.OutflowCheck), and
+  leaving_mass(codes, mass, code) -> the mass of one code's particles;
 - fluid_extrema(acc, vel, viscosity, rho, kind) -> (max |a|, max |v|, max nu) for the step's
   limits; first_non_finite(pos, vel) and first_outside(pos, lo, hi) -> the first particle or
   grain that fails the run's checks (-1: none); first_moving(vel, omega) -> the first grain
@@ -80,7 +83,7 @@ the grain->fluid table):
   hold_columns(resting_tops, seen_tops, lower_since, time, hold_time), highest_top(tops) ->
   the highest, mark_fluid_cells(pos, kind, surface, layout, occupied), bed_node_flags(surface,
   layout, occupied, kept), bed_nodes(nodes, surface, layout, pid_start, pos, pid); the
-  particles' rebuild: flag_other_kinds(kind, which, flags) (kind != which),
+  particles' rebuild: flag_values(values, which, equal, flags) ((values == which) == equal),
   stack_rows(first, second) -> first's rows then second's, full(shape, value, dtype) -> a new
   array of `value` (a GPU backend makes it in device memory).
 
@@ -140,11 +143,11 @@ from ..dem.wall_contacts import carry_wall_springs, count_near_walls, wall_conta
 from ..neighbors import cell_sort, fill_neighbor_table
 from ..sph.drivers import (fluid_pressure, fluid_rates, strain_rate_and_viscosity, viscous_parts,
                            wall_state)
-from ..sph.checks import fluid_bounds
+from ..sph.checks import fluid_bounds, leaving_mass, mark_leaving
 from ..sph.integrators import (add_acceleration, integrate_fluid, move_body, symplectic_correct,
                                symplectic_predict)
 from ..sph.wall_guard import keep_fluid_out_of_walls
-from ..state import (flag_other_kinds, full, mark_rows, nonzero_rows, number_rows, stack_rows,
+from ..state import (flag_values, full, mark_rows, nonzero_rows, number_rows, stack_rows,
                      take, take_rows)
 from ..timestep import fluid_extrema
 
@@ -172,7 +175,8 @@ __all__ = ["fluid_pressure", "fluid_rates", "strain_rate_and_viscosity", "wall_s
            "sleep_decide", "freeze_tallies", "move_body", "fluid_bounds", "add_acceleration",
            "to_host", "host_values", "empty",
            "slow_grains", "column_tops", "hold_columns", "highest_top", "mark_fluid_cells",
-           "bed_node_flags", "bed_nodes", "flag_other_kinds", "stack_rows", "full"]
+           "bed_node_flags", "bed_nodes", "flag_values", "stack_rows", "full", "mark_leaving",
+           "leaving_mass"]
 
 
 def to_host() -> None:

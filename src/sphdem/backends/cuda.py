@@ -23,6 +23,7 @@ import numpy as np
 from ..neighbors import fill_row
 from ..sph.drivers import (particle_pressure, particle_rates, particle_viscous_state,
                            wall_particle_state)
+from ..sph.checks import particle_leaving
 from ..sph.integrators import (correct_particle, predict_particle, verlet_particle,
                                wrap_periodic)
 from ..sph.wall_guard import guarded_particle
@@ -82,6 +83,7 @@ _wrap = device_body(wrap_periodic)
 _extrema = device_body(particle_extrema)
 _fill_row = device_body(fill_row)
 _guarded = device_body(guarded_particle)
+_leaving = device_body(particle_leaving)
 
 #: the interface names that run on the host here (HOST_VIEW, below)
 HOST_NAMES = ["viscous_parts"]
@@ -89,7 +91,8 @@ HOST_NAMES = ["viscous_parts"]
 __all__ = ["fluid_pressure", "wall_state", "strain_rate_and_viscosity", "fluid_rates",
            "integrate_fluid", "symplectic_predict", "symplectic_correct", "fluid_extrema",
            "fill_neighbor_table", "move_body", "fluid_bounds", "first_non_finite",
-           "add_acceleration", "keep_fluid_out_of_walls", "to_host", "host_values", "empty"] + (
+           "add_acceleration", "keep_fluid_out_of_walls", "to_host", "host_values", "empty",
+           "mark_leaving", "leaving_mass"] + (
                KERNEL_NAMES + COUPLING_KERNEL_NAMES + SORT_KERNEL_NAMES + LIST_KERNEL_NAMES
                + SLEEP_KERNEL_NAMES + BED_KERNEL_NAMES + HOST_NAMES)
 
@@ -170,7 +173,7 @@ highest_top = _BED.highest_top
 mark_fluid_cells = _BED.mark_fluid_cells
 bed_node_flags = _BED.bed_node_flags
 bed_nodes = _BED.bed_nodes
-flag_other_kinds = _BED.flag_other_kinds
+flag_values = _BED.flag_values
 stack_rows = _BED.stack_rows
 full = _BED.full
 
@@ -353,6 +356,22 @@ def _non_finite_kernel(pos, vel, first):
                 cuda.atomic.min(first, 0, i)
 
 
+@cuda.jit
+def _leaving_kernel(pos, kind, check, codes, counts):
+    i = cuda.grid(1)
+    if i < pos.shape[0]:
+        code = _leaving(i, pos, kind, check)
+        codes[i] = code
+        cuda.atomic.add(counts, code, 1)
+
+
+@cuda.jit
+def _leaving_mass_kernel(codes, mass, code, total):
+    i = cuda.grid(1)
+    if i < codes.shape[0] and codes[i] == code:
+        cuda.atomic.add(total, 0, mass[i])
+
+
 # ---- the interface --------------------------------------------------------------------------
 def _n(fluid) -> int:
     return fluid.kind.shape[0]
@@ -438,6 +457,20 @@ def keep_fluid_out_of_walls(fluid, walls, solid, allowance, depth, corrected) ->
                             corrected), np.zeros(1, dtype=np.int64))
     MIRROR.wrote(fluid.pos, fluid.vel, corrected)
     return int(count[0])
+
+
+def mark_leaving(pos, kind, check, codes) -> tuple:
+    """sph/checks.mark_leaving: the four counts are what comes back."""
+    counts = MIRROR.reduced(_leaving_kernel, pos.shape[0], (pos, kind, check, codes),
+                            np.zeros(4, dtype=np.int64))
+    MIRROR.wrote(codes)
+    return tuple(int(c) for c in counts)
+
+
+def leaving_mass(codes, mass, code) -> float:
+    """sph/checks.leaving_mass, summed with atomics (in no fixed order: to rounding)."""
+    return float(MIRROR.reduced(_leaving_mass_kernel, codes.shape[0], (codes, mass, code),
+                                np.zeros(1))[0])
 
 
 def first_non_finite(pos, vel) -> int:

@@ -1,7 +1,7 @@
 """The paper model's bed boundary on the CUDA backend (coupling/bed.py): one GPU thread per
 grain, column, fluid particle or lattice node, over the CPU loops' bodies (`grain_column_top`,
 `held_top`, `fluid_node`, `bed_node_kept`, `bed_node_position`, and the bed rules' grain
-bodies), and the particles' rebuild (`flag_other_kinds`, `stack_rows`, `full`) in device
+bodies), and the particles' rebuild (`flag_values`, `stack_rows`, `full`) in device
 memory.
 
 A rebuild of the bed (coupling/coupler.regenerate_bed, at every fluid list rebuild) runs here
@@ -31,7 +31,7 @@ _slow = device_body(grain_slow_at)
 
 #: the bed's names of the interface that run kernels (backends/cpu.py documents them)
 KERNEL_NAMES = ["slow_grains", "column_tops", "hold_columns", "highest_top", "mark_fluid_cells",
-                "bed_node_flags", "bed_nodes", "flag_other_kinds", "stack_rows", "full"]
+                "bed_node_flags", "bed_nodes", "flag_values", "stack_rows", "full"]
 
 
 @cuda.jit
@@ -100,10 +100,10 @@ def _nodes_kernel(nodes, surface, layout, pid_start, pos, pid):
 
 
 @cuda.jit
-def _other_kinds_kernel(kind, which, flags):
+def _flag_values_kernel(values, which, equal, flags):
     i = cuda.grid(1)
-    if i < kind.shape[0]:
-        flags[i] = kind[i] != which
+    if i < values.shape[0]:
+        flags[i] = (values[i] == which) == equal
 
 
 @cuda.jit
@@ -168,8 +168,8 @@ class BedKernels:
         self.mirror.run(_nodes_kernel, nodes.shape[0],
                         (nodes, surface, layout, pid_start, pos, pid), (pos, pid))
 
-    def flag_other_kinds(self, kind, which, flags):
-        self.mirror.run(_other_kinds_kernel, kind.shape[0], (kind, which, flags), (flags,))
+    def flag_values(self, values, which, equal, flags):
+        self.mirror.run(_flag_values_kernel, values.shape[0], (values, which, equal, flags), (flags,))
 
     def stack_rows(self, first, second):
         """state.stack_rows on the device: a new host array whose device copy holds first's

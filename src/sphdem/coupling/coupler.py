@@ -132,7 +132,7 @@ class Coupling:
                                    self.in_bed(), self.sim.time, self.hold)
         pos, pid = bed_particle_nodes(backend, self.surface, p.pos, p.kind, self.bed_pid_start)
         others = backend.empty(len(p), np.bool_)
-        backend.flag_other_kinds(p.kind, BED_WALL, others)
+        backend.flag_values(p.kind, BED_WALL, False, others)
         backend.take_rows(p, backend.nonzero_rows(others))
         rho0 = self.sim.case.fluid.rest_density
         n, full = len(pos), backend.full
