@@ -57,7 +57,7 @@ tests)
   NUMBA_ENABLE_CUDASIM=0 timeout 500 python3 -m pytest -q -p no:cacheprovider -o addopts="" \
       -m "not long" -k "not compiles_for_the_h100" tests/unit/test_cuda_backend.py \
       tests/unit/test_cuda_grains.py tests/unit/test_cuda_coupling.py \
-      tests/unit/test_cuda_coupled.py > "$log" 2>&1
+      tests/unit/test_cuda_coupled.py tests/unit/test_cuda_bed.py > "$log" 2>&1
   echo "tests rc $?" >> "$log"
   ;;
 flume)

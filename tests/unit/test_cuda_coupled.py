@@ -76,6 +76,23 @@ def test_the_still_water_bed_follows_the_cpu_run(model):
         assert states[0][1]["porosity"].min() < 0.9  # the water in the pores has its eps
 
 
+def _watch_copies(monkeypatch) -> list:
+    """A list that the device's to_host() calls, and its host_values of arrays a kernel wrote
+    (their shapes), are added to from now on."""
+    copies_back = []
+    to_host, host_values = gpu.MIRROR.to_host, gpu.MIRROR.host_values
+    monkeypatch.setattr(gpu.MIRROR, "to_host", lambda: (copies_back.append("to_host"),
+                                                        to_host()))
+
+    def counted(array):
+        entry = gpu.MIRROR.copies.get(id(array))
+        if entry is not None and entry[2]:
+            copies_back.append(array.shape)
+        return host_values(array)
+    monkeypatch.setattr(gpu.MIRROR, "host_values", counted)
+    return copies_back
+
+
 def _runs_with_a_rebuild_at_every_step(monkeypatch, overrides):
     """The shrunk still-water bed with no skin (a fluid list rebuild at every step) on both
     backends: one step, then STEPS steps in which the device run may not call to_host() nor
@@ -86,18 +103,7 @@ def _runs_with_a_rebuild_at_every_step(monkeypatch, overrides):
         sim = sphdem.Simulation(sphdem.load_case("still-water-bed", SMALL_BED + overrides + [
             "sph.skin=0", f"run.backend={backend}"]))
         sim.advance()
-        copies_back = []
-        if backend == "cuda":
-            to_host, host_values = gpu.MIRROR.to_host, gpu.MIRROR.host_values
-            monkeypatch.setattr(gpu.MIRROR, "to_host",
-                                lambda: (copies_back.append("to_host"), to_host()))
-
-            def counted(array):
-                entry = gpu.MIRROR.copies.get(id(array))
-                if entry is not None and entry[2]:
-                    copies_back.append(array.shape)
-                return host_values(array)
-            monkeypatch.setattr(gpu.MIRROR, "host_values", counted)
+        copies_back = _watch_copies(monkeypatch) if backend == "cuda" else []
         rebuilds, builds = sim.rebuilds, sim.grains.contacts.builds
         for _ in range(STEPS):
             sim.advance()
@@ -167,3 +173,22 @@ def test_the_averaged_bed_stays_on_the_device_between_list_builds(monkeypatch):
     assert (sim.grains.contacts.builds, sim.rebuilds) == builds  # no list build
     assert sim.coupling.substeps > 10
     assert len(copies_back) == 0
+
+
+@pytest.mark.long  # 8 min on the simulator (2 fluid steps of 1,956 particles and 4,243 grains)
+def test_the_coarse_wall_jet_keeps_its_state_on_the_device(monkeypatch):
+    """Issue 22: the state stays on the device between outputs, in the paper's flume. The
+    coarse wall jet in the paper model with no skin (a fluid list rebuild, so a bed rebuild, at
+    every step) and its drains and outflow face: after the set-up's step, a step calls no
+    to_host() and brings no array back (before session 30 the drains' outflow check called
+    to_host at every step, and the bed's rebuild brought the particles back)."""
+    sim = sphdem.Simulation(sphdem.load_case("wall-jet", [
+        "case.preset=coarse", "sph.skin=0", "output.progress=false", "output.vtk=false",
+        "run.backend=cuda"]))
+    sim.advance()
+    assert sim.scene.drains and sim.coupling.bed_lattice is not None
+    copies_back = _watch_copies(monkeypatch)
+    rebuilds = sim.rebuilds
+    sim.advance()
+    assert sim.rebuilds == rebuilds + 1
+    assert copies_back == []

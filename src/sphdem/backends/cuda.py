@@ -10,10 +10,12 @@ yet would be refused when the simulation is built (`refusals`, backends.backend_
 now).
 
 Where the data live: on the device, from one kernel to the next (device.DeviceMirror). A step
-with no fluid near an open face copies nothing but a few numbers (the step's extrema, the
-fluid's bounding box, the non-finite check; at a list build the bounding box of the sort, the
-tables' largest rows, the slab starts and the row counts; at a re-sort of the grains in memory,
-every 16th list build, its permutation: host_values). `to_host()` brings the state back for
+copies nothing but a few numbers (the step's extrema, the outflow check's counts, or the
+fluid's bounding box where no drain is, and the masses of the water that leaves; the
+non-finite check; at a list build the bounding box of the sort, the tables' largest rows, the
+slab starts and the row counts; at the paper model's bed rebuild the highest top and the count
+of nodes; at a re-sort of the grains in memory, every 16th list build, its permutation:
+host_values). `to_host()` brings the state back for
 host code: the set-up's first re-sort, the outputs, checkpoints and failures.
 """
 import math

@@ -169,7 +169,8 @@ class BedKernels:
                         (nodes, surface, layout, pid_start, pos, pid), (pos, pid))
 
     def flag_values(self, values, which, equal, flags):
-        self.mirror.run(_flag_values_kernel, values.shape[0], (values, which, equal, flags), (flags,))
+        self.mirror.run(_flag_values_kernel, values.shape[0], (values, which, equal, flags),
+                        (flags,))
 
     def stack_rows(self, first, second):
         """state.stack_rows on the device: a new host array whose device copy holds first's
