@@ -175,7 +175,7 @@ def test_the_averaged_bed_stays_on_the_device_between_list_builds(monkeypatch):
     assert len(copies_back) == 0
 
 
-@pytest.mark.long  # 8 min on the simulator (2 fluid steps of 1,956 particles and 4,243 grains)
+@pytest.mark.long  # 5.4 min on the simulator (2 fluid steps of 1,956 particles, 4,243 grains)
 def test_the_coarse_wall_jet_keeps_its_state_on_the_device(monkeypatch):
     """Issue 22: the state stays on the device between outputs, in the paper's flume. The
     coarse wall jet in the paper model with no skin (a fluid list rebuild, so a bed rebuild, at
