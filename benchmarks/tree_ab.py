@@ -44,7 +44,11 @@ def compare(first: str, second: str) -> int:
 
     a, b = np.load(first), np.load(second)
     same = True
-    for name in a.files:
+    for name in sorted(set(a.files) | set(b.files)):
+        if name not in a.files or name not in b.files:
+            print(f"{name}: in one file only")
+            same = False
+            continue
         x, y = a[name], b[name]
         if x.shape != y.shape:
             print(f"{name}: shapes {x.shape} and {y.shape}")

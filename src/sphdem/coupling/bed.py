@@ -5,7 +5,7 @@ rebuild, so that the boundary follows the bed as it erodes or grows.
 
 The rebuild runs where the state is, as a backend's loops over grains, columns, fluid particles
 and lattice nodes (the CPU's below; the CUDA backend's kernels in backends/cuda_bed.py run the
-same bodies), on a fixed grid of columns over the grains' domain (BedColumns): the tops of the
+same bodies), on a fixed grid of columns over the fluid's domain (BedColumns): the tops of the
 resting grains (column_tops), the hold on descent (hold_columns), the lattice nodes under the
 tops whose cells hold no water (mark_fluid_cells, bed_node_flags) and their positions
 (bed_nodes). `lay_bed` composes them; what comes back to the host is two numbers, the highest
@@ -232,8 +232,11 @@ class BedLattice:
     x_range: tuple = (-np.inf, np.inf)
 
     def columns(self, lo, hi) -> "BedColumns":
-        """The grid of columns over the box lo..hi (the grains' domain), cut to x_range: a
+        """The grid of columns over the box lo..hi (the fluid's domain), cut to x_range: a
         grain outside it makes no bed."""
+        axes = (0, 1) if self.dim == 3 else (0,)
+        if not all(np.isfinite(lo[a]) and np.isfinite(hi[a]) for a in axes):
+            raise ValueError(f"the bed's columns need a finite domain, not {lo} to {hi}")
         x_lo = max(float(lo[0]), self.x_range[0])
         x_hi = min(float(hi[0]), self.x_range[1])
         first = [column_index(x_lo, self.origin[0], self.dx), 0]

@@ -37,8 +37,7 @@ class Coupling:
         self.surface = None  # of the resting grains, set with the bed boundary particles
         self.hold = None
         if self.bed_lattice is not None:
-            self.bed_columns = self.bed_lattice.columns(sim.grains.domain_lo,
-                                                        sim.grains.domain_hi)
+            self.bed_columns = self.bed_lattice.columns(sim.domain_lo, sim.domain_hi)
             if section.bed_hold_time > 0:
                 self.hold = SurfaceHold(section.bed_hold_time, self.bed_columns)
         self.bed_pid_start = None  # the first bed particle's pid, after every other one's
