@@ -230,7 +230,7 @@ def record_sort_kernels() -> int:
     pos, ints = np.zeros((4, 3)), np.zeros(4, dtype=np.int64)
     examples = {
         "_point_bounds_kernel": (pos, np.zeros(6)),
-        "_zero_kernel": (ints,),
+        "set_values_kernel[int64]": (ints, 0),
         "_cell_ids_kernel": (pos, np.zeros(3), 0.1, ints[:3].copy(), np.zeros(3), ints),
         "_scan_block_kernel": (ints, ints),
         "_add_block_offsets_kernel": (ints, ints),
@@ -244,7 +244,11 @@ def record_sort_kernels() -> int:
         "_mark_kernel": (ints, np.zeros(4, dtype=np.bool_)),
         "_number_kernel": (ints, np.zeros(4, dtype=np.int32)),
         "_key_count_kernel": (ints, ints),
-        "_unnumbered_kernel": (np.zeros(4, dtype=np.int32),),
+        "set_values_kernel[int32]": (np.zeros(4, dtype=np.int32), -1),
+        "set_values_kernel[float64]": (np.zeros(4), -np.inf),
+        "set_values_kernel[int8]": (np.zeros(4, dtype=np.int8), 1),
+        "set_values_kernel[int16]": (np.zeros(4, dtype=np.int16), -1),
+        "set_values_kernel[uint8]": (np.zeros(4, dtype=np.uint8), 0),
     }
     for name, args in examples.items():
         Recorder.launches[name] = (getattr(cuda_sort, name.split("[")[0]), args)
@@ -259,7 +263,8 @@ def record_sort_kernels() -> int:
 def record_bed_kernels() -> int:
     """The bed boundary's kernels (backends/cuda_bed.py) with example arguments of the types
     their launches take (their functions make device arrays, which this machine cannot), the
-    row stack and the fill for each dtype of the particles' arrays; returns their count."""
+    row stack for each dtype of the particles' arrays (their fill is cuda_sort's
+    set_values_kernel, among the sort's); returns their count."""
     from sphdem.coupling.bed import BedLevels, SurfaceGrid
 
     pos, ints, tops = np.zeros((4, 3)), np.zeros(4, dtype=np.int64), np.zeros((3, 2))
@@ -280,9 +285,6 @@ def record_bed_kernels() -> int:
     for dtype in (np.float64, np.int8, np.int16, np.int64):
         rows = np.zeros((4, 1), dtype=dtype)
         examples[f"_stack_kernel[{dtype.__name__}]"] = (rows, rows[:2], np.zeros((6, 1), dtype))
-        examples[f"_fill_kernel[{dtype.__name__}]"] = (rows[:, 0], 1)
-    examples["_fill_kernel[uint8]"] = (occupied, 0)
-    examples["_fill_kernel[float64, -inf]"] = (np.zeros(4), -np.inf)
     for name, args in examples.items():
         Recorder.launches[name] = (getattr(cuda_bed, name.split("[")[0]), args)
     return len(examples)

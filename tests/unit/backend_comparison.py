@@ -26,6 +26,23 @@ def assert_close(a, b, label):
             np.testing.assert_array_equal(x, y, err_msg=f"{label}: {name}")
 
 
+def watch_copies_back(monkeypatch, mirror, arrays=False) -> list:
+    """A list that every to_host() of `mirror` (backends/device.DeviceMirror) is added to from
+    now on and, with `arrays`, every host_values of an array a kernel wrote (its shape): what a
+    device run brought back to the host."""
+    copies_back = []
+    to_host, host_values = mirror.to_host, mirror.host_values
+    monkeypatch.setattr(mirror, "to_host", lambda: (copies_back.append("to_host"), to_host()))
+    if arrays:
+        def counted(array):
+            entry = mirror.copies.get(id(array))
+            if entry is not None and entry[2]:
+                copies_back.append(array.shape)
+            return host_values(array)
+        monkeypatch.setattr(mirror, "host_values", counted)
+    return copies_back
+
+
 #: series.csv columns that are timings, not results
 TIMINGS = ("wall_time", "steps_per_second")
 

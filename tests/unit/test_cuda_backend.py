@@ -16,7 +16,7 @@ pytest.importorskip("numba.cuda", reason="numba-cuda is not installed (the [cuda
 
 import sphdem  # noqa: E402
 from backend_comparison import (TOLERANCE, assert_close, assert_series_close,  # noqa: E402
-                                copy_bundle)
+                                copy_bundle, watch_copies_back)
 from sphdem.backends import cpu, device  # noqa: E402
 from sphdem.errors import CaseError  # noqa: E402
 
@@ -197,7 +197,7 @@ def test_every_kernel_compiles_for_the_h100():
     done = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, env=env,
                           timeout=1200)
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
-    assert "101 kernels, 0 failed" in done.stdout
+    assert "99 kernels, 0 failed" in done.stdout
 
 
 def test_the_kernels_take_the_interface_arguments():
@@ -268,11 +268,8 @@ def test_a_run_with_drains_keeps_its_state_on_the_device(monkeypatch):
         water = sim.particles.pos[sim.particles.kind == 0]
         sim.scene.drains = [(water.min(axis=0) - 1.0, water.min(axis=0) + 0.15)]
         sim.outflow_check = sim._outflow_check()
-        copies_back = []
-        if backend == "cuda":
-            to_host = gpu.MIRROR.to_host
-            monkeypatch.setattr(gpu.MIRROR, "to_host",
-                                lambda: (copies_back.append(1), to_host()))
+        copies_back = (watch_copies_back(monkeypatch, gpu.MIRROR) if backend == "cuda"
+                       else [])
         for _ in range(3):
             sim.advance()
         assert not copies_back

@@ -12,7 +12,7 @@ import pytest
 pytest.importorskip("numba.cuda", reason="numba-cuda is not installed (the [cuda] extra)")
 
 import sphdem  # noqa: E402
-from backend_comparison import TOLERANCE  # noqa: E402
+from backend_comparison import TOLERANCE, watch_copies_back  # noqa: E402
 from sphdem.state import BED_WALL  # noqa: E402
 
 #: a run's fields agree within this share of their largest value (the module docstring says
@@ -76,23 +76,6 @@ def test_the_still_water_bed_follows_the_cpu_run(model):
         assert states[0][1]["porosity"].min() < 0.9  # the water in the pores has its eps
 
 
-def _watch_copies(monkeypatch) -> list:
-    """A list that the device's to_host() calls, and its host_values of arrays a kernel wrote
-    (their shapes), are added to from now on."""
-    copies_back = []
-    to_host, host_values = gpu.MIRROR.to_host, gpu.MIRROR.host_values
-    monkeypatch.setattr(gpu.MIRROR, "to_host", lambda: (copies_back.append("to_host"),
-                                                        to_host()))
-
-    def counted(array):
-        entry = gpu.MIRROR.copies.get(id(array))
-        if entry is not None and entry[2]:
-            copies_back.append(array.shape)
-        return host_values(array)
-    monkeypatch.setattr(gpu.MIRROR, "host_values", counted)
-    return copies_back
-
-
 def _runs_with_a_rebuild_at_every_step(monkeypatch, overrides):
     """The shrunk still-water bed with no skin (a fluid list rebuild at every step) on both
     backends: one step, then STEPS steps in which the device run may not call to_host() nor
@@ -103,7 +86,7 @@ def _runs_with_a_rebuild_at_every_step(monkeypatch, overrides):
         sim = sphdem.Simulation(sphdem.load_case("still-water-bed", SMALL_BED + overrides + [
             "sph.skin=0", f"run.backend={backend}"]))
         sim.advance()
-        copies_back = _watch_copies(monkeypatch) if backend == "cuda" else []
+        copies_back = watch_copies_back(monkeypatch, gpu.MIRROR, arrays=True) if backend == "cuda" else []
         rebuilds, builds = sim.rebuilds, sim.grains.contacts.builds
         for _ in range(STEPS):
             sim.advance()
@@ -164,9 +147,7 @@ def test_the_averaged_bed_stays_on_the_device_between_list_builds(monkeypatch):
         "coupling.model=averaged", "run.backend=cuda"]))
     for _ in range(2):
         sim.advance()
-    copies_back = []
-    to_host = gpu.MIRROR.to_host
-    monkeypatch.setattr(gpu.MIRROR, "to_host", lambda: (copies_back.append(1), to_host()))
+    copies_back = watch_copies_back(monkeypatch, gpu.MIRROR)
     builds = (sim.grains.contacts.builds, sim.rebuilds)
     for _ in range(4):
         sim.advance()
@@ -187,7 +168,7 @@ def test_the_coarse_wall_jet_keeps_its_state_on_the_device(monkeypatch):
         "run.backend=cuda"]))
     sim.advance()
     assert sim.scene.drains and sim.coupling.bed_lattice is not None
-    copies_back = _watch_copies(monkeypatch)
+    copies_back = watch_copies_back(monkeypatch, gpu.MIRROR, arrays=True)
     rebuilds = sim.rebuilds
     sim.advance()
     assert sim.rebuilds == rebuilds + 1

@@ -15,7 +15,7 @@ pytest.importorskip("numba.cuda", reason="numba-cuda is not installed (the [cuda
 
 import sphdem  # noqa: E402
 from backend_comparison import (TOLERANCE, assert_close, assert_series_close,  # noqa: E402
-                                copy_bundle)
+                                copy_bundle, watch_copies_back)
 from sphdem.backends import cpu  # noqa: E402
 from sphdem.case.grain_builders import grain_system  # noqa: E402
 from sphdem.dem.contact import hertz_mindlin, linear_spring_dashpot  # noqa: E402
@@ -335,9 +335,7 @@ def test_the_list_builds_stay_on_the_device(monkeypatch):
     carried to it and the wall rows are kernels (backends/cuda_lists.py)."""
     system = _pack(3, linear_spring_dashpot, "cuda")
     system.run(1)
-    copies_back = []
-    to_host = gpu.MIRROR.to_host
-    monkeypatch.setattr(gpu.MIRROR, "to_host", lambda: (copies_back.append(1), to_host()))
+    copies_back = watch_copies_back(monkeypatch, gpu.MIRROR)
     builds, markings, resorts = (system.contacts.builds, system.wall_contacts.markings,
                                  system.resorts)
     system.run(40)
@@ -388,11 +386,8 @@ def test_a_resort_in_the_run_stays_on_the_device_and_follows_the_cpu(monkeypatch
         system = _pack(3, linear_spring_dashpot, backend, fine=stepping == "by-size",
                        extra=extra)
         system.run(6)
-        copies_back = []
-        if backend == "cuda":
-            to_host = gpu.MIRROR.to_host
-            monkeypatch.setattr(gpu.MIRROR, "to_host",
-                                lambda: (copies_back.append(1), to_host()))
+        copies_back = (watch_copies_back(monkeypatch, gpu.MIRROR) if backend == "cuda"
+                       else [])
         for _ in range(2):
             system.rebuild(resort=True)
             assert not copies_back
@@ -453,11 +448,8 @@ def test_sleeping_grains_follow_the_cpu_run(monkeypatch):
     for backend in ("cpu", "cuda"):
         system = _pack(3, linear_spring_dashpot, backend, extra=SLEEPY)
         system.prepare()  # the list, and the sleepers' arrays with it
-        copies_back = []
-        if backend == "cuda":
-            to_host = gpu.MIRROR.to_host
-            monkeypatch.setattr(gpu.MIRROR, "to_host",
-                                lambda: (copies_back.append(1), to_host()))
+        copies_back = (watch_copies_back(monkeypatch, gpu.MIRROR) if backend == "cuda"
+                       else [])
         system.run(30)
         assert not copies_back
         monkeypatch.undo()

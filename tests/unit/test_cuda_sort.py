@@ -11,7 +11,7 @@ import pytest
 pytest.importorskip("numba.cuda", reason="numba-cuda is not installed (the [cuda] extra)")
 
 import sphdem  # noqa: E402
-from backend_comparison import assert_close  # noqa: E402
+from backend_comparison import assert_close, watch_copies_back  # noqa: E402
 from sphdem.backends import cpu  # noqa: E402
 from sphdem.backends.device import THREADS_PER_BLOCK  # noqa: E402
 from sphdem.coupling.drivers import grains_near_fluid  # noqa: E402
@@ -115,11 +115,8 @@ def test_a_water_run_rebuilds_its_lists_on_the_device(monkeypatch):
     for backend in ("cpu", "cuda"):
         sim = sphdem.Simulation(sphdem.load_case("dam-break", case + [f"run.backend={backend}"]))
         sim.advance()  # the first steps' set-up
-        copies_back = []
-        if backend == "cuda":
-            to_host = gpu.MIRROR.to_host
-            monkeypatch.setattr(gpu.MIRROR, "to_host",
-                                lambda: (copies_back.append(1), to_host()))
+        copies_back = (watch_copies_back(monkeypatch, gpu.MIRROR) if backend == "cuda"
+                       else [])
         rebuilds = sim.rebuilds
         while sim.rebuilds < rebuilds + 2:
             sim.advance()

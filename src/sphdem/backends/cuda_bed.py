@@ -17,7 +17,7 @@ import numpy as np
 from ..coupling.bed import (OFF_GRID, bed_node_kept, bed_node_position, fluid_node,
                             grain_column_top, held_top)
 from ..coupling.drivers import grain_slow_at
-from .cuda_sort import launch
+from .cuda_sort import launch, set_values_kernel
 from .device import DeviceMirror, cuda_module, device_body
 
 cuda = cuda_module()
@@ -116,13 +116,6 @@ def _stack_kernel(first, second, out):
             out[r, c] = first[r, c] if r < n_first else second[r - n_first, c]
 
 
-@cuda.jit
-def _fill_kernel(values, value):
-    i = cuda.grid(1)
-    if i < values.shape[0]:
-        values[i] = value
-
-
 def _rows(array):
     """A device array seen as (rows, width): width 1 for a 1D one."""
     return array.reshape(array.shape[0], int(np.prod(array.shape[1:])))
@@ -142,7 +135,7 @@ class BedKernels:
         """bed.column_tops; `tops` (surface.tops) is set to -inf first, as the CPU loop does."""
         flat = self.mirror.device(tops).reshape(tops.size)
         if tops.size:
-            launch(_fill_kernel, tops.size, flat, -math.inf)
+            launch(set_values_kernel, tops.size, flat, -math.inf)
         self.mirror.run(_column_tops_kernel, pos.shape[0],
                         (pos, radius, in_bed, x_range, surface, tops), (tops,))
 
@@ -188,5 +181,5 @@ class BedKernels:
         size = int(np.prod(shape))
         flat = cuda.device_array(size, dtype=dtype)
         if size:
-            launch(_fill_kernel, size, flat, value)
+            launch(set_values_kernel, size, flat, value)
         return self.mirror.adopt(np.empty(shape, dtype=dtype), flat.reshape(*shape))

@@ -37,10 +37,12 @@ def _point_bounds_kernel(pos, bounds):
 
 
 @cuda.jit
-def _zero_kernel(values):
+def set_values_kernel(values, value):
+    """values[i] = value for every i of a 1D array (a count's zeros, a list's -1, a new
+    array's constant: backends/cuda_bed.full)."""
     i = cuda.grid(1)
     if i < values.shape[0]:
-        values[i] = 0
+        values[i] = value
 
 
 @cuda.jit
@@ -141,13 +143,6 @@ def _number_kernel(index, out):
 
 
 @cuda.jit
-def _unnumbered_kernel(out):
-    i = cuda.grid(1)
-    if i < out.shape[0]:
-        out[i] = -1
-
-
-@cuda.jit
 def _mark_kernel(index, flags):
     r = cuda.grid(1)
     if r < index.shape[0]:
@@ -176,7 +171,7 @@ def sorted_by_key(keys, n_keys):
     0 .. n_keys - 1: the indices sorted by key, ascending within a key (stable), and each key's
     start in order (n_keys + 1 values)."""
     start = cuda.device_array(n_keys + 1, dtype=np.int64)
-    launch(_zero_kernel, n_keys + 1, start)
+    launch(set_values_kernel, n_keys + 1, start, 0)
     order = cuda.device_array(keys.shape[0], dtype=np.int64)
     if keys.shape[0] == 0:
         return order, start
@@ -275,7 +270,7 @@ class SortKernels:
 
     def number_rows(self, out, index) -> None:
         """state.number_rows on the device copy of out."""
-        self.mirror.run(_unnumbered_kernel, out.shape[0], (out,), written=(out,))
+        self.mirror.run(set_values_kernel, out.shape[0], (out, -1), written=(out,))  # no row
         if index.shape[0]:
             self.mirror.run(_number_kernel, index.shape[0], (index, out), written=(out,))
 

@@ -330,7 +330,7 @@ def bed_surface(backend, lattice: BedLattice, columns: BedColumns, grain_pos, gr
                 in_bed, time: float = 0.0, hold: SurfaceHold | None = None) -> BedSurface:
     """The surface the fluid stands on: the tops of the grains `in_bed`, column by column, held
     on descent by `hold` where there is one."""
-    tops = backend.full(columns.shape, -math.inf, np.float64)
+    tops = backend.empty(columns.shape, np.float64)  # column_tops sets every column
     x_range = np.asarray(lattice.x_range, dtype=np.float64)
     resting = BedSurface(columns.first, tops, lattice)
     backend.column_tops(grain_pos, grain_radius, in_bed, x_range, resting.grid(), tops)
