@@ -14,7 +14,7 @@ from .sph.params import (DIFFUSION_FORMS, PAIR_VISCOSITIES, PRESSURE_DENSITY_PRO
                          WALL_BODY_ALL, WALL_BODY_GRAVITY, YIELD_MODELS, RheologyParams,
                          SphParams)
 from .sph.checks import (DRAINED, ESCAPED, FACE_CLOSED, FACE_OUTFLOW, FACE_UNCHECKED, OUTFLOW,
-                         STAYS, OutflowCheck, face_passed)
+                         STAYS, OutflowCheck)
 from .state import FLUID
 from .step import InstabilityError, advance
 from .timers import PhaseTimers
@@ -189,7 +189,7 @@ class Simulation:
             self.state_on_host()
             i = int(np.flatnonzero(codes == ESCAPED)[0])
             self.fail(f"fluid particle {int(p.pid[i])} escaped the domain through face "
-                      f"{self._escape_face(i)} at x = {p.pos[i].round(6).tolist()} "
+                      f"{self._escape_face(p.pos[i])} at x = {p.pos[i].round(6).tolist()} "
                       f"(t = {self.time:.6g} s, step {self.step})")
         if drained:  # leaked past the floor's edge: counted apart from the outflow
             self.drained_mass += backend.leaving_mass(codes, p.mass, DRAINED)
@@ -217,10 +217,13 @@ class Simulation:
         drain_hi = np.array([hi for _, hi in drains], dtype=np.float64).reshape(-1, 3)
         return OutflowCheck(drain_lo, drain_hi, faces, self.domain_lo, self.domain_hi)
 
-    def _escape_face(self, i: int) -> str:
-        """The face particle i escaped through (sph/checks.face_passed, the check's own)."""
-        axis, side = face_passed(i, self.particles.pos, self.outflow_check)
-        return FACES[(axis, 2 * side - 1)]
+    def _escape_face(self, x) -> str:
+        """The closed face a particle at x escaped through (particle_leaving's order)."""
+        for (axis, side), name in FACES.items():
+            beyond = x[axis] < self.domain_lo[axis] if side < 0 else x[axis] > self.domain_hi[axis]
+            if beyond and self.outflow_check.faces[axis, (side + 1) // 2] == FACE_CLOSED:
+                return name
+        return "?"
 
     def _fluid_inside(self) -> bool:
         """Whether the fluid's bounding box lies inside the domain along every open axis."""

@@ -309,7 +309,7 @@ def test_water_that_slips_under_the_tail_floor_is_outflow_not_an_escape(preset):
                           backend=cpu_backend, _leaving_codes=np.zeros(0, np.int8),
                           state_on_host=lambda: None)
     sim.outflow_check = Simulation._outflow_check(sim)
-    sim._escape_face = lambda i: Simulation._escape_face(sim, i)
+    sim._escape_face = lambda x: Simulation._escape_face(sim, x)
     sim.fail = lambda message: Simulation.fail(
         SimpleNamespace(on_failure=None, state_on_host=lambda: None), message)
     mass = sim.particles.mass[sim.particles.kind == FLUID].sum()

@@ -35,24 +35,10 @@ STAYS, DRAINED, OUTFLOW, ESCAPED = 0, 1, 2, 3
 
 
 @njit(cache=True, inline="always")
-def face_passed(i, pos, check):
-    """(axis, side: 0 low, 1 high) of the first checked face of the domain (OutflowCheck) that
-    particle i lies beyond, x before y before z and the low side before the high one; (-1, -1)
-    where it lies beyond none."""
-    for axis in range(3):
-        for side in range(2):
-            beyond = (pos[i, axis] < check.lo[axis] if side == 0
-                      else pos[i, axis] > check.hi[axis])
-            if check.faces[axis, side] != FACE_UNCHECKED and beyond:
-                return axis, side
-    return -1, -1
-
-
-@njit(cache=True, inline="always")
 def particle_leaving(i, pos, kind, check):
     """STAYS, DRAINED, OUTFLOW or ESCAPED for particle i (OutflowCheck): water inside a drain's
     box (its faces included) is drained; other water beyond a checked face leaves by the first
-    such face (face_passed)."""
+    such face, x before y before z and the low side before the high one."""
     if kind[i] != FLUID:
         return STAYS
     for d in range(check.drain_lo.shape[0]):
@@ -62,10 +48,14 @@ def particle_leaving(i, pos, kind, check):
                 inside = False
         if inside:
             return DRAINED
-    axis, side = face_passed(i, pos, check)
-    if axis < 0:
-        return STAYS
-    return OUTFLOW if check.faces[axis, side] == FACE_OUTFLOW else ESCAPED
+    for axis in range(3):
+        for side in range(2):
+            face = check.faces[axis, side]
+            beyond = (pos[i, axis] < check.lo[axis] if side == 0
+                      else pos[i, axis] > check.hi[axis])
+            if face != FACE_UNCHECKED and beyond:
+                return OUTFLOW if face == FACE_OUTFLOW else ESCAPED
+    return STAYS
 
 
 @njit(cache=True, parallel=True)
